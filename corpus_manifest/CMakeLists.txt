@@ -1,0 +1,1 @@
+# corpus_manifest: see DESIGN.md. Targets are added here as the stage lands.

@@ -1,0 +1,1 @@
+# simulator: see DESIGN.md. Targets are added here as the stage lands.

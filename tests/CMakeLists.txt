@@ -1,0 +1,1 @@
+# tests: see DESIGN.md. Targets are added here as the stage lands.

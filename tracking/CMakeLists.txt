@@ -1,0 +1,1 @@
+# tracking: see DESIGN.md. Targets are added here as the stage lands.
