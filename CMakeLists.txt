@@ -30,6 +30,7 @@ endif()
 
 # The stages, bottom to top: dependencies point only down this list.
 add_subdirectory(core)
+add_subdirectory(plot)      # PNG plots for reports (core + OpenCV drawing)
 add_subdirectory(capture)
 add_subdirectory(tracking)
 add_subdirectory(params)

@@ -1,1 +1,5 @@
-# bench: see DESIGN.md. Targets are added here as the stage lands.
+# Benchmarks (Google Benchmark or bench programs that print ratios against a baseline run side by
+# side). One folder per stage.
+add_subdirectory(spline)
+add_subdirectory(tracking)
+add_subdirectory(synthesis)

@@ -1,17 +1,19 @@
 # The `labial` program. Command sources are compiled into the executable itself so that their
 # LABIAL_REGISTER_COMMAND registrations are always linked in. One *_command.cc per subcommand
-# family, in pipeline order.
+# family; each section below belongs to one stage.
 add_executable(labial
   main.cc
   command.h command.cc
-  # foundation (core)
-  # simulator
-  # capture and tracking
-  # params
-  # training
-  # synthesis
-  # the main job
 )
+# foundation: phonemize, annotation
+# foundation: manifest
+# simulator: simulate
+# capture: calibrate, import tdf|c3d|trc, export
+# tracking: capture
+# params: import ema, params, smooth
+# training: train, refset
+# synthesis: synth, evaluate
+# the main job: run, demo, merge
 target_link_libraries(labial PRIVATE labial_core CLI11::CLI11)
 labial_set_warnings(labial)
 install(TARGETS labial RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

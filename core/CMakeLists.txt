@@ -25,6 +25,12 @@ if(LABIAL_BUILD_TESTS)
     LABIAL_PROGRAM="$<TARGET_FILE:labial>")
 endif()
 
+# Parts of labial_core, each in its own folder and CMakeLists (target_sources on labial_core):
+add_subdirectory(phonetics)   # phoneme inventories, symbol maps, French text to phonemes
+add_subdirectory(annotation)  # TextGrid, HTK .lab, MBROLA .pho, JSON
+add_subdirectory(io)          # HDF5 layer, track files, SHA-256, the corpus manifest
+add_subdirectory(numerics)    # smoothing spline with GCV, resampling
+
 labial_add_test(NAME core_tests
   SRCS
     atomic_file_test.cc

@@ -1,0 +1,1 @@
+# core/phonetics: adds its sources to labial_core with target_sources(labial_core PRIVATE ...) and its own tests.

@@ -1,0 +1,1 @@
+# plot: labial_plot, line plots with phone labels to PNG (OpenCV drawing).
