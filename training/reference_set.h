@@ -1,0 +1,226 @@
+#ifndef LABIAL_TRAINING_REFERENCE_SET_H_
+#define LABIAL_TRAINING_REFERENCE_SET_H_
+
+// The speaker's reference set: what training learns and synthesis reads. Plain values, no Ceres,
+// no HDF5 in this header. Layout of the file on disk: training/REFSET.md.
+//
+// Units, once and for all:
+//   - values (Vi, Vf, means, spreads, fit errors in mm) are in millimetres, like ParamTracks;
+//   - times are in seconds; the sigmoid rate c is PER SECOND (the paper's 0.05 per ms = 50 /s);
+//   - "% of range" is relative to ReferenceSet::ranges[param].span_mm().
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/tracks.h"
+
+namespace labial {
+
+// Sig(t) = vi + (vf - vi) / (1 + exp(-c (t - t0))): the paper's Eq. 1 with absolute time.
+struct Sigmoid {
+  double vi = 0.0;  // initial value, mm
+  double vf = 0.0;  // final value, mm
+  double c = 50.0;  // rate, 1/s (> 0)
+  double t0 = 0.0;  // centre, s (same clock as the tracks or the synthesised sentence)
+
+  double Eval(double t) const { return vi + (vf - vi) / (1.0 + std::exp(-c * (t - t0))); }
+  // d Sig / d t, mm/s.
+  double Derivative(double t) const {
+    const double e = std::exp(-c * (t - t0));
+    return (vf - vi) * c * e / ((1.0 + e) * (1.0 + e));
+  }
+};
+
+// Key of a reference sigmoid: a parameter + the phonemes from the first constraining phoneme to the
+// next one, neutral ones in between, in canonical inventory symbols (core/phonetics/inventory.h).
+// Example: {kPR, {"i", "k", "y"}}; its string form is "PR:i k y".
+struct ReferenceKey {
+  LabialParam param = LabialParam::kLA;
+  std::vector<std::string> phonemes;  // size >= 2; front() and back() constrain `param`
+
+  // "PR:i k y".
+  std::string ToString() const;
+  // Inverse of ToString(); returns false when `text` is not "<LA|PR|ST|JA>:<p1> <p2> ...".
+  static bool Parse(const std::string& text, ReferenceKey* key);
+  // The phonemes joined by single spaces: "i k y".
+  std::string PhonemeString() const;
+
+  friend bool operator<(const ReferenceKey& a, const ReferenceKey& b) {
+    if (a.param != b.param) return static_cast<int>(a.param) < static_cast<int>(b.param);
+    return a.phonemes < b.phonemes;
+  }
+  friend bool operator==(const ReferenceKey& a, const ReferenceKey& b) {
+    return a.param == b.param && a.phonemes == b.phonemes;
+  }
+};
+
+// Where the centre t0 sits, relative to the end of the first phoneme (time A) and the onset of the
+// last phoneme (time B) of the key. Both forms are stored:
+//   t0 = A + t0_fraction * (B - A)  when B - A > 0 (fraction may be < 0 or > 1: anticipation that
+//                                     starts inside the first phoneme, or lag into the last);
+//   t0 = A + t0_offset_s             the form used when the gap B - A is 0 (adjacent phonemes, e.g.
+//                                     "a p"), in the recording or in the sentence to synthesise.
+// RelativeT0::Absolute() applies this rule (the paper's temporal adaptation, section 3.2.1).
+struct RelativeT0 {
+  double t0_fraction = 0.5;  // of (B - A); meaningless (0) when gap_s == 0
+  double t0_offset_s = 0.0;  // t0 - A, seconds
+  double gap_s = 0.0;        // B - A in the training recording(s), seconds (>= 0)
+
+  double Absolute(double end_of_first_s, double onset_of_last_s) const {
+    const double gap = onset_of_last_s - end_of_first_s;
+    if (gap > 1e-9 && gap_s > 1e-9) return end_of_first_s + t0_fraction * gap;
+    return end_of_first_s + t0_offset_s;
+  }
+};
+
+// One reference sigmoid: one key, fitted on one or several training recordings and merged.
+struct ReferenceSigmoid {
+  ReferenceKey key;
+  double vi = 0.0;  // mm (mean over the merged recordings)
+  double vf = 0.0;  // mm
+  double c = 50.0;  // 1/s (mean over the merged recordings)
+  RelativeT0 t0;    // means over the merged recordings
+
+  // Mean durations in the training recordings (seconds), for synthesis's temporal adaptation.
+  double first_duration_s = 0.0;  // of the first phoneme of the key
+  double last_duration_s = 0.0;   // of the last phoneme of the key
+
+  // Fit quality: RMS residual of the fit in mm and in % of the parameter's range (the mean over the
+  // merged recordings), and the worst single recording.
+  double rms_mm = 0.0;
+  double rms_percent = 0.0;
+  double max_rms_percent = 0.0;
+  std::size_t num_samples = 0;            // track samples used by the fits, all recordings
+  std::vector<std::string> source_items;  // item ids of the recordings merged (one per fit)
+
+  // Spread across the merged recordings: sample standard deviations (0 for a single recording).
+  double vi_sd = 0.0, vf_sd = 0.0, c_sd = 0.0, t0_fraction_sd = 0.0, t0_offset_sd = 0.0;
+
+  std::size_t num_recordings() const { return source_items.size(); }
+  // The sigmoid placed in a sentence whose first phoneme ends at A and last phoneme starts at B.
+  Sigmoid ToSigmoid(double end_of_first_s, double onset_of_last_s) const {
+    return Sigmoid{vi, vf, c, t0.Absolute(end_of_first_s, onset_of_last_s)};
+  }
+};
+
+// Statistics of one parameter over the samples of one phoneme's segments.
+struct ValueStats {
+  std::size_t count = 0;  // occurrences (segments)
+  double min_mm = 0.0;    // over all samples of the segments
+  double max_mm = 0.0;
+  double mean_mm = 0.0;         // over all samples of the segments
+  double centre_mean_mm = 0.0;  // mean of the values at the segments' centres
+  double centre_sd_mm = 0.0;    // sample SD of those centre values (0 when count < 2): the spread
+};
+
+// Per-phoneme statistics of one parameter: overall and by context. A context is the phoneme's
+// neighbours "L_R" ("#" at an item boundary), e.g. "a_i" for /p/ in /api/.
+struct PhonemeStats {
+  std::string phoneme;
+  LabialParam param = LabialParam::kLA;
+  ValueStats all;
+  std::map<std::string, ValueStats> by_context;
+  // Spread of the context means (SD of by_context[*].centre_mean_mm, 0 with < 2 contexts) in mm:
+  // how much the phoneme's value varies across contexts. Drives the constraint rule.
+  double context_sd_mm = 0.0;
+};
+
+// An isolated vowel's reference: the four parameters at its centre (category `vowel` items).
+struct VowelReference {
+  std::string phoneme;
+  std::array<double, kNumLabialParams> mean_mm{};  // NaN for a parameter not available
+  std::array<double, kNumLabialParams> sd_mm{};    // across recordings (0 for one)
+  std::size_t count = 0;                           // recordings
+  std::vector<std::string> source_items;
+};
+
+// Whether one phoneme constrains one parameter, and why (training/REFSET.md, "Constraint rule").
+struct ConstraintEntry {
+  std::string phoneme;
+  LabialParam param = LabialParam::kLA;
+  bool prior = false;       // the phonetic prior (core/phonetics/inventory.h)
+  bool constrains = false;  // the decision used for this speaker
+  // Evidence from the speaker's data: centre SD across occurrences and across contexts, in % of
+  // the parameter's range, and the number of occurrences; NaN when there was no data.
+  double spread_percent = 0.0;
+  double context_spread_percent = 0.0;
+  std::size_t count = 0;
+  std::string reason;  // "prior, confirmed (spread 4.1 % <= 12 %)", "prior; no data", ...
+};
+
+// Interdependency of stretching on protrusion: ST = intercept + slope * PR, fitted on samples
+// where both are available. When `used`, a phoneme that constrains PR also constrains ST (rounding
+// determines stretching), so ST's transitions run between PR- or ST-constraining phonemes.
+struct StOnPrDependency {
+  bool used = false;
+  double slope = 0.0;  // mm of ST per mm of PR (expected < 0: ST falls as PR rises)
+  double intercept_mm = 0.0;
+  double correlation = 0.0;  // Pearson r of ST and PR
+  std::size_t num_samples = 0;
+};
+
+struct ConstraintTable {
+  std::vector<ConstraintEntry> entries;  // one per (phoneme, parameter) seen or in the prior
+  StOnPrDependency st_on_pr;
+  // Does `phoneme` constrain `param` for this speaker (including the ST-on-PR rule)? False for a
+  // phoneme not in the table.
+  bool Constrains(const std::string& phoneme, LabialParam param) const;
+  const ConstraintEntry* Find(const std::string& phoneme, LabialParam param) const;
+};
+
+// Range of one parameter over the training data; the denominator of every "% of range".
+struct ParamRange {
+  bool available = false;  // false: no training recording had this parameter (ST from EMA)
+  double min_mm = 0.0;
+  double max_mm = 0.0;
+  double span_mm() const { return max_mm - min_mm; }
+};
+
+struct ReferenceSetMetadata {
+  int format_version = 1;
+  std::string speaker;          // manifest speaker id
+  std::string language;         // manifest language (BCP-47 or ISO 639, e.g. "fr")
+  std::string tool_version;     // labial version that trained the set
+  std::string manifest_sha256;  // hex, of the manifest file as read ("" if trained without one)
+  std::string created_utc;      // ISO 8601
+  // TrainingOptions as name -> value text (training/training.h documents each option).
+  std::map<std::string, std::string> training_options;
+};
+
+struct ReferenceSet {
+  static constexpr int kFormatVersion = 1;
+
+  ReferenceSetMetadata metadata;
+  std::array<ParamRange, kNumLabialParams> ranges;
+  std::map<ReferenceKey, ReferenceSigmoid> sigmoids;
+  std::vector<PhonemeStats> phoneme_stats;       // sorted by (param, phoneme)
+  std::map<std::string, VowelReference> vowels;  // by phoneme
+  ConstraintTable constraints;
+
+  // Lookup by key; nullptr when absent.
+  const ReferenceSigmoid* Find(const ReferenceKey& key) const;
+  const ReferenceSigmoid* Find(LabialParam param, const std::vector<std::string>& phonemes) const;
+  // By "i k y" (phonemes separated by spaces).
+  const ReferenceSigmoid* Find(LabialParam param, const std::string& phoneme_string) const;
+  const PhonemeStats* FindStats(const std::string& phoneme, LabialParam param) const;
+  const VowelReference* FindVowel(const std::string& phoneme) const;
+  // All sigmoids of one parameter.
+  std::vector<const ReferenceSigmoid*> SigmoidsOf(LabialParam param) const;
+};
+
+// Writes `set` to `path` as HDF5 (layout: training/REFSET.md) atomically: a temporary file beside
+// `path`, renamed on success. Throws DataError naming `path` when it cannot be written.
+void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& set);
+
+// Reads a set written by WriteReferenceSet. Throws DataError naming the file and the object (e.g.
+// "/sigmoids/PR/3") for a missing, truncated or foreign file, or a newer format version.
+ReferenceSet ReadReferenceSet(const std::filesystem::path& path);
+
+}  // namespace labial
+
+#endif  // LABIAL_TRAINING_REFERENCE_SET_H_
