@@ -1,1 +1,12 @@
-# tracking: see DESIGN.md. Targets are added here as the stage lands.
+# tracking: 2D marker detection, stereo / N-view correspondence and triangulation, 3D tracks with
+# stable identities, head-motion removal, and the per-item capture pipeline. See DESIGN.md.
+labial_add_library(NAME labial_tracking
+  SRCS
+    detection.h detection.cc
+  PUBLIC_LINK_LIBS labial_core labial::opencv Eigen3::Eigen
+  PRIVATE_LINK_LIBS)
+
+labial_add_test(NAME tracking_tests
+  SRCS
+    detection_test.cc
+  LINK_LIBS labial_tracking)

@@ -1,0 +1,181 @@
+#include "tracking/detection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+#include <opencv2/imgproc.hpp>
+
+namespace labial {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Fits I = a + b x + c y by least squares to the pixels on the frame of the box [x0,x1]x[y0,y1]
+// (the blob's local background); returns false when too few pixels.
+template <typename T>
+bool FitBackgroundPlane(const cv::Mat& grey, int x0, int y0, int x1, int y1, double plane[3]) {
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+  const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+  auto add = [&](int x, int y) {
+    const Eigen::Vector3d a(1.0, x - cx, y - cy);
+    ata += a * a.transpose();
+    atb += a * static_cast<double>(grey.ptr<T>(y)[x]);
+  };
+  for (int x = x0; x <= x1; ++x) {
+    add(x, y0);
+    add(x, y1);
+  }
+  for (int y = y0 + 1; y < y1; ++y) {
+    add(x0, y);
+    add(x1, y);
+  }
+  const Eigen::Vector3d p = ata.ldlt().solve(atb);
+  if (!p.allFinite()) return false;
+  plane[0] = p[0] - p[1] * cx - p[2] * cy;
+  plane[1] = p[1];
+  plane[2] = p[2];
+  return true;
+}
+
+template <typename T>
+void MeasureBlobs(const cv::Mat& grey, const cv::Mat& labels, const cv::Mat& stats, int num_labels,
+                  const DetectionOptions& options, double contrast_scale,
+                  std::vector<MarkerDetection>* out) {
+  const double min_area = kPi / 4.0 * options.min_diameter_px * options.min_diameter_px;
+  const double max_area = kPi / 4.0 * options.max_diameter_px * options.max_diameter_px;
+  const int max_side =
+      static_cast<int>(std::ceil(options.max_diameter_px * options.max_elongation)) + 2;
+  const double sign = options.bright_markers ? 1.0 : -1.0;
+  constexpr int kBorder = 2;  // pixels around the blob: partly covered edges + background frame
+  for (int label = 1; label < num_labels; ++label) {
+    const int* s = stats.ptr<int>(label);
+    const int area = s[cv::CC_STAT_AREA];
+    if (area < min_area || area > max_area) continue;
+    if (s[cv::CC_STAT_WIDTH] > max_side || s[cv::CC_STAT_HEIGHT] > max_side) continue;
+    const int bx0 = s[cv::CC_STAT_LEFT], by0 = s[cv::CC_STAT_TOP];
+    const int bx1 = bx0 + s[cv::CC_STAT_WIDTH] - 1, by1 = by0 + s[cv::CC_STAT_HEIGHT] - 1;
+    if (bx0 - kBorder < 0 || by0 - kBorder < 0 || bx1 + kBorder >= grey.cols ||
+        by1 + kBorder >= grey.rows) {
+      continue;  // cut by the image border: its centre would be biased
+    }
+    // Local background: a plane through the frame kBorder pixels outside the blob's box.
+    double plane[3];
+    if (!FitBackgroundPlane<T>(grey, bx0 - kBorder, by0 - kBorder, bx1 + kBorder, by1 + kBorder,
+                               plane)) {
+      continue;
+    }
+    double w = 0, wx = 0, wy = 0, peak = 0;
+    double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    for (int y = by0 - 1; y <= by1 + 1; ++y) {
+      const T* g = grey.ptr<T>(y);
+      const int* l = labels.ptr<int>(y);
+      for (int x = bx0 - 1; x <= bx1 + 1; ++x) {
+        if (l[x] != label && l[x] != 0) continue;
+        const double v = std::max(
+            0.0, sign * (static_cast<double>(g[x]) - (plane[0] + plane[1] * x + plane[2] * y)));
+        w += v;
+        wx += v * x;
+        wy += v * y;
+        if (l[x] == label) {
+          peak = std::max(peak, v);
+          n += 1;
+          sx += x;
+          sy += y;
+          sxx += static_cast<double>(x) * x;
+          syy += static_cast<double>(y) * y;
+          sxy += static_cast<double>(x) * y;
+        }
+      }
+    }
+    if (w <= 0 || n <= 0) continue;
+    // Shape from the unweighted second moments (+1/12: the variance of one pixel).
+    const double mx = sx / n, my = sy / n;
+    const double cxx = sxx / n - mx * mx + 1.0 / 12.0;
+    const double cyy = syy / n - my * my + 1.0 / 12.0;
+    const double cxy = sxy / n - mx * my;
+    const double tr = cxx + cyy;
+    const double disc = std::sqrt(std::max(0.0, 0.25 * (cxx - cyy) * (cxx - cyy) + cxy * cxy));
+    const double l1 = 0.5 * tr + disc;
+    const double l2 = std::max(1e-9, 0.5 * tr - disc);
+    const double elongation = std::sqrt(l1 / l2);
+    if (elongation > options.max_elongation) continue;
+    const double ellipse_area = 4.0 * kPi * std::sqrt(l1 * l2);
+    if (n / ellipse_area < options.min_fill) continue;
+    MarkerDetection d;
+    d.centre = Eigen::Vector2d(wx / w, wy / w);
+    d.area_px = n;
+    d.contrast = peak / contrast_scale;
+    d.elongation = elongation;
+    out->push_back(d);
+  }
+}
+
+}  // namespace
+
+bool DetectionOptions::Check() const {
+  return min_diameter_px > 0 && max_diameter_px >= min_diameter_px && min_contrast > 0 &&
+         max_elongation >= 1.0 && min_fill >= 0.0 && min_fill <= 1.0 && background_window_px >= 0 &&
+         (background_window_px == 0 || background_window_px > max_diameter_px);
+}
+
+int DetectionOptions::BackgroundWindow() const {
+  int window = background_window_px > 0 ? background_window_px
+                                        : static_cast<int>(std::ceil(max_diameter_px)) + 4;
+  if (window % 2 == 0) ++window;
+  return window;
+}
+
+MarkerDetector::MarkerDetector(const DetectionOptions& options) : options_(options) {
+  if (!options_.Check()) throw std::invalid_argument("MarkerDetector: invalid DetectionOptions");
+  const int window = options_.BackgroundWindow();
+  kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(window, window));
+}
+
+std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& image) {
+  std::vector<MarkerDetection> out;
+  if (image.empty()) return out;
+  const cv::Mat* grey = &image;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, grey_, cv::COLOR_BGR2GRAY);
+    grey = &grey_;
+  } else if (image.channels() == 4) {
+    cv::cvtColor(image, grey_, cv::COLOR_BGRA2GRAY);
+    grey = &grey_;
+  }
+  const int depth = grey->depth();
+  if (depth != CV_8U && depth != CV_16U) {
+    grey->convertTo(grey_, CV_8U);
+    grey = &grey_;
+  }
+  const double scale = grey->depth() == CV_16U ? 257.0 : 1.0;
+  // Background: closing removes dark spots smaller than the window, opening bright ones.
+  cv::morphologyEx(*grey, background_, options_.bright_markers ? cv::MORPH_OPEN : cv::MORPH_CLOSE,
+                   kernel_);
+  if (options_.bright_markers) {
+    cv::subtract(*grey, background_, contrast_);
+  } else {
+    cv::subtract(background_, *grey, contrast_);
+  }
+  cv::threshold(contrast_, mask_, options_.min_contrast * scale - 1e-9, 255, cv::THRESH_BINARY);
+  if (mask_.depth() != CV_8U) mask_.convertTo(mask_, CV_8U);
+  const int num = cv::connectedComponentsWithStats(mask_, labels_, stats_, centroids_, 8, CV_32S);
+  if (grey->depth() == CV_8U) {
+    MeasureBlobs<unsigned char>(*grey, labels_, stats_, num, options_, scale, &out);
+  } else {
+    MeasureBlobs<unsigned short>(*grey, labels_, stats_, num, options_, scale, &out);
+  }
+  std::sort(out.begin(), out.end(), [](const MarkerDetection& a, const MarkerDetection& b) {
+    return a.centre.y() != b.centre.y() ? a.centre.y() < b.centre.y() : a.centre.x() < b.centre.x();
+  });
+  return out;
+}
+
+std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const DetectionOptions& options) {
+  MarkerDetector detector(options);
+  return detector.Detect(image);
+}
+
+}  // namespace labial

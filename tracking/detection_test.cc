@@ -1,0 +1,127 @@
+#include "tracking/detection.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+namespace labial {
+namespace {
+
+struct Disc {
+  double x, y, r;
+};
+
+// A textured grey background (gradient + smooth blobs + noise) with anti-aliased dark discs,
+// coverage by 8x8 supersampling.
+cv::Mat RenderScene(const std::vector<Disc>& discs, int width, int height, double depth,
+                    std::mt19937* rng, bool bright = false) {
+  cv::Mat noise(height, width, CV_32F);
+  cv::randn(noise, 0, 1);
+  cv::Mat texture;
+  cv::GaussianBlur(noise, texture, cv::Size(0, 0), 6.0);
+  cv::Mat img(height, width, CV_32F);
+  std::normal_distribution<float> pixel_noise(0.f, 1.5f);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      img.at<float>(y, x) =
+          140.f + 0.05f * x - 0.03f * y + 60.f * texture.at<float>(y, x) + pixel_noise(*rng);
+    }
+  }
+  for (const Disc& d : discs) {
+    for (int y = static_cast<int>(d.y - d.r - 2); y <= static_cast<int>(d.y + d.r + 2); ++y) {
+      for (int x = static_cast<int>(d.x - d.r - 2); x <= static_cast<int>(d.x + d.r + 2); ++x) {
+        int inside = 0;
+        for (int sy = 0; sy < 8; ++sy) {
+          for (int sx = 0; sx < 8; ++sx) {
+            const double px = x - 0.5 + (sx + 0.5) / 8.0, py = y - 0.5 + (sy + 0.5) / 8.0;
+            if ((px - d.x) * (px - d.x) + (py - d.y) * (py - d.y) <= d.r * d.r) ++inside;
+          }
+        }
+        img.at<float>(y, x) += static_cast<float>((bright ? 1 : -1) * depth * inside / 64.0);
+      }
+    }
+  }
+  cv::Mat out;
+  img.convertTo(out, CV_8U);
+  return out;
+}
+
+TEST(DetectionOptions, DefaultsAreValid) { EXPECT_TRUE(DetectionOptions().Check()); }
+
+TEST(DetectionOptions, RejectsInconsistentSizes) {
+  DetectionOptions options;
+  options.min_diameter_px = 10;
+  options.max_diameter_px = 5;
+  EXPECT_FALSE(options.Check());
+  options = DetectionOptions();
+  options.background_window_px = 9;
+  options.max_diameter_px = 12;
+  EXPECT_FALSE(options.Check());
+}
+
+TEST(DetectMarkers, SubPixelCentresOnTexturedBackground) {
+  std::mt19937 rng(59);
+  std::uniform_real_distribution<double> ux(30, 610), uy(30, 450), ur(2.5, 6.0);
+  std::vector<Disc> discs;
+  while (discs.size() < 25) {
+    Disc d{ux(rng), uy(rng), ur(rng)};
+    bool far = true;
+    for (const Disc& o : discs) far &= std::hypot(o.x - d.x, o.y - d.y) > 30;
+    if (far) discs.push_back(d);
+  }
+  const cv::Mat image = RenderScene(discs, 640, 480, 80.0, &rng);
+  const auto found = DetectMarkers(image, DetectionOptions());
+  ASSERT_EQ(found.size(), discs.size());
+  double worst = 0;
+  for (const Disc& d : discs) {
+    double best = 1e9;
+    for (const auto& f : found)
+      best = std::min(best, std::hypot(f.centre.x() - d.x, f.centre.y() - d.y));
+    worst = std::max(worst, best);
+  }
+  EXPECT_LT(worst, 0.08) << "centre error in pixels";
+}
+
+TEST(DetectMarkers, BrightMarkersWithBrightOption) {
+  std::mt19937 rng(7);
+  const std::vector<Disc> discs = {{100.3, 80.7, 4}, {300.5, 200.25, 5}, {500.1, 400.9, 3.5}};
+  const cv::Mat image = RenderScene(discs, 640, 480, 80.0, &rng, /*bright=*/true);
+  DetectionOptions options;
+  EXPECT_TRUE(DetectMarkers(image, options).empty()) << "dark detector must ignore bright dots";
+  options.bright_markers = true;
+  const auto found = DetectMarkers(image, options);
+  ASSERT_EQ(found.size(), 3u);
+  EXPECT_NEAR(found[1].centre.x(), 300.5, 0.1);
+  EXPECT_NEAR(found[1].centre.y(), 200.25, 0.1);
+}
+
+TEST(DetectMarkers, RejectsByContrastSizeAndShape) {
+  std::mt19937 rng(11);
+  // A faint disc (contrast 12 < 25), a huge disc (diameter 40 > 25), a good one.
+  cv::Mat image = RenderScene({{100, 100, 4}}, 400, 300, 80.0, &rng);
+  cv::Mat faint = RenderScene({{200, 100, 4}}, 400, 300, 12.0, &rng);
+  faint(cv::Rect(150, 50, 100, 100)).copyTo(image(cv::Rect(150, 50, 100, 100)));
+  cv::circle(image, cv::Point(300, 200), 20, cv::Scalar(20), cv::FILLED);
+  // A thin dark line segment: elongated.
+  cv::line(image, cv::Point(50, 250), cv::Point(64, 250), cv::Scalar(20), 2);
+  const auto found = DetectMarkers(image, DetectionOptions());
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_NEAR(found[0].centre.x(), 100, 0.1);
+  EXPECT_GT(found[0].contrast, 60);
+}
+
+TEST(DetectMarkers, Handles16BitImages) {
+  std::mt19937 rng(3);
+  const cv::Mat image8 = RenderScene({{120.4, 90.6, 4}}, 320, 240, 80.0, &rng);
+  cv::Mat image16;
+  image8.convertTo(image16, CV_16U, 257.0);
+  const auto found = DetectMarkers(image16, DetectionOptions());
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_NEAR(found[0].centre.x(), 120.4, 0.1);
+  EXPECT_NEAR(found[0].centre.y(), 90.6, 0.1);
+}
+
+}  // namespace
+}  // namespace labial
