@@ -12,13 +12,14 @@
 //   de: sampa (the German SAMPA of EMU/BAS), ipa
 //
 // Map file format (the same for built-in and user files), UTF-8 text, one entry per line:
-//   LABEL <tab or spaces> TARGET
+//   LABEL <tab or spaces> TARGET [TARGET...]
 // TARGET is a canonical symbol of the language's inventory, or `_` for a pause (silence, filler,
-// noise). A label may be anything without whitespace, including '#'. Lines starting with '%' are
-// comments; blank lines are ignored. Directives:
+// noise). Several targets split one label into a sequence (espeak's "dZ" -> "d Z"); MapTier shares
+// the interval's duration equally among them. A label may be anything without whitespace, including
+// '#'. Lines starting with '%' are comments; blank lines are ignored. Directives:
 //   @ignore C1 C2 ...   characters (UTF-8) removed from a label before a second lookup when the
 //                       label itself is not in the map (e.g. ARPAbet stress digits 0 1 2, IPA
-//                       length mark ː). Canonical symbols always map to themselves.
+//                       length mark ː). MapTier maps canonical symbols to themselves first.
 // Example user map (my_labels.tsv):
 //   % my aligner's labels
 //   aa    a
@@ -37,8 +38,9 @@ namespace labial {
 inline constexpr std::string_view kPauseSymbol = "_";
 
 struct SymbolTarget {
-  std::string symbol;  // canonical inventory symbol; kPauseSymbol for a pause
-  bool is_pause() const { return symbol == kPauseSymbol; }
+  // Canonical inventory symbols (usually one), or the single kPauseSymbol for a pause.
+  std::vector<std::string> symbols;
+  bool is_pause() const { return symbols.size() == 1 && symbols[0] == kPauseSymbol; }
 };
 
 class SymbolMap {
@@ -59,8 +61,9 @@ class SymbolMap {
   static SymbolMap LoadFile(const std::filesystem::path& path);
   static SymbolMap Parse(std::string_view text, const std::filesystem::path& file);
 
-  // Adds or replaces an entry.
+  // Adds or replaces an entry (one target symbol, or several).
   void Add(std::string label, std::string target_symbol);
+  void Add(std::string label, std::vector<std::string> target_symbols);
   // Adds characters that are removed from labels on a second lookup.
   void AddIgnored(std::string utf8_character);
   // Entries of `overrides` replace ours (a user map over the built-in ones).
