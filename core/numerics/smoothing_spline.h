@@ -35,7 +35,7 @@ struct SmoothingSplineOptions {
   double lam = -1.0;
   // GCV search range, in decades of the scale-free smoothing lam / (mean(w) * h^(2m-1)), h the mean
   // sample spacing. The default spans interpolation (-6) to a near-polynomial fit; the upper end
-  // is raised to 4 * log10(n) + 4 when that is larger.
+  // is raised to 2m * log10(n) + 2 when that is larger.
   double gcv_log10_min = -6.0;
   double gcv_log10_max = 10.0;
   // Grid step of the first pass (decades), then Brent refines to this tolerance (decades).

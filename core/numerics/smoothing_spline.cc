@@ -1,0 +1,620 @@
+#include "core/numerics/smoothing_spline.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include <Eigen/LU>
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace labial {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double Factorial(int k) {
+  double f = 1.0;
+  for (int i = 2; i <= k; ++i) f *= i;
+  return f;
+}
+
+// Gauss-Legendre nodes and weights on [0, 1], q = 1..3 points (exact for degree 2q - 1).
+void GaussLegendre01(int q, double* nodes, double* weights) {
+  switch (q) {
+    case 1:
+      nodes[0] = 0.5;
+      weights[0] = 1.0;
+      return;
+    case 2: {
+      const double a = 0.5 / std::sqrt(3.0);
+      nodes[0] = 0.5 - a;
+      nodes[1] = 0.5 + a;
+      weights[0] = weights[1] = 0.5;
+      return;
+    }
+    default: {
+      const double a = 0.5 * std::sqrt(0.6);
+      nodes[0] = 0.5 - a;
+      nodes[1] = 0.5;
+      nodes[2] = 0.5 + a;
+      weights[0] = weights[2] = 5.0 / 18.0;
+      weights[1] = 8.0 / 18.0;
+      return;
+    }
+  }
+}
+
+// Normalised B-spline (partition of unity) of order j on knots t[0..j], at u strictly inside one
+// knot interval.
+double BSpline(const double* t, int j, double u) {
+  if (j == 1) return (t[0] <= u && u < t[1]) ? 1.0 : 0.0;
+  double value = 0.0;
+  if (t[j - 1] > t[0]) value += (u - t[0]) / (t[j - 1] - t[0]) * BSpline(t, j - 1, u);
+  if (t[j] > t[1]) value += (t[j] - u) / (t[j] - t[1]) * BSpline(t + 1, j - 1, u);
+  return value;
+}
+
+// M_i: the B-spline of order m on knots u[i..i+m], scaled to unit integral.
+double UnitBSpline(const std::vector<double>& u, int i, int m, double at) {
+  return m / (u[i + m] - u[i]) * BSpline(&u[i], m, at);
+}
+
+// Symmetric positive definite band matrix, bandwidth p, factored as L D L^T.
+class BandedLdlt {
+ public:
+  // a[i * (p + 1) + d] = A(i, i + d), d = 0..p.
+  BandedLdlt(int n, int p, const std::vector<double>& a) : n_(n), p_(p), l_(n * p, 0.0), d_(n) {
+    for (int j = 0; j < n; ++j) {
+      double dj = a[j * (p + 1)];
+      for (int k = std::max(0, j - p); k < j; ++k) {
+        const double ljk = L(j, k);
+        dj -= ljk * ljk * d_[k];
+      }
+      if (!(dj > 0.0)) {
+        ok_ = false;
+        return;
+      }
+      d_[j] = dj;
+      for (int i = j + 1; i <= std::min(n - 1, j + p); ++i) {
+        double v = a[j * (p + 1) + (i - j)];
+        for (int k = std::max(0, i - p); k < j; ++k) v -= L(i, k) * L(j, k) * d_[k];
+        l_[j * p + (i - j - 1)] = v / dj;
+      }
+    }
+  }
+  bool ok() const { return ok_; }
+
+  void Solve(std::vector<double>* b) const {
+    std::vector<double>& x = *b;
+    for (int i = 0; i < n_; ++i) {
+      for (int k = std::max(0, i - p_); k < i; ++k) x[i] -= L(i, k) * x[k];
+    }
+    for (int i = 0; i < n_; ++i) x[i] /= d_[i];
+    for (int i = n_ - 1; i >= 0; --i) {
+      for (int k = i + 1; k <= std::min(n_ - 1, i + p_); ++k) x[i] -= L(k, i) * x[k];
+    }
+  }
+
+  // The band of the inverse (Hutchinson & de Hoog 1985): s[i * (p + 1) + d] = inv(A)(i, i + d).
+  std::vector<double> InverseBand() const {
+    const int w = p_ + 1;
+    std::vector<double> s(static_cast<std::size_t>(n_) * w, 0.0);
+    auto S = [&](int i, int j) -> double {  // symmetric access inside the band, i, j > current
+      if (i > j) std::swap(i, j);
+      return s[i * w + (j - i)];
+    };
+    for (int i = n_ - 1; i >= 0; --i) {
+      const int kmax = std::min(n_ - 1, i + p_);
+      for (int j = kmax; j > i; --j) {
+        double v = 0.0;
+        for (int k = i + 1; k <= kmax; ++k) v -= L(k, i) * S(k, j);
+        s[i * w + (j - i)] = v;
+      }
+      double v = 1.0 / d_[i];
+      for (int k = i + 1; k <= kmax; ++k) v -= L(k, i) * s[i * w + (k - i)];
+      s[i * w] = v;
+    }
+    return s;
+  }
+
+ private:
+  double L(int i, int k) const { return l_[k * p_ + (i - k - 1)]; }  // 1 <= i - k <= p
+  int n_, p_;
+  std::vector<double> l_, d_;
+  bool ok_ = true;
+};
+
+// The fixed parts of the Reinsch system in normalised units (u: unit mean spacing, w: unit mean).
+struct Problem {
+  int m = 2;
+  int n = 0;  // knots
+  std::vector<double> u, y, w;
+  std::vector<double> dmat;  // (n - m) x (m + 1): D(i, i + l) = dmat[i * (m + 1) + l]
+  std::vector<double> r;     // band of R, (n - m) x (m + 1), entries d = 0..m-1 used
+  std::vector<double> q;     // band of Q = D W^-1 D^T, (n - m) x (m + 1)
+  std::vector<double> dy;    // D y
+
+  int rows() const { return n - m; }
+
+  void Build() {
+    const int k = rows();
+    const int w1 = m + 1;
+    dmat.assign(static_cast<std::size_t>(k) * w1, 0.0);
+    const double mfact = Factorial(m);
+    for (int i = 0; i < k; ++i) {
+      for (int l = 0; l <= m; ++l) {
+        double prod = 1.0;
+        for (int j = 0; j <= m; ++j) {
+          if (j != l) prod *= u[i + l] - u[i + j];
+        }
+        dmat[i * w1 + l] = mfact / prod;
+      }
+    }
+    // R(i, j) = integral of M_i M_j, by Gauss-Legendre on each knot interval (exact).
+    r.assign(static_cast<std::size_t>(k) * w1, 0.0);
+    double nodes[3], weights[3];
+    GaussLegendre01(m, nodes, weights);
+    std::vector<double> mv(m);
+    for (int piece = 0; piece + 1 < n; ++piece) {
+      const int lo = std::max(0, piece - m + 1), hi = std::min(piece, k - 1);
+      if (lo > hi) continue;
+      const double h = u[piece + 1] - u[piece];
+      for (int g = 0; g < m; ++g) {
+        const double at = u[piece] + nodes[g] * h;
+        for (int i = lo; i <= hi; ++i) mv[i - lo] = UnitBSpline(u, i, m, at);
+        for (int i = lo; i <= hi; ++i) {
+          for (int j = i; j <= hi; ++j)
+            r[i * w1 + (j - i)] += weights[g] * h * mv[i - lo] * mv[j - lo];
+        }
+      }
+    }
+    q.assign(static_cast<std::size_t>(k) * w1, 0.0);
+    for (int i = 0; i < k; ++i) {
+      for (int d = 0; d <= m && i + d < k; ++d) {
+        double v = 0.0;
+        // columns shared by rows i (i..i+m) and i+d (i+d..i+d+m)
+        for (int c = i + d; c <= i + m; ++c)
+          v += dmat[i * w1 + (c - i)] * dmat[(i + d) * w1 + (c - i - d)] / w[c];
+        q[i * w1 + d] = v;
+      }
+    }
+    dy.assign(k, 0.0);
+    for (int i = 0; i < k; ++i) {
+      for (int l = 0; l <= m; ++l) dy[i] += dmat[i * w1 + l] * y[i + l];
+    }
+  }
+
+  // D^T c
+  std::vector<double> DtTimes(const std::vector<double>& c) const {
+    std::vector<double> out(n, 0.0);
+    const int w1 = m + 1;
+    for (int i = 0; i < rows(); ++i) {
+      for (int l = 0; l <= m; ++l) out[i + l] += dmat[i * w1 + l] * c[i];
+    }
+    return out;
+  }
+};
+
+struct Solution {
+  bool ok = false;
+  std::vector<double> c;  // coefficients of f^(m) in the M_i basis
+  std::vector<double> g;  // fitted values at the knots
+  double gcv = kNaN;
+  double trace_residual = 0.0;  // tr(I - A)
+  double rss = 0.0;             // unweighted residual sum of squares
+};
+
+Solution Solve(const Problem& p, double lam, bool want_gcv) {
+  Solution s;
+  const int k = p.rows();
+  const int w1 = p.m + 1;
+  std::vector<double> b(static_cast<std::size_t>(k) * w1);
+  for (std::size_t i = 0; i < b.size(); ++i) b[i] = p.r[i] + lam * p.q[i];
+  BandedLdlt ldlt(k, p.m, b);
+  if (!ldlt.ok()) return s;
+  s.c = p.dy;
+  ldlt.Solve(&s.c);
+  const std::vector<double> dtc = p.DtTimes(s.c);
+  s.g.resize(p.n);
+  for (int i = 0; i < p.n; ++i) {
+    const double res = lam * dtc[i] / p.w[i];
+    s.g[i] = p.y[i] - res;
+    s.rss += res * res;
+  }
+  if (want_gcv) {
+    const std::vector<double> inv = ldlt.InverseBand();
+    double tr = 0.0;
+    for (int i = 0; i < k; ++i) {
+      tr += inv[i * w1] * p.q[i * w1];
+      for (int d = 1; d <= p.m && i + d < k; ++d) tr += 2.0 * inv[i * w1 + d] * p.q[i * w1 + d];
+    }
+    s.trace_residual = lam * tr;
+    const double nn = p.n;
+    s.gcv = (s.rss / nn) / std::pow(s.trace_residual / nn, 2);
+  }
+  s.ok = true;
+  return s;
+}
+
+// Brent's bounded minimisation (as scipy.optimize.fminbound) of f on [a, b].
+template <typename F>
+double BrentMinimize(F&& f, double a, double b, double xtol, int* evaluations) {
+  const double golden = 0.5 * (3.0 - std::sqrt(5.0));
+  double x = a + golden * (b - a), w = x, v = x;
+  double fx = f(x), fw = fx, fv = fx;
+  ++*evaluations;
+  double d = 0.0, e = 0.0;
+  for (int iter = 0; iter < 500; ++iter) {
+    const double xm = 0.5 * (a + b);
+    const double tol1 = 1e-12 * std::abs(x) + xtol / 3.0, tol2 = 2.0 * tol1;
+    if (std::abs(x - xm) <= tol2 - 0.5 * (b - a)) break;
+    bool golden_step = true;
+    if (std::abs(e) > tol1) {
+      double r = (x - w) * (fx - fv);
+      double qq = (x - v) * (fx - fw);
+      double pp = (x - v) * qq - (x - w) * r;
+      qq = 2.0 * (qq - r);
+      if (qq > 0.0) pp = -pp;
+      qq = std::abs(qq);
+      const double etemp = e;
+      e = d;
+      if (std::abs(pp) < std::abs(0.5 * qq * etemp) && pp > qq * (a - x) && pp < qq * (b - x)) {
+        d = pp / qq;
+        const double uu = x + d;
+        if (uu - a < tol2 || b - uu < tol2) d = (xm >= x) ? tol1 : -tol1;
+        golden_step = false;
+      }
+    }
+    if (golden_step) {
+      e = (x >= xm) ? a - x : b - x;
+      d = golden * e;
+    }
+    const double uu = (std::abs(d) >= tol1) ? x + d : x + (d > 0 ? tol1 : -tol1);
+    const double fu = f(uu);
+    ++*evaluations;
+    if (fu <= fx) {
+      if (uu >= x)
+        a = x;
+      else
+        b = x;
+      v = w;
+      fv = fw;
+      w = x;
+      fw = fx;
+      x = uu;
+      fx = fu;
+    } else {
+      if (uu < x)
+        a = uu;
+      else
+        b = uu;
+      if (fu <= fw || w == x) {
+        v = w;
+        fv = fw;
+        w = uu;
+        fw = fu;
+      } else if (fu <= fv || v == x || v == w) {
+        v = uu;
+        fv = fu;
+      }
+    }
+  }
+  return x;
+}
+
+}  // namespace
+
+bool SmoothingSplineOptions::Check() const {
+  if (degree != 3 && degree != 5) return false;
+  if (!(std::isfinite(lam) || lam < 0.0)) return false;
+  if (!(gcv_log10_min < gcv_log10_max) || !std::isfinite(gcv_log10_min) ||
+      !std::isfinite(gcv_log10_max))
+    return false;
+  if (!(gcv_grid_step > 0.0) || !(gcv_tolerance > 0.0)) return false;
+  return true;
+}
+
+bool ResampleOptions::Check() const { return spline.Check() && max_gap_s >= 0.0; }
+
+std::string SmoothingSplineSummary::BriefReport() const {
+  return fmt::format(
+      "smoothing spline: {} of {} samples used, lam {:.6g}{}, GCV {:.6g}, "
+      "effective dof {:.4g}, residual RMS {:.4g} ({} GCV evaluations)",
+      num_used, num_samples, lam, lam_from_gcv ? " (GCV)" : " (given)", gcv, effective_dof,
+      residual_rms, gcv_evaluations);
+}
+
+SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                                     const Eigen::VectorXd& w,
+                                     const SmoothingSplineOptions& options,
+                                     SmoothingSplineSummary* summary) {
+  if (!options.Check()) throw UsageError("smoothing spline: invalid options");
+  if (x.size() != y.size() || (w.size() != 0 && w.size() != x.size())) {
+    throw UsageError(fmt::format("smoothing spline: {} times, {} values, {} weights", x.size(),
+                                 y.size(), w.size()));
+  }
+  const int m = options.order();
+  std::vector<double> xs, ys, ws;
+  xs.reserve(x.size());
+  ys.reserve(x.size());
+  ws.reserve(x.size());
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const double wi = w.size() ? w[i] : 1.0;
+    if (!std::isfinite(wi) || wi < 0.0) {
+      throw DataError("", fmt::format("sample {}", i),
+                      fmt::format("weight {} is not a finite non-negative number", wi));
+    }
+    if (!std::isfinite(y[i]) || wi == 0.0) continue;
+    if (!std::isfinite(x[i])) {
+      throw DataError("", fmt::format("sample {}", i), "time is not finite");
+    }
+    if (!xs.empty() && !(x[i] > xs.back())) {
+      throw DataError(
+          "", fmt::format("sample {}", i),
+          fmt::format("time {} is not after the previous sample's {}", x[i], xs.back()));
+    }
+    xs.push_back(x[i]);
+    ys.push_back(y[i]);
+    ws.push_back(wi);
+  }
+  const int n = static_cast<int>(xs.size());
+  if (n == 0)
+    throw DataError("", "",
+                    "smoothing spline: no sample with a finite value and a positive weight");
+
+  SmoothingSplineSummary sum;
+  sum.num_samples = static_cast<std::size_t>(x.size());
+  sum.num_used = static_cast<std::size_t>(n);
+  sum.gcv = kNaN;
+
+  // Normalised units.
+  const double x0 = xs.front();
+  const double scale = n > 1 ? (xs.back() - xs.front()) / (n - 1) : 1.0;
+  double wmean = 0.0;
+  for (double v : ws) wmean += v;
+  wmean /= n;
+  Problem p;
+  p.m = m;
+  p.n = n;
+  p.u.resize(n);
+  p.w.resize(n);
+  p.y = ys;
+  for (int i = 0; i < n; ++i) {
+    p.u[i] = (xs[i] - x0) / scale;
+    p.w[i] = ws[i] / wmean;
+  }
+  const double lam_to_normalised = std::pow(scale, 1 - 2 * m) / wmean;
+
+  SmoothingSpline spline;
+  spline.order_ = m;
+  spline.knots_ = xs;
+  const int deg = 2 * m - 1;
+  const int nc = deg + 1;
+  // Normalised Taylor coefficients per knot.
+  std::vector<double> a(static_cast<std::size_t>(n) * nc, 0.0);
+  std::vector<double> fm_poly(static_cast<std::size_t>(std::max(n - 1, 0)) * m,
+                              0.0);  // f^(m) per piece
+
+  Solution sol;
+  if (n > m) {
+    p.Build();
+    double lam_n;
+    if (options.lam >= 0.0) {
+      lam_n = options.lam * lam_to_normalised;
+      sol = Solve(p, lam_n, true);
+    } else {
+      const double lo = options.gcv_log10_min;
+      const double hi = std::max(options.gcv_log10_max, 2.0 * m * std::log10(n) + 2.0);
+      auto gcv = [&](double l10) {
+        const Solution s = Solve(p, std::pow(10.0, l10), true);
+        return s.ok && std::isfinite(s.gcv) ? s.gcv : std::numeric_limits<double>::infinity();
+      };
+      const int steps = static_cast<int>(std::ceil((hi - lo) / options.gcv_grid_step));
+      std::vector<double> grid(steps + 1), vals(steps + 1);
+      int best = 0;
+      for (int i = 0; i <= steps; ++i) {
+        grid[i] = lo + (hi - lo) * i / steps;
+        vals[i] = gcv(grid[i]);
+        ++sum.gcv_evaluations;
+        if (vals[i] < vals[best]) best = i;
+      }
+      const double a0 = grid[std::max(0, best - 1)], b0 = grid[std::min(steps, best + 1)];
+      double l10 = BrentMinimize(gcv, a0, b0, options.gcv_tolerance, &sum.gcv_evaluations);
+      if (!(gcv(l10) <= vals[best])) l10 = grid[best];
+      lam_n = std::pow(10.0, l10);
+      sol = Solve(p, lam_n, true);
+      sum.lam_from_gcv = true;
+    }
+    if (!sol.ok)
+      throw DataError("", "", "smoothing spline: the banded system is not positive definite");
+    spline.lam_ = lam_n / lam_to_normalised;
+    sum.gcv = sol.gcv;
+    sum.effective_dof = n - sol.trace_residual;
+    sum.residual_rms = std::sqrt(sol.rss / n);
+
+    // f^(m) on each piece as a polynomial of degree m - 1 in v = u - u_k (through m points).
+    const int k = p.rows();
+    Eigen::MatrixXd vander(m, m);
+    Eigen::VectorXd rhs(m);
+    for (int piece = 0; piece + 1 < n; ++piece) {
+      const int lo = std::max(0, piece - m + 1), hi = std::min(piece, k - 1);
+      const double h = p.u[piece + 1] - p.u[piece];
+      for (int g = 0; g < m; ++g) {
+        const double v = h * (g + 1.0) / (m + 1.0);
+        double val = 0.0;
+        for (int i = lo; i <= hi; ++i) val += sol.c[i] * UnitBSpline(p.u, i, m, p.u[piece] + v);
+        double pw = 1.0;
+        for (int j = 0; j < m; ++j, pw *= v) vander(g, j) = pw;
+        rhs[g] = val;
+      }
+      const Eigen::VectorXd coef = vander.partialPivLu().solve(rhs);
+      for (int j = 0; j < m; ++j) {
+        fm_poly[piece * m + j] = coef[j];
+        a[piece * nc + m + j] = coef[j] * Factorial(j) / Factorial(m + j);
+      }
+    }
+  } else {
+    spline.lam_ = options.lam >= 0.0 ? options.lam : 0.0;
+    sol.g = ys;
+    sum.effective_dof = n;
+  }
+  sum.lam = spline.lam_;
+
+  // F_k(u_j) = integral from u_k to u_j of (u_j - s)^(m-1)/(m-1)! f^(m)(s) ds.
+  double nodes[3], weights[3];
+  GaussLegendre01(m, nodes, weights);
+  auto particular = [&](int k, int j) {
+    if (n <= m) return 0.0;
+    double total = 0.0;
+    const int from = std::min(k, j), to = std::max(k, j);
+    for (int piece = from; piece < to; ++piece) {
+      const double h = p.u[piece + 1] - p.u[piece];
+      for (int g = 0; g < m; ++g) {
+        const double v = nodes[g] * h;
+        double fm = 0.0, pw = 1.0;
+        for (int l = 0; l < m; ++l, pw *= v) fm += fm_poly[piece * m + l] * pw;
+        total += weights[g] * h * std::pow(p.u[j] - (p.u[piece] + v), m - 1) * fm;
+      }
+    }
+    total /= Factorial(m - 1);
+    return j > k ? total : -total;
+  };
+  const int unknowns = std::min(m - 1, n - 1);
+  for (int k = 0; k < n; ++k) {
+    a[k * nc] = sol.g[k];
+    if (unknowns == 0) continue;
+    if (k == n - 1 && n > 1) continue;  // filled from the last piece below
+    std::vector<int> others;
+    for (int dist = 1; static_cast<int>(others.size()) < unknowns; ++dist) {
+      if (k + dist < n) others.push_back(k + dist);
+      if (static_cast<int>(others.size()) < unknowns && k - dist >= 0) others.push_back(k - dist);
+    }
+    Eigen::MatrixXd mat(unknowns, unknowns);
+    Eigen::VectorXd rhs(unknowns);
+    for (int e = 0; e < unknowns; ++e) {
+      const int j = others[e];
+      const double du = p.u[j] - p.u[k];
+      double pw = du;
+      for (int l = 1; l <= unknowns; ++l, pw *= du) mat(e, l - 1) = pw;
+      rhs[e] = sol.g[j] - sol.g[k] - particular(k, j);
+    }
+    const Eigen::VectorXd sol_l = mat.partialPivLu().solve(rhs);
+    for (int l = 1; l <= unknowns; ++l) a[k * nc + l] = sol_l[l - 1];
+  }
+  // Right extrapolation: derivatives 0..m-1 of the last piece at its end.
+  if (n > 1) {
+    const int k = n - 2;
+    const double h = p.u[n - 1] - p.u[k];
+    for (int d = 0; d < m; ++d) {
+      double v = 0.0;
+      for (int j = d; j < nc; ++j)
+        v += a[k * nc + j] * Factorial(j) / Factorial(j - d) * std::pow(h, j - d);
+      a[(n - 1) * nc + d] = v / Factorial(d);
+    }
+    a[(n - 1) * nc] = sol.g[n - 1];
+  }
+  // Back to the caller's units.
+  spline.coeffs_.resize(a.size());
+  for (int k = 0; k < n; ++k) {
+    for (int j = 0; j < nc; ++j) spline.coeffs_[k * nc + j] = a[k * nc + j] / std::pow(scale, j);
+  }
+  spline.left_.assign(spline.coeffs_.begin(), spline.coeffs_.begin() + m);
+  if (summary) *summary = sum;
+  return spline;
+}
+
+double SmoothingSpline::Evaluate(double t, int derivative) const {
+  if (knots_.empty() || !std::isfinite(t)) return kNaN;
+  const int nc = 2 * order_;
+  const double* c;
+  double v;
+  int top;  // highest coefficient index in use
+  if (t < knots_.front()) {
+    c = left_.data();
+    v = t - knots_.front();
+    top = order_ - 1;
+  } else {
+    std::size_t k = static_cast<std::size_t>(std::upper_bound(knots_.begin(), knots_.end(), t) -
+                                             knots_.begin()) -
+                    1;
+    c = &coeffs_[k * nc];
+    v = t - knots_[k];
+    top = (k + 1 == knots_.size()) ? order_ - 1 : nc - 1;
+  }
+  double value = 0.0;
+  for (int j = top; j >= derivative; --j) {
+    double coef = c[j];
+    for (int q = 0; q < derivative; ++q) coef *= (j - q);
+    value = value * v + coef;
+  }
+  return value;
+}
+
+Eigen::VectorXd SmoothingSpline::Evaluate(const Eigen::VectorXd& t, int derivative) const {
+  Eigen::VectorXd out(t.size());
+  for (Eigen::Index i = 0; i < t.size(); ++i) out[i] = Evaluate(t[i], derivative);
+  return out;
+}
+
+std::vector<double> SmoothingSpline::KnotValues() const {
+  std::vector<double> out(knots_.size());
+  for (std::size_t k = 0; k < knots_.size(); ++k) out[k] = coeffs_[k * 2 * order_];
+  return out;
+}
+
+Eigen::VectorXd SmoothUniform(const Eigen::VectorXd& values, double rate_hz,
+                              const ResampleOptions& options, SmoothingSplineSummary* summary) {
+  std::vector<SmoothingSplineSummary> s;
+  const Eigen::MatrixXd out = Resample(values, rate_hz, rate_hz, options, &s);
+  if (summary) *summary = s.front();
+  return out.col(0);
+}
+
+Eigen::MatrixXd Resample(const Eigen::MatrixXd& values, double rate_hz, double new_rate_hz,
+                         const ResampleOptions& options,
+                         std::vector<SmoothingSplineSummary>* summaries) {
+  if (!options.Check()) throw UsageError("resample: invalid options");
+  if (!(rate_hz > 0.0) || !(new_rate_hz > 0.0))
+    throw UsageError("resample: rates must be positive");
+  const Eigen::Index frames = values.rows();
+  const Eigen::Index new_frames =
+      frames == 0
+          ? 0
+          : static_cast<Eigen::Index>(std::floor((frames - 1) / rate_hz * new_rate_hz + 1e-9)) + 1;
+  Eigen::MatrixXd out = Eigen::MatrixXd::Constant(new_frames, values.cols(), kNaN);
+  if (summaries) summaries->assign(values.cols(), SmoothingSplineSummary{});
+  Eigen::VectorXd x(frames);
+  for (Eigen::Index i = 0; i < frames; ++i) x[i] = i / rate_hz;
+  for (Eigen::Index col = 0; col < values.cols(); ++col) {
+    const Eigen::VectorXd y = values.col(col);
+    // Indices of finite samples, to find the gap each output time falls in.
+    std::vector<Eigen::Index> finite;
+    for (Eigen::Index i = 0; i < frames; ++i) {
+      if (std::isfinite(y[i])) finite.push_back(i);
+    }
+    if (finite.empty()) continue;
+    SmoothingSplineSummary sum;
+    const SmoothingSpline spline =
+        SmoothingSpline::Fit(x, y, Eigen::VectorXd(), options.spline, &sum);
+    if (summaries) (*summaries)[col] = sum;
+    std::size_t next = 0;  // first finite index with time >= t
+    for (Eigen::Index j = 0; j < new_frames; ++j) {
+      const double t = j / new_rate_hz;
+      while (next < finite.size() && x[finite[next]] < t - 1e-12 / new_rate_hz) ++next;
+      if (next == finite.size()) break;
+      const double tn = x[finite[next]];
+      if (std::abs(tn - t) > 1e-9 / rate_hz) {
+        if (next == 0) continue;  // before the first sample
+        const double gap_s = (finite[next] - finite[next - 1] - 1) / rate_hz;
+        if (gap_s > options.max_gap_s) continue;
+      }
+      out(j, col) = spline.Evaluate(t);
+    }
+  }
+  return out;
+}
+
+}  // namespace labial

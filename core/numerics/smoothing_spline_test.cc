@@ -1,0 +1,332 @@
+#include "core/numerics/smoothing_spline.h"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/testing/testing.h"
+
+namespace labial {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct Data {
+  Eigen::VectorXd x, y, w;
+};
+
+// Non-uniform abscissae on [0, span], a smooth signal plus seeded noise, weights in [0.5, 2].
+Data MakeData(int n, double span, unsigned seed, bool weights) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  Data d;
+  d.x.resize(n);
+  d.y.resize(n);
+  d.w = Eigen::VectorXd::Ones(n);
+  double t = 0.0;
+  for (int i = 0; i < n; ++i) {
+    t += 0.3 + uni(rng);
+    d.x[i] = t;
+  }
+  d.x *= span / t;
+  for (int i = 0; i < n; ++i) {
+    const double u = d.x[i] * 20.0 / span;
+    d.y[i] = std::sin(u) + 0.5 * std::cos(2.3 * u) + noise(rng);
+    if (weights) d.w[i] = 0.5 + 1.5 * uni(rng);
+  }
+  return d;
+}
+
+TEST(SmoothingSplineOptions, DefaultsAreValid) {
+  EXPECT_TRUE(SmoothingSplineOptions().Check());
+  EXPECT_TRUE(ResampleOptions().Check());
+  SmoothingSplineOptions bad;
+  bad.degree = 4;
+  EXPECT_FALSE(bad.Check());
+  bad = SmoothingSplineOptions();
+  bad.gcv_grid_step = 0.0;
+  EXPECT_FALSE(bad.Check());
+}
+
+class BothDegrees : public ::testing::TestWithParam<int> {};
+
+TEST_P(BothDegrees, ReproducesPolynomialsOfDegreeBelowOrder) {
+  SmoothingSplineOptions options;
+  options.degree = GetParam();
+  const int m = options.order();
+  Data d = MakeData(60, 5.0, 1, true);
+  for (int i = 0; i < d.x.size(); ++i) {
+    const double t = d.x[i];
+    d.y[i] = m == 2 ? 2.0 - 3.0 * t : 1.0 + 0.5 * t - 0.25 * t * t;
+  }
+  for (double lam : {0.0, 1e-3, 1.0, 1e6}) {
+    options.lam = lam;
+    const SmoothingSpline s = SmoothingSpline::Fit(d.x, d.y, d.w, options);
+    for (double t : {-1.0, 0.1, 2.345, 4.9, 6.0}) {
+      const double expect = m == 2 ? 2.0 - 3.0 * t : 1.0 + 0.5 * t - 0.25 * t * t;
+      EXPECT_NEAR(s.Evaluate(t), expect, 1e-8) << "lam " << lam << " t " << t;
+    }
+  }
+}
+
+TEST_P(BothDegrees, InterpolatesWhenLamIsZero) {
+  SmoothingSplineOptions options;
+  options.degree = GetParam();
+  options.lam = 0.0;
+  const Data d = MakeData(50, 3.0, 2, false);
+  const SmoothingSpline s = SmoothingSpline::Fit(d.x, d.y, d.w, options);
+  for (int i = 0; i < d.x.size(); ++i) EXPECT_NEAR(s.Evaluate(d.x[i]), d.y[i], 1e-9);
+}
+
+// The optimality conditions of the penalised problem, checked on the evaluated spline (an
+// independent check of the banded solve): f is C^(2m-2) at the knots, the jump of f^(2m-1) at
+// knot i is (-1)^m w_i (y_i - f(x_i)) / lam, and f^(j), j = m .. 2m-1, vanish beyond the ends.
+TEST_P(BothDegrees, SatisfiesTheOptimalityConditions) {
+  SmoothingSplineOptions options;
+  options.degree = GetParam();
+  const int m = options.order();
+  options.lam = m == 2 ? 0.05 : 0.02;
+  const Data d = MakeData(40, 4.0, 3, true);
+  const SmoothingSpline s = SmoothingSpline::Fit(d.x, d.y, d.w, options);
+  const int top = 2 * m - 1;
+  double max_jump = 0.0;
+  for (int i = 1; i + 1 < d.x.size(); ++i) {
+    const double left = 0.5 * (d.x[i - 1] + d.x[i]), right = 0.5 * (d.x[i] + d.x[i + 1]);
+    // One-sided limits: the pieces are polynomials, so Taylor-extend each to the knot.
+    for (int j = 0; j < top; ++j) {
+      double from_left = 0.0;
+      const double hl = d.x[i] - left;
+      for (int q = j; q <= top; ++q) {
+        from_left += s.Evaluate(left, q) * std::pow(hl, q - j) / std::tgamma(q - j + 1.0);
+      }
+      EXPECT_NEAR(from_left, s.Evaluate(d.x[i], j), 1e-6 * (1.0 + std::abs(from_left)))
+          << "derivative " << j << " at knot " << i;
+    }
+    const double jump = s.Evaluate(right, top) - s.Evaluate(left, top);
+    const double expect =
+        (m % 2 ? -1.0 : 1.0) * d.w[i] * (d.y[i] - s.Evaluate(d.x[i])) / options.lam;
+    EXPECT_NEAR(jump, expect, 1e-6 * (1.0 + std::abs(expect))) << "knot " << i;
+    max_jump = std::max(max_jump, std::abs(jump));
+  }
+  EXPECT_GT(max_jump, 1.0);  // the data are noisy: the conditions are not trivially met
+  for (int j = m; j <= top; ++j) {
+    EXPECT_NEAR(s.Evaluate(d.x[0] - 1.0, j), 0.0, 1e-12);
+    EXPECT_NEAR(s.Evaluate(d.x[d.x.size() - 1] + 1.0, j), 0.0, 1e-12);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(CubicAndQuintic, BothDegrees, ::testing::Values(3, 5));
+
+TEST(SmoothingSpline, GapsAndZeroWeightsAreSkipped) {
+  const Data d = MakeData(80, 8.0, 4, false);
+  SmoothingSplineOptions options;
+  options.lam = 0.01;
+  Eigen::VectorXd y_gaps = d.y, w_zero = d.w;
+  std::vector<int> keep;
+  for (int i = 0; i < d.x.size(); ++i) {
+    if (i % 7 == 3) {
+      y_gaps[i] = kNaN;
+    } else if (i % 11 == 5) {
+      w_zero[i] = 0.0;
+    } else {
+      keep.push_back(i);
+    }
+  }
+  Eigen::VectorXd xk(keep.size()), yk(keep.size());
+  for (std::size_t i = 0; i < keep.size(); ++i) {
+    xk[i] = d.x[keep[i]];
+    yk[i] = d.y[keep[i]];
+  }
+  SmoothingSplineSummary summary;
+  const SmoothingSpline with_gaps = SmoothingSpline::Fit(d.x, y_gaps, w_zero, options, &summary);
+  const SmoothingSpline without = SmoothingSpline::Fit(xk, yk, Eigen::VectorXd(), options);
+  EXPECT_EQ(summary.num_used, keep.size());
+  for (double t = 0.0; t < 8.0; t += 0.173) {
+    EXPECT_NEAR(with_gaps.Evaluate(t), without.Evaluate(t), 1e-10);
+    EXPECT_NEAR(with_gaps.Evaluate(t, 1), without.Evaluate(t, 1), 1e-8);
+  }
+}
+
+TEST(SmoothingSpline, GcvRecoversASmoothSignal) {
+  // A smooth signal with noise: GCV must smooth (residual near the noise level) without
+  // flattening the signal.
+  const Data d = MakeData(400, 20.0, 5, false);
+  SmoothingSplineSummary summary;
+  const SmoothingSpline s = SmoothingSpline::Fit(d.x, d.y, d.w, SmoothingSplineOptions(), &summary);
+  EXPECT_TRUE(summary.lam_from_gcv);
+  EXPECT_NEAR(summary.residual_rms, 0.3, 0.05);
+  double err = 0.0;
+  for (int i = 0; i < d.x.size(); ++i) {
+    const double truth = std::sin(d.x[i]) + 0.5 * std::cos(2.3 * d.x[i]);
+    err += std::pow(s.Evaluate(d.x[i]) - truth, 2);
+  }
+  EXPECT_LT(std::sqrt(err / d.x.size()), 0.12);
+  EXPECT_GT(summary.effective_dof, 5.0);
+  EXPECT_LT(summary.effective_dof, 100.0);
+}
+
+TEST(SmoothingSpline, RejectsTimesThatDoNotIncrease) {
+  Eigen::VectorXd x(4), y(4);
+  x << 0.0, 1.0, 1.0, 2.0;
+  y << 1.0, 2.0, 3.0, 4.0;
+  try {
+    SmoothingSpline::Fit(x, y, Eigen::VectorXd(), SmoothingSplineOptions());
+    FAIL() << "expected DataError";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.place(), "sample 2");
+  }
+}
+
+TEST(SmoothingSpline, FewSamplesGiveTheInterpolatingPolynomial) {
+  Eigen::VectorXd x(2), y(2);
+  x << 1.0, 3.0;
+  y << 2.0, 6.0;
+  SmoothingSplineOptions options;
+  options.degree = 5;
+  const SmoothingSpline s = SmoothingSpline::Fit(x, y, Eigen::VectorXd(), options);
+  EXPECT_NEAR(s.Evaluate(2.0), 4.0, 1e-12);
+  EXPECT_NEAR(s.Evaluate(2.0, 1), 2.0, 1e-12);
+  Eigen::VectorXd x1(1), y1(1);
+  x1 << 0.5;
+  y1 << 7.0;
+  EXPECT_NEAR(SmoothingSpline::Fit(x1, y1, Eigen::VectorXd(), options).Evaluate(9.0), 7.0, 0.0);
+}
+
+TEST(Resample, FillsShortGapsLeavesLongOnesAndChangesRate) {
+  const int frames = 240;  // 2 s at 120 Hz
+  Eigen::MatrixXd v(frames, 2);
+  for (int i = 0; i < frames; ++i) {
+    const double t = i / 120.0;
+    v(i, 0) = 10.0 * std::sin(2.0 * M_PI * t);
+    v(i, 1) = kNaN;
+  }
+  for (int i = 30; i < 35; ++i) v(i, 0) = kNaN;    // 42 ms: filled
+  for (int i = 100; i < 160; ++i) v(i, 0) = kNaN;  // 0.5 s: left as a gap
+  ResampleOptions options;
+  options.spline.lam = 1e-9;
+  options.max_gap_s = 0.25;
+  const Eigen::MatrixXd out = Resample(v, 120.0, 200.0, options);
+  ASSERT_EQ(out.rows(), 399);  // 0 .. 239/120 s at 200 Hz
+  for (int j = 0; j < out.rows(); ++j) {
+    const double t = j / 200.0;
+    EXPECT_TRUE(std::isnan(out(j, 1)));
+    if (t > 99.0 / 120.0 + 1e-9 && t < 160.0 / 120.0 - 1e-9) {  // between the finite frames 99, 160
+      EXPECT_TRUE(std::isnan(out(j, 0))) << t;
+    } else {
+      EXPECT_NEAR(out(j, 0), 10.0 * std::sin(2.0 * M_PI * t), 1e-3) << t;
+    }
+  }
+  const Eigen::VectorXd same = SmoothUniform(v.col(0), 120.0, options);
+  EXPECT_NEAR(same[32], 10.0 * std::sin(2.0 * M_PI * 32 / 120.0), 1e-3);
+  EXPECT_TRUE(std::isnan(same[120]));
+}
+
+// scipy.interpolate.make_smoothing_spline (Debian python3-scipy) on the same data.
+class ScipyAgreement : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string out;
+    if (testing::RunCommand("/usr/bin/python3 -c 'import scipy.interpolate' 2>&1", &out) != 0) {
+      GTEST_SKIP()
+          << "/usr/bin/python3 with scipy is not installed (apt-get install python3-scipy)";
+    }
+  }
+
+  // Runs scipy on `d`, with lam (NaN: GCV). Returns the spline at `grid` and scipy's lam.
+  Eigen::VectorXd RunScipy(const Data& d, double lam, const Eigen::VectorXd& grid,
+                           double* scipy_lam) {
+    const std::filesystem::path csv = dir_ / "data.csv", script = dir_ / "run.py";
+    {
+      std::ofstream f(csv);
+      f.precision(17);
+      for (int i = 0; i < d.x.size(); ++i) f << d.x[i] << "," << d.y[i] << "," << d.w[i] << "\n";
+      std::ofstream g(dir_ / "grid.csv");
+      g.precision(17);
+      for (int i = 0; i < grid.size(); ++i) g << grid[i] << "\n";
+      std::ofstream py(script);
+      // The lam scipy's GCV picks is read from its minimize_scalar result.
+      py << "import sys, numpy as np\n"
+            "from scipy.interpolate import _bsplines, make_smoothing_spline\n"
+            "d = np.loadtxt(sys.argv[1], delimiter=','); g = np.loadtxt(sys.argv[2])\n"
+            "lam = float(sys.argv[3]); found = {}\n"
+            "orig = _bsplines.minimize_scalar\n"
+            "def spy(*a, **k):\n"
+            "    r = orig(*a, **k); found['lam'] = r.x; return r\n"
+            "_bsplines.minimize_scalar = spy\n"
+            "s = make_smoothing_spline(d[:,0], d[:,1], w=d[:,2], lam=None if np.isnan(lam) else "
+            "lam)\n"
+            "print(repr(found.get('lam', lam)))\n"
+            "for v in s(g): print(repr(float(v)))\n";
+    }
+    std::ostringstream cmd;
+    cmd.precision(17);
+    cmd << "/usr/bin/python3 " << script << " " << csv << " " << (dir_ / "grid.csv") << " "
+        << (std::isnan(lam) ? std::string("nan") : std::to_string(lam));
+    std::string out;
+    EXPECT_EQ(testing::RunCommand(cmd.str(), &out), 0) << out;
+    std::istringstream in(out);
+    in >> *scipy_lam;
+    Eigen::VectorXd values(grid.size());
+    for (int i = 0; i < grid.size(); ++i) in >> values[i];
+    EXPECT_FALSE(in.fail()) << out;
+    return values;
+  }
+
+  testing::TempDir tmp_;
+  std::filesystem::path dir_ = tmp_.path();
+};
+
+Eigen::VectorXd Grid(const Data& d, int points) {
+  return Eigen::VectorXd::LinSpaced(points, d.x[0], d.x[d.x.size() - 1]);
+}
+
+TEST_F(ScipyAgreement, SameLamGivesTheSameCurve) {
+  for (bool weights : {false, true}) {
+    const Data d = MakeData(300, 100.0, 11, weights);
+    const Eigen::VectorXd grid = Grid(d, 1001);
+    for (double lam : {0.05, 3.0, 200.0}) {
+      double scipy_lam;
+      const Eigen::VectorXd ref = RunScipy(d, lam, grid, &scipy_lam);
+      SmoothingSplineOptions options;
+      options.lam = lam;
+      const Eigen::VectorXd ours = SmoothingSpline::Fit(d.x, d.y, d.w, options).Evaluate(grid);
+      double max_rel = 0.0;
+      for (int i = 0; i < grid.size(); ++i) {
+        max_rel = std::max(max_rel, std::abs(ours[i] - ref[i]) / std::max(std::abs(ref[i]), 1e-3));
+      }
+      EXPECT_LT(max_rel, 1e-6) << "lam " << lam << " weights " << weights;
+      std::printf("scipy same lam %g weights %d: max relative difference %.3g\n", lam, weights,
+                  max_rel);
+    }
+  }
+}
+
+TEST_F(ScipyAgreement, GcvPicksTheSameLamAndCurve) {
+  for (unsigned seed : {21u, 22u, 23u}) {
+    const Data d = MakeData(300, 100.0, seed, seed == 23u);
+    const Eigen::VectorXd grid = Grid(d, 1001);
+    double scipy_lam;
+    const Eigen::VectorXd ref = RunScipy(d, kNaN, grid, &scipy_lam);
+    SmoothingSplineSummary summary;
+    const SmoothingSpline s =
+        SmoothingSpline::Fit(d.x, d.y, d.w, SmoothingSplineOptions(), &summary);
+    const double range = ref.maxCoeff() - ref.minCoeff();
+    const double max_diff = (s.Evaluate(grid) - ref).cwiseAbs().maxCoeff() / range;
+    const double lam_rel = std::abs(summary.lam - scipy_lam) / scipy_lam;
+    EXPECT_LT(lam_rel, 1e-3) << "ours " << summary.lam << " scipy " << scipy_lam;
+    EXPECT_LT(max_diff, 1e-6);
+    std::printf(
+        "scipy GCV seed %u: lam ours %.9g scipy %.9g (relative %.3g), curves %.3g of range\n", seed,
+        summary.lam, scipy_lam, lam_rel, max_diff);
+  }
+}
+
+}  // namespace
+}  // namespace labial
