@@ -18,8 +18,8 @@
 // - Strings are UTF-8; string datasets and attributes are variable-length, so h5py reads
 //   attributes as `str` and datasets with `.asstr()[...]`. Fixed-length string datasets written by
 //   other tools are read too.
-// - Not thread-safe (Debian's libhdf5 is built without thread safety): use HDF5 from one thread at
-//   a time.
+// - Debian's libhdf5 is built thread-safe (one global lock): calls from several threads are safe
+//   but serialised; do not share one object between threads without your own lock.
 //
 //   hdf5::FileWriter out(path);                       // writes path.tmp.*, renamed on Commit()
 //   hdf5::Group item = out.root().CreateGroup("items").CreateGroup("apa");
@@ -172,10 +172,11 @@ class Group : public Object {
   // for 1-D datasets.
   Dataset WriteMatrix(const std::string& name, const Eigen::MatrixXd& values,
                       const DatasetOptions& options = {}) const;
-  Dataset WriteMatrix(const std::string& name, const Eigen::MatrixXf& values,
-                      const DatasetOptions& options = {}) const;
-  Dataset WriteMatrix(const std::string& name, const Eigen::MatrixXi& values,
-                      const DatasetOptions& options = {}) const;
+  // float32 and int32 on disk (separate names so that Eigen expressions are not ambiguous).
+  Dataset WriteFloatMatrix(const std::string& name, const Eigen::MatrixXf& values,
+                           const DatasetOptions& options = {}) const;
+  Dataset WriteIntMatrix(const std::string& name, const Eigen::MatrixXi& values,
+                         const DatasetOptions& options = {}) const;
   // 1-D.
   Dataset WriteVector(const std::string& name, const std::vector<double>& values,
                       const DatasetOptions& options = {}) const;
@@ -217,8 +218,8 @@ class Group : public Object {
 class File : public Group {
  public:
   File() = default;
-  File(File&&) noexcept = default;
-  File& operator=(File&&) noexcept = default;
+  File(File&& other) noexcept;
+  File& operator=(File&& other) noexcept;
   ~File() override;
 
   // Creates (truncates) a file. Prefer FileWriter, which writes atomically.
@@ -231,7 +232,12 @@ class File : public Group {
   void Close();
 
  private:
+  friend class FileWriter;
   File(Id file_id, Id root_id, std::filesystem::path path);
+  // Creates `path`, naming `shown` in messages; strong close closes every object with the file.
+  static File CreateShown(const std::filesystem::path& path, const std::filesystem::path& shown,
+                          bool strong_close);
+  void Close_noexcept();
   Id file_id_ = -1;
 };
 
