@@ -75,6 +75,7 @@ struct StereoCalibration {
 };
 
 struct CalibrationOptions {
+  // Square boards (cols == rows) are refused: their corner order is ambiguous between views.
   int board_cols = 9;      // inner corners per chessboard row
   int board_rows = 6;      // inner corners per chessboard column
   double square_mm = 1.0;  // side of one chessboard square, mm (sets the unit of T)
@@ -89,12 +90,20 @@ struct CalibrationOptions {
   double max_view_rms_px = 2.0;
   // Minimum number of views with the board found in both images.
   int min_views = 3;
-  // Intrinsics: calibrate each camera alone then stereoCalibrate with CALIB_FIX_INTRINSIC
-  // (false); or, as OpenCV's stereo_calib.cpp does, a joint stereoCalibrate of intrinsics and
-  // extrinsics with CALIB_FIX_ASPECT_RATIO | CALIB_ZERO_TANGENT_DIST | CALIB_USE_INTRINSIC_GUESS |
-  // CALIB_SAME_FOCAL_LENGTH | CALIB_RATIONAL_MODEL | CALIB_FIX_K3 | CALIB_FIX_K4 | CALIB_FIX_K5
-  // (true).
-  bool joint_intrinsics = true;
+  // How stereoCalibrate treats the intrinsics.
+  enum class Intrinsics {
+    // Each camera calibrated alone (calibrateCamera, k1 k2 p1 p2 k3), then fixed
+    // (CALIB_FIX_INTRINSIC): only R, T between the cameras are estimated.
+    kFixed,
+    // Each camera calibrated alone, then everything refined jointly
+    // (CALIB_USE_INTRINSIC_GUESS): the lowest reprojection error.
+    kRefined,
+    // OpenCV's stereo_calib.cpp: initCameraMatrix2D, then a joint stereoCalibrate with
+    // CALIB_FIX_ASPECT_RATIO | CALIB_ZERO_TANGENT_DIST | CALIB_USE_INTRINSIC_GUESS |
+    // CALIB_SAME_FOCAL_LENGTH | CALIB_RATIONAL_MODEL | CALIB_FIX_K3 | CALIB_FIX_K4 | CALIB_FIX_K5.
+    kOpenCvSample,
+  };
+  Intrinsics intrinsics = Intrinsics::kRefined;
 
   bool Check() const;
 };
