@@ -1,1 +1,14 @@
-# training: see DESIGN.md. Targets are added here as the stage lands.
+# training: per-phoneme statistics, isolated-vowel references, the constraint table, the relevant
+# transitions, sigmoids fitted with Ceres (PRIVATE), the speaker's reference set in HDF5.
+labial_add_library(NAME labial_training
+  SRCS
+    reference_set.h reference_set.cc
+    sigmoid_cost.h
+    sigmoid_fit.h sigmoid_fit.cc
+  PUBLIC_LINK_LIBS labial_core
+  PRIVATE_LINK_LIBS Ceres::ceres fmt::fmt)
+
+labial_add_test(NAME training_tests
+  SRCS
+    sigmoid_fit_test.cc
+  LINK_LIBS labial_training Ceres::ceres)

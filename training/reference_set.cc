@@ -1,0 +1,614 @@
+#include "training/reference_set.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/io/hdf5.h"
+
+namespace labial {
+namespace {
+
+constexpr char kFormatName[] = "labial_reference_set";
+
+std::vector<std::string> SplitSpaces(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  std::string word;
+  while (in >> word) out.push_back(word);
+  return out;
+}
+
+std::string Join(const std::vector<std::string>& words, const char* sep) {
+  std::string out;
+  for (std::size_t i = 0; i < words.size(); ++i) {
+    if (i > 0) out += sep;
+    out += words[i];
+  }
+  return out;
+}
+
+// A table of columns (parallel 1-D datasets) under one group, with a `count` attribute; a table
+// with no rows has count 0 and no datasets (h5py then finds an empty group).
+class TableWriter {
+ public:
+  TableWriter(const hdf5::Group& group, std::size_t rows) : group_(group) {
+    group_.SetAttribute("count", static_cast<std::int64_t>(rows));
+    rows_ = rows;
+  }
+  void Doubles(const std::string& name, const std::vector<double>& v, const char* unit = nullptr) {
+    if (rows_ == 0) return;
+    hdf5::Dataset d = group_.WriteVector(name, v);
+    if (unit != nullptr) d.SetAttribute("unit", unit);
+  }
+  void Ints(const std::string& name, const std::vector<std::int64_t>& v) {
+    if (rows_ == 0) return;
+    group_.WriteVector(name, v);
+  }
+  void Strings(const std::string& name, const std::vector<std::string>& v) {
+    if (rows_ == 0) return;
+    group_.WriteStrings(name, v);
+  }
+
+ private:
+  const hdf5::Group& group_;
+  std::size_t rows_ = 0;
+};
+
+class TableReader {
+ public:
+  explicit TableReader(const hdf5::Group& group) : group_(group) {
+    const std::int64_t n = group.ReadIntAttribute("count");
+    if (n < 0) group.Fail(fmt::format("negative row count {}", n));
+    rows_ = static_cast<std::size_t>(n);
+  }
+  std::size_t rows() const { return rows_; }
+  std::vector<double> Doubles(const std::string& name) const {
+    if (rows_ == 0) return {};
+    return CheckSize(name, group_.ReadVector(name));
+  }
+  std::vector<std::int64_t> Ints(const std::string& name) const {
+    if (rows_ == 0) return {};
+    return CheckSize(name, group_.ReadIntVector(name));
+  }
+  std::vector<std::string> Strings(const std::string& name) const {
+    if (rows_ == 0) return {};
+    return CheckSize(name, group_.ReadStrings(name));
+  }
+  const hdf5::Group& group() const { return group_; }
+
+ private:
+  template <typename T>
+  std::vector<T> CheckSize(const std::string& name, std::vector<T> v) const {
+    if (v.size() != rows_) {
+      group_.Fail(fmt::format("dataset '{}' has {} rows, expected {} (attribute count)", name,
+                              v.size(), rows_));
+    }
+    return v;
+  }
+  const hdf5::Group& group_;
+  std::size_t rows_ = 0;
+};
+
+// Ragged lists of strings: all values flattened, and row i spanning [start[i], start[i + 1]).
+void WriteRagged(const hdf5::Group& group, const std::string& name,
+                 const std::vector<std::vector<std::string>>& rows) {
+  std::vector<std::string> flat;
+  std::vector<std::int64_t> start{0};
+  for (const auto& r : rows) {
+    flat.insert(flat.end(), r.begin(), r.end());
+    start.push_back(static_cast<std::int64_t>(flat.size()));
+  }
+  if (rows.empty()) return;
+  if (!flat.empty()) group.WriteStrings(name, flat);
+  group.WriteVector(name + "_start", start);
+}
+
+std::vector<std::vector<std::string>> ReadRagged(const hdf5::Group& group, const std::string& name,
+                                                 std::size_t rows) {
+  std::vector<std::vector<std::string>> out(rows);
+  if (rows == 0) return out;
+  const std::vector<std::int64_t> start = group.ReadIntVector(name + "_start");
+  if (start.size() != rows + 1) {
+    group.Fail(
+        fmt::format("dataset '{}_start' has {} values, expected {}", name, start.size(), rows + 1));
+  }
+  std::vector<std::string> flat;
+  if (start.back() > 0) flat = group.ReadStrings(name);
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (start[i] < 0 || start[i] > start[i + 1] ||
+        start[i + 1] > static_cast<std::int64_t>(flat.size())) {
+      group.Fail(fmt::format("dataset '{}_start' is not a valid index into '{}' at row {}", name,
+                             name, i));
+    }
+    out[i].assign(flat.begin() + start[i], flat.begin() + start[i + 1]);
+  }
+  return out;
+}
+
+template <typename T, typename F>
+std::vector<double> Column(const std::vector<T>& rows, F f) {
+  std::vector<double> out;
+  out.reserve(rows.size());
+  for (const T& r : rows) out.push_back(f(r));
+  return out;
+}
+
+template <typename T, typename F>
+std::vector<std::int64_t> IntColumn(const std::vector<T>& rows, F f) {
+  std::vector<std::int64_t> out;
+  out.reserve(rows.size());
+  for (const T& r : rows) out.push_back(static_cast<std::int64_t>(f(r)));
+  return out;
+}
+
+template <typename T, typename F>
+std::vector<std::string> StringColumn(const std::vector<T>& rows, F f) {
+  std::vector<std::string> out;
+  out.reserve(rows.size());
+  for (const T& r : rows) out.push_back(f(r));
+  return out;
+}
+
+void WriteSigmoids(const hdf5::Group& root, const ReferenceSet& set) {
+  hdf5::Group all = root.CreateGroup("sigmoids");
+  for (LabialParam p : kAllLabialParams) {
+    std::vector<const ReferenceSigmoid*> rows = set.SigmoidsOf(p);
+    hdf5::Group g = all.CreateGroup(LabialParamName(p));
+    TableWriter t(g, rows.size());
+    t.Strings("key", StringColumn(rows, [](auto* r) { return r->key.PhonemeString(); }));
+    t.Doubles("vi", Column(rows, [](auto* r) { return r->vi; }), "mm");
+    t.Doubles("vf", Column(rows, [](auto* r) { return r->vf; }), "mm");
+    t.Doubles("c", Column(rows, [](auto* r) { return r->c; }), "1/s");
+    t.Doubles("t0_fraction", Column(rows, [](auto* r) { return r->t0.t0_fraction; }), "1");
+    t.Doubles("t0_offset_s", Column(rows, [](auto* r) { return r->t0.t0_offset_s; }), "s");
+    t.Doubles("gap_s", Column(rows, [](auto* r) { return r->t0.gap_s; }), "s");
+    t.Doubles("first_duration_s", Column(rows, [](auto* r) { return r->first_duration_s; }), "s");
+    t.Doubles("last_duration_s", Column(rows, [](auto* r) { return r->last_duration_s; }), "s");
+    t.Doubles("rms_mm", Column(rows, [](auto* r) { return r->rms_mm; }), "mm");
+    t.Doubles("rms_percent", Column(rows, [](auto* r) { return r->rms_percent; }), "%");
+    t.Doubles("max_rms_percent", Column(rows, [](auto* r) { return r->max_rms_percent; }), "%");
+    t.Ints("num_samples", IntColumn(rows, [](auto* r) { return r->num_samples; }));
+    t.Ints("num_recordings", IntColumn(rows, [](auto* r) { return r->num_recordings(); }));
+    t.Doubles("vi_sd", Column(rows, [](auto* r) { return r->vi_sd; }), "mm");
+    t.Doubles("vf_sd", Column(rows, [](auto* r) { return r->vf_sd; }), "mm");
+    t.Doubles("c_sd", Column(rows, [](auto* r) { return r->c_sd; }), "1/s");
+    t.Doubles("t0_fraction_sd", Column(rows, [](auto* r) { return r->t0_fraction_sd; }), "1");
+    t.Doubles("t0_offset_sd", Column(rows, [](auto* r) { return r->t0_offset_sd; }), "s");
+    std::vector<std::vector<std::string>> sources;
+    for (auto* r : rows) sources.push_back(r->source_items);
+    WriteRagged(g, "source_items", sources);
+  }
+}
+
+void ReadSigmoids(const hdf5::Group& root, ReferenceSet* set) {
+  hdf5::Group all = root.OpenGroup("sigmoids");
+  for (LabialParam p : kAllLabialParams) {
+    hdf5::Group g = all.OpenGroup(LabialParamName(p));
+    TableReader t(g);
+    const std::size_t n = t.rows();
+    const auto key = t.Strings("key");
+    const auto vi = t.Doubles("vi"), vf = t.Doubles("vf"), c = t.Doubles("c");
+    const auto frac = t.Doubles("t0_fraction"), off = t.Doubles("t0_offset_s"),
+               gap = t.Doubles("gap_s");
+    const auto first = t.Doubles("first_duration_s"), last = t.Doubles("last_duration_s");
+    const auto rms = t.Doubles("rms_mm"), rms_pc = t.Doubles("rms_percent"),
+               max_pc = t.Doubles("max_rms_percent");
+    const auto samples = t.Ints("num_samples");
+    const auto vi_sd = t.Doubles("vi_sd"), vf_sd = t.Doubles("vf_sd"), c_sd = t.Doubles("c_sd"),
+               frac_sd = t.Doubles("t0_fraction_sd"), off_sd = t.Doubles("t0_offset_sd");
+    const auto sources = ReadRagged(g, "source_items", n);
+    for (std::size_t i = 0; i < n; ++i) {
+      ReferenceSigmoid r;
+      r.key.param = p;
+      r.key.phonemes = SplitSpaces(key[i]);
+      if (r.key.phonemes.size() < 2) {
+        g.Fail(fmt::format("row {}: key '{}' has fewer than two phonemes", i, key[i]));
+      }
+      r.vi = vi[i];
+      r.vf = vf[i];
+      r.c = c[i];
+      r.t0 = RelativeT0{frac[i], off[i], gap[i]};
+      r.first_duration_s = first[i];
+      r.last_duration_s = last[i];
+      r.rms_mm = rms[i];
+      r.rms_percent = rms_pc[i];
+      r.max_rms_percent = max_pc[i];
+      r.num_samples = static_cast<std::size_t>(std::max<std::int64_t>(0, samples[i]));
+      r.source_items = sources[i];
+      r.vi_sd = vi_sd[i];
+      r.vf_sd = vf_sd[i];
+      r.c_sd = c_sd[i];
+      r.t0_fraction_sd = frac_sd[i];
+      r.t0_offset_sd = off_sd[i];
+      if (!set->sigmoids.emplace(r.key, r).second) {
+        g.Fail(fmt::format("row {}: duplicate key '{}'", i, key[i]));
+      }
+    }
+  }
+}
+
+struct ContextRow {
+  std::string phoneme;
+  std::string context;
+  const ValueStats* stats;
+};
+
+void WriteValueStats(TableWriter& t, const std::vector<const ValueStats*>& rows) {
+  t.Ints("count", IntColumn(rows, [](auto* s) { return s->count; }));
+  t.Doubles("min_mm", Column(rows, [](auto* s) { return s->min_mm; }), "mm");
+  t.Doubles("max_mm", Column(rows, [](auto* s) { return s->max_mm; }), "mm");
+  t.Doubles("mean_mm", Column(rows, [](auto* s) { return s->mean_mm; }), "mm");
+  t.Doubles("centre_mean_mm", Column(rows, [](auto* s) { return s->centre_mean_mm; }), "mm");
+  t.Doubles("centre_sd_mm", Column(rows, [](auto* s) { return s->centre_sd_mm; }), "mm");
+}
+
+std::vector<ValueStats> ReadValueStats(const TableReader& t) {
+  const auto count = t.Ints("count");
+  const auto mn = t.Doubles("min_mm"), mx = t.Doubles("max_mm"), mean = t.Doubles("mean_mm"),
+             cm = t.Doubles("centre_mean_mm"), csd = t.Doubles("centre_sd_mm");
+  std::vector<ValueStats> out(t.rows());
+  for (std::size_t i = 0; i < t.rows(); ++i) {
+    out[i] = ValueStats{static_cast<std::size_t>(std::max<std::int64_t>(0, count[i])),
+                        mn[i],
+                        mx[i],
+                        mean[i],
+                        cm[i],
+                        csd[i]};
+  }
+  return out;
+}
+
+void WritePhonemeStats(const hdf5::Group& root, const ReferenceSet& set) {
+  hdf5::Group all = root.CreateGroup("phoneme_stats");
+  for (LabialParam p : kAllLabialParams) {
+    std::vector<const PhonemeStats*> rows;
+    for (const PhonemeStats& s : set.phoneme_stats) {
+      if (s.param == p) rows.push_back(&s);
+    }
+    hdf5::Group g = all.CreateGroup(LabialParamName(p));
+    TableWriter t(g, rows.size());
+    t.Strings("phoneme", StringColumn(rows, [](auto* s) { return s->phoneme; }));
+    std::vector<const ValueStats*> values;
+    for (auto* s : rows) values.push_back(&s->all);
+    WriteValueStats(t, values);
+    t.Doubles("context_sd_mm", Column(rows, [](auto* s) { return s->context_sd_mm; }), "mm");
+    std::vector<ContextRow> ctx;
+    for (auto* s : rows) {
+      for (const auto& [name, stats] : s->by_context) ctx.push_back({s->phoneme, name, &stats});
+    }
+    hdf5::Group cg = g.CreateGroup("contexts");
+    TableWriter ct(cg, ctx.size());
+    ct.Strings("phoneme", StringColumn(ctx, [](const ContextRow& r) { return r.phoneme; }));
+    ct.Strings("context", StringColumn(ctx, [](const ContextRow& r) { return r.context; }));
+    std::vector<const ValueStats*> cvalues;
+    for (const ContextRow& r : ctx) cvalues.push_back(r.stats);
+    WriteValueStats(ct, cvalues);
+  }
+}
+
+void ReadPhonemeStats(const hdf5::Group& root, ReferenceSet* set) {
+  hdf5::Group all = root.OpenGroup("phoneme_stats");
+  for (LabialParam p : kAllLabialParams) {
+    hdf5::Group g = all.OpenGroup(LabialParamName(p));
+    TableReader t(g);
+    const auto phoneme = t.Strings("phoneme");
+    const auto values = ReadValueStats(t);
+    const auto context_sd = t.Doubles("context_sd_mm");
+    std::map<std::string, std::size_t> index;
+    const std::size_t base = set->phoneme_stats.size();
+    for (std::size_t i = 0; i < t.rows(); ++i) {
+      PhonemeStats s;
+      s.phoneme = phoneme[i];
+      s.param = p;
+      s.all = values[i];
+      s.context_sd_mm = context_sd[i];
+      index[s.phoneme] = base + i;
+      set->phoneme_stats.push_back(std::move(s));
+    }
+    hdf5::Group cg = g.OpenGroup("contexts");
+    TableReader ct(cg);
+    const auto cphoneme = ct.Strings("phoneme"), context = ct.Strings("context");
+    const auto cvalues = ReadValueStats(ct);
+    for (std::size_t i = 0; i < ct.rows(); ++i) {
+      auto it = index.find(cphoneme[i]);
+      if (it == index.end()) {
+        cg.Fail(fmt::format("row {}: phoneme '{}' has no row in the parent table", i, cphoneme[i]));
+      }
+      set->phoneme_stats[it->second].by_context[context[i]] = cvalues[i];
+    }
+  }
+}
+
+Eigen::MatrixXd ArraysToMatrix(const std::vector<const std::array<double, kNumLabialParams>*>& a) {
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(a.size()), kNumLabialParams);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (int k = 0; k < kNumLabialParams; ++k) m(static_cast<Eigen::Index>(i), k) = (*a[i])[k];
+  }
+  return m;
+}
+
+void WriteVowels(const hdf5::Group& root, const ReferenceSet& set) {
+  hdf5::Group g = root.CreateGroup("vowels");
+  std::vector<const VowelReference*> rows;
+  for (const auto& [name, v] : set.vowels) rows.push_back(&v);
+  TableWriter t(g, rows.size());
+  g.SetAttribute("columns", std::vector<std::string>{"LA", "PR", "ST", "JA"});
+  t.Strings("phoneme", StringColumn(rows, [](auto* v) { return v->phoneme; }));
+  t.Ints("count", IntColumn(rows, [](auto* v) { return v->count; }));
+  if (!rows.empty()) {
+    std::vector<const std::array<double, kNumLabialParams>*> mean, sd;
+    for (auto* v : rows) {
+      mean.push_back(&v->mean_mm);
+      sd.push_back(&v->sd_mm);
+    }
+    g.WriteMatrix("mean_mm", ArraysToMatrix(mean)).SetAttribute("unit", "mm");
+    g.WriteMatrix("sd_mm", ArraysToMatrix(sd)).SetAttribute("unit", "mm");
+  }
+  std::vector<std::vector<std::string>> sources;
+  for (auto* v : rows) sources.push_back(v->source_items);
+  WriteRagged(g, "source_items", sources);
+}
+
+void ReadVowels(const hdf5::Group& root, ReferenceSet* set) {
+  hdf5::Group g = root.OpenGroup("vowels");
+  TableReader t(g);
+  const std::size_t n = t.rows();
+  if (n == 0) return;
+  const auto phoneme = t.Strings("phoneme");
+  const auto count = t.Ints("count");
+  const Eigen::MatrixXd mean = g.ReadMatrix("mean_mm"), sd = g.ReadMatrix("sd_mm");
+  if (mean.rows() != static_cast<Eigen::Index>(n) || mean.cols() != kNumLabialParams ||
+      sd.rows() != mean.rows() || sd.cols() != mean.cols()) {
+    g.Fail(fmt::format("mean_mm/sd_mm must be {} x 4", n));
+  }
+  const auto sources = ReadRagged(g, "source_items", n);
+  for (std::size_t i = 0; i < n; ++i) {
+    VowelReference v;
+    v.phoneme = phoneme[i];
+    v.count = static_cast<std::size_t>(std::max<std::int64_t>(0, count[i]));
+    for (int k = 0; k < kNumLabialParams; ++k) {
+      v.mean_mm[k] = mean(static_cast<Eigen::Index>(i), k);
+      v.sd_mm[k] = sd(static_cast<Eigen::Index>(i), k);
+    }
+    v.source_items = sources[i];
+    set->vowels[v.phoneme] = v;
+  }
+}
+
+void WriteConstraints(const hdf5::Group& root, const ReferenceSet& set) {
+  hdf5::Group g = root.CreateGroup("constraints");
+  const auto& rows = set.constraints.entries;
+  TableWriter t(g, rows.size());
+  t.Strings("phoneme", StringColumn(rows, [](const ConstraintEntry& e) { return e.phoneme; }));
+  t.Strings("param", StringColumn(rows, [](const ConstraintEntry& e) {
+              return std::string(LabialParamName(e.param));
+            }));
+  t.Ints("prior", IntColumn(rows, [](const ConstraintEntry& e) { return e.prior ? 1 : 0; }));
+  t.Ints("constrains",
+         IntColumn(rows, [](const ConstraintEntry& e) { return e.constrains ? 1 : 0; }));
+  t.Doubles("spread_percent",
+            Column(rows, [](const ConstraintEntry& e) { return e.spread_percent; }), "%");
+  t.Doubles("context_spread_percent",
+            Column(rows, [](const ConstraintEntry& e) { return e.context_spread_percent; }), "%");
+  t.Ints("count", IntColumn(rows, [](const ConstraintEntry& e) { return e.count; }));
+  t.Strings("reason", StringColumn(rows, [](const ConstraintEntry& e) { return e.reason; }));
+  // Convenience: per parameter, the phonemes that constrain it (incl. the ST-on-PR rule).
+  for (LabialParam p : kAllLabialParams) {
+    std::vector<std::string> list;
+    for (const ConstraintEntry& e : rows) {
+      if (e.param == p && set.constraints.Constrains(e.phoneme, p)) list.push_back(e.phoneme);
+    }
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+    g.SetAttribute(std::string("constraining_") + LabialParamName(p), Join(list, " "));
+  }
+  hdf5::Group d = g.CreateGroup("st_on_pr");
+  const StOnPrDependency& s = set.constraints.st_on_pr;
+  d.SetAttribute("used", static_cast<std::int64_t>(s.used ? 1 : 0));
+  d.SetAttribute("slope", s.slope);
+  d.SetAttribute("intercept_mm", s.intercept_mm);
+  d.SetAttribute("correlation", s.correlation);
+  d.SetAttribute("num_samples", static_cast<std::int64_t>(s.num_samples));
+}
+
+void ReadConstraints(const hdf5::Group& root, ReferenceSet* set) {
+  hdf5::Group g = root.OpenGroup("constraints");
+  TableReader t(g);
+  const auto phoneme = t.Strings("phoneme"), param = t.Strings("param"),
+             reason = t.Strings("reason");
+  const auto prior = t.Ints("prior"), constrains = t.Ints("constrains"), count = t.Ints("count");
+  const auto spread = t.Doubles("spread_percent"), cspread = t.Doubles("context_spread_percent");
+  for (std::size_t i = 0; i < t.rows(); ++i) {
+    ConstraintEntry e;
+    e.phoneme = phoneme[i];
+    if (!ParseLabialParam(param[i], &e.param)) {
+      g.Fail(
+          fmt::format("row {}: unknown parameter '{}' (expected LA, PR, ST or JA)", i, param[i]));
+    }
+    e.prior = prior[i] != 0;
+    e.constrains = constrains[i] != 0;
+    e.spread_percent = spread[i];
+    e.context_spread_percent = cspread[i];
+    e.count = static_cast<std::size_t>(std::max<std::int64_t>(0, count[i]));
+    e.reason = reason[i];
+    set->constraints.entries.push_back(std::move(e));
+  }
+  hdf5::Group d = g.OpenGroup("st_on_pr");
+  StOnPrDependency& s = set->constraints.st_on_pr;
+  s.used = d.ReadIntAttribute("used") != 0;
+  s.slope = d.ReadDoubleAttribute("slope");
+  s.intercept_mm = d.ReadDoubleAttribute("intercept_mm");
+  s.correlation = d.ReadDoubleAttribute("correlation");
+  s.num_samples =
+      static_cast<std::size_t>(std::max<std::int64_t>(0, d.ReadIntAttribute("num_samples")));
+}
+
+}  // namespace
+
+std::string ReferenceKey::PhonemeString() const { return Join(phonemes, " "); }
+
+std::string ReferenceKey::ToString() const {
+  return std::string(LabialParamName(param)) + ":" + PhonemeString();
+}
+
+bool ReferenceKey::Parse(const std::string& text, ReferenceKey* key) {
+  const std::size_t colon = text.find(':');
+  if (colon == std::string::npos) return false;
+  ReferenceKey k;
+  if (!ParseLabialParam(text.substr(0, colon), &k.param)) return false;
+  k.phonemes = SplitSpaces(text.substr(colon + 1));
+  if (k.phonemes.size() < 2) return false;
+  *key = std::move(k);
+  return true;
+}
+
+const ConstraintEntry* ConstraintTable::Find(const std::string& phoneme, LabialParam param) const {
+  for (const ConstraintEntry& e : entries) {
+    if (e.param == param && e.phoneme == phoneme) return &e;
+  }
+  return nullptr;
+}
+
+bool ConstraintTable::Constrains(const std::string& phoneme, LabialParam param) const {
+  const ConstraintEntry* e = Find(phoneme, param);
+  if (e != nullptr && e->constrains) return true;
+  if (param == LabialParam::kST && st_on_pr.used) {
+    const ConstraintEntry* pr = Find(phoneme, LabialParam::kPR);
+    return pr != nullptr && pr->constrains;
+  }
+  return false;
+}
+
+const ReferenceSigmoid* ReferenceSet::Find(const ReferenceKey& key) const {
+  auto it = sigmoids.find(key);
+  return it == sigmoids.end() ? nullptr : &it->second;
+}
+
+const ReferenceSigmoid* ReferenceSet::Find(LabialParam param,
+                                           const std::vector<std::string>& phonemes) const {
+  return Find(ReferenceKey{param, phonemes});
+}
+
+const ReferenceSigmoid* ReferenceSet::Find(LabialParam param,
+                                           const std::string& phoneme_string) const {
+  return Find(ReferenceKey{param, SplitSpaces(phoneme_string)});
+}
+
+const PhonemeStats* ReferenceSet::FindStats(const std::string& phoneme, LabialParam param) const {
+  for (const PhonemeStats& s : phoneme_stats) {
+    if (s.param == param && s.phoneme == phoneme) return &s;
+  }
+  return nullptr;
+}
+
+const VowelReference* ReferenceSet::FindVowel(const std::string& phoneme) const {
+  auto it = vowels.find(phoneme);
+  return it == vowels.end() ? nullptr : &it->second;
+}
+
+std::vector<const ReferenceSigmoid*> ReferenceSet::SigmoidsOf(LabialParam param) const {
+  std::vector<const ReferenceSigmoid*> out;
+  for (const auto& [key, s] : sigmoids) {
+    if (key.param == param) out.push_back(&s);
+  }
+  return out;
+}
+
+void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& set) {
+  hdf5::FileWriter writer(path);
+  {
+    const hdf5::Group& root = writer.root();
+    const ReferenceSetMetadata& m = set.metadata;
+    root.SetAttribute("labial_format", kFormatName);
+    root.SetAttribute("format_version", static_cast<std::int64_t>(ReferenceSet::kFormatVersion));
+    root.SetAttribute("speaker", m.speaker);
+    root.SetAttribute("language", m.language);
+    root.SetAttribute("tool_version", m.tool_version);
+    root.SetAttribute("manifest_sha256", m.manifest_sha256);
+    root.SetAttribute("created_utc", m.created_utc);
+    root.SetAttribute("c_unit", "1/s");
+    root.SetAttribute("value_unit", "mm");
+    {
+      hdf5::Group opts = root.CreateGroup("training_options");
+      for (const auto& [name, value] : m.training_options) opts.SetAttribute(name, value);
+    }
+    {
+      hdf5::Group ranges = root.CreateGroup("ranges");
+      for (LabialParam p : kAllLabialParams) {
+        hdf5::Group g = ranges.CreateGroup(LabialParamName(p));
+        const ParamRange& r = set.ranges[static_cast<int>(p)];
+        g.SetAttribute("available", static_cast<std::int64_t>(r.available ? 1 : 0));
+        g.SetAttribute("min_mm", r.min_mm);
+        g.SetAttribute("max_mm", r.max_mm);
+      }
+    }
+    WriteSigmoids(root, set);
+    WritePhonemeStats(root, set);
+    WriteVowels(root, set);
+    WriteConstraints(root, set);
+  }
+  writer.Commit();
+}
+
+ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
+  if (!std::filesystem::exists(path)) throw DataError(path, "", "no such file");
+  if (!hdf5::IsHdf5File(path)) {
+    throw DataError(path, "byte 0",
+                    "not an HDF5 file (expected a reference set written by `labial train`)");
+  }
+  hdf5::File file = hdf5::File::OpenReadOnly(path);
+  if (!file.HasAttribute("labial_format") ||
+      file.ReadStringAttribute("labial_format") != kFormatName) {
+    throw DataError(path, "/",
+                    fmt::format("not a labial reference set (root attribute labial_format is not "
+                                "'{}')",
+                                kFormatName));
+  }
+  ReferenceSet set;
+  ReferenceSetMetadata& m = set.metadata;
+  m.format_version = static_cast<int>(file.ReadIntAttribute("format_version"));
+  if (m.format_version < 1 || m.format_version > ReferenceSet::kFormatVersion) {
+    throw DataError(path, "/",
+                    fmt::format("reference set format_version {} is not supported (this labial "
+                                "reads 1 to {})",
+                                m.format_version, ReferenceSet::kFormatVersion));
+  }
+  m.speaker = file.ReadStringAttribute("speaker");
+  m.language = file.ReadStringAttribute("language");
+  m.tool_version = file.ReadStringAttribute("tool_version");
+  m.manifest_sha256 = file.ReadStringAttribute("manifest_sha256");
+  m.created_utc = file.ReadStringAttribute("created_utc");
+  {
+    hdf5::Group opts = file.OpenGroup("training_options");
+    for (const std::string& name : opts.AttributeNames()) {
+      m.training_options[name] = opts.ReadStringAttribute(name);
+    }
+  }
+  {
+    hdf5::Group ranges = file.OpenGroup("ranges");
+    for (LabialParam p : kAllLabialParams) {
+      hdf5::Group g = ranges.OpenGroup(LabialParamName(p));
+      ParamRange& r = set.ranges[static_cast<int>(p)];
+      r.available = g.ReadIntAttribute("available") != 0;
+      r.min_mm = g.ReadDoubleAttribute("min_mm");
+      r.max_mm = g.ReadDoubleAttribute("max_mm");
+    }
+  }
+  ReadSigmoids(file, &set);
+  ReadPhonemeStats(file, &set);
+  ReadVowels(file, &set);
+  ReadConstraints(file, &set);
+  std::sort(set.phoneme_stats.begin(), set.phoneme_stats.end(),
+            [](const PhonemeStats& a, const PhonemeStats& b) {
+              if (a.param != b.param) return static_cast<int>(a.param) < static_cast<int>(b.param);
+              return a.phoneme < b.phoneme;
+            });
+  return set;
+}
+
+}  // namespace labial
