@@ -1,0 +1,145 @@
+#ifndef LABIAL_TRAINING_TRAINING_H_
+#define LABIAL_TRAINING_TRAINING_H_
+
+// The training stage of the paper (section 3): from each training item's parameter tracks and phone
+// sequence to the speaker's reference set.
+//
+//   1. ranges of the four parameters over the training items (the "% of range" denominators);
+//   2. per-phoneme statistics (min, max, mean, spread at the centre, by context) and the
+//      isolated-vowel references (items of category vowel);
+//   3. the constraint table: the inventory's phonetic prior refined by the speaker's data (rule
+//      below and in training/REFSET.md), and the interdependency of ST on PR;
+//   4. the relevant transitions of every training item: for each parameter, from one constraining
+//      phoneme to the next across the neutral ones (pauses end a chain);
+//   5. a sigmoid fitted to each (training/sigmoid_fit.h), poor fits kept out with their reason;
+//      the accepted fits of one key merged into one reference.
+//
+// Constraint rule (per parameter p with range R; spread = SD of p at the phoneme's centre over its
+// occurrences, in % of R):
+//   - fewer than min_occurrences occurrences: the prior decides;
+//   - the prior says "constrains": kept unless spread > release_spread_percent (then neutral);
+//   - the prior says "neutral": constrains when spread <= adopt_spread_percent;
+//   - ST also follows PR (when the ST-on-PR dependency is used, i.e. the correlation of ST and PR
+//     over the training samples is <= st_on_pr_max_correlation): a phoneme constraining PR
+//     constrains ST.
+
+#include <array>
+#include <cstddef>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/io/manifest.h"
+#include "core/phonetics/inventory.h"
+#include "core/progress.h"
+#include "core/tracks.h"
+#include "training/reference_set.h"
+#include "training/sigmoid_fit.h"
+
+namespace labial {
+
+// One item of the corpus as training sees it.
+struct TrainingItem {
+  std::string id;
+  ItemCategory category = ItemCategory::kSentence;
+  Split split = Split::kTrain;
+  ParamTracks params;    // smoothed parameter tracks (mm)
+  PhoneSequence phones;  // canonical symbols of the training inventory; pauses allowed
+};
+
+struct TrainingOptions {
+  SigmoidFitOptions fit;
+  // Train on items of split `train` only (the paper's 85 %); false: every item given.
+  bool train_split_only = true;
+
+  // Constraint rule (see the top of this file), spreads in % of the parameter's range.
+  bool refine_constraints = true;  // false: the phonetic prior as it is
+  double release_spread_percent = 20.0;
+  double adopt_spread_percent = 5.0;
+  std::size_t min_occurrences = 3;
+  // ST on PR: used when enabled and the correlation r(ST, PR) <= this (stretching falls as
+  // protrusion rises).
+  bool use_st_on_pr = true;
+  double st_on_pr_max_correlation = -0.3;
+
+  // Range of each parameter: these percentiles of the training samples (0 and 100: the full range,
+  // as the paper's "% of the full range").
+  double range_low_percentile = 0.0;
+  double range_high_percentile = 100.0;
+
+  // The value "at the phoneme's centre": mean over the middle `centre_fraction` of the segment
+  // (at least the sample nearest the centre).
+  double centre_fraction = 0.2;
+  // Transitions shorter than this (centre to centre, s) are not fitted (reason logged).
+  double min_transition_s = 0.02;
+
+  // Threads for the fits (0: hardware concurrency).
+  int num_threads = 1;
+
+  bool Check() const;
+  // Every option as name -> value text, for the reference set's metadata.
+  std::map<std::string, std::string> ToMap() const;
+};
+
+// One relevant transition of one item.
+struct TransitionRecord {
+  std::string item_id;
+  ReferenceKey key;
+  double window_begin_s = 0.0;  // centre of the first phoneme
+  double window_end_s = 0.0;    // centre of the last phoneme
+  double end_of_first_s = 0.0;
+  double onset_of_last_s = 0.0;
+  bool accepted = false;
+  bool flat = false;
+  double rms_percent = 0.0;
+  std::string reason;  // why it was kept out (empty when accepted)
+};
+
+struct ParamTrainingSummary {
+  bool available = false;
+  std::size_t transitions_found = 0;
+  std::size_t transitions_fitted = 0;  // accepted
+  std::size_t transitions_rejected = 0;
+  std::size_t transitions_flat = 0;        // accepted as flat (among the fitted)
+  std::size_t references = 0;              // distinct keys in the set
+  std::vector<double> fit_errors_percent;  // RMS % of range of the accepted fits, sorted
+  // Percentile of fit_errors_percent (NaN when empty), q in [0, 100].
+  double FitErrorPercentile(double q) const;
+};
+
+struct TrainingSummary {
+  std::size_t items_given = 0;
+  std::size_t items_used = 0;  // after the split filter
+  std::size_t vowel_items = 0;
+  std::size_t phonemes = 0;  // phone segments (not pauses) in the used items
+  std::array<ParamTrainingSummary, kNumLabialParams> params;
+  std::vector<TransitionRecord> transitions;  // every relevant transition, in item order
+  double time_s = 0.0;
+
+  // A few lines: per parameter found/fitted/rejected, fit error median/p90/max % of range, time.
+  std::string BriefReport() const;
+  // The most frequent rejection reasons (their first words), per parameter.
+  std::map<std::string, std::size_t> RejectionReasons(LabialParam param) const;
+};
+
+// Trains the reference set. `inventory` is that of the items' phones (core/phonetics); `metadata`
+// is copied into the set (training options are filled in here). Throws DataError naming the item
+// for an item whose phones use a symbol missing from the inventory, whose tracks have no frames or
+// a non-positive rate, or when no item is left to train on. `progress` may be null.
+ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& items, const Inventory& inventory,
+                               const TrainingOptions& options, const ReferenceSetMetadata& metadata,
+                               Progress* progress, TrainingSummary* summary);
+
+// The relevant transitions of one phone sequence for one parameter under a constraint table:
+// pairs of indices (first, last) into phones.phones, consecutive constraining phonemes in a chain
+// without pauses.
+std::vector<std::pair<std::size_t, std::size_t>> RelevantTransitions(
+    const PhoneSequence& phones, LabialParam param, const ConstraintTable& constraints);
+
+// The constraint table of the prior alone (every phoneme of the inventory), as used when the data
+// cannot refine it.
+ConstraintTable PriorConstraintTable(const Inventory& inventory);
+
+}  // namespace labial
+
+#endif  // LABIAL_TRAINING_TRAINING_H_
