@@ -1,1 +1,8 @@
-# core/phonetics: adds its sources to labial_core with target_sources(labial_core PRIVATE ...) and its own tests.
+# core/phonetics: phoneme inventories (data/phonetics/<lang>.yaml), symbol maps
+# (data/phonetics/maps/), timed phone sequences, French text to phonemes through libespeak-ng;
+# part of labial_core.
+target_sources(labial_core PRIVATE
+  inventory.h inventory.cc
+  symbol_map.h symbol_map.cc
+  phonemize.h phonemize.cc)
+target_link_libraries(labial_core PRIVATE yaml-cpp labial::espeak_ng)
