@@ -2,11 +2,15 @@
 # stable identities, head-motion removal, and the per-item capture pipeline. See DESIGN.md.
 labial_add_library(NAME labial_tracking
   SRCS
+    assignment.h assignment.cc
+    correspondence.h correspondence.cc
     detection.h detection.cc
+    triangulation.h triangulation.cc
   PUBLIC_LINK_LIBS labial_core labial::opencv Eigen3::Eigen
   PRIVATE_LINK_LIBS)
 
 labial_add_test(NAME tracking_tests
   SRCS
     detection_test.cc
+    triangulation_test.cc
   LINK_LIBS labial_tracking)

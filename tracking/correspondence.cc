@@ -1,0 +1,235 @@
+#include "tracking/correspondence.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include <Eigen/Dense>
+
+#include "tracking/assignment.h"
+
+namespace labial {
+
+bool CorrespondenceOptions::Check() const {
+  return max_epipolar_px > 0 && max_reprojection_px > 0 && min_depth_mm < max_depth_mm &&
+         depth_weight >= 0 && min_views >= 2;
+}
+
+int FramePoint::num_views() const {
+  return static_cast<int>(
+      std::count_if(detection.begin(), detection.end(), [](int d) { return d >= 0; }));
+}
+
+Eigen::Matrix3d FundamentalFromProjections(const ProjectionMatrix& P1, const ProjectionMatrix& P2) {
+  // F = [e2]_x P2 P1^+, with e2 = P2 C1 and C1 the null vector of P1.
+  Eigen::JacobiSVD<Eigen::Matrix<double, 3, 4>> svd(P1, Eigen::ComputeFullV);
+  const Eigen::Vector4d C1 = svd.matrixV().col(3);
+  const Eigen::Vector3d e2 = P2 * C1;
+  Eigen::Matrix3d ex;
+  ex << 0, -e2.z(), e2.y(), e2.z(), 0, -e2.x(), -e2.y(), e2.x(), 0;
+  const Eigen::Matrix<double, 4, 3> P1_pinv = P1.transpose() * (P1 * P1.transpose()).inverse();
+  Eigen::Matrix3d F = ex * P2 * P1_pinv;
+  const double norm = F.norm();
+  return norm > 0 ? Eigen::Matrix3d(F / norm) : F;
+}
+
+double SymmetricEpipolarDistance(const Eigen::Matrix3d& F, const Eigen::Vector2d& x1,
+                                 const Eigen::Vector2d& x2) {
+  const Eigen::Vector3d h1(x1.x(), x1.y(), 1.0), h2(x2.x(), x2.y(), 1.0);
+  const Eigen::Vector3d l2 = F * h1;              // line in view 2
+  const Eigen::Vector3d l1 = F.transpose() * h2;  // line in view 1
+  const double e = h2.dot(l2);
+  const double d2 = std::abs(e) / std::max(1e-300, l2.head<2>().norm());
+  const double d1 = std::abs(e) / std::max(1e-300, l1.head<2>().norm());
+  return 0.5 * (d1 + d2);
+}
+
+namespace {
+
+bool DepthInRange(const ProjectionMatrix& P, const Eigen::Vector3d& X,
+                  const CorrespondenceOptions& options) {
+  const double d = Depth(P, X);
+  return d >= options.min_depth_mm && d <= options.max_depth_mm;
+}
+
+std::vector<FramePoint> MatchStereo(const std::vector<ProjectionMatrix>& views,
+                                    const std::vector<std::vector<Eigen::Vector2d>>& points,
+                                    const CorrespondenceOptions& options,
+                                    const TriangulationOptions& triangulation,
+                                    CorrespondenceStats* stats) {
+  const Eigen::Matrix3d F = FundamentalFromProjections(views[0], views[1]);
+  const auto& a = points[0];
+  const auto& b = points[1];
+  const double forbidden = std::numeric_limits<double>::infinity();
+  Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(a.size(), b.size(), forbidden);
+  std::vector<TriangulatedPoint> tri(a.size() * b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      const double d = SymmetricEpipolarDistance(F, a[i], b[j]);
+      if (d > options.max_epipolar_px) continue;
+      // Linear only for the cost: cheap, and the refinement follows for the chosen pairs.
+      const std::vector<ViewObservation> obs = {{0, a[i]}, {1, b[j]}};
+      const Eigen::Vector3d X = TriangulateLinear(views, obs);
+      if (!X.allFinite() || !DepthInRange(views[0], X, options) ||
+          !DepthInRange(views[1], X, options)) {
+        continue;
+      }
+      double c = d / options.max_epipolar_px;
+      if (options.expected_depth_mm > 0 && options.depth_weight > 0) {
+        c += options.depth_weight * std::abs(Depth(views[0], X) - options.expected_depth_mm) /
+             options.expected_depth_mm;
+      }
+      cost(i, j) = c;
+      if (stats != nullptr) ++stats->candidates;
+    }
+  }
+  const std::vector<int> match = SolveAssignment(cost, forbidden);
+  std::vector<FramePoint> out;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (match[i] < 0) continue;
+    const std::vector<ViewObservation> obs = {{0, a[i]}, {1, b[match[i]]}};
+    const TriangulatedPoint t = TriangulatePoint(views, obs, triangulation);
+    if (!t.valid || t.rms_reprojection_px > options.max_reprojection_px) continue;
+    FramePoint p;
+    p.position = t.position;
+    p.rms_reprojection_px = t.rms_reprojection_px;
+    p.detection = {static_cast<int>(i), match[i]};
+    out.push_back(std::move(p));
+  }
+  if (stats != nullptr) stats->accepted += static_cast<int>(out.size());
+  return out;
+}
+
+struct Candidate {
+  std::vector<int> detection;
+  int views = 0;
+  double rms = 0;
+  Eigen::Vector3d position;
+};
+
+std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& views,
+                                       const std::vector<std::vector<Eigen::Vector2d>>& points,
+                                       const CorrespondenceOptions& options,
+                                       const TriangulationOptions& triangulation,
+                                       CorrespondenceStats* stats) {
+  const int nv = static_cast<int>(views.size());
+  std::vector<Candidate> candidates;
+  std::vector<ViewObservation> obs;
+  const double gate2 = options.max_reprojection_px * options.max_reprojection_px;
+  for (int va = 0; va < nv; ++va) {
+    for (int vb = va + 1; vb < nv; ++vb) {
+      if (points[va].empty() || points[vb].empty()) continue;
+      const Eigen::Matrix3d F = FundamentalFromProjections(views[va], views[vb]);
+      for (std::size_t i = 0; i < points[va].size(); ++i) {
+        const Eigen::Vector3d h1(points[va][i].x(), points[va][i].y(), 1.0);
+        const Eigen::Vector3d l2 = F * h1;
+        const double l2n = l2.head<2>().norm();
+        for (std::size_t j = 0; j < points[vb].size(); ++j) {
+          const Eigen::Vector3d h2(points[vb][j].x(), points[vb][j].y(), 1.0);
+          if (std::abs(h2.dot(l2)) / l2n > 2.0 * options.max_epipolar_px) continue;  // quick
+          if (SymmetricEpipolarDistance(F, points[va][i], points[vb][j]) >
+              options.max_epipolar_px) {
+            continue;
+          }
+          obs = {{va, points[va][i]}, {vb, points[vb][j]}};
+          const Eigen::Vector3d X = TriangulateLinear(views, obs);
+          if (!X.allFinite() || !DepthInRange(views[va], X, options) ||
+              !DepthInRange(views[vb], X, options)) {
+            continue;
+          }
+          if (stats != nullptr) ++stats->candidates;
+          Candidate c;
+          c.detection.assign(nv, -1);
+          c.detection[va] = static_cast<int>(i);
+          c.detection[vb] = static_cast<int>(j);
+          // Support from the other views: the nearest point within the gate.
+          for (int vc = 0; vc < nv; ++vc) {
+            if (vc == va || vc == vb || points[vc].empty()) continue;
+            if (!DepthInRange(views[vc], X, options)) continue;
+            const Eigen::Vector2d x = ProjectIdeal(views[vc], X);
+            if (!x.allFinite()) continue;
+            double best = gate2;
+            int best_k = -1;
+            for (std::size_t k = 0; k < points[vc].size(); ++k) {
+              const double d2 = (points[vc][k] - x).squaredNorm();
+              if (d2 < best) {
+                best = d2;
+                best_k = static_cast<int>(k);
+              }
+            }
+            if (best_k >= 0) {
+              c.detection[vc] = best_k;
+              obs.push_back({vc, points[vc][best_k]});
+            }
+          }
+          c.views = static_cast<int>(obs.size());
+          if (c.views < options.min_views) continue;
+          const TriangulatedPoint t = TriangulatePoint(views, obs, triangulation);
+          if (!t.valid) continue;
+          c.rms = t.rms_reprojection_px;
+          c.position = t.position;
+          candidates.push_back(std::move(c));
+        }
+      }
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
+    return x.views != y.views ? x.views > y.views : x.rms < y.rms;
+  });
+  std::vector<std::vector<char>> used(nv);
+  for (int v = 0; v < nv; ++v) used[v].assign(points[v].size(), 0);
+  std::vector<FramePoint> out;
+  for (const Candidate& c : candidates) {
+    bool free = true;
+    for (int v = 0; v < nv && free; ++v) free = c.detection[v] < 0 || !used[v][c.detection[v]];
+    if (!free) {
+      // Some of its points were taken: retry with the free ones when enough remain.
+      obs.clear();
+      std::vector<int> detection(nv, -1);
+      for (int v = 0; v < nv; ++v) {
+        if (c.detection[v] >= 0 && !used[v][c.detection[v]]) {
+          obs.push_back({v, points[v][c.detection[v]]});
+          detection[v] = c.detection[v];
+        }
+      }
+      if (static_cast<int>(obs.size()) < std::max(options.min_views, 3)) continue;
+      const TriangulatedPoint t = TriangulatePoint(views, obs, triangulation);
+      if (!t.valid || t.max_reprojection_px > options.max_reprojection_px) continue;
+      FramePoint p;
+      p.position = t.position;
+      p.rms_reprojection_px = t.rms_reprojection_px;
+      p.detection = detection;
+      for (int v = 0; v < nv; ++v) {
+        if (detection[v] >= 0) used[v][detection[v]] = 1;
+      }
+      out.push_back(std::move(p));
+      continue;
+    }
+    if (c.rms > options.max_reprojection_px) continue;
+    FramePoint p;
+    p.position = c.position;
+    p.rms_reprojection_px = c.rms;
+    p.detection = c.detection;
+    for (int v = 0; v < nv; ++v) {
+      if (c.detection[v] >= 0) used[v][c.detection[v]] = 1;
+    }
+    out.push_back(std::move(p));
+  }
+  if (stats != nullptr) stats->accepted += static_cast<int>(out.size());
+  return out;
+}
+
+}  // namespace
+
+std::vector<FramePoint> MatchAndTriangulate(const std::vector<ProjectionMatrix>& views,
+                                            const std::vector<std::vector<Eigen::Vector2d>>& points,
+                                            const CorrespondenceOptions& options,
+                                            const TriangulationOptions& triangulation,
+                                            CorrespondenceStats* stats) {
+  if (views.size() < 2 || points.size() != views.size()) return {};
+  if (views.size() == 2) return MatchStereo(views, points, options, triangulation, stats);
+  return MatchMultiView(views, points, options, triangulation, stats);
+}
+
+}  // namespace labial
