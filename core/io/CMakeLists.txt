@@ -2,11 +2,13 @@
 # HDF5, yaml-cpp and OpenSSL stay PRIVATE: no public header includes them.
 target_sources(labial_core PRIVATE
   hdf5.h hdf5.cc
-  sha256.h sha256.cc)
+  sha256.h sha256.cc
+  track_file.h track_file.cc)
 target_link_libraries(labial_core PRIVATE labial::hdf5 OpenSSL::Crypto yaml-cpp)
 
 labial_add_test(NAME core_io_tests
   SRCS
     hdf5_test.cc
     sha256_test.cc
+    track_file_test.cc
   LINK_LIBS labial_core)

@@ -264,6 +264,7 @@ void WriteAttribute(const Object& object, const std::string& name, hid_t file_ty
   H5Pset_char_encoding(acpl.get(), H5T_CSET_UTF8);
   Scoped attr(H5Acreate2(object.id(), name.c_str(), file_type, space, acpl.get(), H5P_DEFAULT));
   if (!attr.ok()) object.Fail("cannot create attribute '" + name + "': " + StackMessage());
+  if (H5Sget_simple_extent_npoints(space) == 0) return;  // an empty vector: nothing to write
   if (H5Awrite(attr.get(), mem_type, data) < 0) {
     object.Fail("cannot write attribute '" + name + "': " + StackMessage());
   }
