@@ -38,6 +38,8 @@ add_subdirectory(training)
 add_subdirectory(synthesis)
 # Beside the stages: uses only core and the file formats.
 add_subdirectory(simulator)
+# The main job, joining the stages.
+add_subdirectory(pipeline)
 # Above them all.
 add_subdirectory(cli)
 add_subdirectory(corpus_manifest)

@@ -1,0 +1,11 @@
+# labial_pipeline: the main job (`labial run`): every stage joined, resumable per item, shardable.
+labial_add_library(NAME labial_pipeline
+  SRCS
+    stamp.h stamp.cc
+  PUBLIC_LINK_LIBS labial_core
+  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
+
+labial_add_test(NAME pipeline_tests
+  SRCS
+    stamp_test.cc
+  LINK_LIBS labial_pipeline)

@@ -1,0 +1,112 @@
+#include "pipeline/stamp.h"
+
+#include <charconv>
+#include <chrono>
+#include <cstdint>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/io/sha256.h"
+
+namespace labial::pipeline {
+
+Fingerprint& Fingerprint::Add(std::string_view key, std::string_view value) {
+  // Length-prefixed, so that no two different sequences serialise alike.
+  text_ += fmt::format("{}:{}={}:{}\n", key.size(), key, value.size(), value);
+  return *this;
+}
+
+Fingerprint& Fingerprint::Add(std::string_view key, double value) {
+  return Add(key, fmt::format("{:.17g}", value));
+}
+
+Fingerprint& Fingerprint::AddFileMetadata(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) throw DataError(path, "", "input file missing: " + ec.message());
+  const auto mtime = std::filesystem::last_write_time(path, ec);
+  if (ec) throw DataError(path, "", "cannot read its modification time: " + ec.message());
+  const auto ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(mtime.time_since_epoch()).count();
+  return Add("file", fmt::format("{}|{}|{}", path.string(), size, ns));
+}
+
+Fingerprint& Fingerprint::AddFileContent(const std::filesystem::path& path) {
+  return Add("content", path.string() + "|" + Sha256OfFile(path));
+}
+
+Fingerprint& Fingerprint::AddFingerprint(std::string_view key, std::string_view hex) {
+  return Add(fmt::format("fingerprint:{}", key), hex);
+}
+
+std::string Fingerprint::Hex() const { return Sha256OfString(text_); }
+
+Stamp ReadStamp(const std::filesystem::path& stamp_path) {
+  const std::string text = ReadFile(stamp_path);
+  Stamp stamp;
+  try {
+    const auto json = nlohmann::json::parse(text);
+    stamp.fingerprint = json.at("fingerprint").get<std::string>();
+    for (const auto& output : json.at("outputs"))
+      stamp.outputs.emplace_back(output.get<std::string>());
+    stamp.summary_json = json.value("summary", nlohmann::json::object()).dump();
+  } catch (const nlohmann::json::exception& e) {
+    throw DataError(stamp_path, "", std::string("not a labial stamp: ") + e.what());
+  }
+  return stamp;
+}
+
+bool StampIsCurrent(const std::filesystem::path& stamp_path, const std::string& fingerprint) {
+  if (!std::filesystem::exists(stamp_path)) return false;
+  Stamp stamp;
+  try {
+    stamp = ReadStamp(stamp_path);
+  } catch (const DataError&) {
+    return false;  // a damaged stamp means: redo
+  }
+  if (stamp.fingerprint != fingerprint) return false;
+  for (const auto& output : stamp.outputs) {
+    if (!std::filesystem::exists(stamp_path.parent_path() / output)) return false;
+  }
+  return true;
+}
+
+void WriteStamp(const std::filesystem::path& stamp_path, const Stamp& stamp) {
+  nlohmann::json json;
+  json["fingerprint"] = stamp.fingerprint;
+  json["outputs"] = nlohmann::json::array();
+  for (const auto& output : stamp.outputs) json["outputs"].push_back(output.generic_string());
+  json["summary"] = nlohmann::json::parse(stamp.summary_json);
+  WriteFileAtomically(stamp_path, json.dump(2) + "\n");
+}
+
+int ShardOfItem(std::string_view item_id, int count) {
+  // FNV-1a, 64 bit: stable across platforms and runs.
+  std::uint64_t hash = 14695981039346656037ull;
+  for (const unsigned char c : item_id) {
+    hash ^= c;
+    hash *= 1099511628211ull;
+  }
+  return static_cast<int>(hash % static_cast<std::uint64_t>(count));
+}
+
+void ParseShard(std::string_view text, int* index, int* count) {
+  const auto slash = text.find('/');
+  int i = 0;
+  int n = 0;
+  const auto parse = [](std::string_view part, int* value) {
+    const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), *value);
+    return ec == std::errc() && end == part.data() + part.size();
+  };
+  if (slash == std::string_view::npos || !parse(text.substr(0, slash), &i) ||
+      !parse(text.substr(slash + 1), &n) || n < 1 || i < 1 || i > n) {
+    throw UsageError(fmt::format("--shard '{}': expected I/N with 1 <= I <= N, e.g. 2/8", text));
+  }
+  *index = i - 1;
+  *count = n;
+}
+
+}  // namespace labial::pipeline

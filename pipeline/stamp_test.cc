@@ -1,0 +1,77 @@
+#include "pipeline/stamp.h"
+
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/testing/testing.h"
+
+namespace labial::pipeline {
+namespace {
+
+TEST(Fingerprint, ChangesWithAnyInput) {
+  const std::string base = Fingerprint().Add("lam", 1.0).Add("item", "a").Hex();
+  EXPECT_EQ(base, Fingerprint().Add("lam", 1.0).Add("item", "a").Hex());
+  EXPECT_NE(base, Fingerprint().Add("lam", 2.0).Add("item", "a").Hex());
+  EXPECT_NE(base, Fingerprint().Add("item", "a").Add("lam", 1.0).Hex());
+  // Length prefixes keep "ab"+"c" apart from "a"+"bc".
+  EXPECT_NE(Fingerprint().Add("k", "ab").Add("k", "c").Hex(),
+            Fingerprint().Add("k", "a").Add("k", "bc").Hex());
+}
+
+TEST(Fingerprint, SeesAnEditedInputFile) {
+  testing::TempDir dir;
+  const auto file = dir / "ann.TextGrid";
+  WriteFileAtomically(file, "one");
+  const std::string before = Fingerprint().AddFileContent(file).Hex();
+  WriteFileAtomically(file, "two");
+  EXPECT_NE(before, Fingerprint().AddFileContent(file).Hex());
+  EXPECT_THROW(Fingerprint().AddFileMetadata(dir / "absent.mp4"), DataError);
+}
+
+TEST(Stamp, CurrentOnlyWithMatchingFingerprintAndOutputs) {
+  testing::TempDir dir;
+  const auto stamp_path = dir / "item" / "stamp.json";
+  WriteFileAtomically(dir / "item" / "params.h5", "data");
+  WriteStamp(stamp_path, Stamp{"abc", {"params.h5"}, R"({"frames": 12})"});
+  EXPECT_TRUE(StampIsCurrent(stamp_path, "abc"));
+  EXPECT_FALSE(StampIsCurrent(stamp_path, "abd"));
+  EXPECT_EQ(ReadStamp(stamp_path).summary_json, R"({"frames":12})");
+  std::filesystem::remove(dir / "item" / "params.h5");
+  EXPECT_FALSE(StampIsCurrent(stamp_path, "abc"));
+  // A damaged stamp is not current, and reading it names the file.
+  WriteFileAtomically(stamp_path, "{not json");
+  EXPECT_FALSE(StampIsCurrent(stamp_path, "abc"));
+  EXPECT_THROW(ReadStamp(stamp_path), DataError);
+}
+
+TEST(Shard, EveryItemInExactlyOneShardAndStable) {
+  std::map<int, int> counts;
+  for (int i = 0; i < 400; ++i) {
+    const std::string id = "item_" + std::to_string(i);
+    const int shard = ShardOfItem(id, 4);
+    ASSERT_GE(shard, 0);
+    ASSERT_LT(shard, 4);
+    EXPECT_EQ(shard, ShardOfItem(id, 4));
+    ++counts[shard];
+  }
+  for (const auto& [shard, count] : counts) EXPECT_GT(count, 60) << "shard " << shard;
+  EXPECT_EQ(ShardOfItem("anything", 1), 0);
+}
+
+TEST(Shard, ParsesOneBasedIndex) {
+  int index = -1;
+  int count = -1;
+  ParseShard("2/8", &index, &count);
+  EXPECT_EQ(index, 1);
+  EXPECT_EQ(count, 8);
+  EXPECT_THROW(ParseShard("0/8", &index, &count), UsageError);
+  EXPECT_THROW(ParseShard("9/8", &index, &count), UsageError);
+  EXPECT_THROW(ParseShard("2-8", &index, &count), UsageError);
+  EXPECT_THROW(ParseShard("2/", &index, &count), UsageError);
+}
+
+}  // namespace
+}  // namespace labial::pipeline
