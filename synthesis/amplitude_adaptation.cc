@@ -103,6 +103,161 @@ double SolveOneShift(const std::vector<Term>& terms, double bound) {
   return std::clamp(x, -bound, bound);
 }
 
+// A convex piecewise-linear function of one variable: slope left_slope left of the first
+// breakpoint, increased by change[k] at x[k] (x sorted).
+struct ConvexPwl {
+  double left_slope = 0.0;
+  std::vector<double> x, change;
+
+  void AddAbs(double weight, double at) {  // weight * |s - at|
+    left_slope -= weight;
+    Insert(at, 2.0 * weight);
+  }
+  void AddBox(double bound, double big) {  // big * (max(0, -bound - s) + max(0, s - bound))
+    left_slope -= big;
+    Insert(-bound, big);
+    Insert(bound, big);
+  }
+  void Insert(double at, double delta) {
+    auto it = std::lower_bound(x.begin(), x.end(), at);
+    const auto k = it - x.begin();
+    x.insert(it, at);
+    change.insert(change.begin() + k, delta);
+  }
+  // The leftmost minimiser (the slope crosses 0).
+  double Argmin() const {
+    double slope = left_slope;
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      slope += change[k];
+      if (slope >= 0.0) return x[k];
+    }
+    return x.empty() ? 0.0 : x.back();
+  }
+  // Replaces F by H(s) = min_t F(t) + w |t - s| (slopes clipped to [-w, w]) and returns the
+  // interval [a, b] such that the minimising t is clamp(s, a, b).
+  std::pair<double, double> MinConvolveAbs(double w) {
+    double a = x.empty() ? 0.0 : x.front(), b = x.empty() ? 0.0 : x.back();
+    bool have_a = false, have_b = false;
+    double slope = left_slope;
+    const double new_left = std::clamp(left_slope, -w, w);
+    std::vector<double> nx, nc;
+    double previous_clipped = new_left;
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      const double next = slope + change[k];
+      if (!have_a && next >= -w) {
+        a = x[k];
+        have_a = true;
+      }
+      if (!have_b && next >= w) {
+        b = x[k];
+        have_b = true;
+      }
+      const double clipped = std::clamp(next, -w, w);
+      if (clipped > previous_clipped) {
+        nx.push_back(x[k]);
+        nc.push_back(clipped - previous_clipped);
+      }
+      previous_clipped = clipped;
+      slope = next;
+    }
+    left_slope = new_left;
+    x = std::move(nx);
+    change = std::move(nc);
+    return {a, std::max(a, b)};
+  }
+  void Shift(double d) {
+    for (double& v : x) v += d;
+  }
+};
+
+// Exact minimiser of a component whose only coupling terms are w |c + s_i - s_j| along a path:
+// dynamic programming over convex piecewise-linear functions (the fused-lasso recursion). Returns
+// false when the component is not such a path.
+bool SolveChain(const std::vector<Term>& terms, int m, double bound, std::vector<double>* shifts) {
+  std::vector<std::vector<std::pair<int, const Term*>>> neighbours(m);
+  for (const Term& t : terms) {
+    if (t.coefficients.size() == 1) continue;
+    if (t.coefficients.size() != 2) return false;
+    const auto [i, ai] = t.coefficients[0];
+    const auto [j, aj] = t.coefficients[1];
+    if (i == j || std::abs(std::abs(ai) - 1.0) > 1e-12 || std::abs(ai + aj) > 1e-12) return false;
+    neighbours[i].emplace_back(j, &t);
+    neighbours[j].emplace_back(i, &t);
+  }
+  // A path: degrees <= 2, no duplicate pair, connected without a cycle.
+  int start = -1;
+  for (int v = 0; v < m; ++v) {
+    if (neighbours[v].size() > 2) return false;
+    if (neighbours[v].size() <= 1 && start < 0) start = v;
+  }
+  if (start < 0) return false;  // a cycle
+  std::vector<int> order{start};
+  std::vector<const Term*> links;
+  std::vector<bool> seen(m, false);
+  seen[start] = true;
+  while (true) {
+    const int v = order.back();
+    int next = -1;
+    const Term* link = nullptr;
+    for (const auto& [u, t] : neighbours[v]) {
+      if (!seen[u]) {
+        next = u;
+        link = t;
+      }
+    }
+    if (next < 0) break;
+    seen[next] = true;
+    order.push_back(next);
+    links.push_back(link);
+  }
+  if (static_cast<int>(order.size()) != m) return false;
+  for (int v = 0; v < m; ++v) {
+    for (const auto& [u, t] : neighbours[v]) {
+      (void)t;
+      if (std::count_if(neighbours[v].begin(), neighbours[v].end(),
+                        [u = u](const auto& e) { return e.first == u; }) > 1) {
+        return false;
+      }
+    }
+  }
+  std::vector<ConvexPwl> unary(m);
+  double total_weight = 1.0;
+  for (const Term& t : terms) total_weight += t.weight;
+  for (ConvexPwl& f : unary) f.AddBox(bound, 1e3 * total_weight);
+  for (const Term& t : terms) {
+    if (t.coefficients.size() != 1) continue;
+    const auto [i, a] = t.coefficients[0];
+    if (a == 0.0) continue;
+    unary[i].AddAbs(t.weight * std::abs(a), -t.constant / a);
+  }
+  // Forward: F_{k+1}(x) = u_{k+1}(x) + min_t F_k(t) + w |t - (x - d)|.
+  std::vector<std::pair<double, double>> clamps;
+  std::vector<double> offsets;
+  ConvexPwl f = unary[order[0]];
+  for (std::size_t k = 0; k + 1 < order.size(); ++k) {
+    const Term& t = *links[k];
+    // w |c + alpha (s_k - s_k+1)| = w |s_k - (s_k+1 - alpha c)|, alpha the sign on s_k.
+    const double alpha =
+        t.coefficients[0].first == order[k] ? t.coefficients[0].second : t.coefficients[1].second;
+    const double d = alpha * t.constant;
+    clamps.push_back(f.MinConvolveAbs(t.weight));
+    f.Shift(d);
+    offsets.push_back(d);
+    const ConvexPwl& u = unary[order[k + 1]];
+    f.left_slope += u.left_slope;
+    for (std::size_t q = 0; q < u.x.size(); ++q) f.Insert(u.x[q], u.change[q]);
+  }
+  shifts->assign(m, 0.0);
+  double s = f.Argmin();
+  (*shifts)[order.back()] = s;
+  for (std::size_t k = order.size() - 1; k-- > 0;) {
+    s = std::clamp(s - offsets[k], clamps[k].first, clamps[k].second);
+    (*shifts)[order[k]] = s;
+  }
+  for (double& v : *shifts) v = std::clamp(v, -bound, bound);
+  return true;
+}
+
 struct NloptData {
   const std::vector<Term>* terms;
   double eps;
@@ -214,6 +369,9 @@ AmplitudeAdaptationSummary AdaptAmplitudes(const AmplitudeProblem& problem,
     std::vector<double> x(m, 0.0);
     if (m == 1) {
       x[0] = SolveOneShift(sub, options.max_shift_mm);
+      ++summary.evaluations;
+    } else if (options.algorithm == AmplitudeAlgorithm::kExactChain &&
+               SolveChain(sub, static_cast<int>(m), options.max_shift_mm, &x)) {
       ++summary.evaluations;
     } else {
       nlopt_algorithm algorithm = NLOPT_LN_BOBYQA;

@@ -131,18 +131,49 @@ TEST(AmplitudeAdaptation, CostIsEquationTwo) {
 }
 
 TEST(AmplitudeAdaptation, MatchesExactOptimumOnSmallChains) {
-  std::mt19937 rng(59);
-  for (int n = 1; n <= 3; ++n) {
-    for (int trial = 0; trial < 30; ++trial) {
-      const AmplitudeProblem p = RandomChain(n, &rng);
-      AmplitudeAdaptationOptions options;
-      const AmplitudeAdaptationSummary s = AdaptAmplitudes(p, options);
-      const std::vector<double> exact = ExactOptimum(p, options.ridge, options.max_shift_mm);
-      const double exact_cost = AmplitudeCost(p, exact, options.ridge);
-      ASSERT_LE(s.final_cost, exact_cost + 1e-4 * (1.0 + exact_cost))
-          << "n=" << n << " trial=" << trial << " " << s.termination;
-      EXPECT_LE(s.final_cost, s.initial_cost);
-      for (int i = 0; i < n; ++i) EXPECT_NEAR(s.shifts[i], exact[i], 2e-3) << "n=" << n;
+  for (AmplitudeAlgorithm algorithm :
+       {AmplitudeAlgorithm::kExactChain, AmplitudeAlgorithm::kBobyqa}) {
+    std::mt19937 rng(59);
+    for (int n = 1; n <= 3; ++n) {
+      for (int trial = 0; trial < 30; ++trial) {
+        const AmplitudeProblem p = RandomChain(n, &rng);
+        AmplitudeAdaptationOptions options;
+        options.algorithm = algorithm;
+        options.smoothing_mm = 1e-4;
+        options.shift_tolerance_mm = 1e-7;
+        const AmplitudeAdaptationSummary s = AdaptAmplitudes(p, options);
+        const std::vector<double> exact = ExactOptimum(p, options.ridge, options.max_shift_mm);
+        const double exact_cost = AmplitudeCost(p, exact, options.ridge);
+        const double tolerance = algorithm == AmplitudeAlgorithm::kExactChain ? 1e-9 : 1e-4;
+        ASSERT_LE(s.final_cost, exact_cost + tolerance * (1.0 + exact_cost))
+            << "n=" << n << " trial=" << trial << " " << s.termination;
+        EXPECT_LE(s.final_cost, s.initial_cost);
+        for (int i = 0; i < n; ++i) EXPECT_NEAR(s.shifts[i], exact[i], 2e-3) << "n=" << n;
+      }
+    }
+  }
+}
+
+TEST(AmplitudeAdaptation, ExactChainIsOptimalOnLongChains) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 2; ++trial) {
+    const AmplitudeProblem p = RandomChain(24, &rng);
+    AmplitudeAdaptationOptions exact_options;
+    const AmplitudeAdaptationSummary exact = AdaptAmplitudes(p, exact_options);
+    AmplitudeAdaptationOptions powell;
+    powell.algorithm = AmplitudeAlgorithm::kBobyqa;
+    powell.smoothing_mm = 1e-2;
+    powell.shift_tolerance_mm = 1e-4;
+    const AmplitudeAdaptationSummary bobyqa = AdaptAmplitudes(p, powell);
+    EXPECT_LE(exact.final_cost, bobyqa.final_cost + 1e-9);
+    // No single-coordinate move lowers the cost (a convex function: with the comparison above,
+    // evidence of the global optimum).
+    for (int i = 0; i < 24; ++i) {
+      for (double step : {-1e-3, 1e-3, -0.1, 0.1}) {
+        std::vector<double> moved = exact.shifts;
+        moved[i] += step;
+        EXPECT_GE(AmplitudeCost(p, moved, exact_options.ridge), exact.final_cost - 1e-9);
+      }
     }
   }
 }
@@ -153,6 +184,8 @@ TEST(AmplitudeAdaptation, NewuoaReachesTheExactOptimum) {
     const AmplitudeProblem p = RandomChain(3, &rng);
     AmplitudeAdaptationOptions options;
     options.algorithm = AmplitudeAlgorithm::kNewuoa;
+    options.smoothing_mm = 1e-4;
+    options.shift_tolerance_mm = 1e-7;
     const AmplitudeAdaptationSummary s = AdaptAmplitudes(p, options);
     const double exact_cost =
         AmplitudeCost(p, ExactOptimum(p, options.ridge, options.max_shift_mm), options.ridge);
@@ -190,10 +223,11 @@ TEST(AmplitudeAdaptation, BranchingJunctionUsesMeanOfFollowers) {
   EXPECT_NEAR(4.0 + s.shifts[0], 0.5 * (0.0 + s.shifts[1] + 2.0 + s.shifts[2]), 1e-2);
 }
 
-TEST(AmplitudeAdaptation, LongChainLowersTheCost) {
+TEST(AmplitudeAdaptation, BobyqaLowersTheCostOfLongChains) {
   std::mt19937 rng(3);
   const AmplitudeProblem p = RandomChain(24, &rng);
   AmplitudeAdaptationOptions options;
+  options.algorithm = AmplitudeAlgorithm::kBobyqa;
   options.smoothing_mm = 1e-2;
   options.shift_tolerance_mm = 1e-4;
   const AmplitudeAdaptationSummary s = AdaptAmplitudes(p, options);
