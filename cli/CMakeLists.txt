@@ -6,6 +6,7 @@ add_executable(labial
   command.h command.cc
 )
 # foundation: phonemize, annotation
+target_sources(labial PRIVATE phonetics_command.cc)
 # foundation: manifest
 # simulator: simulate
 # capture: calibrate, import tdf|c3d|trc, export

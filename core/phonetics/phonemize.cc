@@ -264,9 +264,12 @@ PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
       }
       continue;
     }
-    if (e.mnemonic.empty()) continue;
+    // "(en)" and "(fr)" mark a switch of espeak-ng's language for a foreign word, not a phoneme.
+    if (e.mnemonic.empty() || e.mnemonic.front() == '(') continue;
     mnemonics.push_back(e.mnemonic);
-    const SymbolTarget* target = espeak_map.Find(e.mnemonic);
+    // espeak-ng's pauses all start with '_' ("_", "_:", "_!", "_|"); the map names the rest.
+    static const SymbolTarget kPause{{std::string(kPauseSymbol)}};
+    const SymbolTarget* target = e.mnemonic.front() == '_' ? &kPause : espeak_map.Find(e.mnemonic);
     if (target == nullptr) {
       throw DataError(DataDir() / "phonetics" / "maps" / ("espeak_" + options.language + ".tsv"),
                       "",
