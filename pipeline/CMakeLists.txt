@@ -1,11 +1,14 @@
 # labial_pipeline: the main job (`labial run`): every stage joined, resumable per item, shardable.
 labial_add_library(NAME labial_pipeline
   SRCS
+    lip_animation.h lip_animation.cc
+    report.h report.cc
     stamp.h stamp.cc
   PUBLIC_LINK_LIBS labial_core
-  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
+  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json labial::opencv)
 
 labial_add_test(NAME pipeline_tests
   SRCS
+    report_test.cc
     stamp_test.cc
   LINK_LIBS labial_pipeline)
