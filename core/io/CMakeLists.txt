@@ -3,7 +3,8 @@
 target_sources(labial_core PRIVATE
   hdf5.h hdf5.cc
   sha256.h sha256.cc
-  track_file.h track_file.cc)
+  track_file.h track_file.cc
+  manifest.h manifest.cc)
 target_link_libraries(labial_core PRIVATE labial::hdf5 OpenSSL::Crypto yaml-cpp)
 
 labial_add_test(NAME core_io_tests
@@ -11,4 +12,5 @@ labial_add_test(NAME core_io_tests
     hdf5_test.cc
     sha256_test.cc
     track_file_test.cc
+    manifest_test.cc
   LINK_LIBS labial_core)
