@@ -1,1 +1,17 @@
-# params: see DESIGN.md. Targets are added here as the stage lands.
+# params: marker / EMA sensor tracks -> LA, PR, ST, JA (definitions are data), EMA importers,
+# smoothing of parameter tracks, the per-item parameter stage used by training and the main job.
+labial_add_library(NAME labial_params
+  SRCS
+    labial_params.h labial_params.cc
+    ema_import.h ema_import.cc
+    ema_sensor_sets.h ema_sensor_sets.cc
+    item_params.h item_params.cc
+    smooth_csv.h smooth_csv.cc
+  PUBLIC_LINK_LIBS labial_core
+  PRIVATE_LINK_LIBS PkgConfig::MATIO yaml-cpp nlohmann_json::nlohmann_json)
+
+labial_add_test(NAME params_tests
+  SRCS
+    labial_params_test.cc
+    ema_test.cc
+  LINK_LIBS labial_params)
