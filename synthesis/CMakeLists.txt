@@ -4,10 +4,13 @@
 labial_add_library(NAME labial_synthesis
   SRCS
     amplitude_adaptation.h amplitude_adaptation.cc
-  PUBLIC_LINK_LIBS labial_core
-  PRIVATE_LINK_LIBS NLopt::nlopt)
+    pchip.h pchip.cc
+    synthesizer.h synthesizer.cc
+  PUBLIC_LINK_LIBS labial_training labial_core
+  PRIVATE_LINK_LIBS NLopt::nlopt fmt::fmt)
 
 labial_add_test(NAME synthesis_tests
   SRCS
     amplitude_adaptation_test.cc
-  LINK_LIBS labial_synthesis)
+    synthesizer_test.cc
+  LINK_LIBS labial_synthesis labial_training)

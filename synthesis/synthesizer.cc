@@ -1,0 +1,607 @@
+#include "synthesis/synthesizer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "synthesis/pchip.h"
+
+namespace labial {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool Finite(double x) { return std::isfinite(x); }
+
+// Weighted mean of the numeric fields of several reference sigmoids (vowel and cluster
+// completion: "linearly interpolated" sigmoid parameters, the paper's sum_k alpha_k f([..])).
+ReferenceSigmoid Combine(const ReferenceKey& key, const std::vector<ReferenceSigmoid>& parts,
+                         const std::vector<double>& weights) {
+  ReferenceSigmoid out;
+  out.key = key;
+  double total = 0.0;
+  for (double w : weights) total += w;
+  out.vi = out.vf = out.c = 0.0;
+  out.t0 = RelativeT0{0.0, 0.0, 0.0};
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const double w = weights[k] / total;
+    const ReferenceSigmoid& r = parts[k];
+    out.vi += w * r.vi;
+    out.vf += w * r.vf;
+    out.c += w * r.c;
+    out.t0.t0_fraction += w * r.t0.t0_fraction;
+    out.t0.t0_offset_s += w * r.t0.t0_offset_s;
+    out.t0.gap_s += w * r.t0.gap_s;
+    out.first_duration_s += w * r.first_duration_s;
+    out.last_duration_s += w * r.last_duration_s;
+    out.rms_mm += w * r.rms_mm;
+    out.rms_percent += w * r.rms_percent;
+    out.num_samples += r.num_samples;
+    for (const std::string& s : r.source_items) out.source_items.push_back(s);
+  }
+  return out;
+}
+
+std::string JoinWeighted(const std::vector<std::string>& keys, const std::vector<double>& weights) {
+  std::string text;
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    if (!text.empty()) text += " + ";
+    text += fmt::format("{:.2f} {}", weights[k], keys[k]);
+  }
+  return text;
+}
+
+}  // namespace
+
+const char* SigmoidSourceName(SigmoidSource source) {
+  switch (source) {
+    case SigmoidSource::kRecorded:
+      return "recorded";
+    case SigmoidSource::kVowelCompletion:
+      return "vowel_completion";
+    case SigmoidSource::kClusterCompletion:
+      return "cluster_completion";
+    case SigmoidSource::kVowelToVowel:
+      return "vowel_to_vowel";
+    case SigmoidSource::kFallback:
+      return "fallback";
+  }
+  return "unknown";
+}
+
+bool SynthesisOptions::Check() const {
+  auto positive = [](double x) { return x > 0.0 && std::isfinite(x); };
+  auto weights_ok = [](const PhonemeWeights& w) {
+    return w.a1 >= 0.0 && w.a2 >= 0.0 && w.a3 >= 0.0 && std::isfinite(w.a1 + w.a2 + w.a3);
+  };
+  if (!positive(rate_hz) || !positive(speech_rate) || !positive(hyperarticulation)) return false;
+  if (!positive(fallback_rate_per_s) || !positive(knot_spacing_s)) return false;
+  if (!(phrase_pause_s >= 0.0)) return false;
+  if (!adaptation.Check() || !weights_ok(vowel_weights) || !weights_ok(consonant_weights)) {
+    return false;
+  }
+  for (const auto& [symbol, w] : phoneme_weights) {
+    if (!weights_ok(w)) return false;
+  }
+  return true;
+}
+
+std::string SynthesisResult::BriefReport() const {
+  std::string sources;
+  for (const auto& [source, count] : source_counts) {
+    if (!sources.empty()) sources += ", ";
+    sources += fmt::format("{} {}", count, SigmoidSourceName(source));
+  }
+  return fmt::format(
+      "{} frames at {} Hz, {} units, {} transitions ({}), Eq. 2 cost {:.3f} -> {:.3f}",
+      tracks.num_frames(), tracks.rate_hz, units.size(), transitions.size(), sources,
+      adaptation_initial_cost, adaptation_final_cost);
+}
+
+std::vector<double> BarycentricWeights(
+    const std::array<double, kNumLabialParams>& vowel,
+    const std::vector<std::array<double, kNumLabialParams>>& anchors,
+    const std::array<double, kNumLabialParams>& scale) {
+  const int k = static_cast<int>(anchors.size());
+  if (k == 0) return {};
+  std::vector<int> dims;
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    bool ok = Finite(vowel[p]) && Finite(scale[p]) && scale[p] > 0.0;
+    for (const auto& a : anchors) ok = ok && Finite(a[p]);
+    if (ok) dims.push_back(p);
+  }
+  if (dims.empty()) return std::vector<double>(k, 1.0 / k);
+  const int d = static_cast<int>(dims.size());
+  Eigen::MatrixXd x(d, k);
+  Eigen::VectorXd target(d);
+  for (int r = 0; r < d; ++r) {
+    target[r] = vowel[dims[r]] / scale[dims[r]];
+    for (int c = 0; c < k; ++c) x(r, c) = anchors[c][dims[r]] / scale[dims[r]];
+  }
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<double> best_w;
+  int best_support = k + 1;
+  for (int mask = 1; mask < (1 << k); ++mask) {
+    std::vector<int> support;
+    for (int c = 0; c < k; ++c) {
+      if (mask & (1 << c)) support.push_back(c);
+    }
+    const int s = static_cast<int>(support.size());
+    // KKT system of min |X_S w - x|^2 subject to 1^T w = 1.
+    Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(s + 1, s + 1);
+    Eigen::VectorXd rhs(s + 1);
+    for (int i = 0; i < s; ++i) {
+      for (int j = 0; j < s; ++j) kkt(i, j) = 2.0 * x.col(support[i]).dot(x.col(support[j]));
+      kkt(i, s) = kkt(s, i) = 1.0;
+      rhs[i] = 2.0 * x.col(support[i]).dot(target);
+    }
+    rhs[s] = 1.0;
+    const Eigen::VectorXd sol = kkt.completeOrthogonalDecomposition().solve(rhs);
+    Eigen::VectorXd w = sol.head(s);
+    if ((w.array() < -1e-12).any() || std::abs(w.sum() - 1.0) > 1e-6) continue;
+    w = w.cwiseMax(0.0);
+    w /= w.sum();
+    Eigen::VectorXd full = Eigen::VectorXd::Zero(k);
+    for (int i = 0; i < s; ++i) full[support[i]] = w[i];
+    const double cost = (x * full - target).squaredNorm();
+    if (cost < best - 1e-12 || (cost < best + 1e-12 && s < best_support)) {
+      best = cost;
+      best_support = s;
+      best_w.assign(full.data(), full.data() + k);
+    }
+  }
+  if (best_w.empty()) return std::vector<double>(k, 1.0 / k);
+  return best_w;
+}
+
+Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inventory,
+                         SynthesisOptions options)
+    : refset_(reference_set), inventory_(inventory), options_(std::move(options)) {
+  if (!options_.Check())
+    throw UsageError("synthesis options are invalid (SynthesisOptions::Check)");
+  for (const std::string& a : options_.anchor_vowels) {
+    if (refset_.FindVowel(a) != nullptr) anchors_.push_back(a);
+  }
+  for (LabialParam p : kAllLabialParams) {
+    const int pi = static_cast<int>(p);
+    const ParamRange& range = refset_.ranges[pi];
+    double sum = 0.0, count = 0.0;
+    for (const PhonemeStats& s : refset_.phoneme_stats) {
+      if (s.param != p || s.phoneme == kPauseSymbol || s.all.count == 0) continue;
+      if (!Finite(s.all.centre_mean_mm)) continue;
+      sum += s.all.centre_mean_mm * static_cast<double>(s.all.count);
+      count += static_cast<double>(s.all.count);
+    }
+    neutral_[pi] =
+        count > 0 ? sum / count : (range.available ? 0.5 * (range.min_mm + range.max_mm) : 0.0);
+    const PhonemeStats* pause = refset_.FindStats(std::string(kPauseSymbol), p);
+    rest_[pi] = (pause != nullptr && pause->all.count > 0 && Finite(pause->all.centre_mean_mm))
+                    ? pause->all.centre_mean_mm
+                    : neutral_[pi];
+  }
+  std::array<double, kNumLabialParams> scale{};
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    const double span = refset_.ranges[p].span_mm();
+    scale[p] = refset_.ranges[p].available && span > 0.0 ? span : 1.0;
+  }
+  std::vector<std::array<double, kNumLabialParams>> anchor_values;
+  for (const std::string& a : anchors_) anchor_values.push_back(refset_.FindVowel(a)->mean_mm);
+  for (const auto& [symbol, vowel] : refset_.vowels) {
+    if (std::find(anchors_.begin(), anchors_.end(), symbol) != anchors_.end()) continue;
+    if (anchors_.empty()) continue;
+    anchor_weights_[symbol] = BarycentricWeights(vowel.mean_mm, anchor_values, scale);
+  }
+}
+
+bool Synthesizer::IsVowel(const std::string& symbol) const {
+  const Phoneme* p = inventory_.Find(symbol);
+  return p != nullptr && p->is_vowel();
+}
+
+bool Synthesizer::Constrains(const Phone& phone, LabialParam param) const {
+  if (phone.pause) return phone.duration_s() >= options_.phrase_pause_s;
+  if (refset_.constraints.Find(phone.symbol, param) != nullptr) {
+    return refset_.constraints.Constrains(phone.symbol, param);
+  }
+  const Phoneme* p = inventory_.Find(phone.symbol);
+  return p != nullptr && p->Constrains(param);
+}
+
+const std::vector<double>* Synthesizer::AnchorWeights(const std::string& vowel) const {
+  auto it = anchor_weights_.find(vowel);
+  return it == anchor_weights_.end() ? nullptr : &it->second;
+}
+
+double Synthesizer::NeutralValue(LabialParam param) const {
+  return neutral_[static_cast<int>(param)];
+}
+
+double Synthesizer::RestValue(LabialParam param) const { return rest_[static_cast<int>(param)]; }
+
+double Synthesizer::PhonemeValue(const std::string& symbol, LabialParam param) const {
+  if (symbol == kPauseSymbol) return RestValue(param);
+  const PhonemeStats* s = refset_.FindStats(symbol, param);
+  if (s != nullptr && s->all.count > 0 && Finite(s->all.centre_mean_mm)) {
+    return s->all.centre_mean_mm;
+  }
+  const VowelReference* v = refset_.FindVowel(symbol);
+  if (v != nullptr && Finite(v->mean_mm[static_cast<int>(param)])) {
+    return v->mean_mm[static_cast<int>(param)];
+  }
+  return NeutralValue(param);
+}
+
+bool Synthesizer::Lookup(const ReferenceKey& key, ReferenceSigmoid* out) const {
+  const ReferenceSigmoid* r = refset_.Find(key);
+  if (r == nullptr) return false;
+  *out = *r;
+  return true;
+}
+
+// Missing vowels at either end: the barycentric combination of the anchor vowels' units; both ends
+// missing: first each anchor + C..C + V2 (itself completed on V2), then V1 from those.
+bool Synthesizer::ResolveVowels(const ReferenceKey& key, ReferenceSigmoid* out,
+                                std::string* detail) const {
+  if (Lookup(key, out)) {
+    *detail = key.ToString();
+    return true;
+  }
+  for (int end = 0; end < 2; ++end) {
+    const std::string& vowel = end == 0 ? key.phonemes.front() : key.phonemes.back();
+    const std::vector<double>* weights = AnchorWeights(vowel);
+    if (weights == nullptr) continue;
+    std::vector<ReferenceSigmoid> parts;
+    std::vector<double> used;
+    std::vector<std::string> names;
+    double covered = 0.0;
+    for (std::size_t k = 0; k < anchors_.size(); ++k) {
+      if ((*weights)[k] <= 1e-9) continue;
+      ReferenceKey sub = key;
+      (end == 0 ? sub.phonemes.front() : sub.phonemes.back()) = anchors_[k];
+      ReferenceSigmoid r;
+      std::string sub_detail;
+      bool found = false;
+      if (end == 0) {
+        // Step 1 of the two-step completion: the other end may be missing too.
+        found = ResolveVowels(sub, &r, &sub_detail);
+      } else {
+        found = Lookup(sub, &r);
+        sub_detail = sub.ToString();
+      }
+      if (!found) continue;
+      parts.push_back(r);
+      used.push_back((*weights)[k]);
+      names.push_back(sub_detail == sub.ToString() ? sub_detail : "(" + sub_detail + ")");
+      covered += (*weights)[k];
+    }
+    // At least half of the barycentric mass must be recorded for the interpolation to stand.
+    if (parts.empty() || covered < 0.5) continue;
+    double total = 0.0;
+    for (double w : used) total += w;
+    for (double& w : used) w /= total;
+    *out = Combine(key, parts, used);
+    *detail = JoinWeighted(names, used);
+    return true;
+  }
+  return false;
+}
+
+ResolvedSigmoid Synthesizer::Resolve(const ReferenceKey& key) const {
+  ResolvedSigmoid result;
+  result.reference.key = key;
+  const bool pause_end =
+      key.phonemes.front() == kPauseSymbol || key.phonemes.back() == kPauseSymbol;
+  if (!pause_end) {
+    if (Lookup(key, &result.reference)) {
+      result.source = SigmoidSource::kRecorded;
+      result.detail = key.ToString();
+      return result;
+    }
+    std::string detail;
+    if (ResolveVowels(key, &result.reference, &detail)) {
+      result.source = SigmoidSource::kVowelCompletion;
+      result.detail = detail;
+      return result;
+    }
+    const std::size_t inner = key.phonemes.size() - 2;
+    if (inner >= 2) {
+      // Ohman: the V1-V2 gesture with each consonant's gesture on top; overlap the V1 Ck V2.
+      std::vector<ReferenceSigmoid> parts;
+      std::vector<std::string> names;
+      for (std::size_t k = 1; k + 1 < key.phonemes.size(); ++k) {
+        ReferenceKey sub{key.param, {key.phonemes.front(), key.phonemes[k], key.phonemes.back()}};
+        ReferenceSigmoid r;
+        std::string sub_detail;
+        if (ResolveVowels(sub, &r, &sub_detail)) {
+          parts.push_back(r);
+          names.push_back(sub_detail == sub.ToString() ? sub_detail : "(" + sub_detail + ")");
+        }
+      }
+      if (!parts.empty()) {
+        const std::vector<double> weights(parts.size(), 1.0 / static_cast<double>(parts.size()));
+        result.reference = Combine(key, parts, weights);
+        result.source = SigmoidSource::kClusterCompletion;
+        result.detail = JoinWeighted(names, weights);
+        return result;
+      }
+    }
+    if (inner >= 1) {
+      ReferenceKey sub{key.param, {key.phonemes.front(), key.phonemes.back()}};
+      if (ResolveVowels(sub, &result.reference, &detail)) {
+        result.reference.key = key;
+        result.source = SigmoidSource::kVowelToVowel;
+        result.detail = detail;
+        return result;
+      }
+    }
+  }
+  // Fallback: from the statistics of the two constraining phonemes.
+  ReferenceSigmoid& r = result.reference;
+  r = ReferenceSigmoid{};
+  r.key = key;
+  r.vi = PhonemeValue(key.phonemes.front(), key.param);
+  r.vf = PhonemeValue(key.phonemes.back(), key.param);
+  r.c = options_.fallback_rate_per_s;
+  r.t0 = RelativeT0{0.5, 0.0, 1.0};
+  result.source = SigmoidSource::kFallback;
+  result.detail = pause_end
+                      ? "phrase boundary: rest value at the pause"
+                      : "no reference to complete " + key.ToString() + " from; statistics of " +
+                            key.phonemes.front() + " and " + key.phonemes.back();
+  return result;
+}
+
+std::vector<SynthesisUnit> Synthesizer::Segment(const PhoneSequence& phones) const {
+  std::vector<SynthesisUnit> units;
+  const std::vector<Phone>& ph = phones.phones;
+  std::size_t k = 0;
+  while (k < ph.size()) {
+    // One phrase: up to the next phrase-boundary pause.
+    std::vector<std::size_t> idx;
+    while (k < ph.size()) {
+      const Phone& p = ph[k];
+      if (p.pause && p.duration_s() >= options_.phrase_pause_s) {
+        ++k;
+        break;
+      }
+      if (!p.pause) idx.push_back(k);
+      ++k;
+    }
+    if (idx.empty()) continue;
+    std::vector<std::size_t> vowels;
+    for (std::size_t j = 0; j < idx.size(); ++j) {
+      if (IsVowel(ph[idx[j]].symbol)) vowels.push_back(j);
+    }
+    auto add = [&](std::size_t from, std::size_t to) {
+      SynthesisUnit u;
+      u.first_phone = idx[from];
+      u.last_phone = idx[to];
+      for (std::size_t j = from; j <= to; ++j) {
+        if (!u.phonemes.empty()) u.phonemes += ' ';
+        u.phonemes += ph[idx[j]].symbol;
+        u.kind += IsVowel(ph[idx[j]].symbol) ? 'V' : 'C';
+      }
+      units.push_back(std::move(u));
+    };
+    if (vowels.empty()) {
+      add(0, idx.size() - 1);
+      continue;
+    }
+    if (vowels.front() > 0) add(0, vowels.front());
+    for (std::size_t v = 0; v + 1 < vowels.size(); ++v) add(vowels[v], vowels[v + 1]);
+    if (vowels.back() + 1 < idx.size()) add(vowels.back(), idx.size() - 1);
+    if (vowels.size() == 1 && vowels.front() == 0 && idx.size() == 1) add(0, 0);
+  }
+  return units;
+}
+
+SynthesisResult Synthesizer::Synthesize(const PhoneSequence& phones) const {
+  if (phones.phones.empty()) throw DataError("synthesis: the phone sequence is empty");
+  const double start = phones.phones.front().start_s;
+  const double duration = (phones.phones.back().end_s - start) / options_.speech_rate;
+  const std::size_t frames =
+      static_cast<std::size_t>(std::floor(std::max(0.0, duration) * options_.rate_hz + 1e-9)) + 1;
+  return SynthesizeOnGrid(phones, start, frames);
+}
+
+SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double grid_start_s,
+                                              std::size_t num_frames) const {
+  const std::vector<Phone>& raw = input.phones;
+  if (raw.empty()) throw DataError("synthesis: the phone sequence is empty");
+  bool any_phoneme = false;
+  for (std::size_t k = 0; k < raw.size(); ++k) {
+    const Phone& p = raw[k];
+    const std::string place = fmt::format("phone {}", k);
+    if (!Finite(p.start_s) || !Finite(p.end_s) || p.end_s < p.start_s - 1e-9) {
+      throw DataError("", place,
+                      fmt::format("times {} .. {} are not an interval", p.start_s, p.end_s));
+    }
+    if (k > 0 && p.start_s < raw[k - 1].end_s - 1e-6) {
+      throw DataError("", place, "starts before the previous phone ends");
+    }
+    if (!p.pause) {
+      if (inventory_.Find(p.symbol) == nullptr) {
+        throw DataError(
+            "", place,
+            fmt::format("symbol '{}' is not in the {} inventory", p.symbol, inventory_.language()));
+      }
+      any_phoneme = true;
+    }
+  }
+  if (!any_phoneme) throw DataError("synthesis: the phone sequence holds only pauses");
+
+  // Speech rate: times scaled about the first phone's start.
+  const double origin = raw.front().start_s;
+  const double rate = options_.speech_rate;
+  std::vector<Phone> ph = raw;
+  for (Phone& p : ph) {
+    p.start_s = origin + (p.start_s - origin) / rate;
+    p.end_s = origin + (p.end_s - origin) / rate;
+  }
+  PhoneSequence scaled{input.language, ph};
+
+  SynthesisResult result;
+  result.units = Segment(scaled);
+  ParamTracks& tracks = result.tracks;
+  tracks.rate_hz = options_.rate_hz;
+  tracks.start_s = grid_start_s;
+  tracks.values =
+      Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(num_frames), kNumLabialParams, kNaN);
+  const double grid_end = grid_start_s + static_cast<double>(num_frames - 1) / options_.rate_hz;
+  const double h = options_.knot_spacing_s;
+  const double h_factor = options_.hyperarticulation;
+
+  for (LabialParam param : kAllLabialParams) {
+    const int pi = static_cast<int>(param);
+    const ParamRange& range = refset_.ranges[pi];
+    if (!range.available) {
+      tracks.available[pi] = false;
+      continue;
+    }
+    std::vector<std::size_t> nodes;
+    for (std::size_t k = 0; k < ph.size(); ++k) {
+      if (Constrains(ph[k], param)) nodes.push_back(k);
+    }
+    std::size_t num_phoneme_nodes = 0;
+    for (std::size_t k : nodes) num_phoneme_nodes += ph[k].pause ? 0 : 1;
+    if (num_phoneme_nodes == 0) {
+      // Nothing constrains the parameter here: every phoneme from its statistics.
+      nodes.clear();
+      for (std::size_t k = 0; k < ph.size(); ++k) {
+        if (!ph[k].pause || ph[k].duration_s() >= options_.phrase_pause_s) nodes.push_back(k);
+      }
+    }
+    const double neutral = NeutralValue(param);
+    const double lo = range.min_mm, hi = range.max_mm;
+    auto hyper = [&](double v) {
+      if (h_factor == 1.0) return v;
+      const double w = neutral + h_factor * (v - neutral);
+      return std::clamp(w, std::min(lo, v), std::max(hi, v));
+    };
+    auto centre = [&](std::size_t k) { return 0.5 * (ph[k].start_s + ph[k].end_s); };
+
+    struct Piece {
+      Sigmoid sig;
+      double t_min, t_max, shift = 0.0;
+    };
+    std::vector<Piece> pieces;
+    AmplitudeProblem problem;
+    for (std::size_t n = 0; n < nodes.size(); ++n) {
+      const Phone& p = ph[nodes[n]];
+      AmplitudeNode node;
+      if (p.pause) {
+        node.a1 = 0.0;  // phrase boundary: decouples the phrases
+        node.a2 = node.a3 = options_.consonant_weights.a3;
+        node.target = RestValue(param);
+        node.has_target = true;
+      } else {
+        const bool vowel = IsVowel(p.symbol);
+        PhonemeWeights w = vowel ? options_.vowel_weights : options_.consonant_weights;
+        auto it = options_.phoneme_weights.find(p.symbol);
+        if (it != options_.phoneme_weights.end()) w = it->second;
+        node.a1 = w.a1;
+        node.a2 = vowel ? w.a2 : 0.0;
+        node.a3 = w.a3;
+        const VowelReference* v = vowel ? refset_.FindVowel(p.symbol) : nullptr;
+        if (v != nullptr && Finite(v->mean_mm[pi])) {
+          node.target = hyper(v->mean_mm[pi]);
+          node.has_target = true;
+        } else {
+          const PhonemeStats* s = refset_.FindStats(p.symbol, param);
+          if (s != nullptr && s->all.count > 0 && Finite(s->all.centre_mean_mm)) {
+            node.target = hyper(s->all.centre_mean_mm);
+            node.has_target = true;
+          }
+        }
+      }
+      problem.nodes.push_back(node);
+    }
+    for (std::size_t n = 0; n + 1 < nodes.size(); ++n) {
+      const std::size_t a = nodes[n], b = nodes[n + 1];
+      ReferenceKey key;
+      key.param = param;
+      key.phonemes.push_back(ph[a].pause ? std::string(kPauseSymbol) : ph[a].symbol);
+      for (std::size_t k = a + 1; k < b; ++k) {
+        if (!ph[k].pause) key.phonemes.push_back(ph[k].symbol);
+      }
+      key.phonemes.push_back(ph[b].pause ? std::string(kPauseSymbol) : ph[b].symbol);
+      ResolvedSigmoid resolved = Resolve(key);
+      ReferenceSigmoid& ref = resolved.reference;
+      ref.vi = hyper(ref.vi);
+      ref.vf = hyper(ref.vf);
+      Piece piece;
+      piece.sig = ref.ToSigmoid(ph[a].end_s, ph[b].start_s);
+      piece.t_min = centre(a);
+      piece.t_max = centre(b);
+      pieces.push_back(piece);
+      problem.sigmoids.push_back({piece.sig.Eval(piece.t_min), piece.sig.Eval(piece.t_max),
+                                  static_cast<int>(n), static_cast<int>(n + 1)});
+      TransitionProvenance prov;
+      prov.param = param;
+      prov.first_phone = a;
+      prov.last_phone = b;
+      prov.key = key.ToString();
+      prov.source = resolved.source;
+      prov.detail = resolved.detail;
+      prov.t_min_s = piece.t_min;
+      prov.t_max_s = piece.t_max;
+      prov.sigmoid = piece.sig;
+      result.source_counts[resolved.source] += 1;
+      if (resolved.source == SigmoidSource::kFallback && !ph[a].pause && !ph[b].pause) {
+        result.fallbacks.push_back(fmt::format("{} phones {}-{} ({:.3f}-{:.3f} s): {}",
+                                               LabialParamName(param), a, b, ph[a].start_s,
+                                               ph[b].end_s, resolved.detail));
+      }
+      result.transitions.push_back(std::move(prov));
+    }
+    const std::size_t first_transition = result.transitions.size() - pieces.size();
+    if (options_.amplitude_adaptation && !pieces.empty()) {
+      const AmplitudeAdaptationSummary s = AdaptAmplitudes(problem, options_.adaptation);
+      for (std::size_t i = 0; i < pieces.size(); ++i) {
+        pieces[i].shift = s.shifts[i];
+        result.transitions[first_transition + i].shift_mm = s.shifts[i];
+      }
+      result.adaptation_initial_cost += s.initial_cost;
+      result.adaptation_final_cost += s.final_cost;
+    } else if (!pieces.empty()) {
+      const double cost = AmplitudeCost(problem, std::vector<double>(pieces.size(), 0.0),
+                                        options_.adaptation.ridge);
+      result.adaptation_initial_cost += cost;
+      result.adaptation_final_cost += cost;
+    }
+
+    // The concatenated curve at time t.
+    const double single = nodes.empty() ? neutral : PhonemeValue(ph[nodes[0]].symbol, param);
+    auto value = [&](double t) {
+      if (pieces.empty()) return hyper(single);
+      if (t <= pieces.front().t_min)
+        return pieces.front().sig.Eval(pieces.front().t_min) + pieces.front().shift;
+      if (t >= pieces.back().t_max)
+        return pieces.back().sig.Eval(pieces.back().t_max) + pieces.back().shift;
+      // The piece whose window [t_min, t_max) holds t.
+      auto it = std::upper_bound(pieces.begin(), pieces.end(), t,
+                                 [](double x, const Piece& p) { return x < p.t_min; });
+      const Piece& p = *(it - 1);
+      return p.sig.Eval(t) + p.shift;
+    };
+    // Knots on absolute multiples of h, two beyond each end of the grid (PCHIP's support).
+    const long first_knot = static_cast<long>(std::floor(grid_start_s / h)) - 2;
+    const long last_knot = static_cast<long>(std::ceil(grid_end / h)) + 2;
+    std::vector<double> knot_values;
+    knot_values.reserve(static_cast<std::size_t>(last_knot - first_knot + 1));
+    for (long m = first_knot; m <= last_knot; ++m) knot_values.push_back(value(m * h));
+    const UniformPchip spline(static_cast<double>(first_knot) * h, h, std::move(knot_values));
+    for (std::size_t f = 0; f < num_frames; ++f) {
+      tracks.values(static_cast<Eigen::Index>(f), pi) =
+          spline.Evaluate(grid_start_s + static_cast<double>(f) / options_.rate_hz);
+    }
+  }
+  return result;
+}
+
+}  // namespace labial

@@ -1,0 +1,190 @@
+#ifndef LABIAL_SYNTHESIS_SYNTHESIZER_H_
+#define LABIAL_SYNTHESIS_SYNTHESIZER_H_
+
+// Synthesis of lip and jaw trajectories from a timed phoneme sequence and a speaker's reference
+// set (Robert, Laprie & Bonneau 2007, section 3):
+//
+//  1. segmentation into overlapping CV / VCV / VCCV (and longer cluster) units;
+//  2. for each parameter, its relevant transitions: from one phoneme that constrains it (the
+//     reference set's constraint table) to the next, across the neutral ones;
+//  3. each transition's reference sigmoid retrieved by its key, or completed (missing vowels by
+//     barycentric coordinates among the anchor vowels /a i u y/, both vowels in two steps, missing
+//     clusters V1 C1 C2 V2 by overlapping V1 C1 V2 and V1 C2 V2), or, when nothing can be
+//     completed, built from the phoneme statistics; the provenance says which;
+//  4. temporal adaptation (t0 kept at its relative position between the end of the first phoneme
+//     and the onset of the last; RelativeT0::Absolute);
+//  5. amplitude adaptation (Eq. 2, synthesis/amplitude_adaptation.h);
+//  6. a spline through the concatenated sigmoids, sampled at any rate.
+//
+// Concatenation: sigmoid i of a parameter rules the time from the centre of its first phoneme
+// (tmin) to the centre of its last (tmax); before the first transition and after the last the
+// value is held. A pause longer than SynthesisOptions::phrase_pause_s is a phrase boundary: it
+// constrains every parameter towards the speaker's rest value (the statistics of the pause symbol
+// "_" when the reference set has them, else the parameter's mean posture), and it decouples the
+// amplitude adaptation of the phrases on either side. Shorter pauses are neutral.
+
+#include <cstddef>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/phonetics/inventory.h"
+#include "core/tracks.h"
+#include "synthesis/amplitude_adaptation.h"
+#include "training/reference_set.h"
+
+namespace labial {
+
+// Eq. 2 weights of one phoneme (AmplitudeNode).
+struct PhonemeWeights {
+  double a1 = 1.0;  // junction
+  double a2 = 0.6;  // start of a sigmoid on the phoneme (used for vowels only)
+  double a3 = 0.6;  // end of a sigmoid on the phoneme
+};
+
+struct SynthesisOptions {
+  // Output sampling rate, Hz (> 0).
+  double rate_hz = 120.0;
+  // Speech rate: 1 keeps the given durations; 2 speaks twice as fast (every duration halved,
+  // times measured from the first phone's start). (> 0)
+  double speech_rate = 1.0;
+  // Hyperarticulation: Vi and Vf are moved away from the parameter's neutral value by this factor
+  // (1: as trained; 1.3: 30 % larger excursions; < 1 hypoarticulation), within the speaker's
+  // range. (> 0)
+  double hyperarticulation = 1.0;
+  // Amplitude adaptation (Eq. 2) on or off (the ablation).
+  bool amplitude_adaptation = true;
+  AmplitudeAdaptationOptions adaptation;
+  // Default Eq. 2 weights of vowels and of consonants that constrain the parameter, and
+  // per-phoneme overrides (canonical symbols). a2 is applied to vowels only (the paper).
+  PhonemeWeights vowel_weights;
+  PhonemeWeights consonant_weights{1.0, 0.0, 0.6};
+  std::map<std::string, PhonemeWeights> phoneme_weights;
+  // The vowels whose units were recorded systematically, among which missing vowels are
+  // interpolated (barycentric coordinates in the isolated-vowel space). Language data: the
+  // paper's French /a i u y/ by default; any vowel of the inventory with an isolated reference.
+  std::vector<std::string> anchor_vowels = {"a", "i", "u", "y"};
+  // Pauses at least this long (s) are phrase boundaries; shorter ones are neutral (>= 0).
+  double phrase_pause_s = 0.15;
+  // Rate of a sigmoid built from statistics when no reference can be completed, 1/s (> 0).
+  double fallback_rate_per_s = 40.0;
+  // Spline knot spacing, s (> 0): the concatenated sigmoids are sampled at this spacing and a
+  // shape-preserving cubic (Fritsch-Carlson PCHIP) interpolates them, so the output never
+  // overshoots (LA never goes below a closure) and every frame depends only on nearby knots.
+  double knot_spacing_s = 0.01;
+  bool Check() const;
+};
+
+// How a transition's sigmoid was obtained.
+enum class SigmoidSource {
+  kRecorded,           // its key is in the reference set
+  kVowelCompletion,    // missing vowel(s): barycentric combination of anchor-vowel units
+  kClusterCompletion,  // missing cluster: overlap of the V1 Ck V2 units (maybe vowel-completed)
+  kVowelToVowel,       // only the constraining ends' transition V1 V2 was recorded
+  kFallback,           // nothing to complete from: phoneme statistics
+};
+const char* SigmoidSourceName(SigmoidSource source);
+
+// One relevant transition of one parameter, as synthesised.
+struct TransitionProvenance {
+  LabialParam param = LabialParam::kLA;
+  std::size_t first_phone = 0;  // indices into the input PhoneSequence::phones
+  std::size_t last_phone = 0;
+  std::string key;  // "PR:i k y"
+  SigmoidSource source = SigmoidSource::kRecorded;
+  // The keys combined and their weights ("0.62 LA:a p + 0.38 LA:i p"), or the fallback's reason.
+  std::string detail;
+  double t_min_s = 0.0, t_max_s = 0.0;  // the window the sigmoid rules (output clock)
+  Sigmoid sigmoid;                      // after temporal adaptation and hyperarticulation
+  double shift_mm = 0.0;                // amplitude adaptation
+};
+
+// A unit of the segmentation: a vowel-to-vowel stretch (V C* V) or the leading C* V / trailing
+// V C* of a phrase; consecutive units overlap on their vowels.
+struct SynthesisUnit {
+  std::size_t first_phone = 0;
+  std::size_t last_phone = 0;
+  std::string phonemes;  // "a p R i"
+  std::string kind;      // "CV", "VCV", "VCCV", "VCCCV", "VV", "VC", ...
+};
+
+struct SynthesisResult {
+  ParamTracks tracks;  // at SynthesisOptions::rate_hz over the whole sequence (output clock)
+  std::vector<SynthesisUnit> units;
+  std::vector<TransitionProvenance> transitions;
+  // Eq. 2 before and after the adaptation, summed over the parameters.
+  double adaptation_initial_cost = 0.0;
+  double adaptation_final_cost = 0.0;
+  // Transitions per source, and the fallbacks in words (one line each) for the command line.
+  std::map<SigmoidSource, std::size_t> source_counts;
+  std::vector<std::string> fallbacks;
+  std::string BriefReport() const;
+};
+
+// A resolved reference: what the completion produced for one key.
+struct ResolvedSigmoid {
+  ReferenceSigmoid reference;  // key = the requested key
+  SigmoidSource source = SigmoidSource::kRecorded;
+  std::string detail;
+};
+
+// Barycentric coordinates of a vowel among anchor vowels in the isolated-vowel parameter space:
+// weights w >= 0, sum 1, minimising sum_p ((sum_k w_k X_kp - x_p) / range_p)^2 over the
+// parameters available in every vector (each scaled by the parameter's range so that millimetres
+// of different parameters weigh alike). The simplex constraint keeps the interpolation convex
+// (no extrapolated sigmoid); the minimiser is exact (active-set enumeration over the at most
+// 2^k - 1 supports). Returns an empty vector when no anchor is given.
+std::vector<double> BarycentricWeights(
+    const std::array<double, kNumLabialParams>& vowel,
+    const std::vector<std::array<double, kNumLabialParams>>& anchors,
+    const std::array<double, kNumLabialParams>& scale);
+
+// Not copyable state-free engine; the reference set and the inventory are NOT owned and must
+// outlive the synthesizer. Thread-safe: Synthesize is const and keeps no state.
+class Synthesizer {
+ public:
+  // Throws UsageError when the options fail Check().
+  Synthesizer(const ReferenceSet& reference_set, const Inventory& inventory,
+              SynthesisOptions options = {});
+
+  const SynthesisOptions& options() const { return options_; }
+  const ReferenceSet& reference_set() const { return refset_; }
+
+  // The whole trajectory of `phones` (sorted, non-overlapping; pauses allowed). Throws DataError
+  // for a phone sequence with no phoneme, unsorted times, or a symbol that is not in the
+  // inventory (naming the phone index).
+  SynthesisResult Synthesize(const PhoneSequence& phones) const;
+
+  // As Synthesize, but the output grid starts at `grid_start_s` and has `num_frames` frames (used
+  // by the incremental synthesizer so that its frames coincide with the offline ones).
+  SynthesisResult SynthesizeOnGrid(const PhoneSequence& phones, double grid_start_s,
+                                   std::size_t num_frames) const;
+
+  // The sigmoid of one key: retrieved, completed, or from statistics (step 3 above).
+  ResolvedSigmoid Resolve(const ReferenceKey& key) const;
+
+  // The overlapping units of a sequence (step 1).
+  std::vector<SynthesisUnit> Segment(const PhoneSequence& phones) const;
+
+ private:
+  bool IsVowel(const std::string& symbol) const;
+  bool Constrains(const Phone& phone, LabialParam param) const;
+  bool Lookup(const ReferenceKey& key, ReferenceSigmoid* out) const;
+  bool ResolveVowels(const ReferenceKey& key, ReferenceSigmoid* out, std::string* detail) const;
+  double RestValue(LabialParam param) const;
+  double PhonemeValue(const std::string& symbol, LabialParam param) const;
+  double NeutralValue(LabialParam param) const;
+  const std::vector<double>* AnchorWeights(const std::string& vowel) const;
+
+  const ReferenceSet& refset_;
+  const Inventory& inventory_;
+  SynthesisOptions options_;
+  std::vector<std::string> anchors_;  // anchor vowels that have an isolated reference
+  std::map<std::string, std::vector<double>> anchor_weights_;  // per non-anchor vowel
+  std::array<double, kNumLabialParams> neutral_{};
+  std::array<double, kNumLabialParams> rest_{};
+};
+
+}  // namespace labial
+
+#endif  // LABIAL_SYNTHESIS_SYNTHESIZER_H_

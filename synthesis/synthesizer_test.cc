@@ -1,0 +1,296 @@
+#include "synthesis/synthesizer.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "training/training.h"
+
+namespace labial {
+namespace {
+
+// A hand-made reference set over the French inventory: ranges, isolated vowels, the prior's
+// constraint table and per-phoneme statistics from simple targets.
+class SynthesizerTest : public ::testing::Test {
+ protected:
+  SynthesizerTest() : inventory_(Inventory::Load("fr")) {
+    refset_.ranges[0] = {true, 0.0, 20.0};
+    refset_.ranges[1] = {true, -5.0, 5.0};
+    refset_.ranges[2] = {true, -6.0, 6.0};
+    refset_.ranges[3] = {true, 0.0, 15.0};
+    AddVowel("a", {16.0, -2.0, 2.0, 12.0});
+    AddVowel("i", {6.0, -3.0, 5.0, 3.0});
+    AddVowel("u", {5.0, 4.0, -4.0, 3.0});
+    AddVowel("y", {5.0, 3.0, -3.0, 2.0});
+    AddVowel("E", {11.0, -2.5, 3.5, 7.5});  // halfway between a and i
+    refset_.constraints = PriorConstraintTable(inventory_);
+    for (const auto& [symbol, v] : refset_.vowels) {
+      for (int p = 0; p < kNumLabialParams; ++p) AddStats(symbol, p, v.mean_mm[p]);
+    }
+    for (const char* c : {"p", "b", "m"}) AddStats(c, 0, 0.0);
+    AddStats("t", 0, 8.0);
+    AddStats("k", 0, 9.0);
+  }
+  void AddVowel(const std::string& s, std::array<double, 4> values) {
+    VowelReference v;
+    v.phoneme = s;
+    v.mean_mm = values;
+    v.count = 1;
+    refset_.vowels[s] = v;
+  }
+  void AddStats(const std::string& s, int param, double value) {
+    PhonemeStats st;
+    st.phoneme = s;
+    st.param = static_cast<LabialParam>(param);
+    st.all.count = 5;
+    st.all.centre_mean_mm = st.all.mean_mm = value;
+    st.all.min_mm = st.all.max_mm = value;
+    refset_.phoneme_stats.push_back(st);
+  }
+  void AddSigmoid(LabialParam param, const std::string& phonemes, double vi, double vf,
+                  double c = 60.0, double fraction = 0.5, double offset = 0.0, double gap = 0.05) {
+    ReferenceSigmoid r;
+    r.key.param = param;
+    std::string word;
+    for (char ch : phonemes + " ") {
+      if (ch == ' ') {
+        if (!word.empty()) r.key.phonemes.push_back(word);
+        word.clear();
+      } else {
+        word += ch;
+      }
+    }
+    r.vi = vi;
+    r.vf = vf;
+    r.c = c;
+    r.t0 = RelativeT0{fraction, offset, gap};
+    r.source_items = {"test"};
+    refset_.sigmoids[r.key] = r;
+  }
+  PhoneSequence Phones(const std::vector<std::pair<std::string, double>>& list) {
+    PhoneSequence seq;
+    seq.language = "fr";
+    double t = 0.0;
+    for (const auto& [symbol, duration] : list) {
+      Phone p;
+      p.start_s = t;
+      p.end_s = t + duration;
+      p.pause = symbol == "_";
+      p.symbol = symbol;
+      seq.phones.push_back(p);
+      t += duration;
+    }
+    return seq;
+  }
+  static double At(const ParamTracks& tracks, LabialParam param, double t) {
+    const auto f = static_cast<Eigen::Index>(std::lround((t - tracks.start_s) * tracks.rate_hz));
+    return tracks.values(f, static_cast<int>(param));
+  }
+
+  Inventory inventory_;
+  ReferenceSet refset_;
+};
+
+TEST_F(SynthesizerTest, DefaultOptionsAreValid) {
+  EXPECT_TRUE(SynthesisOptions().Check());
+  SynthesisOptions bad;
+  bad.rate_hz = 0.0;
+  EXPECT_FALSE(bad.Check());
+  EXPECT_THROW(Synthesizer(refset_, inventory_, bad), UsageError);
+}
+
+TEST(Barycentric, WeightsReproduceAVowelInsideTheSimplex) {
+  const std::vector<std::array<double, 4>> anchors = {
+      {16, -2, 2, 12}, {6, -3, 5, 3}, {5, 4, -4, 3}, {5, 3, -3, 2}};
+  const std::array<double, 4> scale = {20, 10, 12, 15};
+  std::vector<double> w = BarycentricWeights({11, -2.5, 3.5, 7.5}, anchors, scale);
+  ASSERT_EQ(w.size(), 4u);
+  EXPECT_NEAR(w[0], 0.5, 1e-9);
+  EXPECT_NEAR(w[1], 0.5, 1e-9);
+  EXPECT_NEAR(w[2] + w[3], 0.0, 1e-9);
+  w = BarycentricWeights(anchors[2], anchors, scale);
+  EXPECT_NEAR(w[2], 1.0, 1e-9);
+  // Outside the simplex: weights stay non-negative and sum to 1 (the nearest convex combination).
+  w = BarycentricWeights({30, -2, 2, 20}, anchors, scale);
+  double sum = 0.0;
+  for (double x : w) {
+    EXPECT_GE(x, 0.0);
+    sum += x;
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  EXPECT_NEAR(w[0], 1.0, 1e-9);
+}
+
+TEST_F(SynthesizerTest, ResolveRetrievesRecordedKeys) {
+  AddSigmoid(LabialParam::kLA, "a p", 15.0, 0.5);
+  const Synthesizer synth(refset_, inventory_);
+  const ResolvedSigmoid r = synth.Resolve({LabialParam::kLA, {"a", "p"}});
+  EXPECT_EQ(r.source, SigmoidSource::kRecorded);
+  EXPECT_DOUBLE_EQ(r.reference.vi, 15.0);
+}
+
+TEST_F(SynthesizerTest, MissingVowelIsBarycentricCombination) {
+  AddSigmoid(LabialParam::kLA, "a p", 16.0, 1.0);
+  AddSigmoid(LabialParam::kLA, "i p", 6.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "u p", 5.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "y p", 5.0, 0.0);
+  const Synthesizer synth(refset_, inventory_);
+  const ResolvedSigmoid r = synth.Resolve({LabialParam::kLA, {"E", "p"}});
+  EXPECT_EQ(r.source, SigmoidSource::kVowelCompletion) << r.detail;
+  EXPECT_NEAR(r.reference.vi, 11.0, 1e-6);  // 0.5 a + 0.5 i
+  EXPECT_NEAR(r.reference.vf, 0.5, 1e-6);
+  EXPECT_NE(r.detail.find("LA:a p"), std::string::npos);
+}
+
+TEST_F(SynthesizerTest, BothVowelsMissingCompletesInTwoSteps) {
+  const std::vector<std::string> anchors = {"a", "i", "u", "y"};
+  for (const std::string& v1 : anchors) {
+    for (const std::string& v2 : anchors) {
+      AddSigmoid(LabialParam::kPR, v1 + " k " + v2, refset_.vowels[v1].mean_mm[1],
+                 refset_.vowels[v2].mean_mm[1]);
+    }
+  }
+  const Synthesizer synth(refset_, inventory_);
+  const ResolvedSigmoid r = synth.Resolve({LabialParam::kPR, {"E", "k", "E"}});
+  EXPECT_EQ(r.source, SigmoidSource::kVowelCompletion);
+  EXPECT_NEAR(r.reference.vi, -2.5, 1e-6);
+  EXPECT_NEAR(r.reference.vf, -2.5, 1e-6);
+}
+
+TEST_F(SynthesizerTest, MissingClusterOverlapsItsConsonants) {
+  AddSigmoid(LabialParam::kPR, "i k y", -3.0, 3.0, 40.0, 0.6);
+  AddSigmoid(LabialParam::kPR, "i t y", -3.0, 2.0, 80.0, 0.2);
+  const Synthesizer synth(refset_, inventory_);
+  const ResolvedSigmoid r = synth.Resolve({LabialParam::kPR, {"i", "k", "t", "y"}});
+  EXPECT_EQ(r.source, SigmoidSource::kClusterCompletion);
+  EXPECT_NEAR(r.reference.vf, 2.5, 1e-9);
+  EXPECT_NEAR(r.reference.c, 60.0, 1e-9);
+  EXPECT_NEAR(r.reference.t0.t0_fraction, 0.4, 1e-9);
+}
+
+TEST_F(SynthesizerTest, UncompletableKeyFallsBackToStatisticsAndSaysWhere) {
+  const Synthesizer synth(refset_, inventory_);
+  const ResolvedSigmoid r = synth.Resolve({LabialParam::kLA, {"p", "m"}});
+  EXPECT_EQ(r.source, SigmoidSource::kFallback);
+  EXPECT_DOUBLE_EQ(r.reference.vi, 0.0);
+  const SynthesisResult result =
+      synth.Synthesize(Phones({{"a", 0.1}, {"p", 0.08}, {"m", 0.08}, {"a", 0.1}}));
+  bool reported = false;
+  for (const std::string& line : result.fallbacks) {
+    reported = reported || line.find("LA:p m") != std::string::npos;
+  }
+  EXPECT_TRUE(reported);
+  bool found = false;
+  for (const TransitionProvenance& t : result.transitions) {
+    if (t.key == "LA:p m") {
+      found = true;
+      EXPECT_EQ(t.source, SigmoidSource::kFallback);
+      EXPECT_EQ(t.first_phone, 1u);
+      EXPECT_EQ(t.last_phone, 2u);
+    }
+  }
+  EXPECT_TRUE(found);
+}
+
+TEST_F(SynthesizerTest, TemporalAdaptationKeepsTheRelativeCentre) {
+  AddSigmoid(LabialParam::kPR, "i k y", -3.0, 3.0, 50.0, 0.25, 0.01, 0.06);
+  const Synthesizer synth(refset_, inventory_);
+  // /i/ ends at 0.1, /k/ lasts 0.2 s here (0.06 s in training): t0 = 0.1 + 0.25 * 0.2.
+  const SynthesisResult r = synth.Synthesize(Phones({{"i", 0.1}, {"k", 0.2}, {"y", 0.1}}));
+  bool found = false;
+  for (const TransitionProvenance& t : r.transitions) {
+    if (t.key != "PR:i k y") continue;
+    found = true;
+    EXPECT_EQ(t.source, SigmoidSource::kRecorded);
+    EXPECT_NEAR(t.sigmoid.t0, 0.15, 1e-12);
+    EXPECT_NEAR(t.t_min_s, 0.05, 1e-12);
+    EXPECT_NEAR(t.t_max_s, 0.35, 1e-12);
+  }
+  EXPECT_TRUE(found);
+}
+
+TEST_F(SynthesizerTest, BilabialClosesAndOutputCoversTheSequence) {
+  AddSigmoid(LabialParam::kLA, "a p", 16.0, 0.0, 80.0, 0.0, 0.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
+  const Synthesizer synth(refset_, inventory_);
+  const SynthesisResult r = synth.Synthesize(Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}}));
+  EXPECT_EQ(r.tracks.num_frames(), 49u);  // 0.4 s at 120 Hz, both ends
+  EXPECT_DOUBLE_EQ(r.tracks.rate_hz, 120.0);
+  for (Eigen::Index f = 0; f < r.tracks.values.rows(); ++f) {
+    for (int p = 0; p < 4; ++p) ASSERT_TRUE(std::isfinite(r.tracks.values(f, p)));
+  }
+  EXPECT_LT(At(r.tracks, LabialParam::kLA, 0.2), 1.0);
+  EXPECT_GT(At(r.tracks, LabialParam::kLA, 0.075), 14.0);
+  EXPECT_GT(At(r.tracks, LabialParam::kLA, 0.325), 14.0);
+  EXPECT_FALSE(r.units.empty());
+  EXPECT_EQ(r.units.front().kind, "VCV");
+}
+
+TEST_F(SynthesizerTest, AmplitudeAdaptationRemovesJunctionJumps) {
+  // Recorded in other contexts: /a p/ ends at 3 mm, /p a/ starts at 0 mm, and /a/ here would
+  // start 2 mm above its isolated value.
+  AddSigmoid(LabialParam::kLA, "a p", 18.0, 3.0, 80.0, 0.0, 0.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
+  const PhoneSequence seq = Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}});
+  const Synthesizer adapted(refset_, inventory_);
+  SynthesisOptions off;
+  off.amplitude_adaptation = false;
+  const Synthesizer ablation(refset_, inventory_, off);
+  const SynthesisResult with = adapted.Synthesize(seq);
+  const SynthesisResult without = ablation.Synthesize(seq);
+  EXPECT_LT(with.adaptation_final_cost, with.adaptation_initial_cost);
+  EXPECT_DOUBLE_EQ(without.adaptation_final_cost, without.adaptation_initial_cost);
+  // Just before the junction at the centre of /p/, /a p/ alone stays 3.6 mm open; adapted, it
+  // closes, and the jump into /p a/ disappears.
+  const double t = 0.2 - 1.0 / 120.0;
+  EXPECT_GT(At(without.tracks, LabialParam::kLA, t), 2.5);
+  EXPECT_LT(At(with.tracks, LabialParam::kLA, t), 1.0);
+}
+
+TEST_F(SynthesizerTest, SpeechRateAndHyperarticulation) {
+  AddSigmoid(LabialParam::kLA, "a p", 16.0, 0.0, 80.0, 0.0, 0.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
+  const PhoneSequence seq = Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}});
+  SynthesisOptions fast;
+  fast.speech_rate = 2.0;
+  const SynthesisResult r = Synthesizer(refset_, inventory_, fast).Synthesize(seq);
+  EXPECT_EQ(r.tracks.num_frames(), 25u);
+  // The closure moved to 0.1 s (less complete: the sigmoids keep their rate).
+  Eigen::Index argmin = 0;
+  r.tracks.values.col(0).minCoeff(&argmin);
+  EXPECT_NEAR(r.tracks.time(static_cast<std::size_t>(argmin)), 0.1, 1.0 / 120.0 + 1e-9);
+  EXPECT_LT(At(r.tracks, LabialParam::kLA, 0.1), 3.0);
+  SynthesisOptions hypo;
+  hypo.hyperarticulation = 0.5;
+  const SynthesisResult soft = Synthesizer(refset_, inventory_, hypo).Synthesize(seq);
+  const SynthesisResult normal = Synthesizer(refset_, inventory_).Synthesize(seq);
+  const double open_normal = At(normal.tracks, LabialParam::kLA, 0.075);
+  const double open_soft = At(soft.tracks, LabialParam::kLA, 0.075);
+  EXPECT_LT(open_soft, open_normal - 1.0);
+  EXPECT_GT(At(soft.tracks, LabialParam::kLA, 0.2), At(normal.tracks, LabialParam::kLA, 0.2));
+}
+
+TEST_F(SynthesizerTest, PausesAreHandledAndBadInputNamesThePhone) {
+  const Synthesizer synth(refset_, inventory_);
+  const SynthesisResult r = synth.Synthesize(Phones(
+      {{"_", 0.3}, {"a", 0.1}, {"p", 0.08}, {"i", 0.1}, {"_", 0.05}, {"u", 0.1}, {"_", 0.4}}));
+  EXPECT_EQ(r.tracks.num_frames(), static_cast<std::size_t>(std::floor(1.13 * 120 + 1e-9)) + 1);
+  for (Eigen::Index f = 0; f < r.tracks.values.rows(); ++f) {
+    for (int p = 0; p < 4; ++p) ASSERT_TRUE(std::isfinite(r.tracks.values(f, p)));
+  }
+  PhoneSequence bad = Phones({{"a", 0.1}, {"Q", 0.1}});
+  try {
+    synth.Synthesize(bad);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("phone 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'Q'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(synth.Synthesize(Phones({{"_", 0.1}})), DataError);
+}
+
+}  // namespace
+}  // namespace labial
