@@ -5,10 +5,13 @@ labial_add_library(NAME labial_training
     reference_set.h reference_set.cc
     sigmoid_cost.h
     sigmoid_fit.h sigmoid_fit.cc
+    training.h training.cc
   PUBLIC_LINK_LIBS labial_core
   PRIVATE_LINK_LIBS Ceres::ceres fmt::fmt)
 
 labial_add_test(NAME training_tests
   SRCS
+    reference_set_test.cc
     sigmoid_fit_test.cc
+    training_test.cc
   LINK_LIBS labial_training Ceres::ceres)

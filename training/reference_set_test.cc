@@ -1,0 +1,324 @@
+#include "training/reference_set.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/io/hdf5.h"
+#include "core/testing/testing.h"
+
+namespace labial {
+namespace {
+
+namespace fs = std::filesystem;
+
+ReferenceSet SampleSet() {
+  ReferenceSet set;
+  set.metadata.speaker = "spk01";
+  set.metadata.language = "fr";
+  set.metadata.tool_version = "0.1.0";
+  set.metadata.manifest_sha256 = std::string(64, 'a');
+  set.metadata.created_utc = "2026-12-13T11:00:00Z";
+  set.metadata.training_options = {{"fit.loss", "huber"}, {"adopt_spread_percent", "5"}};
+  set.ranges[0] = ParamRange{true, 0.0, 16.0};
+  set.ranges[1] = ParamRange{true, -2.0, 9.0};
+  set.ranges[2] = ParamRange{false, 0.0, 0.0};  // e.g. EMA without a mouth-corner sensor
+  set.ranges[3] = ParamRange{true, 1.0, 13.0};
+  ReferenceSigmoid iky;
+  iky.key = {LabialParam::kPR, {"i", "k", "y"}};
+  iky.vi = 0.1;
+  iky.vf = 8.9;
+  iky.c = 41.5;
+  iky.t0 = RelativeT0{0.42, 0.038, 0.09};
+  iky.first_duration_s = 0.12;
+  iky.last_duration_s = 0.11;
+  iky.rms_mm = 0.05;
+  iky.rms_percent = 0.45;
+  iky.max_rms_percent = 0.6;
+  iky.num_samples = 96;
+  iky.source_items = {"vcv_iky_0", "vcv_iky_1", "vcv_iky_2"};
+  iky.vi_sd = 0.02;
+  iky.vf_sd = 0.03;
+  iky.c_sd = 1.5;
+  iky.t0_fraction_sd = 0.04;
+  iky.t0_offset_sd = 0.003;
+  set.sigmoids[iky.key] = iky;
+  ReferenceSigmoid ap;
+  ap.key = {LabialParam::kLA, {"a", "p"}};
+  ap.vi = 15.8;
+  ap.vf = 0.1;
+  ap.c = 62.0;
+  ap.t0 = RelativeT0{0.0, 0.011, 0.0};
+  ap.num_samples = 20;
+  ap.source_items = {"vcv_apa_0"};
+  set.sigmoids[ap.key] = ap;
+  PhonemeStats p;
+  p.phoneme = "p";
+  p.param = LabialParam::kLA;
+  p.all = ValueStats{48, -0.1, 6.0, 1.2, 0.02, 0.05};
+  p.by_context["a_i"] = ValueStats{3, -0.05, 5.0, 1.1, 0.01, 0.02};
+  p.by_context["#_a"] = ValueStats{1, 0.0, 4.0, 1.0, 0.03, 0.0};
+  p.context_sd_mm = 0.01;
+  set.phoneme_stats.push_back(p);
+  PhonemeStats y;
+  y.phoneme = "y";
+  y.param = LabialParam::kPR;
+  y.all = ValueStats{30, 8.0, 9.5, 8.9, 9.0, 0.2};
+  set.phoneme_stats.push_back(y);
+  VowelReference a;
+  a.phoneme = "a";
+  a.mean_mm = {16.0, 1.0, std::nan(""), 12.0};
+  a.sd_mm = {0.1, 0.05, std::nan(""), 0.2};
+  a.count = 3;
+  a.source_items = {"vowel_a_0", "vowel_a_1", "vowel_a_2"};
+  set.vowels["a"] = a;
+  ConstraintEntry e1{"p", LabialParam::kLA, true, true, 0.4, 0.1, 48, "prior confirmed"};
+  ConstraintEntry e2{"y", LabialParam::kPR, true, true, 2.0, 1.0, 30, "prior confirmed"};
+  ConstraintEntry e3{
+      "y",          LabialParam::kST, false, false,
+      std::nan(""), std::nan(""),     0,     "prior; parameter not available in the recordings"};
+  set.constraints.entries = {e1, e2, e3};
+  set.constraints.st_on_pr = StOnPrDependency{true, -0.8, 30.0, -0.99, 5000};
+  return set;
+}
+
+void ExpectSameDouble(double a, double b) {
+  if (std::isnan(a)) {
+    EXPECT_TRUE(std::isnan(b));
+  } else {
+    EXPECT_DOUBLE_EQ(a, b);
+  }
+}
+
+TEST(ReferenceKey, StringFormRoundTrips) {
+  const ReferenceKey key{LabialParam::kPR, {"i", "k", "y"}};
+  EXPECT_EQ(key.ToString(), "PR:i k y");
+  ReferenceKey parsed;
+  ASSERT_TRUE(ReferenceKey::Parse("PR:i k y", &parsed));
+  EXPECT_EQ(parsed, key);
+  EXPECT_FALSE(ReferenceKey::Parse("XX:i y", &parsed));
+  EXPECT_FALSE(ReferenceKey::Parse("PR:i", &parsed));
+  EXPECT_FALSE(ReferenceKey::Parse("i k y", &parsed));
+}
+
+TEST(RelativeT0, KeepsRelativePositionOrOffset) {
+  const RelativeT0 inside{0.25, 0.02, 0.08};
+  EXPECT_DOUBLE_EQ(inside.Absolute(1.0, 1.2), 1.05);  // a quarter of the new gap
+  EXPECT_DOUBLE_EQ(inside.Absolute(1.0, 1.0), 1.02);  // adjacent in the sentence: the offset
+  const RelativeT0 adjacent{0.0, 0.011, 0.0};
+  EXPECT_DOUBLE_EQ(adjacent.Absolute(2.0, 2.3), 2.011);
+}
+
+TEST(ReferenceSet, LookupByKey) {
+  const ReferenceSet set = SampleSet();
+  ASSERT_NE(set.Find(LabialParam::kPR, "i k y"), nullptr);
+  EXPECT_EQ(set.Find(LabialParam::kPR, std::vector<std::string>{"i", "k", "y"})->c, 41.5);
+  EXPECT_EQ(set.Find(LabialParam::kLA, "i k y"), nullptr);
+  EXPECT_EQ(set.Find(LabialParam::kPR, "i y"), nullptr);
+  EXPECT_EQ(set.SigmoidsOf(LabialParam::kLA).size(), 1u);
+  EXPECT_NE(set.FindStats("p", LabialParam::kLA), nullptr);
+  EXPECT_EQ(set.FindStats("p", LabialParam::kPR), nullptr);
+  EXPECT_TRUE(set.constraints.Constrains("y", LabialParam::kST));  // through ST on PR
+  EXPECT_FALSE(set.constraints.Constrains("k", LabialParam::kPR));
+}
+
+TEST(ReferenceSet, WriteReadRoundTripsEverything) {
+  testing::TempDir dir;
+  const fs::path path = dir / "speaker.h5";
+  const ReferenceSet set = SampleSet();
+  WriteReferenceSet(path, set);
+  const ReferenceSet back = ReadReferenceSet(path);
+  EXPECT_EQ(back.metadata.format_version, 1);
+  EXPECT_EQ(back.metadata.speaker, "spk01");
+  EXPECT_EQ(back.metadata.language, "fr");
+  EXPECT_EQ(back.metadata.tool_version, "0.1.0");
+  EXPECT_EQ(back.metadata.manifest_sha256, set.metadata.manifest_sha256);
+  EXPECT_EQ(back.metadata.created_utc, set.metadata.created_utc);
+  EXPECT_EQ(back.metadata.training_options, set.metadata.training_options);
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    EXPECT_EQ(back.ranges[p].available, set.ranges[p].available);
+    EXPECT_EQ(back.ranges[p].min_mm, set.ranges[p].min_mm);
+    EXPECT_EQ(back.ranges[p].max_mm, set.ranges[p].max_mm);
+  }
+  ASSERT_EQ(back.sigmoids.size(), 2u);
+  for (const auto& [key, s] : set.sigmoids) {
+    const ReferenceSigmoid* r = back.Find(key);
+    ASSERT_NE(r, nullptr) << key.ToString();
+    EXPECT_EQ(r->vi, s.vi);
+    EXPECT_EQ(r->vf, s.vf);
+    EXPECT_EQ(r->c, s.c);
+    EXPECT_EQ(r->t0.t0_fraction, s.t0.t0_fraction);
+    EXPECT_EQ(r->t0.t0_offset_s, s.t0.t0_offset_s);
+    EXPECT_EQ(r->t0.gap_s, s.t0.gap_s);
+    EXPECT_EQ(r->first_duration_s, s.first_duration_s);
+    EXPECT_EQ(r->last_duration_s, s.last_duration_s);
+    EXPECT_EQ(r->rms_mm, s.rms_mm);
+    EXPECT_EQ(r->rms_percent, s.rms_percent);
+    EXPECT_EQ(r->max_rms_percent, s.max_rms_percent);
+    EXPECT_EQ(r->num_samples, s.num_samples);
+    EXPECT_EQ(r->source_items, s.source_items);
+    EXPECT_EQ(r->vi_sd, s.vi_sd);
+    EXPECT_EQ(r->vf_sd, s.vf_sd);
+    EXPECT_EQ(r->c_sd, s.c_sd);
+    EXPECT_EQ(r->t0_fraction_sd, s.t0_fraction_sd);
+    EXPECT_EQ(r->t0_offset_sd, s.t0_offset_sd);
+  }
+  ASSERT_EQ(back.phoneme_stats.size(), 2u);
+  const PhonemeStats* p = back.FindStats("p", LabialParam::kLA);
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(p->all.count, 48u);
+  EXPECT_EQ(p->all.centre_sd_mm, 0.05);
+  EXPECT_EQ(p->context_sd_mm, 0.01);
+  ASSERT_EQ(p->by_context.size(), 2u);
+  EXPECT_EQ(p->by_context.at("a_i").count, 3u);
+  EXPECT_EQ(p->by_context.at("#_a").max_mm, 4.0);
+  const VowelReference* a = back.FindVowel("a");
+  ASSERT_NE(a, nullptr);
+  for (int k = 0; k < 4; ++k) {
+    ExpectSameDouble(a->mean_mm[k], set.vowels.at("a").mean_mm[k]);
+    ExpectSameDouble(a->sd_mm[k], set.vowels.at("a").sd_mm[k]);
+  }
+  EXPECT_EQ(a->count, 3u);
+  EXPECT_EQ(a->source_items, set.vowels.at("a").source_items);
+  ASSERT_EQ(back.constraints.entries.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const ConstraintEntry& x = set.constraints.entries[i];
+    const ConstraintEntry& y = back.constraints.entries[i];
+    EXPECT_EQ(x.phoneme, y.phoneme);
+    EXPECT_EQ(x.param, y.param);
+    EXPECT_EQ(x.prior, y.prior);
+    EXPECT_EQ(x.constrains, y.constrains);
+    ExpectSameDouble(x.spread_percent, y.spread_percent);
+    ExpectSameDouble(x.context_spread_percent, y.context_spread_percent);
+    EXPECT_EQ(x.count, y.count);
+    EXPECT_EQ(x.reason, y.reason);
+  }
+  EXPECT_TRUE(back.constraints.st_on_pr.used);
+  EXPECT_EQ(back.constraints.st_on_pr.slope, -0.8);
+  EXPECT_EQ(back.constraints.st_on_pr.num_samples, 5000u);
+}
+
+TEST(ReferenceSet, EmptySetRoundTrips) {
+  testing::TempDir dir;
+  const fs::path path = dir / "empty.h5";
+  ReferenceSet set;
+  set.metadata.speaker = "nobody";
+  WriteReferenceSet(path, set);
+  const ReferenceSet back = ReadReferenceSet(path);
+  EXPECT_TRUE(back.sigmoids.empty());
+  EXPECT_TRUE(back.vowels.empty());
+  EXPECT_EQ(back.metadata.speaker, "nobody");
+}
+
+TEST(ReferenceSet, TruncatedFileIsADataError) {
+  testing::TempDir dir;
+  const fs::path path = dir / "speaker.h5";
+  WriteReferenceSet(path, SampleSet());
+  const auto size = fs::file_size(path);
+  fs::resize_file(path, size / 2);
+  try {
+    ReadReferenceSet(path);
+    FAIL() << "expected DataError";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.file(), path) << e.what();
+  }
+}
+
+TEST(ReferenceSet, ForeignFilesAreDataErrors) {
+  testing::TempDir dir;
+  // Not HDF5.
+  const fs::path text = dir / "notes.h5";
+  std::ofstream(text) << "hello\n";
+  try {
+    ReadReferenceSet(text);
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("not an HDF5 file"), std::string::npos) << e.what();
+  }
+  // HDF5, but not a reference set.
+  const fs::path other = dir / "other.h5";
+  {
+    hdf5::FileWriter w(other);
+    w.root().SetAttribute("labial_format", "tracks");
+    w.Commit();
+  }
+  try {
+    ReadReferenceSet(other);
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a labial reference set"), std::string::npos)
+        << e.what();
+  }
+  // Missing.
+  EXPECT_THROW(ReadReferenceSet(dir / "absent.h5"), DataError);
+}
+
+TEST(ReferenceSet, NewerFormatVersionIsRefused) {
+  testing::TempDir dir;
+  const fs::path path = dir / "v2.h5";
+  {
+    hdf5::FileWriter w(path);
+    w.root().SetAttribute("labial_format", "labial_reference_set");
+    w.root().SetAttribute("format_version", 2);
+    w.Commit();
+  }
+  try {
+    ReadReferenceSet(path);
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("format_version 2"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ReferenceSet, FailedWriteLeavesThePreviousFile) {
+  testing::TempDir dir;
+  const fs::path path = dir / "speaker.h5";
+  WriteReferenceSet(path, SampleSet());
+  // A writer that cannot create its file (its folder would have to be a regular file) fails
+  // with a DataError and leaves nothing behind.
+  std::ofstream(dir / "blocker") << "a file, not a folder\n";
+  EXPECT_THROW(WriteReferenceSet(dir / "blocker" / "x.h5", SampleSet()), DataError);
+  // The earlier file is untouched and readable.
+  EXPECT_EQ(ReadReferenceSet(path).sigmoids.size(), 2u);
+  for (const auto& entry : fs::directory_iterator(dir.path())) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(name == "speaker.h5" || name == "blocker") << "left behind: " << entry.path();
+  }
+}
+
+TEST(ReferenceSet, ReadableWithH5py) {
+  std::string probe;
+  if (!fs::exists("/usr/bin/python3") ||
+      testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &probe) != 0) {
+    GTEST_SKIP() << "h5py (python3-h5py) is not installed";
+  }
+  testing::TempDir dir;
+  const fs::path path = dir / "speaker.h5";
+  WriteReferenceSet(path, SampleSet());
+  const std::string script =
+      "import h5py,sys\n"
+      "f=h5py.File(sys.argv[1],'r')\n"
+      "assert f.attrs['labial_format']=='labial_reference_set'\n"
+      "g=f['sigmoids/PR']\n"
+      "assert g.attrs['count']==1\n"
+      "assert list(g['key'].asstr()[...])==['i k y']\n"
+      "assert abs(g['c'][0]-41.5)<1e-12 and g['c'].attrs['unit']=='1/s'\n"
+      "s=g['source_items_start'][...]\n"
+      "assert list(g['source_items'].asstr()[s[0]:s[1]])==['vcv_iky_0','vcv_iky_1','vcv_iky_2']\n"
+      "assert f['vowels/mean_mm'].shape==(1,4)\n"
+      "assert f['constraints'].attrs['constraining_ST']=='y'\n"
+      "assert f['constraints/st_on_pr'].attrs['slope']==-0.8\n"
+      "print('ok')\n";
+  const fs::path py = dir / "check.py";
+  std::ofstream(py) << script;
+  std::string out;
+  EXPECT_EQ(testing::RunCommand("/usr/bin/python3 " + py.string() + " " + path.string(), &out), 0)
+      << out;
+  EXPECT_NE(out.find("ok"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace labial

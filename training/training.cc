@@ -1,0 +1,580 @@
+#include "training/training.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <regex>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/log.h"
+
+namespace labial {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+int Index(LabialParam p) { return static_cast<int>(p); }
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const double pos = std::clamp(q, 0.0, 100.0) / 100.0 * static_cast<double>(v.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+double Mean(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? kNaN : s / static_cast<double>(v.size());
+}
+
+double SampleSd(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  const double m = Mean(v);
+  double s = 0.0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+// Frames whose time lies in [a, b], clipped to the tracks.
+std::pair<Eigen::Index, Eigen::Index> FrameRange(const ParamTracks& tracks, double a, double b) {
+  const double first = std::ceil((a - tracks.start_s) * tracks.rate_hz - 1e-9);
+  const double last = std::floor((b - tracks.start_s) * tracks.rate_hz + 1e-9);
+  const Eigen::Index n = tracks.values.rows();
+  const Eigen::Index f0 = static_cast<Eigen::Index>(std::max(0.0, first));
+  const Eigen::Index f1 = static_cast<Eigen::Index>(std::min(static_cast<double>(n - 1), last));
+  return {f0, f1};
+}
+
+// Mean of the finite samples in the middle `fraction` of [a, b]; the sample nearest the centre
+// when that span holds none; NaN when there is no finite value.
+double CentreValue(const ParamTracks& tracks, int col, double a, double b, double fraction) {
+  const double mid = 0.5 * (a + b), half = 0.5 * fraction * (b - a);
+  auto [f0, f1] = FrameRange(tracks, mid - half, mid + half);
+  double sum = 0.0;
+  int n = 0;
+  for (Eigen::Index f = f0; f <= f1; ++f) {
+    const double v = tracks.values(f, col);
+    if (std::isfinite(v)) sum += v, ++n;
+  }
+  if (n > 0) return sum / n;
+  const double pos = std::round((mid - tracks.start_s) * tracks.rate_hz);
+  if (pos < 0 || pos >= static_cast<double>(tracks.values.rows())) return kNaN;
+  return tracks.values(static_cast<Eigen::Index>(pos), col);
+}
+
+struct Accumulator {
+  std::size_t count = 0;
+  double min = std::numeric_limits<double>::infinity();
+  double max = -std::numeric_limits<double>::infinity();
+  double sum = 0.0;
+  std::size_t samples = 0;
+  std::vector<double> centres;
+
+  void AddSegment(const ParamTracks& tracks, int col, double a, double b, double fraction) {
+    auto [f0, f1] = FrameRange(tracks, a, b);
+    bool any = false;
+    for (Eigen::Index f = f0; f <= f1; ++f) {
+      const double v = tracks.values(f, col);
+      if (!std::isfinite(v)) continue;
+      min = std::min(min, v);
+      max = std::max(max, v);
+      sum += v;
+      ++samples;
+      any = true;
+    }
+    const double c = CentreValue(tracks, col, a, b, fraction);
+    if (std::isfinite(c)) {
+      centres.push_back(c);
+      if (!any) min = std::min(min, c), max = std::max(max, c), sum += c, ++samples;
+    }
+    if (any || std::isfinite(c)) ++count;
+  }
+  ValueStats ToStats() const {
+    ValueStats s;
+    s.count = count;
+    if (samples == 0) return s;
+    s.min_mm = min;
+    s.max_mm = max;
+    s.mean_mm = sum / static_cast<double>(samples);
+    s.centre_mean_mm = centres.empty() ? kNaN : Mean(centres);
+    s.centre_sd_mm = SampleSd(centres);
+    return s;
+  }
+};
+
+std::string Neighbour(const PhoneSequence& seq, std::size_t i, int step) {
+  const long j = static_cast<long>(i) + step;
+  if (j < 0 || j >= static_cast<long>(seq.phones.size())) return "#";
+  const Phone& p = seq.phones[static_cast<std::size_t>(j)];
+  return p.pause ? "#" : p.symbol;
+}
+
+bool IsPause(const Phone& p) { return p.pause || p.symbol == kPauseSymbol; }
+
+struct FitJob {
+  std::size_t item = 0;
+  TransitionRecord record;
+  TransitionSamples samples;
+  double first_duration_s = 0.0;
+  double last_duration_s = 0.0;
+  SigmoidFit fit;
+};
+
+std::string ReasonCategory(const std::string& reason) {
+  static const std::regex number(R"([-+]?[0-9]*\.?[0-9]+(e[-+]?[0-9]+)?)");
+  std::string out = std::regex_replace(reason, number, "N");
+  const std::size_t paren = out.find(" (");
+  if (paren != std::string::npos) out = out.substr(0, paren);
+  return out;
+}
+
+}  // namespace
+
+bool TrainingOptions::Check() const {
+  return fit.Check() && release_spread_percent > 0.0 && adopt_spread_percent >= 0.0 &&
+         adopt_spread_percent <= release_spread_percent && min_occurrences >= 2 &&
+         st_on_pr_max_correlation >= -1.0 && st_on_pr_max_correlation <= 0.0 &&
+         range_low_percentile >= 0.0 && range_high_percentile <= 100.0 &&
+         range_low_percentile < range_high_percentile && centre_fraction > 0.0 &&
+         centre_fraction <= 1.0 && min_transition_s >= 0.0 && num_threads >= 0;
+}
+
+std::map<std::string, std::string> TrainingOptions::ToMap() const {
+  auto d = [](double x) { return fmt::format("{}", x); };
+  return {
+      {"fit.min_c_per_s", d(fit.min_c_per_s)},
+      {"fit.max_c_per_s", d(fit.max_c_per_s)},
+      {"fit.loss", RobustLossName(fit.loss)},
+      {"fit.loss_scale_percent", d(fit.loss_scale_percent)},
+      {"fit.max_iterations", fmt::format("{}", fit.max_iterations)},
+      {"fit.max_rms_percent", d(fit.max_rms_percent)},
+      {"fit.min_samples", fmt::format("{}", fit.min_samples)},
+      {"fit.max_gap_fraction", d(fit.max_gap_fraction)},
+      {"fit.flat_amplitude_percent", d(fit.flat_amplitude_percent)},
+      {"fit.flat_c_per_s", d(fit.flat_c_per_s)},
+      {"fit.t0_edge_fraction", d(fit.t0_edge_fraction)},
+      {"train_split_only", train_split_only ? "true" : "false"},
+      {"refine_constraints", refine_constraints ? "true" : "false"},
+      {"release_spread_percent", d(release_spread_percent)},
+      {"adopt_spread_percent", d(adopt_spread_percent)},
+      {"min_occurrences", fmt::format("{}", min_occurrences)},
+      {"use_st_on_pr", use_st_on_pr ? "true" : "false"},
+      {"st_on_pr_max_correlation", d(st_on_pr_max_correlation)},
+      {"range_low_percentile", d(range_low_percentile)},
+      {"range_high_percentile", d(range_high_percentile)},
+      {"centre_fraction", d(centre_fraction)},
+      {"min_transition_s", d(min_transition_s)},
+  };
+}
+
+double ParamTrainingSummary::FitErrorPercentile(double q) const {
+  return Percentile(fit_errors_percent, q);
+}
+
+std::map<std::string, std::size_t> TrainingSummary::RejectionReasons(LabialParam param) const {
+  std::map<std::string, std::size_t> out;
+  for (const TransitionRecord& t : transitions) {
+    if (t.key.param == param && !t.accepted) ++out[ReasonCategory(t.reason)];
+  }
+  return out;
+}
+
+std::string TrainingSummary::BriefReport() const {
+  std::string out =
+      fmt::format("Training: {} items given, {} used, {} isolated vowels, {} phonemes, {:.2f} s\n",
+                  items_given, items_used, vowel_items, phonemes, time_s);
+  for (LabialParam p : kAllLabialParams) {
+    const ParamTrainingSummary& s = params[Index(p)];
+    if (!s.available) {
+      out += fmt::format("  {}: not available in the recordings\n", LabialParamName(p));
+      continue;
+    }
+    out += fmt::format(
+        "  {}: {} transitions, {} fitted ({} flat), {} rejected; {} references; fit error % of "
+        "range: median {:.2f}, p90 {:.2f}, max {:.2f}\n",
+        LabialParamName(p), s.transitions_found, s.transitions_fitted, s.transitions_flat,
+        s.transitions_rejected, s.references, s.FitErrorPercentile(50), s.FitErrorPercentile(90),
+        s.FitErrorPercentile(100));
+    for (const auto& [reason, n] : RejectionReasons(p)) {
+      out += fmt::format("      rejected {:>5}: {}\n", n, reason);
+    }
+  }
+  return out;
+}
+
+ConstraintTable PriorConstraintTable(const Inventory& inventory) {
+  ConstraintTable table;
+  for (LabialParam p : kAllLabialParams) {
+    for (const Phoneme& ph : inventory.phonemes()) {
+      ConstraintEntry e;
+      e.phoneme = ph.symbol;
+      e.param = p;
+      e.prior = ph.Constrains(p);
+      e.constrains = e.prior;
+      e.spread_percent = kNaN;
+      e.context_spread_percent = kNaN;
+      e.reason = "prior";
+      table.entries.push_back(std::move(e));
+    }
+  }
+  return table;
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> RelevantTransitions(
+    const PhoneSequence& phones, LabialParam param, const ConstraintTable& constraints) {
+  std::vector<std::pair<std::size_t, std::size_t>> out;
+  bool have_previous = false;
+  std::size_t previous = 0;
+  for (std::size_t i = 0; i < phones.phones.size(); ++i) {
+    const Phone& ph = phones.phones[i];
+    if (IsPause(ph)) {
+      have_previous = false;  // a pause ends the chain
+      continue;
+    }
+    if (!constraints.Constrains(ph.symbol, param)) continue;
+    if (have_previous) out.emplace_back(previous, i);
+    previous = i;
+    have_previous = true;
+  }
+  return out;
+}
+
+ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
+                               const Inventory& inventory, const TrainingOptions& options,
+                               const ReferenceSetMetadata& metadata, Progress* progress,
+                               TrainingSummary* summary_out) {
+  const auto started = std::chrono::steady_clock::now();
+  if (!options.Check())
+    throw UsageError("training options are out of range (TrainingOptions::Check)");
+  TrainingSummary summary;
+  summary.items_given = all_items.size();
+
+  // Items, checked.
+  std::vector<const TrainingItem*> items;
+  for (const TrainingItem& item : all_items) {
+    if (options.train_split_only && item.split != Split::kTrain) continue;
+    const std::string place = "item " + item.id;
+    if (!(item.params.rate_hz > 0.0)) {
+      throw DataError({}, place,
+                      fmt::format("parameter tracks have rate {} Hz", item.params.rate_hz));
+    }
+    if (item.params.values.rows() == 0 || item.params.values.cols() != kNumLabialParams) {
+      throw DataError({}, place,
+                      fmt::format("parameter tracks are {} x {}, expected frames x 4",
+                                  item.params.values.rows(), item.params.values.cols()));
+    }
+    for (std::size_t i = 0; i < item.phones.phones.size(); ++i) {
+      const Phone& ph = item.phones.phones[i];
+      if (IsPause(ph)) continue;
+      if (inventory.Find(ph.symbol) == nullptr) {
+        throw DataError({}, place,
+                        fmt::format("phone {} '{}' is not in the {} inventory", i + 1, ph.symbol,
+                                    inventory.language()));
+      }
+      if (!(ph.end_s >= ph.start_s)) {
+        throw DataError({}, place,
+                        fmt::format("phone {} '{}' ends before it starts", i + 1, ph.symbol));
+      }
+    }
+    if (!item.phones.phones.empty()) {
+      const double end = item.phones.phones.back().end_s;
+      const double track_end = item.params.start_s + item.params.duration_s();
+      if (end > track_end + 2.0 / item.params.rate_hz) {
+        Log().warn("item {}: the annotation ends at {:.3f} s, after the tracks ({:.3f} s)", item.id,
+                   end, track_end);
+      }
+    }
+    items.push_back(&item);
+    summary.items_used++;
+    if (item.category == ItemCategory::kVowel) summary.vowel_items++;
+    summary.phonemes += item.phones.num_phonemes();
+  }
+  if (items.empty()) {
+    throw DataError(options.train_split_only ? "no item of split 'train' to train on"
+                                             : "no item to train on");
+  }
+
+  ReferenceSet set;
+  set.metadata = metadata;
+  set.metadata.format_version = ReferenceSet::kFormatVersion;
+  set.metadata.training_options = options.ToMap();
+
+  // 1. Ranges.
+  for (LabialParam p : kAllLabialParams) {
+    const int c = Index(p);
+    std::vector<double> values;
+    for (const TrainingItem* item : items) {
+      if (!item->params.available[c]) continue;
+      for (Eigen::Index f = 0; f < item->params.values.rows(); ++f) {
+        const double v = item->params.values(f, c);
+        if (std::isfinite(v)) values.push_back(v);
+      }
+    }
+    ParamRange& r = set.ranges[c];
+    if (values.empty()) continue;
+    r.min_mm = Percentile(values, options.range_low_percentile);
+    r.max_mm = Percentile(values, options.range_high_percentile);
+    r.available = r.span_mm() > 0.0;
+  }
+
+  // 2. Per-phoneme statistics and isolated vowels.
+  std::map<std::pair<int, std::string>, Accumulator> overall;
+  std::map<std::pair<int, std::string>, std::map<std::string, Accumulator>> by_context;
+  std::map<std::string, std::vector<std::pair<std::string, std::array<double, 4>>>> vowel_samples;
+  for (const TrainingItem* item : items) {
+    const PhoneSequence& seq = item->phones;
+    for (std::size_t i = 0; i < seq.phones.size(); ++i) {
+      const Phone& ph = seq.phones[i];
+      if (IsPause(ph)) continue;
+      const std::string context = Neighbour(seq, i, -1) + "_" + Neighbour(seq, i, +1);
+      for (LabialParam p : kAllLabialParams) {
+        const int c = Index(p);
+        if (!item->params.available[c] || !set.ranges[c].available) continue;
+        overall[{c, ph.symbol}].AddSegment(item->params, c, ph.start_s, ph.end_s,
+                                           options.centre_fraction);
+        by_context[{c, ph.symbol}][context].AddSegment(item->params, c, ph.start_s, ph.end_s,
+                                                       options.centre_fraction);
+      }
+    }
+    if (item->category == ItemCategory::kVowel) {
+      // The item's vowel: its longest vowel segment.
+      const Phone* best = nullptr;
+      for (const Phone& ph : seq.phones) {
+        if (IsPause(ph)) continue;
+        const Phoneme* phon = inventory.Find(ph.symbol);
+        if (phon != nullptr && phon->is_vowel() &&
+            (best == nullptr || ph.duration_s() > best->duration_s())) {
+          best = &ph;
+        }
+      }
+      if (best == nullptr) {
+        Log().warn("item {}: category vowel but no vowel in its phones; not a vowel reference",
+                   item->id);
+      } else {
+        std::array<double, 4> v;
+        for (int c = 0; c < kNumLabialParams; ++c) {
+          v[c] = item->params.available[c] ? CentreValue(item->params, c, best->start_s,
+                                                         best->end_s, options.centre_fraction)
+                                           : kNaN;
+        }
+        vowel_samples[best->symbol].emplace_back(item->id, v);
+      }
+    }
+  }
+  for (const auto& [key, acc] : overall) {
+    PhonemeStats s;
+    s.param = static_cast<LabialParam>(key.first);
+    s.phoneme = key.second;
+    s.all = acc.ToStats();
+    std::vector<double> context_means;
+    for (const auto& [context, cacc] : by_context[key]) {
+      s.by_context[context] = cacc.ToStats();
+      if (!cacc.centres.empty()) context_means.push_back(Mean(cacc.centres));
+    }
+    s.context_sd_mm = SampleSd(context_means);
+    set.phoneme_stats.push_back(std::move(s));
+  }
+  for (const auto& [phoneme, recs] : vowel_samples) {
+    VowelReference v;
+    v.phoneme = phoneme;
+    v.count = recs.size();
+    for (int c = 0; c < kNumLabialParams; ++c) {
+      std::vector<double> x;
+      for (const auto& r : recs) {
+        if (std::isfinite(r.second[c])) x.push_back(r.second[c]);
+      }
+      v.mean_mm[c] = x.empty() ? kNaN : Mean(x);
+      v.sd_mm[c] = x.empty() ? kNaN : SampleSd(x);
+    }
+    for (const auto& r : recs) v.source_items.push_back(r.first);
+    set.vowels[phoneme] = std::move(v);
+  }
+
+  // 3. Constraint table: the prior, refined by the data.
+  set.constraints = PriorConstraintTable(inventory);
+  for (ConstraintEntry& e : set.constraints.entries) {
+    const int c = Index(e.param);
+    if (!set.ranges[c].available) {
+      e.reason = "prior; parameter not available in the recordings";
+      continue;
+    }
+    const PhonemeStats* s = set.FindStats(e.phoneme, e.param);
+    if (s == nullptr || s->all.count == 0 || !std::isfinite(s->all.centre_mean_mm)) {
+      e.reason = "prior; no data";
+      continue;
+    }
+    const double span = set.ranges[c].span_mm();
+    e.count = s->all.count;
+    e.spread_percent = 100.0 * s->all.centre_sd_mm / span;
+    e.context_spread_percent = 100.0 * s->context_sd_mm / span;
+    if (!options.refine_constraints) {
+      e.reason = "prior (refinement off)";
+    } else if (e.count < options.min_occurrences) {
+      e.reason = fmt::format("prior; {} occurrences < {}", e.count, options.min_occurrences);
+    } else if (e.prior && e.spread_percent > options.release_spread_percent) {
+      e.constrains = false;
+      e.reason = fmt::format("prior released: spread {:.1f} % > {:.1f} %", e.spread_percent,
+                             options.release_spread_percent);
+    } else if (e.prior) {
+      e.reason = fmt::format("prior confirmed: spread {:.1f} % <= {:.1f} %", e.spread_percent,
+                             options.release_spread_percent);
+    } else if (e.spread_percent <= options.adopt_spread_percent) {
+      e.constrains = true;
+      e.reason = fmt::format("learnt: spread {:.1f} % <= {:.1f} %", e.spread_percent,
+                             options.adopt_spread_percent);
+    } else {
+      e.reason = fmt::format("neutral: spread {:.1f} % > {:.1f} %", e.spread_percent,
+                             options.adopt_spread_percent);
+    }
+  }
+  // ST on PR.
+  {
+    StOnPrDependency& d = set.constraints.st_on_pr;
+    const int pr = Index(LabialParam::kPR), st = Index(LabialParam::kST);
+    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    std::size_t n = 0;
+    for (const TrainingItem* item : items) {
+      if (!item->params.available[pr] || !item->params.available[st]) continue;
+      for (Eigen::Index f = 0; f < item->params.values.rows(); ++f) {
+        const double x = item->params.values(f, pr), y = item->params.values(f, st);
+        if (!std::isfinite(x) || !std::isfinite(y)) continue;
+        sx += x, sy += y, sxx += x * x, syy += y * y, sxy += x * y, ++n;
+      }
+    }
+    d.num_samples = n;
+    if (n >= 3) {
+      const double nn = static_cast<double>(n);
+      const double vx = sxx - sx * sx / nn, vy = syy - sy * sy / nn, cxy = sxy - sx * sy / nn;
+      if (vx > 0 && vy > 0) {
+        d.slope = cxy / vx;
+        d.intercept_mm = (sy - d.slope * sx) / nn;
+        d.correlation = cxy / std::sqrt(vx * vy);
+      }
+    }
+    d.used = options.use_st_on_pr && set.ranges[st].available && set.ranges[pr].available &&
+             d.num_samples >= 3 && d.correlation <= options.st_on_pr_max_correlation;
+    Log().info("ST on PR: slope {:.3f} mm/mm, r = {:.3f} over {} samples: {}", d.slope,
+               d.correlation, n, d.used ? "used" : "not used");
+  }
+
+  // 4. Relevant transitions.
+  std::vector<FitJob> jobs;
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    const TrainingItem& item = *items[k];
+    for (LabialParam p : kAllLabialParams) {
+      const int c = Index(p);
+      if (!item.params.available[c] || !set.ranges[c].available) continue;
+      for (const auto& [i, j] : RelevantTransitions(item.phones, p, set.constraints)) {
+        const Phone& a = item.phones.phones[i];
+        const Phone& b = item.phones.phones[j];
+        FitJob job;
+        job.item = k;
+        job.record.item_id = item.id;
+        job.record.key.param = p;
+        for (std::size_t m = i; m <= j; ++m) {
+          job.record.key.phonemes.push_back(item.phones.phones[m].symbol);
+        }
+        job.record.window_begin_s = 0.5 * (a.start_s + a.end_s);
+        job.record.window_end_s = 0.5 * (b.start_s + b.end_s);
+        job.record.end_of_first_s = a.end_s;
+        job.record.onset_of_last_s = b.start_s;
+        job.first_duration_s = a.duration_s();
+        job.last_duration_s = b.duration_s();
+        job.samples.window_begin_s = job.record.window_begin_s;
+        job.samples.window_end_s = job.record.window_end_s;
+        auto [f0, f1] = FrameRange(item.params, job.record.window_begin_s, job.record.window_end_s);
+        for (Eigen::Index f = f0; f <= f1; ++f) {
+          job.samples.t.push_back(item.params.time(static_cast<std::size_t>(f)));
+          job.samples.v.push_back(item.params.values(f, c));
+        }
+        jobs.push_back(std::move(job));
+      }
+    }
+  }
+
+  // 5. Fits, in parallel.
+  ReportStart(progress, "fitting sigmoids", jobs.size());
+  {
+    std::atomic<std::size_t> next{0};
+    auto worker = [&]() {
+      for (std::size_t k = next++; k < jobs.size(); k = next++) {
+        FitJob& job = jobs[k];
+        const double span = set.ranges[Index(job.record.key.param)].span_mm();
+        const double length = job.record.window_end_s - job.record.window_begin_s;
+        if (length < options.min_transition_s) {
+          job.fit.reason = fmt::format("transition of {:.1f} ms, shorter than {:.1f} ms",
+                                       1e3 * length, 1e3 * options.min_transition_s);
+        } else {
+          job.fit = FitSigmoid(job.samples, span, options.fit);
+        }
+        ReportAdvance(progress);
+      }
+    };
+    unsigned threads = options.num_threads > 0 ? static_cast<unsigned>(options.num_threads)
+                                               : std::max(1u, std::thread::hardware_concurrency());
+    threads =
+        std::min<unsigned>(threads, static_cast<unsigned>(std::max<std::size_t>(1, jobs.size())));
+    if (threads <= 1) {
+      worker();
+    } else {
+      std::vector<std::thread> pool;
+      for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
+      for (std::thread& t : pool) t.join();
+    }
+  }
+  ReportFinish(progress);
+
+  // Merge by key; the summary.
+  std::map<ReferenceKey, std::vector<KeyedFit>> by_key;
+  for (LabialParam p : kAllLabialParams)
+    summary.params[Index(p)].available = set.ranges[Index(p)].available;
+  for (FitJob& job : jobs) {
+    ParamTrainingSummary& ps = summary.params[Index(job.record.key.param)];
+    ps.transitions_found++;
+    job.record.accepted = job.fit.accepted;
+    job.record.flat = job.fit.flat;
+    job.record.rms_percent = job.fit.rms_percent;
+    job.record.reason = job.fit.reason;
+    if (job.fit.accepted) {
+      ps.transitions_fitted++;
+      if (job.fit.flat) ps.transitions_flat++;
+      ps.fit_errors_percent.push_back(job.fit.rms_percent);
+      KeyedFit kf;
+      kf.item_id = job.record.item_id;
+      kf.fit = job.fit;
+      kf.end_of_first_s = job.record.end_of_first_s;
+      kf.onset_of_last_s = job.record.onset_of_last_s;
+      kf.first_duration_s = job.first_duration_s;
+      kf.last_duration_s = job.last_duration_s;
+      by_key[job.record.key].push_back(std::move(kf));
+    } else {
+      ps.transitions_rejected++;
+      Log().info("item {}: {} [{:.3f}, {:.3f}] s not fitted: {}", job.record.item_id,
+                 job.record.key.ToString(), job.record.window_begin_s, job.record.window_end_s,
+                 job.record.reason);
+    }
+    summary.transitions.push_back(std::move(job.record));
+  }
+  for (const auto& [key, fits] : by_key) {
+    set.sigmoids.emplace(key, MergeFits(key, fits));
+    summary.params[Index(key.param)].references++;
+  }
+  for (ParamTrainingSummary& ps : summary.params) {
+    std::sort(ps.fit_errors_percent.begin(), ps.fit_errors_percent.end());
+  }
+  summary.time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  if (summary_out != nullptr) *summary_out = std::move(summary);
+  return set;
+}
+
+}  // namespace labial

@@ -1,0 +1,330 @@
+#include "training/training.h"
+
+#include <cmath>
+#include <map>
+#include <random>
+#include <set>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+
+namespace labial {
+namespace {
+
+constexpr LabialParam LA = LabialParam::kLA, PR = LabialParam::kPR, ST = LabialParam::kST,
+                      JA = LabialParam::kJA;
+
+// A small inventory built in code: vowels a i u y, consonants p k t.
+Inventory TestInventory() {
+  Inventory inv;
+  auto add = [&](const char* s, PhonemeClass cls, std::set<LabialParam> constrains) {
+    Phoneme p;
+    p.symbol = s;
+    p.phoneme_class = cls;
+    for (LabialParam q : constrains) p.prior[static_cast<int>(q)].constrains = true;
+    inv.Add(p);
+  };
+  add("a", PhonemeClass::kVowel, {LA, PR, ST, JA});
+  add("i", PhonemeClass::kVowel, {LA, PR, ST, JA});
+  add("u", PhonemeClass::kVowel, {LA, PR, ST, JA});
+  add("y", PhonemeClass::kVowel, {LA, PR, JA});  // ST only through the ST-on-PR dependency
+  add("p", PhonemeClass::kConsonant, {LA});
+  add("k", PhonemeClass::kConsonant, {});    // JA: learnt from the data below
+  add("t", PhonemeClass::kConsonant, {LA});  // LA: released by the data below
+  return inv;
+}
+
+// The generating truth: per parameter the constraining phonemes and their targets (mm).
+struct Truth {
+  std::map<std::string, double> target[4];
+  double c_per_s[4] = {60.0, 40.0, 40.0, 80.0};
+  double fraction = 0.4;   // t0 between the end of the first phoneme and the onset of the last
+  double offset_s = 0.01;  // t0 after the boundary of adjacent phonemes
+};
+
+Truth MakeTruth() {
+  Truth t;
+  t.target[0] = {{"a", 16.0}, {"i", 8.0}, {"u", 3.0}, {"y", 2.0}, {"p", 0.0}};
+  t.target[1] = {{"a", 1.0}, {"i", 0.0}, {"u", 8.0}, {"y", 9.0}};
+  t.target[3] = {{"a", 12.0}, {"i", 4.0}, {"u", 5.0}, {"y", 4.5}, {"k", 3.0}};
+  return t;  // ST = 30 - 0.8 PR (interdependency); t constrains nothing in the truth
+}
+
+// Tracks at 120 Hz for phones with the given durations, from the truth (sigmoids between
+// consecutive constraining phonemes) plus noise.
+TrainingItem MakeItem(const std::string& id, const std::vector<std::string>& symbols,
+                      const std::vector<double>& durations, const Truth& truth, std::mt19937* rng,
+                      ItemCategory category = ItemCategory::kVcv, Split split = Split::kTrain) {
+  TrainingItem item;
+  item.id = id;
+  item.category = category;
+  item.split = split;
+  item.phones.language = "xx";
+  double t = 0.0;
+  for (std::size_t i = 0; i < symbols.size(); ++i) {
+    Phone p;
+    p.symbol = symbols[i];
+    p.pause = symbols[i] == "_";
+    p.start_s = t;
+    p.end_s = t + durations[i];
+    t = p.end_s;
+    item.phones.phones.push_back(p);
+  }
+  const double rate = 120.0;
+  const int frames = static_cast<int>(std::floor(t * rate)) + 1;
+  item.params.rate_hz = rate;
+  item.params.values.setZero(frames, 4);
+  std::normal_distribution<double> noise(0.0, 0.03);
+  for (int c : {0, 1, 3}) {
+    std::vector<std::size_t> idx;
+    for (std::size_t i = 0; i < symbols.size(); ++i) {
+      if (truth.target[c].count(symbols[i])) idx.push_back(i);
+    }
+    for (int f = 0; f < frames; ++f) {
+      const double time = f / rate;
+      double v = truth.target[c].at(symbols[idx.front()]);
+      for (std::size_t k = 0; k + 1 < idx.size(); ++k) {
+        const Phone& a = item.phones.phones[idx[k]];
+        const Phone& b = item.phones.phones[idx[k + 1]];
+        const double gap = b.start_s - a.end_s;
+        const double t0 = gap > 0 ? a.end_s + truth.fraction * gap : a.end_s + truth.offset_s;
+        const Sigmoid s{truth.target[c].at(a.symbol), truth.target[c].at(b.symbol),
+                        truth.c_per_s[c], t0};
+        const double ca = 0.5 * (a.start_s + a.end_s);
+        if (time >= ca) v = s.Eval(time);
+      }
+      item.params.values(f, c) = v + noise(*rng);
+    }
+  }
+  for (int f = 0; f < frames; ++f) {
+    item.params.values(f, 2) = 30.0 - 0.8 * item.params.values(f, 1) + noise(*rng);
+  }
+  return item;
+}
+
+std::vector<TrainingItem> MakeCorpus(const Truth& truth, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(0.85, 1.15);
+  std::vector<TrainingItem> items;
+  const std::vector<std::string> vowels = {"a", "i", "u", "y"};
+  int n = 0;
+  for (int rep = 0; rep < 3; ++rep) {
+    for (const auto& v1 : vowels) {
+      for (const auto& v2 : vowels) {
+        for (const std::string cons : {"p", "k", "t"}) {
+          items.push_back(MakeItem(
+              fmt::format("vcv_{}{}{}_{}", v1, cons, v2, rep), {"_", v1, cons, v2, "_"},
+              {0.1, 0.12 * jitter(rng), 0.09 * jitter(rng), 0.12 * jitter(rng), 0.1}, truth, &rng));
+          ++n;
+        }
+      }
+      items.push_back(MakeItem(fmt::format("vowel_{}_{}", v1, rep), {"_", v1, "_"}, {0.1, 0.3, 0.1},
+                               truth, &rng, ItemCategory::kVowel));
+    }
+  }
+  // Test items must be ignored.
+  items.push_back(MakeItem("test_iky", {"_", "i", "k", "y", "_"}, {0.1, 0.1, 0.1, 0.1, 0.1}, truth,
+                           &rng, ItemCategory::kVcv, Split::kTest));
+  return items;
+}
+
+ReferenceSetMetadata Meta() {
+  ReferenceSetMetadata m;
+  m.speaker = "synthetic";
+  m.language = "xx";
+  return m;
+}
+
+TEST(TrainingOptions, DefaultsAreValid) { EXPECT_TRUE(TrainingOptions().Check()); }
+
+TEST(TrainingOptions, RejectsAdoptAboveRelease) {
+  TrainingOptions o;
+  o.adopt_spread_percent = 30.0;
+  EXPECT_FALSE(o.Check());
+}
+
+TEST(RelevantTransitions, IkyHasOneProtrusionTransition) {
+  const Inventory inv = TestInventory();
+  const ConstraintTable prior = PriorConstraintTable(inv);
+  PhoneSequence seq;
+  for (const char* s : {"i", "k", "y"}) seq.phones.push_back(Phone{0, 0, s, false, s});
+  const auto pr = RelevantTransitions(seq, PR, prior);
+  ASSERT_EQ(pr.size(), 1u);
+  EXPECT_EQ(pr[0], std::make_pair(std::size_t{0}, std::size_t{2}));
+  PhoneSequence apa;
+  for (const char* s : {"a", "p", "a"}) apa.phones.push_back(Phone{0, 0, s, false, s});
+  EXPECT_EQ(RelevantTransitions(apa, LA, prior).size(), 2u);  // a -> p -> a
+  EXPECT_EQ(RelevantTransitions(apa, PR, prior).size(), 1u);  // a p a across the neutral p
+  PhoneSequence paused;
+  for (const char* s : {"a", "_", "i"}) {
+    paused.phones.push_back(Phone{0, 0, s, std::string(s) == "_", s});
+  }
+  EXPECT_TRUE(RelevantTransitions(paused, PR, prior).empty());  // a pause ends the chain
+}
+
+TEST(TrainReferenceSet, RecoversGeneratingSigmoids) {
+  const Truth truth = MakeTruth();
+  const std::vector<TrainingItem> items = MakeCorpus(truth, 17);
+  TrainingSummary summary;
+  const ReferenceSet set =
+      TrainReferenceSet(items, TestInventory(), TrainingOptions(), Meta(), nullptr, &summary);
+
+  const ReferenceSigmoid* iky = set.Find(PR, "i k y");
+  ASSERT_NE(iky, nullptr);
+  EXPECT_EQ(iky->num_recordings(), 3u);
+  EXPECT_NEAR(iky->vi, 0.0, 0.15);
+  EXPECT_NEAR(iky->vf, 9.0, 0.15);
+  EXPECT_NEAR(iky->c, 40.0, 4.0);
+  EXPECT_NEAR(iky->t0.t0_fraction, truth.fraction, 0.06);
+  EXPECT_LT(iky->rms_percent, 1.0);
+  for (const std::string& src : iky->source_items) EXPECT_EQ(src.rfind("vcv_iky_", 0), 0u) << src;
+
+  // Adjacent phonemes: t0 as an offset from the boundary.
+  const ReferenceSigmoid* ap = set.Find(LA, "a p");
+  ASSERT_NE(ap, nullptr);
+  EXPECT_NEAR(ap->t0.gap_s, 0.0, 1e-12);
+  EXPECT_NEAR(ap->t0.t0_offset_s, truth.offset_s, 0.006);
+  EXPECT_NEAR(ap->c, 60.0, 6.0);
+  EXPECT_NEAR(ap->vf, 0.0, 0.15);
+
+  // Every transition is either fitted or rejected with a reason; the fits are good.
+  for (LabialParam p : {LA, PR, JA}) {
+    const ParamTrainingSummary& s = summary.params[static_cast<int>(p)];
+    EXPECT_GT(s.transitions_found, 0u);
+    EXPECT_EQ(s.transitions_found, s.transitions_fitted + s.transitions_rejected);
+    EXPECT_LT(s.FitErrorPercentile(50), 1.0) << LabialParamName(p);
+  }
+  for (const TransitionRecord& r : summary.transitions) {
+    EXPECT_EQ(r.accepted, r.reason.empty()) << r.item_id << " " << r.key.ToString();
+    EXPECT_NE(r.item_id, "test_iky");
+  }
+  EXPECT_EQ(summary.items_used, items.size() - 1);
+  EXPECT_EQ(summary.vowel_items, 12u);
+  EXPECT_NE(summary.BriefReport().find("PR:"), std::string::npos) << summary.BriefReport();
+  EXPECT_EQ(set.metadata.training_options.at("fit.loss"), "huber");
+}
+
+TEST(TrainReferenceSet, RefinesThePriorWithTheSpeakersData) {
+  const std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 23);
+  const ReferenceSet set =
+      TrainReferenceSet(items, TestInventory(), TrainingOptions(), Meta(), nullptr, nullptr);
+  const ConstraintTable& table = set.constraints;
+  // /k/ holds JA at 3 mm in every context: learnt as constraining although the prior says neutral.
+  const ConstraintEntry* kja = table.Find("k", JA);
+  ASSERT_NE(kja, nullptr);
+  EXPECT_FALSE(kja->prior);
+  EXPECT_TRUE(kja->constrains) << kja->reason;
+  EXPECT_LT(kja->spread_percent, TrainingOptions().adopt_spread_percent);
+  // /t/ does not hold LA (it takes its neighbours' value): released although the prior says so.
+  const ConstraintEntry* tla = table.Find("t", LA);
+  ASSERT_NE(tla, nullptr);
+  EXPECT_TRUE(tla->prior);
+  EXPECT_FALSE(tla->constrains) << tla->reason;
+  EXPECT_GT(tla->spread_percent, TrainingOptions().release_spread_percent);
+  // /k/ stays neutral for PR; /p/ keeps LA.
+  EXPECT_FALSE(table.Constrains("k", PR));
+  EXPECT_TRUE(table.Constrains("p", LA));
+  // Consequences for the transitions: JA of "a k i" is two sigmoids, LA of "a t i" is one.
+  EXPECT_NE(set.Find(JA, "a k"), nullptr);
+  EXPECT_EQ(set.Find(JA, "a k i"), nullptr);
+  EXPECT_NE(set.Find(LA, "a t i"), nullptr);
+}
+
+TEST(TrainReferenceSet, StretchingFollowsProtrusion) {
+  const std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 29);
+  const ReferenceSet set =
+      TrainReferenceSet(items, TestInventory(), TrainingOptions(), Meta(), nullptr, nullptr);
+  const StOnPrDependency& d = set.constraints.st_on_pr;
+  EXPECT_TRUE(d.used);
+  EXPECT_NEAR(d.slope, -0.8, 0.02);
+  EXPECT_LT(d.correlation, -0.99);
+  // /y/ constrains ST only through PR.
+  EXPECT_FALSE(set.constraints.Find("y", ST)->prior);
+  EXPECT_TRUE(set.constraints.Constrains("y", ST));
+  const ReferenceSigmoid* st = set.Find(ST, "i k y");
+  ASSERT_NE(st, nullptr);
+  EXPECT_NEAR(st->vf - st->vi, -0.8 * 9.0, 0.3);
+
+  // Without the dependency, the prior alone leaves /y/ neutral for ST...
+  TrainingOptions off;
+  off.use_st_on_pr = false;
+  off.refine_constraints = false;
+  const ReferenceSet prior_only =
+      TrainReferenceSet(items, TestInventory(), off, Meta(), nullptr, nullptr);
+  EXPECT_FALSE(prior_only.constraints.Constrains("y", ST));
+  EXPECT_EQ(prior_only.Find(ST, "i k y"), nullptr);
+  // ...and the speaker's data alone find it: its ST varies little across contexts.
+  off.refine_constraints = true;
+  const ReferenceSet data_only =
+      TrainReferenceSet(items, TestInventory(), off, Meta(), nullptr, nullptr);
+  const ConstraintEntry* yst = data_only.constraints.Find("y", ST);
+  EXPECT_TRUE(yst->constrains);
+  EXPECT_EQ(yst->reason.rfind("learnt", 0), 0u) << yst->reason;
+}
+
+TEST(TrainReferenceSet, PhonemeStatisticsAndVowelReferences) {
+  const Truth truth = MakeTruth();
+  const ReferenceSet set = TrainReferenceSet(MakeCorpus(truth, 31), TestInventory(),
+                                             TrainingOptions(), Meta(), nullptr, nullptr);
+  const VowelReference* a = set.FindVowel("a");
+  ASSERT_NE(a, nullptr);
+  EXPECT_EQ(a->count, 3u);
+  EXPECT_NEAR(a->mean_mm[0], 16.0, 0.1);
+  EXPECT_NEAR(a->mean_mm[1], 1.0, 0.1);
+  EXPECT_NEAR(a->mean_mm[2], 30.0 - 0.8, 0.1);
+  EXPECT_NEAR(a->mean_mm[3], 12.0, 0.1);
+  const PhonemeStats* p = set.FindStats("p", LA);
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(p->all.count, 3u * 16u);
+  // Near closure at the centre of /p/ (the generating sigmoids approach 0 asymptotically).
+  EXPECT_LT(p->all.centre_mean_mm, 1.5);
+  EXPECT_LT(p->all.centre_mean_mm, set.FindStats("y", LA)->all.centre_mean_mm);
+  EXPECT_LE(p->all.min_mm, p->all.mean_mm);
+  EXPECT_GE(p->all.max_mm, p->all.mean_mm);
+  ASSERT_EQ(p->by_context.count("a_i"), 1u);
+  EXPECT_EQ(p->by_context.at("a_i").count, 3u);
+  EXPECT_NEAR(set.ranges[0].min_mm, 0.0, 0.2);
+  EXPECT_NEAR(set.ranges[0].max_mm, 16.0, 0.2);
+}
+
+TEST(TrainReferenceSet, UnknownPhonemeNamesTheItem) {
+  std::mt19937 rng(1);
+  std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 3);
+  items[4].phones.phones[2].symbol = "Q";
+  try {
+    TrainReferenceSet(items, TestInventory(), TrainingOptions(), Meta(), nullptr, nullptr);
+    FAIL() << "expected DataError";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("item " + items[4].id), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'Q'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrainReferenceSet, NoTrainingItemIsAnError) {
+  std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 3);
+  for (TrainingItem& item : items) item.split = Split::kTest;
+  EXPECT_THROW(
+      TrainReferenceSet(items, TestInventory(), TrainingOptions(), Meta(), nullptr, nullptr),
+      DataError);
+}
+
+TEST(TrainReferenceSet, ParallelFitsGiveTheSameSet) {
+  const std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 37);
+  TrainingOptions two;
+  two.num_threads = 2;
+  const ReferenceSet a =
+      TrainReferenceSet(items, TestInventory(), TrainingOptions(), Meta(), nullptr, nullptr);
+  const ReferenceSet b = TrainReferenceSet(items, TestInventory(), two, Meta(), nullptr, nullptr);
+  ASSERT_EQ(a.sigmoids.size(), b.sigmoids.size());
+  for (const auto& [key, s] : a.sigmoids) {
+    const ReferenceSigmoid* o = b.Find(key);
+    ASSERT_NE(o, nullptr) << key.ToString();
+    EXPECT_EQ(s.c, o->c);
+    EXPECT_EQ(s.t0.t0_fraction, o->t0.t0_fraction);
+  }
+}
+
+}  // namespace
+}  // namespace labial
