@@ -4,6 +4,9 @@ labial_add_library(NAME labial_tracking
   SRCS
     assignment.h assignment.cc
     correspondence.h correspondence.cc
+    head_motion.h head_motion.cc
+    marker_tracker.h marker_tracker.cc
+    rigid.h rigid.cc
     detection.h detection.cc
     triangulation.h triangulation.cc
   PUBLIC_LINK_LIBS labial_core labial::opencv Eigen3::Eigen
@@ -12,5 +15,6 @@ labial_add_library(NAME labial_tracking
 labial_add_test(NAME tracking_tests
   SRCS
     detection_test.cc
+    marker_tracker_test.cc
     triangulation_test.cc
   LINK_LIBS labial_tracking)

@@ -6,7 +6,8 @@
 
 namespace labial {
 
-std::vector<int> SolveAssignment(const Eigen::MatrixXd& cost, double forbidden) {
+std::vector<int> SolveAssignment(const Eigen::MatrixXd& cost, double forbidden,
+                                 double unassigned_cost) {
   const int rows = static_cast<int>(cost.rows());
   const int cols = static_cast<int>(cost.cols());
   std::vector<int> result(rows, -1);
@@ -22,7 +23,7 @@ std::vector<int> SolveAssignment(const Eigen::MatrixXd& cost, double forbidden) 
     }
   }
   const int n = rows + cols;
-  const double big = (max_allowed + 1.0) * (n + 1);
+  const double big = unassigned_cost >= 0 ? unassigned_cost : (max_allowed + 1.0) * (n + 1);
   const double inf = std::numeric_limits<double>::infinity();
   auto a = [&](int i, int j) -> double {  // 0-based
     if (i < rows && j < cols) {

@@ -1,0 +1,347 @@
+#include "tracking/marker_tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include <Eigen/Dense>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "core/numerics/smoothing_spline.h"
+#include "tracking/assignment.h"
+#include "tracking/rigid.h"
+
+namespace labial {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Labelling {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // template -> frame
+  std::vector<int> point_of_marker;                        // -1 when not found
+  int matched = 0;
+  double rms = kInf;
+};
+
+// Assigns the posed template to the frame's points (gated) and refines the pose on the matches.
+void ScoreHypothesis(const std::vector<Eigen::Vector3d>& points,
+                     const std::vector<Eigen::Vector3d>& templ, const TrackerOptions& options,
+                     Labelling* hypothesis) {
+  const int m = static_cast<int>(templ.size());
+  const int n = static_cast<int>(points.size());
+  const double gate2 = options.template_gate_mm * options.template_gate_mm;
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    Eigen::MatrixXd cost(m, n);
+    for (int i = 0; i < m; ++i) {
+      const Eigen::Vector3d p = hypothesis->pose * templ[i];
+      for (int j = 0; j < n; ++j) {
+        const double d2 = (points[j] - p).squaredNorm();
+        cost(i, j) = d2 < gate2 ? d2 : kInf;
+      }
+    }
+    hypothesis->point_of_marker = SolveAssignment(cost, kInf);
+    int matched = 0;
+    double sum = 0;
+    Eigen::Matrix3Xd from(3, m), to(3, m);
+    for (int i = 0; i < m; ++i) {
+      const int j = hypothesis->point_of_marker[i];
+      if (j < 0) continue;
+      sum += cost(i, j);
+      from.col(matched) = templ[i];
+      to.col(matched) = points[j];
+      ++matched;
+    }
+    hypothesis->matched = matched;
+    hypothesis->rms = matched > 0 ? std::sqrt(sum / matched) : kInf;
+    Eigen::Isometry3d refined;
+    if (matched < 3 || !RigidAlign(from.leftCols(matched), to.leftCols(matched), &refined)) break;
+    hypothesis->pose = refined;
+  }
+}
+
+bool Better(const Labelling& a, const Labelling& b) {
+  return a.matched != b.matched ? a.matched > b.matched : a.rms < b.rms;
+}
+
+Labelling LabelFrame(const std::vector<Eigen::Vector3d>& points,
+                     const std::vector<Eigen::Vector3d>& templ, const std::vector<int>& anchors,
+                     const TrackerOptions& options) {
+  Labelling best;
+  best.matched = 0;
+  // The anchor triple: the largest triangle among the candidates.
+  std::vector<int> pool = anchors;
+  if (pool.size() < 3) {
+    pool.resize(templ.size());
+    for (std::size_t i = 0; i < templ.size(); ++i) pool[i] = static_cast<int>(i);
+  }
+  int a = -1, b = -1, c = -1;
+  double best_area = 0;
+  for (std::size_t i = 0; i < pool.size(); ++i) {
+    for (std::size_t j = i + 1; j < pool.size(); ++j) {
+      for (std::size_t k = j + 1; k < pool.size(); ++k) {
+        const double area =
+            (templ[pool[j]] - templ[pool[i]]).cross(templ[pool[k]] - templ[pool[i]]).norm();
+        if (area > best_area) {
+          best_area = area;
+          a = pool[i];
+          b = pool[j];
+          c = pool[k];
+        }
+      }
+    }
+  }
+  if (a < 0 || points.size() < 3) return best;
+  const double dab = (templ[a] - templ[b]).norm();
+  const double dac = (templ[a] - templ[c]).norm();
+  const double dbc = (templ[b] - templ[c]).norm();
+  const double tol = options.template_gate_mm;
+  Eigen::Matrix3Xd from(3, 3), to(3, 3);
+  from << templ[a], templ[b], templ[c];
+  const int n = static_cast<int>(points.size());
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (j == i || std::abs((points[i] - points[j]).norm() - dab) > tol) continue;
+      for (int k = 0; k < n; ++k) {
+        if (k == i || k == j) continue;
+        if (std::abs((points[i] - points[k]).norm() - dac) > tol ||
+            std::abs((points[j] - points[k]).norm() - dbc) > tol) {
+          continue;
+        }
+        to << points[i], points[j], points[k];
+        Labelling h;
+        if (!RigidAlign(from, to, &h.pose)) continue;
+        ScoreHypothesis(points, templ, options, &h);
+        if (Better(h, best)) best = h;
+      }
+    }
+  }
+  return best;
+}
+
+struct TrackState {
+  Eigen::Vector3d last = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // mm per frame
+  int miss = 0;                                        // frames unseen since `last`
+  bool known = false;
+};
+
+}  // namespace
+
+bool TrackerOptions::Check() const {
+  return template_gate_mm > 0 && label_search_frames >= 1 && gate_mm > 0 &&
+         gate_growth_mm_per_frame >= 0 && max_gate_mm >= gate_mm && max_extrapolation_frames >= 0 &&
+         max_fill_gap_s >= 0 && fill_context_frames >= 2;
+}
+
+std::string TrackingSummary::BriefReport() const {
+  std::ostringstream out;
+  const long total = static_cast<long>(num_frames) * num_markers;
+  out << num_markers << " markers x " << num_frames << " frames: " << marker_frames_observed
+      << " observed (" << (total > 0 ? 100.0 * marker_frames_observed / total : 0.0) << " %), "
+      << marker_frames_filled << " filled, " << marker_frames_missing << " missing; " << gaps.size()
+      << " gaps; " << reacquisitions << " reacquisitions, " << identity_changes
+      << " identity changes; labelled at frame " << label_frame << " (" << labelled_markers
+      << " markers, rms " << label_rms_mm << " mm)";
+  return out.str();
+}
+
+std::vector<MarkerGap> FillShortGaps(MarkerTracks* tracks, const TrackerOptions& options) {
+  std::vector<MarkerGap> gaps;
+  const int frames = static_cast<int>(tracks->num_frames());
+  const int max_fill =
+      static_cast<int>(std::floor(options.max_fill_gap_s * tracks->rate_hz + 1e-9));
+  for (int m = 0; m < static_cast<int>(tracks->num_markers()); ++m) {
+    auto seen = [&](int f) { return std::isfinite(tracks->positions(f, 3 * m)); };
+    int first = 0;
+    while (first < frames && !seen(first)) ++first;
+    if (first == frames) {
+      if (frames > 0) gaps.push_back({m, 0, frames, false});
+      continue;
+    }
+    int last = frames - 1;
+    while (!seen(last)) --last;
+    if (first > 0) gaps.push_back({m, 0, first, false});
+    std::vector<MarkerGap> inner;
+    for (int f = first; f <= last;) {
+      if (seen(f)) {
+        ++f;
+        continue;
+      }
+      int g = f;
+      while (!seen(g)) ++g;
+      inner.push_back({m, f, g - f, false});
+      f = g;
+    }
+    for (MarkerGap& gap : inner) {
+      if (gap.num_frames <= max_fill) {
+        // Context: observed frames on each side (measured values only, not filled ones).
+        std::vector<int> context;
+        for (int f = gap.first_frame - 1, n = 0; f >= first && n < options.fill_context_frames;
+             --f) {
+          if (seen(f)) {
+            context.push_back(f);
+            ++n;
+          }
+        }
+        std::reverse(context.begin(), context.end());
+        for (int f = gap.first_frame + gap.num_frames, n = 0;
+             f <= last && n < options.fill_context_frames; ++f) {
+          if (seen(f)) {
+            context.push_back(f);
+            ++n;
+          }
+        }
+        Eigen::VectorXd x(context.size());
+        for (std::size_t i = 0; i < context.size(); ++i) x[i] = context[i] / tracks->rate_hz;
+        Eigen::MatrixXd fill(gap.num_frames, 3);
+        bool ok = true;
+        for (int k = 0; k < 3 && ok; ++k) {
+          Eigen::VectorXd y(context.size());
+          for (std::size_t i = 0; i < context.size(); ++i) {
+            y[i] = tracks->positions(context[i], 3 * m + k);
+          }
+          try {
+            const SmoothingSpline spline =
+                SmoothingSpline::Fit(x, y, Eigen::VectorXd(), SmoothingSplineOptions());
+            for (int f = 0; f < gap.num_frames; ++f) {
+              fill(f, k) = spline.Evaluate((gap.first_frame + f) / tracks->rate_hz);
+            }
+          } catch (const std::exception& e) {
+            Log().warn("marker {}: gap at frame {} not filled: {}", tracks->names[m],
+                       gap.first_frame, e.what());
+            ok = false;
+          }
+        }
+        if (ok && fill.allFinite()) {
+          tracks->positions.block(gap.first_frame, 3 * m, gap.num_frames, 3) = fill;
+          gap.filled = true;
+        }
+      }
+      gaps.push_back(gap);
+    }
+    if (last < frames - 1) gaps.push_back({m, last + 1, frames - 1 - last, false});
+  }
+  return gaps;
+}
+
+MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& points,
+                          const std::vector<std::string>& names,
+                          const std::vector<Eigen::Vector3d>& template_positions,
+                          const std::vector<int>& anchor_markers, double rate_hz,
+                          const TrackerOptions& options, TrackingSummary* summary) {
+  if (!options.Check()) throw UsageError("TrackMarkers: invalid TrackerOptions");
+  if (names.size() != template_positions.size() || names.empty()) {
+    throw UsageError("TrackMarkers: one template position per marker name is required");
+  }
+  const int num_frames = static_cast<int>(points.size());
+  const int m = static_cast<int>(names.size());
+  MarkerTracks tracks;
+  tracks.rate_hz = rate_hz;
+  tracks.frame = MarkerFrame::kWorld;
+  tracks.names = names;
+  tracks.positions = Eigen::MatrixXd::Constant(num_frames, 3 * m, kGap);
+  TrackingSummary local;
+  TrackingSummary* s = summary != nullptr ? summary : &local;
+  *s = TrackingSummary();
+  s->num_frames = num_frames;
+  s->num_markers = m;
+  if (num_frames == 0) return tracks;
+
+  // 1. Labelling.
+  Labelling label;
+  int label_frame = -1;
+  const int search = std::min(num_frames, options.label_search_frames);
+  for (int f = 0; f < search; ++f) {
+    Labelling l = LabelFrame(points[f], template_positions, anchor_markers, options);
+    if (l.matched >= 3 && (label_frame < 0 || Better(l, label))) {
+      label = l;
+      label_frame = f;
+      if (l.matched == m) break;
+    }
+  }
+  if (label_frame < 0) {
+    throw DataError("labelling failed: the marker template matches no frame among the first " +
+                    std::to_string(search) + " (template gate " +
+                    std::to_string(options.template_gate_mm) + " mm)");
+  }
+  s->label_frame = label_frame;
+  s->labelled_markers = label.matched;
+  s->label_rms_mm = label.rms;
+
+  std::vector<char> taken_label(points[label_frame].size(), 0);
+  std::vector<TrackState> initial(m);
+  for (int i = 0; i < m; ++i) {
+    const int j = label.point_of_marker[i];
+    if (j >= 0) {
+      initial[i].last = points[label_frame][j];
+      initial[i].known = true;
+      taken_label[j] = 1;
+      tracks.positions.block<1, 3>(label_frame, 3 * i) = points[label_frame][j].transpose();
+    } else {
+      // Not seen: expected where the aligned template puts it, with a wide gate.
+      initial[i].last = label.pose * template_positions[i];
+      initial[i].miss = options.max_extrapolation_frames + 1;
+      initial[i].known = true;
+    }
+  }
+  for (char t : taken_label) s->unassigned_points += t ? 0 : 1;
+
+  // 2. Frame to frame, forward then backward from the labelled frame.
+  const int max_fill = static_cast<int>(std::floor(options.max_fill_gap_s * rate_hz + 1e-9));
+  for (int step : {+1, -1}) {
+    std::vector<TrackState> state = initial;
+    for (int f = label_frame + step; f >= 0 && f < num_frames; f += step) {
+      const auto& pts = points[f];
+      const int n = static_cast<int>(pts.size());
+      Eigen::MatrixXd cost(m, n);
+      for (int i = 0; i < m; ++i) {
+        const TrackState& t = state[i];
+        const int ahead = std::min(t.miss + 1, options.max_extrapolation_frames);
+        const Eigen::Vector3d predicted = t.last + t.velocity * ahead;
+        const double gate = std::min(options.max_gate_mm,
+                                     options.gate_mm + options.gate_growth_mm_per_frame * t.miss);
+        for (int j = 0; j < n; ++j) {
+          const double d = (pts[j] - predicted).norm() / gate;
+          cost(i, j) = d < 1.0 ? d * d : kInf;
+        }
+      }
+      const std::vector<int> assigned = SolveAssignment(cost, kInf, 0.5);
+      std::vector<char> taken(n, 0);
+      for (int i = 0; i < m; ++i) {
+        TrackState& t = state[i];
+        const int j = assigned[i];
+        if (j < 0) {
+          ++t.miss;
+          continue;
+        }
+        taken[j] = 1;
+        if (t.miss > 0) {
+          ++s->reacquisitions;
+          if (t.miss > max_fill) ++s->identity_changes;
+          t.velocity = Eigen::Vector3d::Zero();
+        } else {
+          t.velocity = pts[j] - t.last;
+        }
+        t.last = pts[j];
+        t.miss = 0;
+        tracks.positions.block<1, 3>(f, 3 * i) = pts[j].transpose();
+      }
+      for (char t : taken) s->unassigned_points += t ? 0 : 1;
+    }
+  }
+  for (int f = 0; f < num_frames; ++f) {
+    for (int i = 0; i < m; ++i)
+      s->marker_frames_observed += std::isfinite(tracks.positions(f, 3 * i));
+  }
+
+  // 3. Gaps.
+  s->gaps = FillShortGaps(&tracks, options);
+  for (const MarkerGap& g : s->gaps) {
+    (g.filled ? s->marker_frames_filled : s->marker_frames_missing) += g.num_frames;
+  }
+  return tracks;
+}
+
+}  // namespace labial
