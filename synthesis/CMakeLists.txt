@@ -6,6 +6,7 @@ labial_add_library(NAME labial_synthesis
     amplitude_adaptation.h amplitude_adaptation.cc
     pchip.h pchip.cc
     synthesizer.h synthesizer.cc
+    incremental.h incremental.cc
   PUBLIC_LINK_LIBS labial_training labial_core
   PRIVATE_LINK_LIBS NLopt::nlopt fmt::fmt)
 
@@ -13,4 +14,6 @@ labial_add_test(NAME synthesis_tests
   SRCS
     amplitude_adaptation_test.cc
     synthesizer_test.cc
+    incremental_test.cc
+    testing/synthetic_speaker.h testing/synthetic_speaker.cc
   LINK_LIBS labial_synthesis labial_training)

@@ -1,0 +1,92 @@
+#include "synthesis/incremental.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "synthesis/testing/synthetic_speaker.h"
+
+namespace labial {
+namespace {
+
+class IncrementalTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    inventory_ = new Inventory(Inventory::Load("fr"));
+    testing::SyntheticSpeaker speaker(*inventory_);
+    std::mt19937 rng(5);
+    refset_ = new ReferenceSet(speaker.Train(speaker.Corpus(6, 0, &rng)));
+  }
+  static void TearDownTestSuite() {
+    delete refset_;
+    delete inventory_;
+  }
+  static PhoneSequence Sentence() {
+    testing::SyntheticSpeaker speaker(*inventory_);
+    return speaker.Phones({"_", "b", "O", "Z", "u", "R", "_", "m", "a", "d",
+                           "a", "m", "_", "l", "a", "p", "l", "y", "i", "_"});
+  }
+  static Inventory* inventory_;
+  static ReferenceSet* refset_;
+};
+Inventory* IncrementalTest::inventory_ = nullptr;
+ReferenceSet* IncrementalTest::refset_ = nullptr;
+
+TEST_F(IncrementalTest, EqualsOfflineOnceLookaheadReachesThePhraseEnd) {
+  const Synthesizer synth(*refset_, *inventory_);
+  const PhoneSequence seq = Sentence();
+  const SynthesisResult offline = synth.Synthesize(seq);
+  IncrementalSynthesizer live(synth, "fr");
+  std::size_t pushed = 0;
+  Eigen::MatrixXd emitted(0, kNumLabialParams);
+  // The head's clock advances by 25 ms; before each call the phones known reach past the next
+  // phrase-boundary pause after the clock (the look-ahead covers the phrase's transitions).
+  for (double clock = 0.0; clock < seq.phones.back().end_s + 0.05; clock += 0.025) {
+    while (pushed < seq.phones.size()) {
+      bool covered = false;
+      for (std::size_t k = 0; k < pushed; ++k) {
+        const Phone& p = seq.phones[k];
+        covered = covered || (p.pause && k > 0 && 0.5 * (p.start_s + p.end_s) - 0.03 > clock);
+      }
+      if (covered) break;
+      live.Push(seq.phones[pushed++]);
+    }
+    if (pushed == seq.phones.size()) live.Finish();
+    ASSERT_LE(clock, live.FinalUntil());
+    const ParamTracks chunk = live.EmitUntil(clock);
+    const Eigen::Index old = emitted.rows();
+    emitted.conservativeResize(old + chunk.values.rows(), kNumLabialParams);
+    if (chunk.values.rows() > 0) emitted.bottomRows(chunk.values.rows()) = chunk.values;
+  }
+  ASSERT_EQ(emitted.rows(), offline.tracks.values.rows());
+  EXPECT_LT((emitted - offline.tracks.values).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST_F(IncrementalTest, ShortLookaheadGivesFiniteProvisionalFrames) {
+  const Synthesizer synth(*refset_, *inventory_);
+  const PhoneSequence seq = Sentence();
+  const SynthesisResult offline = synth.Synthesize(seq);
+  IncrementalSynthesizer live(synth, "fr");
+  Eigen::MatrixXd emitted(0, kNumLabialParams);
+  for (const Phone& p : seq.phones) {
+    live.Push(p);
+    const ParamTracks chunk = live.EmitUntil(p.end_s - 0.05);  // 50 ms behind the last phone
+    const Eigen::Index old = emitted.rows();
+    emitted.conservativeResize(old + chunk.values.rows(), kNumLabialParams);
+    if (chunk.values.rows() > 0) emitted.bottomRows(chunk.values.rows()) = chunk.values;
+  }
+  live.Finish();
+  const ParamTracks rest = live.EmitUntil(1e9);
+  const Eigen::Index old = emitted.rows();
+  emitted.conservativeResize(old + rest.values.rows(), kNumLabialParams);
+  emitted.bottomRows(rest.values.rows()) = rest.values;
+  ASSERT_EQ(emitted.rows(), offline.tracks.values.rows());
+  EXPECT_TRUE(emitted.allFinite());
+  // Provisional frames differ (the phrase was not known yet), but stay within the range.
+  EXPECT_LT((emitted - offline.tracks.values).cwiseAbs().maxCoeff(), 20.0);
+  EXPECT_THROW(live.Push(seq.phones.back()), DataError);
+}
+
+}  // namespace
+}  // namespace labial
