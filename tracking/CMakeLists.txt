@@ -3,13 +3,14 @@
 labial_add_library(NAME labial_tracking
   SRCS
     assignment.h assignment.cc
+    capture_pipeline.h capture_pipeline.cc
     correspondence.h correspondence.cc
     head_motion.h head_motion.cc
     marker_tracker.h marker_tracker.cc
     rigid.h rigid.cc
     detection.h detection.cc
     triangulation.h triangulation.cc
-  PUBLIC_LINK_LIBS labial_core labial::opencv Eigen3::Eigen
+  PUBLIC_LINK_LIBS labial_capture labial_core labial::opencv Eigen3::Eigen
   PRIVATE_LINK_LIBS)
 
 labial_add_test(NAME tracking_tests
