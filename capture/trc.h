@@ -9,10 +9,12 @@
 //           X1 Y1 Z1 X2 ...
 //   <blank line>
 //   1  0.000  x y z ...
-// Empty fields are gaps (NaN). Units m, cm, mm are converted to mm.
+// Empty fields are gaps (NaN); a marker is a gap unless X, Y and Z are all present. Units m, cm,
+// mm are converted to mm.
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/tracks.h"
 
@@ -23,6 +25,9 @@ struct TrcFile {
   std::string units;    // as stored
   double camera_rate_hz = 0.0;
   int first_frame = 1;  // the Frame# of the first data row
+  // Recoveries: markers without a name (called M<number>), values beyond NumMarkers (read as
+  // more markers), NumFrames different from the rows found.
+  std::vector<std::string> warnings;
 };
 
 // Reads a TRC file. Throws DataError naming the file and the line for an empty file, a missing
