@@ -6,11 +6,13 @@ labial_add_library(NAME labial_training
     sigmoid_cost.h
     sigmoid_fit.h sigmoid_fit.cc
     training.h training.cc
-  PUBLIC_LINK_LIBS labial_core
+    training_items.h training_items.cc
+  PUBLIC_LINK_LIBS labial_core labial_params
   PRIVATE_LINK_LIBS Ceres::ceres fmt::fmt)
 
 labial_add_test(NAME training_tests
   SRCS
+    real_data_test.cc
     reference_set_test.cc
     sigmoid_fit_test.cc
     training_test.cc

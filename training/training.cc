@@ -130,8 +130,9 @@ struct FitJob {
 };
 
 std::string ReasonCategory(const std::string& reason) {
-  static const std::regex number(R"([-+]?[0-9]*\.?[0-9]+(e[-+]?[0-9]+)?)");
-  std::string out = std::regex_replace(reason, number, "N");
+  // Numbers (not digits inside words such as "t0") become N.
+  static const std::regex number(R"((^|[^A-Za-z0-9_.])[-+]?[0-9]*\.?[0-9]+(e[-+]?[0-9]+)?)");
+  std::string out = std::regex_replace(reason, number, "$1N");
   const std::size_t paren = out.find(" (");
   if (paren != std::string::npos) out = out.substr(0, paren);
   return out;
@@ -558,9 +559,9 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
       by_key[job.record.key].push_back(std::move(kf));
     } else {
       ps.transitions_rejected++;
-      Log().info("item {}: {} [{:.3f}, {:.3f}] s not fitted: {}", job.record.item_id,
-                 job.record.key.ToString(), job.record.window_begin_s, job.record.window_end_s,
-                 job.record.reason);
+      Log().debug("item {}: {} [{:.3f}, {:.3f}] s not fitted: {}", job.record.item_id,
+                  job.record.key.ToString(), job.record.window_begin_s, job.record.window_end_s,
+                  job.record.reason);
     }
     summary.transitions.push_back(std::move(job.record));
   }

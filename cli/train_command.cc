@@ -1,0 +1,231 @@
+// labial train MANIFEST --out speaker.h5 [--params params.h5]: the speaker's reference set from
+//   the training split (training/training.h), with a progress bar and a summary.
+// labial refset show speaker.h5 [--param P]: a readable summary of a reference set.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cli/command.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/io/manifest.h"
+#include "core/phonetics/inventory.h"
+#include "training/reference_set.h"
+#include "training/training.h"
+#include "training/training_items.h"
+
+namespace labial::cli {
+namespace {
+
+struct TrainFlags {
+  std::string manifest, out, params, map, transitions;
+  bool all_splits = false;
+  int threads = 1;
+  double max_rms_percent = SigmoidFitOptions().max_rms_percent;
+  double flat_percent = SigmoidFitOptions().flat_amplitude_percent;
+  std::string loss = RobustLossName(SigmoidFitOptions().loss);
+  double loss_scale_percent = SigmoidFitOptions().loss_scale_percent;
+  bool no_refine = false;
+  bool no_st_on_pr = false;
+  double adopt_percent = TrainingOptions().adopt_spread_percent;
+  double release_percent = TrainingOptions().release_spread_percent;
+  bool no_smooth = false;
+  std::string sensor_set;
+};
+
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+void WriteTransitionsCsv(const std::filesystem::path& path, const TrainingSummary& summary) {
+  std::string out =
+      "item,param,key,window_begin_s,window_end_s,end_of_first_s,onset_of_last_s,accepted,flat,"
+      "rms_percent,reason\n";
+  for (const TransitionRecord& r : summary.transitions) {
+    out +=
+        fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{},{},{:.4f},{}\n", CsvField(r.item_id),
+                    LabialParamName(r.key.param), CsvField(r.key.PhonemeString()), r.window_begin_s,
+                    r.window_end_s, r.end_of_first_s, r.onset_of_last_s, r.accepted ? 1 : 0,
+                    r.flat ? 1 : 0, r.rms_percent, CsvField(r.reason));
+  }
+  WriteFileAtomically(path, out);
+}
+
+void SetupTrain(CLI::App& app) {
+  auto f = std::make_shared<TrainFlags>();
+  CLI::App* sub = app.add_subcommand(
+      "train",
+      "Train the speaker's reference set (reference sigmoids, phoneme statistics, isolated-vowel "
+      "references, constraint table) from the manifest's training split");
+  sub->add_option("MANIFEST", f->manifest, "Corpus manifest (YAML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", f->out, "Reference set to write (HDF5)")->required();
+  sub->add_option("--params", f->params,
+                  "Parameter tracks (track file from `labial params` or the main job); default: "
+                  "computed from each item's track recording");
+  sub->add_option("--map", f->map, "User symbol map overriding the built-in ones");
+  sub->add_option("--transitions", f->transitions,
+                  "Write every relevant transition (fitted or not, with the reason) to this CSV");
+  sub->add_flag("--all-splits", f->all_splits, "Train on the test split too");
+  sub->add_option("--threads", f->threads, "Threads for the fits (0: all cores)")
+      ->capture_default_str();
+  sub->add_option("--max-rms", f->max_rms_percent,
+                  "Reject fits with an RMS error above this % of the parameter's range")
+      ->capture_default_str();
+  sub->add_option("--flat", f->flat_percent,
+                  "Transitions with an amplitude under this % of range are fitted as flat")
+      ->capture_default_str();
+  sub->add_option("--loss", f->loss, "Robust loss: none, huber, cauchy, soft_l1")
+      ->capture_default_str();
+  sub->add_option("--loss-scale", f->loss_scale_percent,
+                  "Scale of the robust loss, % of the parameter's range")
+      ->capture_default_str();
+  sub->add_flag("--no-refine", f->no_refine,
+                "Use the phonetic prior as it is (no refinement by the speaker's data)");
+  sub->add_flag("--no-st-on-pr", f->no_st_on_pr, "Do not make ST follow PR-constraining phonemes");
+  sub->add_option("--adopt", f->adopt_percent,
+                  "A neutral phoneme with a centre spread at most this % of range constrains")
+      ->capture_default_str();
+  sub->add_option("--release", f->release_percent,
+                  "A constraining phoneme with a centre spread above this % of range is released")
+      ->capture_default_str();
+  sub->add_flag("--no-smooth", f->no_smooth,
+                "Parameters computed from recordings are not smoothed (no effect with --params)");
+  sub->add_option("--sensor-set", f->sensor_set, "EMA sensor set by name (default: automatic)");
+  DeferOn(sub, [f] {
+    TrainingOptions options;
+    options.train_split_only = !f->all_splits;
+    options.num_threads = f->threads;
+    options.fit.max_rms_percent = f->max_rms_percent;
+    options.fit.flat_amplitude_percent = f->flat_percent;
+    if (!ParseRobustLoss(f->loss, &options.fit.loss)) {
+      throw UsageError("--loss " + f->loss + ": expected none, huber, cauchy or soft_l1");
+    }
+    options.fit.loss_scale_percent = f->loss_scale_percent;
+    options.refine_constraints = !f->no_refine;
+    options.use_st_on_pr = !f->no_st_on_pr;
+    options.adopt_spread_percent = f->adopt_percent;
+    options.release_spread_percent = f->release_percent;
+    if (!options.Check()) {
+      throw UsageError(
+          "training options out of range (--max-rms > 0, --threads >= 0, "
+          "0 <= --adopt <= --release)");
+    }
+    TrainingItemsOptions item_options;
+    item_options.params_file = f->params;
+    item_options.symbol_map_file = f->map;
+    item_options.train_split_only = !f->all_splits;
+    item_options.item_params.smooth = !f->no_smooth;
+    item_options.item_params.ema_sensor_set = f->sensor_set;
+
+    const Manifest manifest = LoadManifest(f->manifest);
+    const Inventory inventory = Inventory::Load(manifest.speaker.language);
+    std::unique_ptr<Progress> bar = MakeProgressBar();
+    const std::vector<TrainingItem> items =
+        LoadTrainingItems(manifest, inventory, item_options, bar.get());
+    TrainingSummary summary;
+    const ReferenceSet set =
+        TrainReferenceSet(items, inventory, options, MetadataFor(manifest), bar.get(), &summary);
+    WriteReferenceSet(f->out, set);
+    if (!f->transitions.empty()) WriteTransitionsCsv(f->transitions, summary);
+    std::printf("%s", summary.BriefReport().c_str());
+    std::printf("Wrote %s: %zu reference sigmoids, %zu phoneme statistics, %zu vowels\n",
+                f->out.c_str(), set.sigmoids.size(), set.phoneme_stats.size(), set.vowels.size());
+    if (!f->transitions.empty()) {
+      std::printf("Wrote %s (%zu transitions)\n", f->transitions.c_str(),
+                  summary.transitions.size());
+    }
+  });
+}
+
+struct RefsetShowFlags {
+  std::string file;
+  std::string param;
+};
+
+void ShowRefset(const RefsetShowFlags& f) {
+  const ReferenceSet set = ReadReferenceSet(f.file);
+  const ReferenceSetMetadata& m = set.metadata;
+  std::printf("reference set: %s (format %d)\n", f.file.c_str(), m.format_version);
+  std::printf("speaker:  %s, language %s\n", m.speaker.c_str(), m.language.c_str());
+  std::printf("trained:  %s by labial %s\n", m.created_utc.c_str(), m.tool_version.c_str());
+  std::printf("manifest: sha256 %s\n", m.manifest_sha256.empty() ? "-" : m.manifest_sha256.c_str());
+  std::printf("options: ");
+  for (const auto& [k, v] : m.training_options) std::printf(" %s=%s", k.c_str(), v.c_str());
+  std::printf("\n\n%-4s %-10s %9s %9s %5s  %s\n", "", "range mm", "sigmoids", "median %", "max %",
+              "constrained by");
+  for (LabialParam p : kAllLabialParams) {
+    const ParamRange& r = set.ranges[static_cast<int>(p)];
+    const auto sig = set.SigmoidsOf(p);
+    std::vector<double> err;
+    for (const ReferenceSigmoid* s : sig) err.push_back(s->rms_percent);
+    std::sort(err.begin(), err.end());
+    std::string constrained;
+    std::vector<std::string> list;
+    for (const ConstraintEntry& e : set.constraints.entries) {
+      if (e.param == p && set.constraints.Constrains(e.phoneme, p)) list.push_back(e.phoneme);
+    }
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+    for (const std::string& s : list) constrained += " " + s;
+    if (!r.available) {
+      std::printf("%-4s %-10s\n", LabialParamName(p), "n/a");
+      continue;
+    }
+    std::printf("%-4s %4.1f..%-4.1f %9zu %9.2f %5.2f %s\n", LabialParamName(p), r.min_mm, r.max_mm,
+                sig.size(), err.empty() ? NAN : err[err.size() / 2], err.empty() ? NAN : err.back(),
+                constrained.c_str());
+  }
+  const StOnPrDependency& d = set.constraints.st_on_pr;
+  std::printf("ST on PR: %s (slope %.3f mm/mm, r %.3f, %zu samples)\n",
+              d.used ? "used" : "not used", d.slope, d.correlation, d.num_samples);
+  std::printf("\nisolated vowels (mm at the centre):\n  %-4s %7s %7s %7s %7s %3s\n", "", "LA", "PR",
+              "ST", "JA", "n");
+  for (const auto& [name, v] : set.vowels) {
+    std::printf("  %-4s %7.2f %7.2f %7.2f %7.2f %3zu\n", name.c_str(), v.mean_mm[0], v.mean_mm[1],
+                v.mean_mm[2], v.mean_mm[3], v.count);
+  }
+  std::printf("\nphoneme statistics: %zu (phoneme, parameter) rows\n", set.phoneme_stats.size());
+  if (!f.param.empty()) {
+    LabialParam p;
+    if (!ParseLabialParam(f.param, &p))
+      throw UsageError("--param " + f.param + ": LA, PR, ST or JA");
+    std::printf("\n%s sigmoids: %-16s %7s %7s %7s %6s %8s %6s %3s\n", LabialParamName(p), "key",
+                "Vi", "Vf", "c 1/s", "t0 frac", "t0 off s", "rms %", "n");
+    for (const ReferenceSigmoid* s : set.SigmoidsOf(p)) {
+      std::printf("  %-26s %7.2f %7.2f %7.1f %6.2f %8.4f %6.2f %3zu\n",
+                  s->key.PhonemeString().c_str(), s->vi, s->vf, s->c, s->t0.t0_fraction,
+                  s->t0.t0_offset_s, s->rms_percent, s->num_recordings());
+    }
+  }
+}
+
+void SetupRefset(CLI::App& app) {
+  CLI::App* refset = app.add_subcommand("refset", "Inspect a speaker's reference set");
+  refset->require_subcommand(1);
+  auto f = std::make_shared<RefsetShowFlags>();
+  CLI::App* show = refset->add_subcommand("show", "Print a readable summary of a reference set");
+  show->add_option("FILE", f->file, "Reference set (HDF5, from `labial train`)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  show->add_option("--param", f->param, "Also list every sigmoid of this parameter (LA PR ST JA)");
+  DeferOn(show, [f] { ShowRefset(*f); });
+}
+
+}  // namespace
+
+LABIAL_REGISTER_COMMAND(50, SetupTrain);
+LABIAL_REGISTER_COMMAND(51, SetupRefset);
+
+}  // namespace labial::cli

@@ -1,0 +1,89 @@
+// Training on real EMA recordings with their own phone labels in their own language: the Haskins
+// IEEE F01 sample (English, ARPAbet) and the EMU demo bundle (German, SAMPA). Evidence that
+// sigmoids describe real lip and jaw movements.
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "core/io/manifest.h"
+#include "core/phonetics/inventory.h"
+#include "core/testing/testing.h"
+#include "training/training.h"
+#include "training/training_items.h"
+
+namespace labial {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Trained {
+  ReferenceSet set;
+  TrainingSummary summary;
+};
+
+Trained TrainOne(const testing::TempDir& dir, const std::string& language, const std::string& file,
+                 double rate_hz) {
+  const fs::path manifest_path = dir / "manifest.yaml";
+  std::ofstream(manifest_path) << "labial_manifest: 1\n"
+                               << "speaker: {id: real, language: " << language << "}\n"
+                               << "rate_hz: " << rate_hz << "\n"
+                               << "items:\n"
+                               << "  - id: sentence\n"
+                               << "    category: sentence\n"
+                               << "    split: train\n"
+                               << "    recording: {tracks: "
+                               << (testing::SharedDataDir() / file).string() << "}\n";
+  const Manifest manifest = LoadManifest(manifest_path);
+  const Inventory inventory = Inventory::Load(language);
+  const std::vector<TrainingItem> items =
+      LoadTrainingItems(manifest, inventory, TrainingItemsOptions(), nullptr);
+  Trained t;
+  t.set = TrainReferenceSet(items, inventory, TrainingOptions(), MetadataFor(manifest), nullptr,
+                            &t.summary);
+  return t;
+}
+
+void ExpectSigmoidsDescribeMovements(const Trained& t, LabialParam p) {
+  const ParamTrainingSummary& s = t.summary.params[static_cast<int>(p)];
+  SCOPED_TRACE(LabialParamName(p));
+  ASSERT_TRUE(s.available);
+  EXPECT_GE(s.transitions_found, 8u);
+  // Most real transitions are sigmoids, with small errors.
+  EXPECT_GE(s.transitions_fitted * 10, s.transitions_found * 8);
+  EXPECT_LT(s.FitErrorPercentile(50), 3.0);
+  EXPECT_LT(s.FitErrorPercentile(90), 6.0);
+  for (const TransitionRecord& r : t.summary.transitions) {
+    if (r.key.param == p) {
+      EXPECT_EQ(r.accepted, r.reason.empty()) << r.key.ToString();
+    }
+  }
+}
+
+TEST(TrainingOnRealEma, HaskinsF01LipAndJawTransitionsAreSigmoids) {
+  LABIAL_REQUIRE_SHARED_DATA("ema/haskins_F01_B01_S01_R01_N.mat");
+  testing::TempDir dir;
+  const Trained t = TrainOne(dir, "en", "ema/haskins_F01_B01_S01_R01_N.mat", 100);
+  ExpectSigmoidsDescribeMovements(t, LabialParam::kLA);
+  ExpectSigmoidsDescribeMovements(t, LabialParam::kJA);
+  // "The birch canoe": LA closes for /B/ of birch then opens for ER.
+  const ReferenceSigmoid* b_er = t.set.Find(LabialParam::kLA, "B ER");
+  ASSERT_NE(b_er, nullptr);
+  EXPECT_GT(b_er->vf - b_er->vi, 0.2 * t.set.ranges[0].span_mm());
+  EXPECT_EQ(t.set.metadata.language, "en");
+}
+
+TEST(TrainingOnRealEma, EmuGermanLipAndJawTransitionsAreSigmoids) {
+  LABIAL_REQUIRE_SHARED_DATA("ema/emu_dfgspp_mo1_prosody_0020_bndl.json");
+  testing::TempDir dir;
+  const Trained t = TrainOne(dir, "de", "ema/emu_dfgspp_mo1_prosody_0020_bndl.json", 200);
+  ExpectSigmoidsDescribeMovements(t, LabialParam::kLA);
+  ExpectSigmoidsDescribeMovements(t, LabialParam::kJA);
+  // No mouth-corner sensor: ST is unavailable, never fitted.
+  EXPECT_FALSE(t.summary.params[static_cast<int>(LabialParam::kST)].available);
+  EXPECT_FALSE(t.set.ranges[static_cast<int>(LabialParam::kST)].available);
+  EXPECT_TRUE(t.set.SigmoidsOf(LabialParam::kST).empty());
+  EXPECT_FALSE(t.set.constraints.st_on_pr.used);
+}
+
+}  // namespace
+}  // namespace labial
