@@ -14,6 +14,8 @@ target_sources(labial PRIVATE manifest_command.cc)
 # tracking: capture
 # params: import ema, params, smooth
 # training: train, refset
+target_sources(labial PRIVATE train_command.cc)
+target_link_libraries(labial PRIVATE labial_training)
 # synthesis: synth, evaluate
 # the main job: run, demo, merge
 target_link_libraries(labial PRIVATE labial_core CLI11::CLI11)
