@@ -5,10 +5,22 @@ labial_add_library(NAME labial_simulator
     random.h
     speaker.h speaker.cc
     articulation.h articulation.cc
-  PUBLIC_LINK_LIBS labial_core
+    corpus.h corpus.cc
+    face.h face.cc
+    rig.h rig.cc
+    render.h render.cc
+    simulate.h simulate.cc
+  PUBLIC_LINK_LIBS labial_core labial::opencv
   PRIVATE_LINK_LIBS yaml-cpp fmt::fmt)
 
 labial_add_test(NAME simulator_tests
   SRCS
     articulation_test.cc
+    speaker_test.cc
+    corpus_test.cc
+    render_test.cc
+    simulate_test.cc
   LINK_LIBS labial_simulator)
+# Rendering is per-pixel Eigen arithmetic, some 50 times slower unoptimised: optimise the
+# simulator even in Debug builds so that the tiny preset stays a seconds-long test fixture.
+target_compile_options(labial_simulator PRIVATE $<$<CONFIG:Debug>:-O2>)
