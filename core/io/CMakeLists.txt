@@ -14,3 +14,8 @@ labial_add_test(NAME core_io_tests
     track_file_test.cc
     manifest_test.cc
   LINK_LIBS labial_core)
+
+# libFuzzer target for the manifest parser (preset `fuzz` only).
+labial_add_fuzzer(NAME fuzz_manifest
+  SRCS fuzz/manifest_fuzzer.cc
+  LINK_LIBS labial_core)

@@ -360,6 +360,42 @@ TEST_F(ManifestTest, InMemoryManifestWithRelativePathsWritesThemAsTheyAre) {
   EXPECT_EQ(loaded.rate_hz, 100.0);
 }
 
+// Real files from ../shared/data, with checksums computed by the real `sha256sum`.
+TEST(ManifestSharedData, RealRecordingsWithSha256sumChecksumsLoad) {
+  LABIAL_REQUIRE_SHARED_DATA("ema/haskins_F01_B01_S01_R01_N.mat");
+  LABIAL_REQUIRE_SHARED_DATA("french/sppas/F_F_B003-P8.TextGrid");
+  const std::filesystem::path data = testing::SharedDataDir();
+  std::string out;
+  const std::string mat = (data / "ema/haskins_F01_B01_S01_R01_N.mat").string();
+  const std::string textgrid = (data / "french/sppas/F_F_B003-P8.TextGrid").string();
+  ASSERT_EQ(testing::RunCommand("sha256sum '" + mat + "' '" + textgrid + "'", &out), 0) << out;
+  const std::string mat_sha = out.substr(0, 64);
+  const std::string tg_sha = out.substr(out.find('\n') + 1, 64);
+  testing::TempDir dir;
+  const std::string text =
+      "labial_manifest: 1\nspeaker: {id: F01, language: en}\nitems:\n"
+      "  - id: s01\n    category: sentence\n    split: test\n"
+      "    recording: {tracks: {file: " +
+      mat + ", sha256: " + mat_sha +
+      "}}\n"
+      "    annotation: {file: " +
+      textgrid + ", sha256: " + tg_sha + "}\n";
+  WriteFileAtomically(dir / "m.yaml", text);
+  const Manifest m = LoadManifest(dir / "m.yaml");
+  EXPECT_EQ(m.stats.sha256_checked, 2u);
+  EXPECT_EQ(m.items[0].tracks.format, TracksFormat::kEmaMat);
+  std::string bad = text;
+  bad.replace(bad.find(mat_sha), 64, std::string(64, '0'));
+  WriteFileAtomically(dir / "m.yaml", bad);
+  try {
+    LoadManifest(dir / "m.yaml");
+    FAIL();
+  } catch (const ManifestError& e) {
+    ASSERT_EQ(e.problems().size(), 1u);
+    EXPECT_THAT(e.problems()[0].message, HasSubstr("file has " + mat_sha));
+  }
+}
+
 TEST(ManifestNames, CategoriesSplitsAndFormatsRoundTrip) {
   for (int i = 0; i < kNumItemCategories; ++i) {
     ItemCategory c;
