@@ -1,9 +1,9 @@
 # capture: see DESIGN.md. Stereo calibration, stereo recordings, mocap file formats.
 labial_add_library(NAME labial_capture
-  SRCS calibration.h calibration.cc c3d.h c3d.cc trc.h trc.cc tdf.h tdf.cc
+  SRCS calibration.h calibration.cc c3d.h c3d.cc trc.h trc.cc tdf.h tdf.cc recording.h recording.cc
   PUBLIC_LINK_LIBS labial_core labial::opencv Eigen3::Eigen
   PRIVATE_LINK_LIBS fmt::fmt spdlog::spdlog)
 
 labial_add_test(NAME capture_tests
-  SRCS calibration_test.cc c3d_test.cc trc_test.cc tdf_test.cc
+  SRCS calibration_test.cc c3d_test.cc trc_test.cc tdf_test.cc recording_test.cc
   LINK_LIBS labial_capture)

@@ -1,0 +1,125 @@
+#include "capture/recording.h"
+
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "core/error.h"
+#include "core/testing/testing.h"
+
+namespace labial::capture {
+namespace {
+
+void WriteFrame(const std::filesystem::path& path, int value) {
+  std::filesystem::create_directories(path.parent_path());
+  cv::imwrite(path.string(), cv::Mat(24, 32, CV_8UC1, cv::Scalar(value)));
+}
+
+std::string Name(const char* side, int n) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%s/%05d.png", side, n);
+  return buffer;
+}
+
+TEST(RecordingOptions, DefaultsAreValid) { EXPECT_TRUE(RecordingOptions().Check()); }
+
+TEST(StereoRecording, ReadsPrintfSequencesInStep) {
+  testing::TempDir dir;
+  for (int i = 0; i < 5; ++i) {
+    WriteFrame(dir / Name("left", i), 10 * i);
+    WriteFrame(dir / Name("right", i), 10 * i + 1);
+  }
+  StereoRecording rec((dir / "left/%05d.png").string(), (dir / "right/%05d.png").string());
+  EXPECT_EQ(rec.num_frames(), 5);
+  EXPECT_TRUE(rec.check().in_sync);
+  EXPECT_TRUE(rec.check().problems.empty());
+  EXPECT_EQ(rec.check().left.width, 32);
+  StereoFrame f;
+  int n = 0;
+  while (rec.Next(&f)) {
+    EXPECT_EQ(f.index, n);
+    EXPECT_DOUBLE_EQ(f.time_s, n / 120.0);
+    EXPECT_EQ(f.left.at<std::uint8_t>(0, 0), 10 * n);
+    EXPECT_EQ(f.right.at<std::uint8_t>(0, 0), 10 * n + 1);
+    ++n;
+  }
+  EXPECT_EQ(n, 5);
+  rec.Seek(3);
+  ASSERT_TRUE(rec.Next(&f));
+  EXPECT_EQ(f.left.at<std::uint8_t>(0, 0), 30);
+}
+
+TEST(StereoRecording, ReportsDroppedFramesAndSync) {
+  testing::TempDir dir;
+  for (int i = 1; i <= 6; ++i) {
+    if (i != 4) WriteFrame(dir / Name("left", i), i);
+    WriteFrame(dir / Name("right", i), i);
+  }
+  StereoRecording rec((dir / "left/%05d.png").string(), (dir / "right/*.png").string());
+  EXPECT_EQ(rec.num_frames(), 6);
+  EXPECT_FALSE(rec.check().in_sync);
+  ASSERT_EQ(rec.check().left.dropped_frames.size(), 1u);
+  EXPECT_EQ(rec.check().left.dropped_frames[0], 4);
+  EXPECT_EQ(rec.check().left.first_index, 1);
+  EXPECT_NE(rec.check().Report().find("left camera dropped 1 frames, at stereo frames 3"), std::string::npos)
+      << rec.check().Report();
+  StereoFrame f;
+  for (int i = 0; i < 4; ++i) ASSERT_TRUE(rec.Next(&f));
+  EXPECT_TRUE(f.left_dropped);
+  EXPECT_TRUE(f.left.empty());
+  EXPECT_FALSE(f.right_dropped);
+}
+
+TEST(StereoRecording, FrameCountMismatchIsAnErrorBeyondTolerance) {
+  testing::TempDir dir;
+  for (int i = 0; i < 4; ++i) WriteFrame(dir / Name("left", i), i);
+  for (int i = 0; i < 3; ++i) WriteFrame(dir / Name("right", i), i);
+  const std::string l = (dir / "left/%05d.png").string(), r = (dir / "right/%05d.png").string();
+  EXPECT_THROW(StereoRecording(l, r), DataError);
+  RecordingOptions options;
+  options.max_frame_count_difference = 1;
+  StereoRecording rec(l, r, options);
+  EXPECT_EQ(rec.num_frames(), 3);
+  EXPECT_FALSE(rec.check().in_sync);
+}
+
+TEST(StereoRecording, MissingSourcesAreDataErrors) {
+  testing::TempDir dir;
+  EXPECT_THROW(StereoRecording((dir / "none/%05d.png").string(), (dir / "x/%05d.png").string()),
+               DataError);
+  EXPECT_THROW(StereoRecording((dir / "a.avi").string(), (dir / "b.avi").string()), DataError);
+}
+
+TEST(StereoRecording, ReadsVideoFiles) {
+  testing::TempDir dir;
+  for (const char* side : {"l.avi", "r.avi"}) {
+    cv::VideoWriter w((dir / side).string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 120,
+                      cv::Size(32, 24), true);
+    if (!w.isOpened()) GTEST_SKIP() << "no MJPG writer in this OpenCV build";
+    for (int i = 0; i < 7; ++i)
+      w.write(cv::Mat(24, 32, CV_8UC3, cv::Scalar(30 * i, 30 * i, 30 * i)));
+  }
+  StereoRecording rec((dir / "l.avi").string(), (dir / "r.avi").string());
+  EXPECT_EQ(rec.num_frames(), 7);
+  EXPECT_NEAR(rec.rate_hz(), 120, 1e-6);
+  EXPECT_TRUE(rec.check().left.is_video);
+  StereoFrame f;
+  int n = 0;
+  while (rec.Next(&f)) {
+    EXPECT_EQ(f.left.channels(), 1);
+    EXPECT_NEAR(f.left.at<std::uint8_t>(5, 5), 30 * n, 6);
+    ++n;
+  }
+  EXPECT_EQ(n, 7);
+}
+
+TEST(IsImageSequence, TellsPatternsFromVideos) {
+  EXPECT_TRUE(IsImageSequence("rec/left/%05d.png"));
+  EXPECT_TRUE(IsImageSequence("rec/left/*.png"));
+  EXPECT_FALSE(IsImageSequence("rec/left.avi"));
+}
+
+}  // namespace
+}  // namespace labial::capture
