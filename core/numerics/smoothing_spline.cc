@@ -15,6 +15,10 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// At most 3 x 3 (quintic): no heap allocation per knot.
+using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
+using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1>;
+
 double Factorial(int k) {
   double f = 1.0;
   for (int i = 2; i <= k; ++i) f *= i;
@@ -62,30 +66,33 @@ double UnitBSpline(const std::vector<double>& u, int i, int m, double at) {
   return m / (u[i + m] - u[i]) * BSpline(&u[i], m, at);
 }
 
-// Symmetric positive definite band matrix, bandwidth p, factored as L D L^T.
+// Symmetric positive definite band matrix, bandwidth p, factored as L D L^T. Reusable: Factor()
+// keeps its buffers, so repeated GCV evaluations do not allocate.
 class BandedLdlt {
  public:
-  // a[i * (p + 1) + d] = A(i, i + d), d = 0..p.
-  BandedLdlt(int n, int p, const std::vector<double>& a) : n_(n), p_(p), l_(n * p, 0.0), d_(n) {
+  // a[i * (p + 1) + d] = A(i, i + d), d = 0..p. False when A is not positive definite.
+  bool Factor(int n, int p, const std::vector<double>& a) {
+    n_ = n;
+    p_ = p;
+    l_.assign(static_cast<std::size_t>(n) * p, 0.0);
+    d_.resize(n);
     for (int j = 0; j < n; ++j) {
       double dj = a[j * (p + 1)];
       for (int k = std::max(0, j - p); k < j; ++k) {
         const double ljk = L(j, k);
         dj -= ljk * ljk * d_[k];
       }
-      if (!(dj > 0.0)) {
-        ok_ = false;
-        return;
-      }
+      if (!(dj > 0.0)) return false;
       d_[j] = dj;
-      for (int i = j + 1; i <= std::min(n - 1, j + p); ++i) {
+      const int imax = std::min(n - 1, j + p);
+      for (int i = j + 1; i <= imax; ++i) {
         double v = a[j * (p + 1) + (i - j)];
         for (int k = std::max(0, i - p); k < j; ++k) v -= L(i, k) * L(j, k) * d_[k];
         l_[j * p + (i - j - 1)] = v / dj;
       }
     }
+    return true;
   }
-  bool ok() const { return ok_; }
 
   void Solve(std::vector<double>* b) const {
     std::vector<double>& x = *b;
@@ -94,37 +101,35 @@ class BandedLdlt {
     }
     for (int i = 0; i < n_; ++i) x[i] /= d_[i];
     for (int i = n_ - 1; i >= 0; --i) {
-      for (int k = i + 1; k <= std::min(n_ - 1, i + p_); ++k) x[i] -= L(k, i) * x[k];
+      const int kmax = std::min(n_ - 1, i + p_);
+      for (int k = i + 1; k <= kmax; ++k) x[i] -= L(k, i) * x[k];
     }
   }
 
   // The band of the inverse (Hutchinson & de Hoog 1985): s[i * (p + 1) + d] = inv(A)(i, i + d).
-  std::vector<double> InverseBand() const {
+  void InverseBand(std::vector<double>* out) const {
     const int w = p_ + 1;
-    std::vector<double> s(static_cast<std::size_t>(n_) * w, 0.0);
-    auto S = [&](int i, int j) -> double {  // symmetric access inside the band, i, j > current
-      if (i > j) std::swap(i, j);
-      return s[i * w + (j - i)];
-    };
+    std::vector<double>& s = *out;
+    s.assign(static_cast<std::size_t>(n_) * w, 0.0);
     for (int i = n_ - 1; i >= 0; --i) {
       const int kmax = std::min(n_ - 1, i + p_);
       for (int j = kmax; j > i; --j) {
         double v = 0.0;
-        for (int k = i + 1; k <= kmax; ++k) v -= L(k, i) * S(k, j);
+        for (int k = i + 1; k <= kmax; ++k) {
+          v -= L(k, i) * (k <= j ? s[k * w + (j - k)] : s[j * w + (k - j)]);
+        }
         s[i * w + (j - i)] = v;
       }
       double v = 1.0 / d_[i];
       for (int k = i + 1; k <= kmax; ++k) v -= L(k, i) * s[i * w + (k - i)];
       s[i * w] = v;
     }
-    return s;
   }
 
  private:
   double L(int i, int k) const { return l_[k * p_ + (i - k - 1)]; }  // 1 <= i - k <= p
-  int n_, p_;
+  int n_ = 0, p_ = 0;
   std::vector<double> l_, d_;
-  bool ok_ = true;
 };
 
 // The fixed parts of the Reinsch system in normalised units (u: unit mean spacing, w: unit mean).
@@ -186,16 +191,6 @@ struct Problem {
       for (int l = 0; l <= m; ++l) dy[i] += dmat[i * w1 + l] * y[i + l];
     }
   }
-
-  // D^T c
-  std::vector<double> DtTimes(const std::vector<double>& c) const {
-    std::vector<double> out(n, 0.0);
-    const int w1 = m + 1;
-    for (int i = 0; i < rows(); ++i) {
-      for (int l = 0; l <= m; ++l) out[i + l] += dmat[i * w1 + l] * c[i];
-    }
-    return out;
-  }
 };
 
 struct Solution {
@@ -207,36 +202,49 @@ struct Solution {
   double rss = 0.0;             // unweighted residual sum of squares
 };
 
-Solution Solve(const Problem& p, double lam, bool want_gcv) {
-  Solution s;
+// Buffers reused across the evaluations of one fit.
+struct Workspace {
+  std::vector<double> b, dtc, inv;
+  BandedLdlt ldlt;
+};
+
+// Solves for one lam into *s (its buffers reused). O(n).
+void Solve(const Problem& p, double lam, bool want_gcv, Workspace* ws, Solution* s) {
+  s->ok = false;
+  s->gcv = kNaN;
+  s->rss = 0.0;
+  s->trace_residual = 0.0;
   const int k = p.rows();
   const int w1 = p.m + 1;
-  std::vector<double> b(static_cast<std::size_t>(k) * w1);
-  for (std::size_t i = 0; i < b.size(); ++i) b[i] = p.r[i] + lam * p.q[i];
-  BandedLdlt ldlt(k, p.m, b);
-  if (!ldlt.ok()) return s;
-  s.c = p.dy;
-  ldlt.Solve(&s.c);
-  const std::vector<double> dtc = p.DtTimes(s.c);
-  s.g.resize(p.n);
+  ws->b.resize(static_cast<std::size_t>(k) * w1);
+  for (std::size_t i = 0; i < ws->b.size(); ++i) ws->b[i] = p.r[i] + lam * p.q[i];
+  if (!ws->ldlt.Factor(k, p.m, ws->b)) return;
+  s->c = p.dy;
+  ws->ldlt.Solve(&s->c);
+  // D^T c
+  ws->dtc.assign(p.n, 0.0);
+  for (int i = 0; i < k; ++i) {
+    for (int l = 0; l <= p.m; ++l) ws->dtc[i + l] += p.dmat[i * w1 + l] * s->c[i];
+  }
+  s->g.resize(p.n);
   for (int i = 0; i < p.n; ++i) {
-    const double res = lam * dtc[i] / p.w[i];
-    s.g[i] = p.y[i] - res;
-    s.rss += res * res;
+    const double res = lam * ws->dtc[i] / p.w[i];
+    s->g[i] = p.y[i] - res;
+    s->rss += res * res;
   }
   if (want_gcv) {
-    const std::vector<double> inv = ldlt.InverseBand();
+    ws->ldlt.InverseBand(&ws->inv);
+    const std::vector<double>& inv = ws->inv;
     double tr = 0.0;
     for (int i = 0; i < k; ++i) {
       tr += inv[i * w1] * p.q[i * w1];
       for (int d = 1; d <= p.m && i + d < k; ++d) tr += 2.0 * inv[i * w1 + d] * p.q[i * w1 + d];
     }
-    s.trace_residual = lam * tr;
+    s->trace_residual = lam * tr;
     const double nn = p.n;
-    s.gcv = (s.rss / nn) / std::pow(s.trace_residual / nn, 2);
+    s->gcv = (s->rss / nn) / std::pow(s->trace_residual / nn, 2);
   }
-  s.ok = true;
-  return s;
+  s->ok = true;
 }
 
 // Brent's bounded minimisation (as scipy.optimize.fminbound) of f on [a, b].
@@ -402,15 +410,18 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
   if (n > m) {
     p.Build();
     double lam_n;
+    Workspace ws;
     if (options.lam >= 0.0) {
       lam_n = options.lam * lam_to_normalised;
-      sol = Solve(p, lam_n, true);
+      Solve(p, lam_n, true, &ws, &sol);
     } else {
       const double lo = options.gcv_log10_min;
       const double hi = std::max(options.gcv_log10_max, 2.0 * m * std::log10(n) + 2.0);
+      Solution trial;
       auto gcv = [&](double l10) {
-        const Solution s = Solve(p, std::pow(10.0, l10), true);
-        return s.ok && std::isfinite(s.gcv) ? s.gcv : std::numeric_limits<double>::infinity();
+        Solve(p, std::pow(10.0, l10), true, &ws, &trial);
+        return trial.ok && std::isfinite(trial.gcv) ? trial.gcv
+                                                    : std::numeric_limits<double>::infinity();
       };
       const int steps = static_cast<int>(std::ceil((hi - lo) / options.gcv_grid_step));
       std::vector<double> grid(steps + 1), vals(steps + 1);
@@ -425,7 +436,7 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
       double l10 = BrentMinimize(gcv, a0, b0, options.gcv_tolerance, &sum.gcv_evaluations);
       if (!(gcv(l10) <= vals[best])) l10 = grid[best];
       lam_n = std::pow(10.0, l10);
-      sol = Solve(p, lam_n, true);
+      Solve(p, lam_n, true, &ws, &sol);
       sum.lam_from_gcv = true;
     }
     if (!sol.ok)
@@ -437,8 +448,8 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
 
     // f^(m) on each piece as a polynomial of degree m - 1 in v = u - u_k (through m points).
     const int k = p.rows();
-    Eigen::MatrixXd vander(m, m);
-    Eigen::VectorXd rhs(m);
+    SmallMatrix vander(m, m);
+    SmallVector rhs(m);
     for (int piece = 0; piece + 1 < n; ++piece) {
       const int lo = std::max(0, piece - m + 1), hi = std::min(piece, k - 1);
       const double h = p.u[piece + 1] - p.u[piece];
@@ -450,7 +461,7 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
         for (int j = 0; j < m; ++j, pw *= v) vander(g, j) = pw;
         rhs[g] = val;
       }
-      const Eigen::VectorXd coef = vander.partialPivLu().solve(rhs);
+      const SmallVector coef = vander.partialPivLu().solve(rhs);
       for (int j = 0; j < m; ++j) {
         fm_poly[piece * m + j] = coef[j];
         a[piece * nc + m + j] = coef[j] * Factorial(j) / Factorial(m + j);
@@ -487,13 +498,14 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
     a[k * nc] = sol.g[k];
     if (unknowns == 0) continue;
     if (k == n - 1 && n > 1) continue;  // filled from the last piece below
-    std::vector<int> others;
-    for (int dist = 1; static_cast<int>(others.size()) < unknowns; ++dist) {
-      if (k + dist < n) others.push_back(k + dist);
-      if (static_cast<int>(others.size()) < unknowns && k - dist >= 0) others.push_back(k - dist);
+    int others[3];
+    int found = 0;
+    for (int dist = 1; found < unknowns; ++dist) {
+      if (k + dist < n) others[found++] = k + dist;
+      if (found < unknowns && k - dist >= 0) others[found++] = k - dist;
     }
-    Eigen::MatrixXd mat(unknowns, unknowns);
-    Eigen::VectorXd rhs(unknowns);
+    SmallMatrix mat(unknowns, unknowns);
+    SmallVector rhs(unknowns);
     for (int e = 0; e < unknowns; ++e) {
       const int j = others[e];
       const double du = p.u[j] - p.u[k];
@@ -501,7 +513,7 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
       for (int l = 1; l <= unknowns; ++l, pw *= du) mat(e, l - 1) = pw;
       rhs[e] = sol.g[j] - sol.g[k] - particular(k, j);
     }
-    const Eigen::VectorXd sol_l = mat.partialPivLu().solve(rhs);
+    const SmallVector sol_l = mat.partialPivLu().solve(rhs);
     for (int l = 1; l <= unknowns; ++l) a[k * nc + l] = sol_l[l - 1];
   }
   // Right extrapolation: derivatives 0..m-1 of the last piece at its end.

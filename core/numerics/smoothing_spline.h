@@ -39,7 +39,7 @@ struct SmoothingSplineOptions {
   double gcv_log10_min = -6.0;
   double gcv_log10_max = 10.0;
   // Grid step of the first pass (decades), then Brent refines to this tolerance (decades).
-  double gcv_grid_step = 0.5;
+  double gcv_grid_step = 1.0;
   double gcv_tolerance = 1e-7;
 
   int order() const { return (degree + 1) / 2; }  // m
