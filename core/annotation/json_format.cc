@@ -88,6 +88,9 @@ Annotation ParseJson(std::string_view text, const std::filesystem::path& file) {
       throw DataError(file, where, "missing \"name\": expected the tier's name as a string");
     }
     tier.name = name->get<std::string>();
+    if (tier.name.find('\0') != std::string::npos) {
+      throw DataError(file, where, "\"name\" holds a NUL character: expected text");
+    }
     if (const auto type = jt.find("type"); type != jt.end()) {
       if (!type->is_string() || (*type != "interval" && *type != "point")) {
         throw DataError(file, where, "\"type\": expected \"interval\" or \"point\"");
@@ -115,6 +118,9 @@ Annotation ParseJson(std::string_view text, const std::filesystem::path& file) {
           throw DataError(file, at, "\"label\": expected a string");
         }
         interval.label = label->get<std::string>();
+        if (interval.label.find('\0') != std::string::npos) {
+          throw DataError(file, at, "\"label\" holds a NUL character: expected text");
+        }
       }
       if (const auto pitch = ji.find("pitch"); pitch != ji.end()) {
         if (!pitch->is_array()) {

@@ -6,3 +6,10 @@ target_sources(labial_core PRIVATE
   symbol_map.h symbol_map.cc
   phonemize.h phonemize.cc)
 target_link_libraries(labial_core PRIVATE yaml-cpp labial::espeak_ng)
+
+labial_add_test(NAME phonetics_tests
+  SRCS
+    inventory_test.cc
+    symbol_map_test.cc
+    phonemize_test.cc
+  LINK_LIBS labial_core nlohmann_json::nlohmann_json)

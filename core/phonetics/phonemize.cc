@@ -402,7 +402,7 @@ PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
     summary->duration_s = static_cast<double>(total) / rate;
   }
   Log().debug("phonemize: {} words, {} phonemes, {} from the lexicon", group_tokens.size(),
-               sequence.num_phonemes(), lexicon_words);
+              sequence.num_phonemes(), lexicon_words);
   return sequence;
 }
 
