@@ -17,7 +17,7 @@ namespace {
 // scaling): close to Gaussian, and cheap.
 cv::Mat Quantize(const cv::Mat& image, double noise_sd, Rng* rng) {
   cv::Mat out(image.rows, image.cols, CV_8U);
-  const double k = noise_sd * std::sqrt(3.0) / 32768.0;
+  const double k = noise_sd * std::sqrt(3.0) / 65535.0;
   for (int r = 0; r < image.rows; ++r) {
     const float* in = image.ptr<float>(r);
     std::uint8_t* o = out.ptr<std::uint8_t>(r);

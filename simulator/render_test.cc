@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "simulator/face.h"
 #include "simulator/rig.h"
@@ -113,11 +114,15 @@ double CentroidRms(int blur_samples) {
 }
 
 TEST(FaceRenderer, BlobCentroidsMatchProjectedCentresWithoutBlur) {
-  EXPECT_LT(CentroidRms(1), 0.05);
+  const double rms = CentroidRms(1);
+  std::printf("blob centroid vs projected centre, no blur: RMS %.4f px\n", rms);
+  EXPECT_LT(rms, 0.05);
 }
 
 TEST(FaceRenderer, BlobCentroidsMatchMeanProjectionWithMotionBlur) {
-  EXPECT_LT(CentroidRms(5), 0.05);
+  const double rms = CentroidRms(5);
+  std::printf("blob centroid vs mean projected centre, 5-sample motion blur: RMS %.4f px\n", rms);
+  EXPECT_LT(rms, 0.05);
 }
 
 TEST(FaceRenderer, NoiseHasTheRequestedSpread) {

@@ -12,6 +12,7 @@
 #include "core/io/manifest.h"
 #include "core/io/track_file.h"
 #include "core/testing/testing.h"
+#include "simulator/speaker.h"
 
 namespace labial::sim {
 namespace {
@@ -98,7 +99,7 @@ TEST(Simulate, NoRenderCorpusIsAValidManifestWithTracksAndTruth) {
   EXPECT_EQ(m.markers.rigid, (std::vector<std::string>{"F1", "F2", "F3", "NB"}));
   ASSERT_TRUE(m.markers.mapping(LabialParam::kLA).has_value());
   EXPECT_EQ(m.markers.mapping(LabialParam::kLA)->markers, (std::vector<std::string>{"UL", "LL"}));
-  const Speaker speaker = LoadSpeaker(o.speaker_file);
+  const sim::Speaker speaker = LoadSpeaker(o.speaker_file);
   for (const ManifestItem& item : m.items) {
     ASSERT_EQ(item.recording_kind, RecordingKind::kTracks);
     EXPECT_EQ(item.tracks.item, item.id);

@@ -83,11 +83,11 @@ vccv:
 # file order).
 presets:
   tiny:
-    vowels: [a, i, u, y]
+    vowels: [a]
     cv_consonants: []
-    vcv_consonants: [p, k]
+    vcv_consonants: [p]
     vcv_pairs: same
-    vccv: ["i s t y", "a p l a"]
+    vccv: ["i s t y"]
     train_sentences: 1
     test_sentences: 1
   demo:
