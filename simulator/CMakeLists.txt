@@ -10,8 +10,9 @@ labial_add_library(NAME labial_simulator
     rig.h rig.cc
     render.h render.cc
     simulate.h simulate.cc
+    figures.h figures.cc
   PUBLIC_LINK_LIBS labial_core labial::opencv
-  PRIVATE_LINK_LIBS yaml-cpp fmt::fmt)
+  PRIVATE_LINK_LIBS labial_plot yaml-cpp fmt::fmt)
 
 labial_add_test(NAME simulator_tests
   SRCS
@@ -20,6 +21,7 @@ labial_add_test(NAME simulator_tests
     corpus_test.cc
     render_test.cc
     simulate_test.cc
+    figures_test.cc
   LINK_LIBS labial_simulator)
 # Rendering is per-pixel Eigen arithmetic, some 50 times slower unoptimised: optimise the
 # simulator even in Debug builds so that the tiny preset stays a seconds-long test fixture.

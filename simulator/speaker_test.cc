@@ -18,7 +18,7 @@ TEST(Speaker, ShippedSpeakersLoadAndDifferInStrategy) {
   EXPECT_EQ(look.strategy, Strategy::kLookAhead);
   EXPECT_EQ(locked.strategy, Strategy::kTimeLocked);
   EXPECT_EQ(exp.strategy, Strategy::kExpansionist);
-  EXPECT_DOUBLE_EQ(locked.lead_s, 0.06);
+  EXPECT_DOUBLE_EQ(locked.lead_s, 0.075);
   EXPECT_DOUBLE_EQ(locked.closure_mm, 3.5);
   EXPECT_DOUBLE_EQ(look.stiffness_per_s[static_cast<int>(LabialParam::kPR)], 22.0);
 }

@@ -4,7 +4,7 @@
 speaker: {id: spk_timelocked, language: fr}
 strategy: time_locked
 anticipation:
-  lead_ms: 60                   # onset this long before the segment's acoustic onset
+  lead_ms: 75                   # onset this long before the segment's acoustic onset
 closure_mm: 3.5
 rest: {LA: 4.5, PR: 0.0, ST: 0.0, JA: 1.0}
 vowels:
@@ -23,7 +23,7 @@ consonants:
   obstruent_JA: 2.0
   postalveolar_PR: 5.0
 dynamics:
-  vowel_stiffness_per_s: {LA: 40, PR: 35, ST: 32, JA: 32}
+  vowel_stiffness_per_s: {LA: 42, PR: 45, ST: 36, JA: 34}
   bilabial_stiffness_per_s: 85
   labiodental_stiffness_per_s: 65
   consonant_stiffness_per_s: 45
