@@ -11,6 +11,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "core/annotation/annotation.h"
 #include "core/atomic_file.h"
 #include "core/io/sha256.h"
 #include "core/io/track_file.h"
@@ -962,12 +963,28 @@ class Parser {
           GetString(ann["tier"], what + " annotation tier", &annotation.tier);
         }
         CheckFile(annotation.file, LineOf(ann), what + " annotation");
+        CheckAnnotation(annotation, LineOf(ann), what + " annotation");
         item->annotation = std::move(annotation);
       }
     } else if (options_.require_annotations) {
       Problem(node, what + " has no 'annotation' ({file, tier})");
     }
     return true;
+  }
+
+  // Reads the annotation's phone tier: the format must be known, the tier present, the intervals
+  // valid.
+  void CheckAnnotation(const ItemAnnotation& annotation, std::size_t line,
+                       const std::string& what) {
+    if (!options_.check_files || !options_.check_annotations) return;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(annotation.file.path, ec)) return;  // already reported
+    try {
+      ReadPhoneTier(annotation.file.path, annotation.tier);
+      ++stats_.annotations_read;
+    } catch (const DataError& e) {
+      Problem(line, what + ": " + e.what());
+    }
   }
 
   void ParseTracks(const YAML::Node& node, const std::string& what, ManifestItem* item) {

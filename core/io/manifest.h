@@ -180,9 +180,10 @@ struct ManifestItem {
 
 // What LoadManifest checked.
 struct ManifestCheckStats {
-  std::size_t files_checked = 0;   // files found on disk (each image sequence counts once)
-  std::size_t frames_found = 0;    // images found across all image sequences
-  std::size_t sha256_checked = 0;  // checksums computed and matched
+  std::size_t files_checked = 0;     // files found on disk (each image sequence counts once)
+  std::size_t frames_found = 0;      // images found across all image sequences
+  std::size_t sha256_checked = 0;    // checksums computed and matched
+  std::size_t annotations_read = 0;  // annotations read and valid (check_annotations)
 };
 
 struct Manifest {
@@ -208,6 +209,9 @@ struct ManifestLoadOptions {
   bool check_files = true;
   // Compute and compare the SHA-256 of every file that carries one (can be slow on videos).
   bool check_sha256 = true;
+  // Read every annotation (core/annotation) and check that its tier exists and its intervals are
+  // valid (only with check_files).
+  bool check_annotations = true;
   // Every item must have an annotation (training needs them).
   bool require_annotations = false;
   bool Check() const { return true; }

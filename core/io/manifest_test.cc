@@ -29,14 +29,31 @@ class ManifestTest : public ::testing::Test {
       WriteFileAtomically(dir_ / "rec/apa/right" / name, "r");
     }
     WriteFileAtomically(dir_ / "rec/iky.trc", "trc content");
-    WriteFileAtomically(dir_ / "ann/apa.TextGrid", "textgrid");
-    WriteFileAtomically(dir_ / "ann/iky.TextGrid", "textgrid 2");
+    WriteFileAtomically(dir_ / "ann/apa.TextGrid", TextGrid("phones", {"a", "p", "a"}));
+    WriteFileAtomically(dir_ / "ann/iky.TextGrid", TextGrid("phones", {"i", "k", "y"}));
     ParamTracks params;
     params.rate_hz = 100.0;
     params.values = Eigen::MatrixXd::Zero(10, 4);
     TrackFileWriter tracks(dir_ / "rec/ema.h5");
     tracks.AddParams("sent01", params);
     tracks.Commit();
+  }
+
+  // A Praat long-form TextGrid with one interval tier, 0.1 s per phone.
+  static std::string TextGrid(const std::string& tier, const std::vector<std::string>& phones) {
+    const double end = 0.1 * static_cast<double>(phones.size());
+    std::string text = "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\nxmin = 0\n";
+    text += "xmax = " + std::to_string(end) + "\ntiers? <exists>\nsize = 1\nitem []:\n";
+    text += "    item [1]:\n        class = \"IntervalTier\"\n        name = \"" + tier + "\"\n";
+    text += "        xmin = 0\n        xmax = " + std::to_string(end) + "\n";
+    text += "        intervals: size = " + std::to_string(phones.size()) + "\n";
+    for (std::size_t i = 0; i < phones.size(); ++i) {
+      text += "        intervals [" + std::to_string(i + 1) + "]:\n";
+      text += "            xmin = " + std::to_string(0.1 * static_cast<double>(i)) + "\n";
+      text += "            xmax = " + std::to_string(0.1 * static_cast<double>(i + 1)) + "\n";
+      text += "            text = \"" + phones[i] + "\"\n";
+    }
+    return text;
   }
 
   std::string Valid() const {
@@ -295,6 +312,16 @@ TEST_F(ManifestTest, WithoutFileChecksMissingFilesPass) {
   const Manifest m = Load(Replace(Valid(), "rec/iky.trc", "rec/none.trc"), options);
   EXPECT_EQ(m.items.size(), 3u);
   EXPECT_EQ(m.stats.files_checked, 0u);
+}
+
+TEST_F(ManifestTest, AnnotationsAreReadAndTheirTierMustExist) {
+  EXPECT_EQ(Load(Valid()).stats.annotations_read, 2u);
+  const std::string error = ErrorOf(Replace(Valid(), "tier: phones", "tier: words"));
+  EXPECT_THAT(error, HasSubstr(ManifestPath() + ": line 28: item 'vcv_apa' annotation: "));
+  EXPECT_THAT(error, HasSubstr("words"));
+  WriteFileAtomically(dir_ / "ann/iky.TextGrid", "File type = \"ooTextFile\"\nObject class");
+  EXPECT_THAT(ErrorOf(Valid()), HasSubstr("line 33: item 'vcv_iky' annotation: " +
+                                          (dir_ / "ann/iky.TextGrid").string()));
 }
 
 TEST_F(ManifestTest, TemplateFromAFile) {
