@@ -84,7 +84,8 @@ void PrintSummary(const Manifest& m) {
   std::printf("recordings: %zu stereo (%zu left frames found), %zu tracks%s%s%s\n", stereo, frames,
               m.items.size() - stereo, tracks.empty() ? "" : " (",
               tracks.c_str() + (tracks.empty() ? 0 : 1), tracks.empty() ? "" : ")");
-  std::printf("annotations: %zu of %zu items\n", annotated, m.items.size());
+  std::printf("annotations: %zu of %zu items (%zu read and valid)\n", annotated, m.items.size(),
+              m.stats.annotations_read);
   std::printf("files checked: %zu (%zu images), SHA-256 verified: %zu\n", m.stats.files_checked,
               m.stats.frames_found, m.stats.sha256_checked);
   std::printf("OK\n");

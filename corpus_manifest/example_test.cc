@@ -37,6 +37,7 @@ TEST(ExampleManifest, CheckCommandPrintsSummaryOrEveryProblem) {
       << out;
   EXPECT_THAT(out, HasSubstr("speaker:  example01 (language fr), 120 Hz"));
   EXPECT_THAT(out, HasSubstr("SHA-256 verified: 1"));
+  EXPECT_THAT(out, HasSubstr("annotations: 4 of 4 items (4 read and valid)"));
   EXPECT_THAT(out, HasSubstr("OK"));
 
   testing::TempDir dir;
