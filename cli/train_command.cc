@@ -37,6 +37,7 @@ struct TrainFlags {
   double adopt_percent = TrainingOptions().adopt_spread_percent;
   double release_percent = TrainingOptions().release_spread_percent;
   bool no_smooth = false;
+  bool recorded_params = false;
   std::string sensor_set;
 };
 
@@ -103,6 +104,9 @@ void SetupTrain(CLI::App& app) {
   sub->add_flag("--no-smooth", f->no_smooth,
                 "Parameters computed from recordings are not smoothed (no effect with --params)");
   sub->add_option("--sensor-set", f->sensor_set, "EMA sensor set by name (default: automatic)");
+  sub->add_flag("--recorded-params", f->recorded_params,
+                "Use the parameter tracks an item's .h5 track file already holds (e.g. a "
+                "simulator's ground truth) instead of recomputing them from its markers");
   DeferOn(sub, [f] {
     TrainingOptions options;
     options.train_split_only = !f->all_splits;
@@ -128,6 +132,7 @@ void SetupTrain(CLI::App& app) {
     item_options.train_split_only = !f->all_splits;
     item_options.item_params.smooth = !f->no_smooth;
     item_options.item_params.ema_sensor_set = f->sensor_set;
+    item_options.use_recorded_params = f->recorded_params;
 
     const Manifest manifest = LoadManifest(f->manifest);
     const Inventory inventory = Inventory::Load(manifest.speaker.language);

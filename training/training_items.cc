@@ -65,6 +65,12 @@ std::vector<TrainingItem> LoadTrainingItems(const Manifest& manifest, const Inve
         EmaRecording rec = ReadEmaFile(item->tracks.file.path);
         if (!rec.phones.intervals.empty()) recording_phones = std::move(rec.phones);
       }
+    } else if (options.use_recorded_params && item->recording_kind == RecordingKind::kTracks &&
+               item->tracks.format == TracksFormat::kLabialHdf5 &&
+               TrackFileReader(item->tracks.file.path)
+                   .HasParams(item->tracks.item.empty() ? item->id : item->tracks.item)) {
+      t.params = TrackFileReader(item->tracks.file.path)
+                     .ReadParams(item->tracks.item.empty() ? item->id : item->tracks.item);
     } else {
       if (item->recording_kind == RecordingKind::kStereo) {
         throw UsageError(fmt::format(

@@ -27,6 +27,10 @@ struct TrainingItemsOptions {
   // A user symbol map (core/phonetics/symbol_map.h format) whose entries override the built-in
   // maps of the language; empty: the built-in maps only.
   std::filesystem::path symbol_map_file;
+  // Without a params file: for an item whose recording is one of our .h5 track files that already
+  // holds parameter tracks for it (/items/<id>/params: the main job's, or a simulator's ground
+  // truth), use those instead of recomputing them from its markers.
+  bool use_recorded_params = false;
   // Load items of split `train` only.
   bool train_split_only = true;
 
