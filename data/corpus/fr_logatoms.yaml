@@ -90,14 +90,14 @@ presets:
     vccv: ["i s t y"]
     train_sentences: 1
     test_sentences: 1
-  demo:
-    vowels: [a, i, u, y, e, E, o, O, 2]
+  demo:                          # sized so that rendering stays under a minute on 2 cores
+    vowels: [a, i, u, y]
     cv_consonants: []
-    vcv_consonants: [p, m, f, t, k, s, S, l, R]
+    vcv_consonants: [p, t, S]
     vcv_pairs: same
-    vccv: ["i s t y", "i k t y", "a p l a", "a t R i", "u s k a", "i k l y", "a b R u", "u R t a"]
-    train_sentences: 8
-    test_sentences: 4
+    vccv: ["i s t y", "a p l a"]
+    train_sentences: 2
+    test_sentences: 1
   paper:
     vowels: all
     cv_consonants: all
