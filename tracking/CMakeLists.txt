@@ -16,6 +16,7 @@ labial_add_library(NAME labial_tracking
 labial_add_test(NAME tracking_tests
   SRCS
     detection_test.cc
+    gait9_test.cc
     marker_tracker_test.cc
     triangulation_test.cc
   LINK_LIBS labial_tracking)
