@@ -7,6 +7,7 @@ labial_add_library(NAME labial_synthesis
     pchip.h pchip.cc
     synthesizer.h synthesizer.cc
     incremental.h incremental.cc
+    trajectory_io.h trajectory_io.cc
   PUBLIC_LINK_LIBS labial_training labial_core
   PRIVATE_LINK_LIBS NLopt::nlopt fmt::fmt)
 
@@ -15,5 +16,6 @@ labial_add_test(NAME synthesis_tests
     amplitude_adaptation_test.cc
     synthesizer_test.cc
     incremental_test.cc
+    sppas_test.cc
     testing/synthetic_speaker.h testing/synthetic_speaker.cc
   LINK_LIBS labial_synthesis labial_training)

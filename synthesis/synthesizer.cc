@@ -505,7 +505,7 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
         auto it = options_.phoneme_weights.find(p.symbol);
         if (it != options_.phoneme_weights.end()) w = it->second;
         node.a1 = w.a1;
-        node.a2 = vowel ? w.a2 : 0.0;
+        node.a2 = w.a2;
         node.a3 = w.a3;
         const VowelReference* v = vowel ? refset_.FindVowel(p.symbol) : nullptr;
         if (v != nullptr && Finite(v->mean_mm[pi])) {

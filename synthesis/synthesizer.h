@@ -56,9 +56,12 @@ struct SynthesisOptions {
   bool amplitude_adaptation = true;
   AmplitudeAdaptationOptions adaptation;
   // Default Eq. 2 weights of vowels and of consonants that constrain the parameter, and
-  // per-phoneme overrides (canonical symbols). a2 is applied to vowels only (the paper).
+  // per-phoneme overrides (canonical symbols). The paper gives a2 to vowels only; here resistant
+  // consonants get a2 and a3 too (by default, stronger than vowels), so that a closure holds on
+  // both sides of a short /p/ whose recorded sigmoids are too slow for it (fast speech). Set
+  // consonant_weights.a2 = 0 for the paper's choice.
   PhonemeWeights vowel_weights;
-  PhonemeWeights consonant_weights{1.0, 0.0, 0.6};
+  PhonemeWeights consonant_weights{1.0, 2.0, 2.0};
   std::map<std::string, PhonemeWeights> phoneme_weights;
   // The vowels whose units were recorded systematically, among which missing vowels are
   // interpolated (barycentric coordinates in the isolated-vowel space). Language data: the
