@@ -13,7 +13,11 @@ target_sources(labial PRIVATE manifest_command.cc)
 target_sources(labial PRIVATE simulate_command.cc)
 target_link_libraries(labial PRIVATE labial_simulator)
 # capture: calibrate, import tdf|c3d|trc, export
+target_sources(labial PRIVATE capture_command.cc)
+target_link_libraries(labial PRIVATE labial_capture)
 # tracking: capture
+target_sources(labial PRIVATE track_command.cc)
+target_link_libraries(labial PRIVATE labial_tracking)
 # params: import ema, params, smooth
 target_sources(labial PRIVATE params_command.cc)
 target_link_libraries(labial PRIVATE labial_params)
@@ -25,7 +29,15 @@ endif()
 target_sources(labial PRIVATE train_command.cc)
 target_link_libraries(labial PRIVATE labial_training)
 # synthesis: synth, evaluate
+target_sources(labial PRIVATE synth_command.cc)
+target_link_libraries(labial PRIVATE labial_synthesis)
+if(TARGET labial_plot)
+  target_link_libraries(labial PRIVATE labial_plot)
+  set_property(SOURCE synth_command.cc APPEND PROPERTY COMPILE_DEFINITIONS LABIAL_HAVE_PLOT=1)
+endif()
 # the main job: run, demo, merge
+target_sources(labial PRIVATE run_command.cc)
+target_link_libraries(labial PRIVATE labial_pipeline labial_simulator)
 target_link_libraries(labial PRIVATE labial_core CLI11::CLI11)
 labial_set_warnings(labial)
 install(TARGETS labial RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

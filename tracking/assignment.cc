@@ -6,8 +6,63 @@
 
 namespace labial {
 
+namespace {
+
+std::vector<int> SolveDense(const Eigen::MatrixXd& cost, double forbidden, double unassigned_cost);
+
+}  // namespace
+
+// Splits the problem into the connected components of the graph of allowed pairs (most are one
+// row and one column in practice) and solves each densely: the optimum is the union of theirs.
 std::vector<int> SolveAssignment(const Eigen::MatrixXd& cost, double forbidden,
                                  double unassigned_cost) {
+  const int rows = static_cast<int>(cost.rows());
+  const int cols = static_cast<int>(cost.cols());
+  std::vector<int> result(rows, -1);
+  if (rows == 0 || cols == 0) return result;
+  std::vector<int> parent(rows + cols);
+  for (int i = 0; i < rows + cols; ++i) parent[i] = i;
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto allowed = [&](int r, int c) {
+    const double v = cost(r, c);
+    return std::isfinite(v) && v < forbidden;
+  };
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      if (allowed(r, c)) parent[find(r)] = find(rows + c);
+    }
+  }
+  std::vector<std::vector<int>> comp_rows(rows + cols), comp_cols(rows + cols);
+  for (int r = 0; r < rows; ++r) comp_rows[find(r)].push_back(r);
+  for (int c = 0; c < cols; ++c) comp_cols[find(rows + c)].push_back(c);
+  for (int k = 0; k < rows + cols; ++k) {
+    const auto& cr = comp_rows[k];
+    const auto& cc = comp_cols[k];
+    if (cr.empty() || cc.empty()) continue;
+    if (cr.size() == 1 && cc.size() == 1) {
+      // One allowed pair: used unless leaving both unassigned is cheaper.
+      const double v = cost(cr[0], cc[0]);
+      if (unassigned_cost < 0 || v <= 2 * unassigned_cost) result[cr[0]] = cc[0];
+      continue;
+    }
+    Eigen::MatrixXd sub(cr.size(), cc.size());
+    for (std::size_t i = 0; i < cr.size(); ++i) {
+      for (std::size_t j = 0; j < cc.size(); ++j) sub(i, j) = cost(cr[i], cc[j]);
+    }
+    const std::vector<int> s = SolveDense(sub, forbidden, unassigned_cost);
+    for (std::size_t i = 0; i < cr.size(); ++i) {
+      if (s[i] >= 0) result[cr[i]] = cc[s[i]];
+    }
+  }
+  return result;
+}
+
+namespace {
+
+std::vector<int> SolveDense(const Eigen::MatrixXd& cost, double forbidden, double unassigned_cost) {
   const int rows = static_cast<int>(cost.rows());
   const int cols = static_cast<int>(cost.cols());
   std::vector<int> result(rows, -1);
@@ -84,4 +139,5 @@ std::vector<int> SolveAssignment(const Eigen::MatrixXd& cost, double forbidden,
   return result;
 }
 
+}  // namespace
 }  // namespace labial
