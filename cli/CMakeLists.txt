@@ -13,6 +13,8 @@ target_sources(labial PRIVATE manifest_command.cc)
 target_sources(labial PRIVATE simulate_command.cc)
 target_link_libraries(labial PRIVATE labial_simulator)
 # capture: calibrate, import tdf|c3d|trc, export
+target_sources(labial PRIVATE capture_command.cc)
+target_link_libraries(labial PRIVATE labial_capture)
 # tracking: capture
 target_sources(labial PRIVATE track_command.cc)
 target_link_libraries(labial PRIVATE labial_tracking)
