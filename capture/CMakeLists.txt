@@ -7,3 +7,8 @@ labial_add_library(NAME labial_capture
 labial_add_test(NAME capture_tests
   SRCS calibration_test.cc c3d_test.cc trc_test.cc tdf_test.cc recording_test.cc
   LINK_LIBS labial_capture)
+
+# End-to-end tests of the capture commands (skip when the labial program is not built).
+labial_add_test(NAME capture_command_tests
+  SRCS capture_command_test.cc
+  LINK_LIBS labial_capture)
