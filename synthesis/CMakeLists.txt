@@ -8,8 +8,15 @@ labial_add_library(NAME labial_synthesis
     synthesizer.h synthesizer.cc
     incremental.h incremental.cc
     trajectory_io.h trajectory_io.cc
+    metrics.h metrics.cc
+    cohen_massaro.h cohen_massaro.cc
+    evaluation.h evaluation.cc
   PUBLIC_LINK_LIBS labial_training labial_core
-  PRIVATE_LINK_LIBS NLopt::nlopt fmt::fmt)
+  PRIVATE_LINK_LIBS NLopt::nlopt Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json)
+if(TARGET labial_plot)
+  target_link_libraries(labial_synthesis PRIVATE labial_plot)
+  target_compile_definitions(labial_synthesis PRIVATE LABIAL_HAVE_PLOT=1)
+endif()
 
 labial_add_test(NAME synthesis_tests
   SRCS

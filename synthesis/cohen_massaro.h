@@ -1,0 +1,86 @@
+#ifndef LABIAL_SYNTHESIS_COHEN_MASSARO_H_
+#define LABIAL_SYNTHESIS_COHEN_MASSARO_H_
+
+// The baseline: Cohen & Massaro's (1993) dominance-function model of coarticulation with the
+// resistance term of Cosi et al. (2002) for closures, trained on the same split as the reference
+// set and evaluated identically.
+//
+// For one parameter, every phone segment s (pauses included, as the phoneme "_") of phoneme f has
+// a target T_f and a dominance
+//   D_s(t) = alpha_f exp(-theta_f |tau|^c),   tau = t - (centre_s + offset_f),
+// with theta_f = theta_f^- for tau < 0 (anticipation) and theta_f^+ for tau > 0 (carry-over). The
+// parameter is sum_s D'_s T_s / sum_s D'_s. Resistance (Cosi et al.): a phoneme f that needs its
+// target (the prior's closure target on the parameter: /p b m/ on LA) has a resistance
+// rho_f in (0, 1) that damps every other segment's dominance near it,
+//   D'_j(t) = D_j(t) prod_{s resistant, s != j} (1 - rho_s exp(-theta_s |tau_s|^c)),
+// so that closures are reached, which blending alone cannot do (the paper's criticism).
+// T, alpha, theta^-, theta^+, offset (and rho) per phoneme and parameter are fitted with Ceres
+// (least squares on the measured tracks, bounds on every parameter); c is fixed.
+
+#include <array>
+#include <cstddef>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "core/phonetics/inventory.h"
+#include "core/tracks.h"
+#include "training/reference_set.h"
+#include "training/training.h"
+
+namespace labial {
+
+struct CohenMassaroOptions {
+  double exponent = 1.0;    // c of the dominance (> 0); Cohen & Massaro use ~1
+  double window_s = 0.6;    // segments further than this from a frame are ignored (> 0)
+  int frame_stride = 2;     // fit on every n-th frame of the training items (>= 1)
+  int max_iterations = 60;  // Ceres iterations per parameter (>= 1)
+  bool resistance = true;   // Cosi et al.'s resistance term for closures
+  int num_threads = 1;      // Ceres threads (>= 1)
+  bool Check() const;
+};
+
+struct CohenMassaroPhoneme {
+  double target = 0.0;  // mm
+  double log_alpha = 0.0;
+  double log_theta_anticipation = 3.0;  // theta in 1/s^c
+  double log_theta_carryover = 3.0;
+  double offset_s = 0.0;
+  double resistance_logit = -20.0;  // rho = 1 / (1 + exp(-logit)); only for resistant phonemes
+};
+
+struct CohenMassaroSummary {
+  std::array<std::size_t, kNumLabialParams> residuals{};
+  std::array<double, kNumLabialParams> initial_rms_mm{}, final_rms_mm{};
+  std::array<int, kNumLabialParams> iterations{};
+  double time_s = 0.0;
+  std::string BriefReport() const;
+};
+
+class CohenMassaroModel {
+ public:
+  // Fits the model on `items` (their tracks and phones). Targets start from the reference set's
+  // phoneme statistics. Throws UsageError for invalid options, DataError when no item has frames.
+  static CohenMassaroModel Fit(const std::vector<TrainingItem>& items, const ReferenceSet& refset,
+                               const Inventory& inventory, const CohenMassaroOptions& options,
+                               CohenMassaroSummary* summary = nullptr);
+
+  // Predicted tracks of `phones` on the grid start_s + k / rate_hz, k < num_frames.
+  ParamTracks Predict(const PhoneSequence& phones, double start_s, std::size_t num_frames,
+                      double rate_hz) const;
+
+  const CohenMassaroPhoneme* Find(LabialParam param, const std::string& phoneme) const;
+  bool IsResistant(LabialParam param, const std::string& phoneme) const;
+
+ private:
+  CohenMassaroOptions options_;
+  std::array<bool, kNumLabialParams> available_{};
+  std::array<double, kNumLabialParams> default_target_{};
+  std::array<std::map<std::string, CohenMassaroPhoneme>, kNumLabialParams> phonemes_;
+  std::array<std::set<std::string>, kNumLabialParams> resistant_;
+};
+
+}  // namespace labial
+
+#endif  // LABIAL_SYNTHESIS_COHEN_MASSARO_H_

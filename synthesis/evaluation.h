@@ -1,0 +1,92 @@
+#ifndef LABIAL_SYNTHESIS_EVALUATION_H_
+#define LABIAL_SYNTHESIS_EVALUATION_H_
+
+// Evaluation of synthesis against measured tracks of held-out items (the paper's section 4):
+// per item and overall, per parameter, RMSE as % of the parameter's full range (the reference
+// set's range) and Pearson r, predicted vs measured, for
+//   - labial: the synthesizer as configured;
+//   - ablation: the same without amplitude adaptation (Eq. 2);
+//   - baseline: Cohen & Massaro's dominance functions with Cosi's resistance term, fitted with
+//     Ceres on the training items (synthesis/cohen_massaro.h).
+// Overall figures pool every frame of every item per parameter; "overall" is the mean of the
+// available parameters' pooled figures. Bilabial closures: the share of bilabial segments whose
+// minimum predicted LA lies within closure_tolerance_mm of the speaker's closure value (the
+// reference set's mean LA at the centre of /p b m/, i.e. of the phonemes whose prior target on LA
+// is a closure).
+
+#include <array>
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/phonetics/inventory.h"
+#include "core/progress.h"
+#include "synthesis/cohen_massaro.h"
+#include "synthesis/metrics.h"
+#include "synthesis/synthesizer.h"
+#include "training/reference_set.h"
+#include "training/training.h"
+
+namespace labial {
+
+struct EvaluationOptions {
+  SynthesisOptions synthesis;  // rate_hz is ignored: predictions use each item's measured grid
+  CohenMassaroOptions baseline;
+  bool run_baseline = true;
+  bool run_ablation = true;
+  bool plots = true;                  // a PNG per item and an HTML page (when built with plots)
+  double closure_tolerance_mm = 1.0;  // (> 0)
+  bool Check() const;
+};
+
+struct ModelScores {
+  std::array<TrackAgreement, kNumLabialParams> params{};
+  double rmse_percent = 0.0;  // mean over available parameters
+  double r = 0.0;
+};
+
+struct ClosureStats {
+  std::size_t bilabials = 0;
+  std::size_t within = 0;
+  double closure_value_mm = 0.0;
+  double fraction() const { return bilabials ? static_cast<double>(within) / bilabials : 0.0; }
+};
+
+struct ItemEvaluation {
+  std::string id;
+  double duration_s = 0.0;
+  ModelScores labial, ablation, baseline;
+  std::string plot;  // file name in the output folder, empty without plots
+  std::size_t fallbacks = 0;
+};
+
+struct EvaluationSummary {
+  std::size_t train_items = 0;
+  std::size_t test_items = 0;
+  ModelScores labial, ablation, baseline;
+  bool has_ablation = false, has_baseline = false;
+  ClosureStats closure_labial, closure_ablation, closure_baseline;
+  std::vector<ItemEvaluation> items;
+  CohenMassaroSummary baseline_fit;
+  double time_s = 0.0;
+  // The side-by-side table (Markdown): labial, baseline, ablation, the paper's 11.66 % / 0.67.
+  std::string Table() const;
+  std::string BriefReport() const;
+  // {"overall": {"rmse_percent", "r"}, "parameters": {"LA": {...}}, "items": [...], ...}
+  std::string Json() const;
+};
+
+// Evaluates on `test_items` (measured tracks + phones); the baseline is fitted on `train_items`.
+// With a non-empty `out_dir`, writes summary.json, table.md, and (with plots) a PNG per item
+// (predicted against measured with phone labels, as the paper's Figure 5) and index.html.
+// Throws DataError when no test item is given, UsageError for invalid options.
+EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventory,
+                           const std::vector<TrainingItem>& train_items,
+                           const std::vector<TrainingItem>& test_items,
+                           const EvaluationOptions& options, const std::filesystem::path& out_dir,
+                           Progress* progress = nullptr);
+
+}  // namespace labial
+
+#endif  // LABIAL_SYNTHESIS_EVALUATION_H_
