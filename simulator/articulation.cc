@@ -57,8 +57,9 @@ Articulation Articulate(const std::vector<ArticulatorySegment>& segs, const Spea
                                   segs[i].symbol, segs[i].end_s, segs[i].start_s));
     }
     if (i > 0 && std::abs(segs[i].start_s - segs[i - 1].end_s) > 1e-9) {
-      throw DataError(fmt::format("articulation: segment {} '{}' starts at {} but the previous ends at {}",
-                                  i, segs[i].symbol, segs[i].start_s, segs[i - 1].end_s));
+      throw DataError(
+          fmt::format("articulation: segment {} '{}' starts at {} but the previous ends at {}", i,
+                      segs[i].symbol, segs[i].start_s, segs[i - 1].end_s));
     }
   }
   Rng rng(seed);
@@ -84,10 +85,9 @@ Articulation Articulate(const std::vector<ArticulatorySegment>& segs, const Spea
         // Look-ahead and expansionist movements spread over the time they have: about 98 % of
         // the way (w t = 6) by reach_fraction into the segment.
         const double reach = segs[k].start_s +
-                             speaker.reach_fraction * (segs[k].end_s - segs[k].start_s) -
-                             g.onset_s;
-        g.stiffness_per_s = std::clamp(6.0 / std::max(reach, 1e-3), speaker.min_stiffness_per_s,
-                                       t.stiffness_per_s);
+                             speaker.reach_fraction * (segs[k].end_s - segs[k].start_s) - g.onset_s;
+        g.stiffness_per_s =
+            std::clamp(6.0 / std::max(reach, 1e-3), speaker.min_stiffness_per_s, t.stiffness_per_s);
       }
       if (options.variability && segs[k].phone.kind != PhoneClass::Kind::kSilence) {
         g.target_mm += rng.Normal(0.0, speaker.target_sd_mm[p]);

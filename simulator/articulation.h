@@ -30,8 +30,8 @@ struct Gesture {
 };
 
 struct ArticulationOptions {
-  double rate_hz = 120.0;  // output rate
-  int substeps = 10;       // integration steps per output sample (exact solution per step)
+  double rate_hz = 120.0;   // output rate
+  int substeps = 10;        // integration steps per output sample (exact solution per step)
   bool variability = true;  // token-to-token jitter of targets, onsets and stiffness
   bool Check() const;
 };

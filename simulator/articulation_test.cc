@@ -1,8 +1,8 @@
 #include "simulator/articulation.h"
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
+
+#include <gtest/gtest.h>
 
 #include "core/error.h"
 
@@ -45,7 +45,10 @@ TEST(ArticulationOptions, DefaultsAreValid) { EXPECT_TRUE(ArticulationOptions().
 TEST(Articulation, BilabialReachesTheSpeakersClosure) {
   Speaker speaker;
   speaker.closure_mm = 3.5;
-  const auto segs = Timed({{PhoneClass::Silence(), 0.3}, {kA, 0.15}, {kP, 0.08}, {kA, 0.15},
+  const auto segs = Timed({{PhoneClass::Silence(), 0.3},
+                           {kA, 0.15},
+                           {kP, 0.08},
+                           {kA, 0.15},
                            {PhoneClass::Silence(), 0.3}});
   const Articulation a = Articulate(segs, speaker, ArticulationOptions(), 7);
   const Eigen::VectorXd la = a.params.Column(LabialParam::kLA);
@@ -72,8 +75,12 @@ double RiseOnset(const Articulation& a) {
 }
 
 TEST(Articulation, LookAheadStartsProtrusionEarlierThanTimeLocked) {
-  const auto segs = Timed({{PhoneClass::Silence(), 0.3}, {kI, 0.15}, {kK, 0.08}, {kK, 0.08},
-                           {kY, 0.15}, {PhoneClass::Silence(), 0.3}});
+  const auto segs = Timed({{PhoneClass::Silence(), 0.3},
+                           {kI, 0.15},
+                           {kK, 0.08},
+                           {kK, 0.08},
+                           {kY, 0.15},
+                           {PhoneClass::Silence(), 0.3}});
   Speaker look;
   look.strategy = Strategy::kLookAhead;
   Speaker locked;
@@ -83,13 +90,16 @@ TEST(Articulation, LookAheadStartsProtrusionEarlierThanTimeLocked) {
   options.variability = false;
   const double t_look = RiseOnset(Articulate(segs, look, options, 1));
   const double t_locked = RiseOnset(Articulate(segs, locked, options, 1));
-  EXPECT_LT(t_look, segs[2].start_s + 0.03);   // right after /i/
-  EXPECT_GT(t_locked, segs[3].start_s);        // within the last consonant
+  EXPECT_LT(t_look, segs[2].start_s + 0.03);  // right after /i/
+  EXPECT_GT(t_locked, segs[3].start_s);       // within the last consonant
   EXPECT_GT(t_locked - t_look, 0.05);
 }
 
 TEST(Articulation, NeutralPhoneTakesNoGesture) {
-  const auto segs = Timed({{PhoneClass::Silence(), 0.3}, {kI, 0.15}, {kK, 0.08}, {kY, 0.15},
+  const auto segs = Timed({{PhoneClass::Silence(), 0.3},
+                           {kI, 0.15},
+                           {kK, 0.08},
+                           {kY, 0.15},
                            {PhoneClass::Silence(), 0.3}});
   const Articulation a = Articulate(segs, Speaker(), ArticulationOptions(), 3);
   for (const auto& gestures : a.gestures) {
@@ -112,7 +122,10 @@ TEST(Articulation, StretchingFallsAsProtrusionRises) {
 }
 
 TEST(Articulation, SameSeedSameTrajectoriesDifferentSeedVaries) {
-  const auto segs = Timed({{PhoneClass::Silence(), 0.2}, {kA, 0.15}, {kP, 0.08}, {kY, 0.15},
+  const auto segs = Timed({{PhoneClass::Silence(), 0.2},
+                           {kA, 0.15},
+                           {kP, 0.08},
+                           {kY, 0.15},
                            {PhoneClass::Silence(), 0.2}});
   const Articulation a = Articulate(segs, Speaker(), ArticulationOptions(), 11);
   const Articulation b = Articulate(segs, Speaker(), ArticulationOptions(), 11);

@@ -1,12 +1,11 @@
 #include "simulator/corpus.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -51,12 +50,15 @@ std::vector<std::string> SymbolList(const YAML::Node& node, const std::vector<st
                                     const std::string& key) {
   if (!node) throw DataError(file, "", "preset is missing '" + key + "'");
   if (node.IsScalar() && node.as<std::string>() == "all") return all;
-  if (!node.IsSequence()) throw DataError(file, Line(node), key + ": expected \"all\" or a list of symbols");
+  if (!node.IsSequence())
+    throw DataError(file, Line(node), key + ": expected \"all\" or a list of symbols");
   std::vector<std::string> out;
   for (const auto& n : node) {
     const std::string s = n.as<std::string>();
     if (inventory.Find(s) == nullptr) {
-      throw DataError(file, Line(n), fmt::format("{}: '{}' is not in the {} inventory", key, s, inventory.language()));
+      throw DataError(
+          file, Line(n),
+          fmt::format("{}: '{}' is not in the {} inventory", key, s, inventory.language()));
     }
     out.push_back(s);
   }
@@ -70,7 +72,8 @@ std::vector<std::string> CorpusPresets(const std::filesystem::path& logatoms_fil
   try {
     root = YAML::LoadFile(logatoms_file.string());
   } catch (const YAML::Exception& e) {
-    throw DataError(logatoms_file, LinePlace(static_cast<std::size_t>(std::max(0, e.mark.line)) + 1), e.msg);
+    throw DataError(logatoms_file,
+                    LinePlace(static_cast<std::size_t>(std::max(0, e.mark.line)) + 1), e.msg);
   }
   std::vector<std::string> out;
   for (const auto& kv : root["presets"]) out.push_back(kv.first.as<std::string>());
@@ -90,7 +93,8 @@ std::vector<CorpusItemSpec> DesignCorpus(const Inventory& inventory, const std::
   const YAML::Node presets = root["presets"];
   if (!presets || !presets[preset]) {
     std::string names;
-    for (const auto& kv : presets) names += (names.empty() ? "" : ", ") + kv.first.as<std::string>();
+    for (const auto& kv : presets)
+      names += (names.empty() ? "" : ", ") + kv.first.as<std::string>();
     throw UsageError(fmt::format("unknown preset '{}' (defined in {}: {})", preset, file, names));
   }
   const YAML::Node p = presets[preset];
@@ -100,12 +104,17 @@ std::vector<CorpusItemSpec> DesignCorpus(const Inventory& inventory, const std::
     if (ph.is_vowel()) vowels_all.push_back(ph.symbol);
     if (ph.is_consonant()) consonants_all.push_back(ph.symbol);
   }
-  const std::vector<std::string> ref = SymbolList(root["reference_vowels"], vowels_all, inventory, file, "reference_vowels");
-  const std::vector<std::string> vowels = SymbolList(p["vowels"], vowels_all, inventory, file, "vowels");
-  const std::vector<std::string> cv_c = SymbolList(p["cv_consonants"], consonants_all, inventory, file, "cv_consonants");
-  const std::vector<std::string> vcv_c = SymbolList(p["vcv_consonants"], consonants_all, inventory, file, "vcv_consonants");
+  const std::vector<std::string> ref =
+      SymbolList(root["reference_vowels"], vowels_all, inventory, file, "reference_vowels");
+  const std::vector<std::string> vowels =
+      SymbolList(p["vowels"], vowels_all, inventory, file, "vowels");
+  const std::vector<std::string> cv_c =
+      SymbolList(p["cv_consonants"], consonants_all, inventory, file, "cv_consonants");
+  const std::vector<std::string> vcv_c =
+      SymbolList(p["vcv_consonants"], consonants_all, inventory, file, "vcv_consonants");
   const std::string pairs = p["vcv_pairs"] ? p["vcv_pairs"].as<std::string>() : "same";
-  if (pairs != "same" && pairs != "all") throw DataError(file, Line(p["vcv_pairs"]), "vcv_pairs: expected same or all");
+  if (pairs != "same" && pairs != "all")
+    throw DataError(file, Line(p["vcv_pairs"]), "vcv_pairs: expected same or all");
 
   std::vector<CorpusItemSpec> items;
   auto add = [&](const std::string& prefix, ItemCategory cat, std::vector<std::string> symbols) {
@@ -137,10 +146,12 @@ std::vector<CorpusItemSpec> DesignCorpus(const Inventory& inventory, const std::
   }
   for (const std::string& s : vccv) {
     std::vector<std::string> symbols = SplitSpaces(s);
-    if (symbols.size() < 4) throw DataError(file, "", fmt::format("vccv item '{}': expected V C C [C] V", s));
+    if (symbols.size() < 4)
+      throw DataError(file, "", fmt::format("vccv item '{}': expected V C C [C] V", s));
     for (const auto& sym : symbols) {
       if (inventory.Find(sym) == nullptr) {
-        throw DataError(file, "", fmt::format("vccv item '{}': '{}' is not in the inventory", s, sym));
+        throw DataError(file, "",
+                        fmt::format("vccv item '{}': '{}' is not in the inventory", s, sym));
       }
     }
     add("vccv", ItemCategory::kVccv, symbols);
@@ -161,24 +172,28 @@ std::vector<CorpusItemSpec> DesignCorpus(const Inventory& inventory, const std::
       std::size_t start = 0;
       for (;;) {
         const std::size_t tab = line.find('\t', start);
-        cols.push_back(line.substr(start, tab == std::string::npos ? std::string::npos : tab - start));
+        cols.push_back(
+            line.substr(start, tab == std::string::npos ? std::string::npos : tab - start));
         if (tab == std::string::npos) break;
         start = tab + 1;
       }
       if (cols.size() != 4) {
-        throw DataError(sentences_file, LinePlace(line_no), "expected 4 tab-separated columns: id, split, text, phonemes");
+        throw DataError(sentences_file, LinePlace(line_no),
+                        "expected 4 tab-separated columns: id, split, text, phonemes");
       }
       CorpusItemSpec item;
       item.id = cols[0];
       item.category = ItemCategory::kSentence;
       if (!ParseSplit(cols[1], &item.split)) {
-        throw DataError(sentences_file, LinePlace(line_no), "split must be train or test, not '" + cols[1] + "'");
+        throw DataError(sentences_file, LinePlace(line_no),
+                        "split must be train or test, not '" + cols[1] + "'");
       }
       item.text = cols[2];
       item.tokens = SplitSpaces(cols[3]);
       for (const auto& t : item.tokens) {
         if (t != "|" && t != "_" && inventory.Find(t) == nullptr) {
-          throw DataError(sentences_file, LinePlace(line_no), fmt::format("'{}' is not in the {} inventory", t, inventory.language()));
+          throw DataError(sentences_file, LinePlace(line_no),
+                          fmt::format("'{}' is not in the {} inventory", t, inventory.language()));
         }
       }
       if (item.split == Split::kTrain && n_train < want_train) {
@@ -190,8 +205,10 @@ std::vector<CorpusItemSpec> DesignCorpus(const Inventory& inventory, const std::
       }
     }
     if (n_train < want_train || n_test < want_test) {
-      throw DataError(sentences_file, "", fmt::format("preset {} wants {} train and {} test sentences, the file has {} and {}",
-                                                      preset, want_train, want_test, n_train, n_test));
+      throw DataError(
+          sentences_file, "",
+          fmt::format("preset {} wants {} train and {} test sentences, the file has {} and {}",
+                      preset, want_train, want_test, n_train, n_test));
     }
   }
   // Ids must be unique (two symbol strings could spell the same id).

@@ -1,11 +1,11 @@
 #include "simulator/corpus.h"
 
-#include <gtest/gtest.h>
-
 #include <map>
 
-#include "core/data_dir.h"
+#include <gtest/gtest.h>
+
 #include "core/atomic_file.h"
+#include "core/data_dir.h"
 #include "core/error.h"
 #include "core/testing/testing.h"
 
@@ -73,7 +73,9 @@ TEST(Corpus, BadSentenceFileNamesTheLine) {
     DesignCorpus(Inventory::Load("fr"), "tiny", DataFile("corpus/fr_logatoms.yaml"), path);
     FAIL();
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("line 3: 'Q' is not in the fr inventory"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("line 3: 'Q' is not in the fr inventory"),
+              std::string::npos)
+        << e.what();
   }
 }
 

@@ -17,14 +17,14 @@ struct Def {
 // Marker order: rigid first, then lips, then chin, jaw and cheeks.
 constexpr Def kMarkers[] = {
     {"F1", true},    {"F2", true},    {"F3", true},    {"NB", true},     // forehead, nose bridge
-    {"UL", false},   {"LL", false},                                       // inner lip midpoints
+    {"UL", false},   {"LL", false},                                      // inner lip midpoints
     {"UIL", false},  {"UIR", false},  {"LIL", false},  {"LIR", false},   // inner contour sides
-    {"ULO", false},  {"LLO", false},                                      // outer midpoints
+    {"ULO", false},  {"LLO", false},                                     // outer midpoints
     {"ULOL", false}, {"ULOR", false}, {"LLOL", false}, {"LLOR", false},  // outer contour sides
-    {"LC", false},   {"RC", false},                                       // lip corners
-    {"CH", false},                                                        // chin
+    {"LC", false},   {"RC", false},                                      // lip corners
+    {"CH", false},                                                       // chin
     {"JL1", false},  {"JR1", false},  {"JL2", false},  {"JR2", false},   // jaw line
-    {"CKL", false},  {"CKR", false},                                      // cheeks
+    {"CKL", false},  {"CKR", false},                                     // cheeks
 };
 
 // Depth of the face surface at lateral position x (horizontal curvature radius 65 mm).

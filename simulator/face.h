@@ -1,12 +1,13 @@
 #ifndef LABIAL_SIMULATOR_FACE_H_
 #define LABIAL_SIMULATOR_FACE_H_
 
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/tracks.h"
 #include "simulator/speaker.h"
@@ -26,7 +27,7 @@ struct FaceMarker {
 
 // Names of the markers the marker map uses.
 struct MarkerMapNames {
-  std::string upper_lip = "UL", lower_lip = "LL";      // inner contour midpoints: LA, PR
+  std::string upper_lip = "UL", lower_lip = "LL";       // inner contour midpoints: LA, PR
   std::string left_corner = "LC", right_corner = "RC";  // ST
   std::string chin = "CH";                              // JA
 };

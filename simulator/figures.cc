@@ -38,7 +38,8 @@ void WriteTruthFigure(const std::filesystem::path& png, const std::string& title
     fig.panels[0].hlines.push_back({speaker.closure_mm, "closure", std::nullopt, true});
   }
   if (fig.panels.size() > 1) {
-    fig.panels[1].hlines.push_back({speaker.rounded_pr_mm[0], "close rounded target", std::nullopt, true});
+    fig.panels[1].hlines.push_back(
+        {speaker.rounded_pr_mm[0], "close rounded target", std::nullopt, true});
   }
   plot::WritePng(png, fig, 1400, 1000);
 }

@@ -25,9 +25,10 @@ cv::Mat Quantize(const cv::Mat& image, double noise_sd, Rng* rng) {
       double v = in[c];
       if (rng != nullptr && noise_sd > 0) {
         const std::uint64_t bits = rng->Next();
-        const double sum = static_cast<double>(bits & 0xFFFF) + static_cast<double>((bits >> 16) & 0xFFFF) +
-                           static_cast<double>((bits >> 32) & 0xFFFF) + static_cast<double>(bits >> 48) -
-                           2.0 * 65535.0;
+        const double sum = static_cast<double>(bits & 0xFFFF) +
+                           static_cast<double>((bits >> 16) & 0xFFFF) +
+                           static_cast<double>((bits >> 32) & 0xFFFF) +
+                           static_cast<double>(bits >> 48) - 2.0 * 65535.0;
         v += k * sum;
       }
       o[c] = static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
@@ -38,7 +39,8 @@ cv::Mat Quantize(const cv::Mat& image, double noise_sd, Rng* rng) {
 
 // Any two unit vectors spanning the plane orthogonal to n.
 void Tangents(const Eigen::Vector3d& n, Eigen::Vector3d* u, Eigen::Vector3d* v) {
-  const Eigen::Vector3d a = std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d a =
+      std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   *u = n.cross(a).normalized();
   *v = n.cross(*u).normalized();
 }
@@ -170,7 +172,8 @@ std::vector<BoardPose> MakeBoardPoses(const Rig& rig, const ChessboardOptions& o
                                Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()))
                                   .toRotationMatrix() *
                               Eigen::Vector3d(1, -1, 1).asDiagonal();  // board y down the image
-    const Eigen::Vector3d offset(rng->Uniform(-25, 25), rng->Uniform(-20, 20), rng->Uniform(-90, 60));
+    const Eigen::Vector3d offset(rng->Uniform(-25, 25), rng->Uniform(-20, 20),
+                                 rng->Uniform(-90, 60));
     BoardPose pose;
     pose.board_to_world.linear() = r;
     pose.board_to_world.translation() =
@@ -179,7 +182,8 @@ std::vector<BoardPose> MakeBoardPoses(const Rig& rig, const ChessboardOptions& o
     for (const Camera* cam : {&rig.left, &rig.right}) {
       // The whole board (with its white margin) must be in view, facing the camera.
       const Eigen::Vector3d normal = r.col(2);
-      const Eigen::Vector3d to_cam = (cam->Centre() - pose.board_to_world.translation()).normalized();
+      const Eigen::Vector3d to_cam =
+          (cam->Centre() - pose.board_to_world.translation()).normalized();
       if (std::abs(normal.dot(to_cam)) < 0.6) visible = false;
       for (double bx : {-2 * o.square_mm, w + 2 * o.square_mm}) {
         for (double by : {-2 * o.square_mm, h + 2 * o.square_mm}) {

@@ -1,12 +1,12 @@
 #ifndef LABIAL_SIMULATOR_RENDER_H_
 #define LABIAL_SIMULATOR_RENDER_H_
 
-#include <opencv2/core.hpp>
+#include <cstdint>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <cstdint>
-#include <vector>
+#include <opencv2/core.hpp>
 
 #include "simulator/random.h"
 #include "simulator/rig.h"
@@ -57,11 +57,13 @@ class FaceRenderer {
 };
 
 struct ChessboardOptions {
-  int cols = 9;              // inner corners along the width
-  int rows = 6;              // inner corners along the height
+  int cols = 9;  // inner corners along the width
+  int rows = 6;  // inner corners along the height
   double square_mm = 15.0;
   int poses = 15;
-  bool Check() const { return cols >= 3 && rows >= 3 && cols != rows && square_mm > 0 && poses >= 3; }
+  bool Check() const {
+    return cols >= 3 && rows >= 3 && cols != rows && square_mm > 0 && poses >= 3;
+  }
 };
 
 // A chessboard pose: board frame (inner corner (0, 0) at the origin, corners at (i s, j s, 0))

@@ -1,9 +1,9 @@
 #include "simulator/render.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstdio>
+
+#include <gtest/gtest.h>
 
 #include "simulator/face.h"
 #include "simulator/rig.h"
@@ -54,10 +54,12 @@ TEST(Rig, FaceIsInViewOfBothCamerasAndWorldIsLeftCamera) {
 Eigen::Vector2d BlobCentroid(const cv::Mat& image, const cv::Mat& background,
                              const Eigen::Vector2d& centre, int half) {
   double sw = 0, sx = 0, sy = 0;
-  const int cx = static_cast<int>(std::lround(centre.x())), cy = static_cast<int>(std::lround(centre.y()));
+  const int cx = static_cast<int>(std::lround(centre.x())),
+            cy = static_cast<int>(std::lround(centre.y()));
   for (int y = cy - half; y <= cy + half; ++y) {
     for (int x = cx - half; x <= cx + half; ++x) {
-      const double w = static_cast<double>(background.at<std::uint8_t>(y, x)) - image.at<std::uint8_t>(y, x);
+      const double w =
+          static_cast<double>(background.at<std::uint8_t>(y, x)) - image.at<std::uint8_t>(y, x);
       sw += w;
       sx += w * x;
       sy += w * y;
@@ -75,7 +77,8 @@ double CentroidRms(int blur_samples) {
   const FaceModel face(speaker);
   // An open, protruded, slightly stretched mouth, the head a little turned.
   Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
-  motion.linear() = Eigen::AngleAxisd(0.03, Eigen::Vector3d(0.3, 1, 0.1).normalized()).toRotationMatrix();
+  motion.linear() =
+      Eigen::AngleAxisd(0.03, Eigen::Vector3d(0.3, 1, 0.1).normalized()).toRotationMatrix();
   double sum2 = 0;
   int n = 0;
   for (const Camera* cam : {&rig.left, &rig.right}) {
@@ -87,7 +90,8 @@ double CentroidRms(int blur_samples) {
       Eigen::Vector2d mean = Eigen::Vector2d::Zero();
       for (int s = 0; s < blur_samples; ++s) {
         // Motion during the exposure: the jaw and lips moving, 2 mm over the samples.
-        const double a = blur_samples == 1 ? 0.0 : static_cast<double>(s) / (blur_samples - 1) - 0.5;
+        const double a =
+            blur_samples == 1 ? 0.0 : static_cast<double>(s) / (blur_samples - 1) - 0.5;
         const Eigen::Matrix3Xd pose = face.Pose({14.0 + 2 * a, 3.0, 1.5, 7.0 + 2 * a});
         const Eigen::Isometry3d h = rig.head_placement * motion;
         inst.centres.push_back(h * Eigen::Vector3d(pose.col(static_cast<Eigen::Index>(k))));
@@ -154,7 +158,8 @@ TEST(Chessboard, PosesFitBothCamerasAndCornersLandOnSquareBoundaries) {
   const cv::Mat image = renderer.Render(board, poses[0], 0.0, nullptr);
   // Around an inner corner, diagonal neighbours have the same colour and adjacent ones differ.
   Eigen::Vector2d c;
-  ASSERT_TRUE(rig.left.Project(poses[0].board_to_world * Eigen::Vector3d(4 * 15.0, 3 * 15.0, 0), &c));
+  ASSERT_TRUE(
+      rig.left.Project(poses[0].board_to_world * Eigen::Vector3d(4 * 15.0, 3 * 15.0, 0), &c));
   Eigen::Vector2d px, py;
   rig.left.Project(poses[0].board_to_world * Eigen::Vector3d(4.3 * 15.0, 3.3 * 15.0, 0), &px);
   rig.left.Project(poses[0].board_to_world * Eigen::Vector3d(3.7 * 15.0, 3.3 * 15.0, 0), &py);

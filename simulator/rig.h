@@ -1,10 +1,11 @@
 #ifndef LABIAL_SIMULATOR_RIG_H_
 #define LABIAL_SIMULATOR_RIG_H_
 
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 #include <array>
 #include <string>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 namespace labial::sim {
 
@@ -29,13 +30,13 @@ struct Camera {
 };
 
 struct RigOptions {
-  int width = 640;              // pixels; 640 x 480 at 120 Hz is a typical machine-vision mode
+  int width = 640;  // pixels; 640 x 480 at 120 Hz is a typical machine-vision mode
   int height = 480;
-  double focal_px = 1500.0;     // at 550 mm: ~2.7 px/mm, the face from chin to forehead fills it
-  double baseline_mm = 140.0;   // between the camera centres
-  double distance_mm = 550.0;   // from the rig's centre to the face
+  double focal_px = 1500.0;    // at 550 mm: ~2.7 px/mm, the face from chin to forehead fills it
+  double baseline_mm = 140.0;  // between the camera centres
+  double distance_mm = 550.0;  // from the rig's centre to the face
   double rate_hz = 120.0;
-  double exposure_s = 0.004;    // shutter time (motion blur)
+  double exposure_s = 0.004;  // shutter time (motion blur)
   std::array<double, 5> distortion = {-0.12, 0.09, 0.0006, -0.0004, 0.0};
   bool Check() const;
 };

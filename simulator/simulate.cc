@@ -1,7 +1,5 @@
 #include "simulator/simulate.h"
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -11,6 +9,7 @@
 #include <thread>
 
 #include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/annotation/annotation.h"
 #include "core/atomic_file.h"
@@ -57,7 +56,7 @@ struct Session {
   FaceModel* face = nullptr;
   Rig rig;
   std::vector<std::unique_ptr<FaceRenderer>> renderers;  // left, right
-  std::mutex hdf5_mutex;  // HDF5 is not thread-safe
+  std::mutex hdf5_mutex;                                 // HDF5 is not thread-safe
 };
 
 struct ItemResult {
@@ -88,7 +87,8 @@ std::array<double, kNumLabialParams> ParamsAt(const ParamTracks& params, double 
   const double x = std::clamp((t - params.start_s) * params.rate_hz, 0.0,
                               static_cast<double>(params.num_frames() - 1));
   const auto f0 = static_cast<Eigen::Index>(std::floor(x));
-  const auto f1 = std::min<Eigen::Index>(f0 + 1, static_cast<Eigen::Index>(params.num_frames()) - 1);
+  const auto f1 =
+      std::min<Eigen::Index>(f0 + 1, static_cast<Eigen::Index>(params.num_frames()) - 1);
   const double w = x - static_cast<double>(f0);
   std::array<double, kNumLabialParams> v;
   for (int p = 0; p < kNumLabialParams; ++p) {
@@ -167,7 +167,8 @@ ItemResult SimulateItem(const CorpusItemSpec& item, Session* session) {
   std::array<Eigen::MatrixXd, 2> pixels, visible, dropped;
   const Camera* cams[2] = {&rig.left, &rig.right};
   for (int c = 0; c < 2; ++c) {
-    pixels[c].setConstant(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(2 * m), kGap);
+    pixels[c].setConstant(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(2 * m),
+                          kGap);
     visible[c].setZero(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(m));
     dropped[c].setZero(static_cast<Eigen::Index>(frames), 1);
     Rng drop_rng = Rng::ForPart(o.seed, item.id + "/drop/" + kCameras[c]);
@@ -215,7 +216,9 @@ ItemResult SimulateItem(const CorpusItemSpec& item, Session* session) {
           std::vector<Eigen::Matrix3Xd> poses(static_cast<std::size_t>(samples));
           std::vector<Eigen::Isometry3d> heads(static_cast<std::size_t>(samples));
           for (int s = 0; s < samples; ++s) {
-            const double dt = samples == 1 ? 0.0 : (static_cast<double>(s) / (samples - 1) - 0.5) * rig.exposure_s;
+            const double dt = samples == 1
+                                  ? 0.0
+                                  : (static_cast<double>(s) / (samples - 1) - 0.5) * rig.exposure_s;
             const double t = params.time(f) + dt;
             poses[static_cast<std::size_t>(s)] = face.Pose(ParamsAt(params, t));
             heads[static_cast<std::size_t>(s)] = head_motion.At(t, rig.head_placement);
@@ -225,7 +228,8 @@ ItemResult SimulateItem(const CorpusItemSpec& item, Session* session) {
             MarkerInstance inst;
             for (int s = 0; s < samples; ++s) {
               const auto& h = heads[static_cast<std::size_t>(s)];
-              inst.centres.push_back(h * poses[static_cast<std::size_t>(s)].col(static_cast<Eigen::Index>(k)));
+              inst.centres.push_back(
+                  h * poses[static_cast<std::size_t>(s)].col(static_cast<Eigen::Index>(k)));
               inst.normals.push_back(h.linear() * face.markers()[k].normal);
             }
             instances.push_back(std::move(inst));
@@ -276,7 +280,8 @@ ItemResult SimulateItem(const CorpusItemSpec& item, Session* session) {
     ExtraTrack pose;
     pose.rate_hz = rig.rate_hz;
     pose.unit = "mm";
-    pose.columns = {"r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "tx", "ty", "tz"};
+    pose.columns = {"r00", "r01", "r02", "r10", "r11", "r12",
+                    "r20", "r21", "r22", "tx",  "ty",  "tz"};
     pose.values = head_pose;
     out.AddExtra(item.id, "head_pose", pose);
     for (int c = 0; c < 2; ++c) {
@@ -385,36 +390,46 @@ void ParallelFor(std::size_t n, int threads, Fn fn) {
 }  // namespace
 
 SimulateSummary Simulate(const SimulateOptions& o, Progress* progress) {
-  if (!o.Check()) throw UsageError("simulate: invalid options (speaker file, output folder, rig or render settings)");
+  if (!o.Check())
+    throw UsageError(
+        "simulate: invalid options (speaker file, output folder, rig or render settings)");
   Session session;
   session.options = &o;
   session.speaker = LoadSpeaker(o.speaker_file);
   session.inventory = Inventory::Load(session.speaker.language);
   const std::string lang = session.speaker.language;
-  const fs::path logatoms = o.logatoms_file.empty() ? DataFile("corpus/" + lang + "_logatoms.yaml") : o.logatoms_file;
-  const fs::path sentences = o.sentences_file.empty() ? DataFile("corpus/" + lang + "_sentences.tsv") : o.sentences_file;
-  const std::vector<CorpusItemSpec> items = DesignCorpus(session.inventory, o.preset, logatoms, sentences);
+  const fs::path logatoms =
+      o.logatoms_file.empty() ? DataFile("corpus/" + lang + "_logatoms.yaml") : o.logatoms_file;
+  const fs::path sentences =
+      o.sentences_file.empty() ? DataFile("corpus/" + lang + "_sentences.tsv") : o.sentences_file;
+  const std::vector<CorpusItemSpec> items =
+      DesignCorpus(session.inventory, o.preset, logatoms, sentences);
   FaceModel face(session.speaker);
   session.face = &face;
   session.rig = MakeRig(o.rig);
-  const int threads = o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = o.threads > 0
+                          ? o.threads
+                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 
   fs::create_directories(o.out_dir / "ann");
   fs::create_directories(o.out_dir / "truth");
   Log().info("simulate: preset {}, speaker {} ({}), {} items, seed {}, {} threads{}", o.preset,
-              session.speaker.id, StrategyName(session.speaker.strategy), items.size(), o.seed,
-              threads, o.render ? "" : ", no rendering");
+             session.speaker.id, StrategyName(session.speaker.strategy), items.size(), o.seed,
+             threads, o.render ? "" : ", no rendering");
 
   SimulateSummary summary;
   std::vector<BoardPose> boards;
   if (o.render) {
     for (const Camera* cam : {&session.rig.left, &session.rig.right}) {
-      session.renderers.push_back(std::make_unique<FaceRenderer>(*cam, session.rig.head_placement, o.render_options));
+      session.renderers.push_back(
+          std::make_unique<FaceRenderer>(*cam, session.rig.head_placement, o.render_options));
     }
     Rng board_rng = Rng::ForPart(o.seed, "calibration");
     boards = MakeBoardPoses(session.rig, o.board, &board_rng);
     if (static_cast<int>(boards.size()) < o.board.poses) {
-      throw UsageError(fmt::format("only {} of {} chessboard poses fit in both cameras: use a smaller board", boards.size(), o.board.poses));
+      throw UsageError(
+          fmt::format("only {} of {} chessboard poses fit in both cameras: use a smaller board",
+                      boards.size(), o.board.poses));
     }
     fs::create_directories(o.out_dir / "calib");
     const ChessboardRenderer left_board(session.rig.left), right_board(session.rig.right);
@@ -424,7 +439,8 @@ SimulateSummary Simulate(const SimulateOptions& o, Progress* progress) {
       const std::size_t pose = i / 2;
       const int c = static_cast<int>(i % 2);
       Rng rng = Rng::ForPart(o.seed, fmt::format("calibration/{}/{}", pose, kCameras[c]));
-      const cv::Mat image = board_renderers[c]->Render(o.board, boards[pose], o.render_options.noise_sd, &rng);
+      const cv::Mat image =
+          board_renderers[c]->Render(o.board, boards[pose], o.render_options.noise_sd, &rng);
       const fs::path file = o.out_dir / "calib" / fmt::format("{}{:02d}.png", kCameras[c], pose);
       if (!cv::imwrite(file.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
         throw DataError(file, "", "cannot write the image");
@@ -465,7 +481,8 @@ SimulateSummary Simulate(const SimulateOptions& o, Progress* progress) {
   }
   const Eigen::Matrix3Xd tmpl = face.Template();
   for (std::size_t k = 0; k < face.size(); ++k) {
-    m.markers.template_markers.push_back({face.markers()[k].name, tmpl.col(static_cast<Eigen::Index>(k))});
+    m.markers.template_markers.push_back(
+        {face.markers()[k].name, tmpl.col(static_cast<Eigen::Index>(k))});
   }
   m.markers.rigid = face.rigid_names();
   const MarkerMapNames names;

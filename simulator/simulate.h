@@ -51,12 +51,12 @@ struct SimulateOptions {
 
 struct SimulateSummary {
   std::size_t items = 0;
-  std::size_t frames = 0;             // per camera, over all items
-  std::size_t images_written = 0;     // item images and calibration images
+  std::size_t frames = 0;          // per camera, over all items
+  std::size_t images_written = 0;  // item images and calibration images
   std::size_t calibration_poses = 0;
-  std::size_t occlusions = 0;         // lip-corner occlusion events
+  std::size_t occlusions = 0;  // lip-corner occlusion events
   std::size_t dropped_frames = 0;
-  double speech_s = 0.0;              // total duration of the items
+  double speech_s = 0.0;  // total duration of the items
   std::filesystem::path manifest;
   std::string BriefReport() const;
 };

@@ -1,9 +1,9 @@
 #include "simulator/simulate.h"
 
-#include <gtest/gtest.h>
-
 #include <filesystem>
 #include <map>
+
+#include <gtest/gtest.h>
 
 #include "core/annotation/annotation.h"
 #include "core/atomic_file.h"
@@ -30,10 +30,11 @@ SimulateOptions SmallRun(const fs::path& dir, const fs::path& out, bool render) 
   o.logatoms_file = dir / "logatoms.yaml";
   o.sentences_file = DataFile("corpus/fr_sentences.tsv");
   if (!fs::exists(o.logatoms_file)) {
-    WriteFileAtomically(o.logatoms_file,
-                        "language: fr\nreference_vowels: [a]\nvccv: [\"i s t y\"]\n"
-                        "presets:\n  mini: {vowels: [], cv_consonants: [], vcv_consonants: [p], "
-                        "vcv_pairs: same, vccv: [\"i s t y\"], train_sentences: 0, test_sentences: 0}\n");
+    WriteFileAtomically(
+        o.logatoms_file,
+        "language: fr\nreference_vowels: [a]\nvccv: [\"i s t y\"]\n"
+        "presets:\n  mini: {vowels: [], cv_consonants: [], vcv_consonants: [p], "
+        "vcv_pairs: same, vccv: [\"i s t y\"], train_sentences: 0, test_sentences: 0}\n");
   }
   // Keep the design but shrink the vowels to one reference vowel pair.
   o.rig.width = 320;
@@ -114,13 +115,18 @@ TEST(Simulate, NoRenderCorpusIsAValidManifestWithTracksAndTruth) {
     const int lc = world.MarkerIndex("LC"), rc = world.MarkerIndex("RC");
     const int ch = world.MarkerIndex("CH");
     const auto& tmpl = m.markers.template_markers;
-    const double st0 = (tmpl[static_cast<std::size_t>(lc)].position_mm - tmpl[static_cast<std::size_t>(rc)].position_mm).norm();
+    const double st0 = (tmpl[static_cast<std::size_t>(lc)].position_mm -
+                        tmpl[static_cast<std::size_t>(rc)].position_mm)
+                           .norm();
     for (Eigen::Index f = 0; f < head.values.rows(); f += 7) {
-      auto pos = [&](int k) { return Eigen::Vector3d(head.values.block<1, 3>(f, 3 * k).transpose()); };
+      auto pos = [&](int k) {
+        return Eigen::Vector3d(head.values.block<1, 3>(f, 3 * k).transpose());
+      };
       EXPECT_NEAR((pos(ul) - pos(ll)).norm(), params.values(f, 0), 1e-9);
       EXPECT_NEAR(0.5 * (pos(ul) + pos(ll)).z(), params.values(f, 1), 1e-9);
       EXPECT_NEAR((pos(lc) - pos(rc)).norm() - st0, params.values(f, 2), 1e-9);
-      EXPECT_NEAR(-(pos(ch).y() - tmpl[static_cast<std::size_t>(ch)].position_mm.y()), params.values(f, 3), 1e-9);
+      EXPECT_NEAR(-(pos(ch).y() - tmpl[static_cast<std::size_t>(ch)].position_mm.y()),
+                  params.values(f, 3), 1e-9);
       // World = head pose applied to head-frame markers, and the rigid markers stay rigid.
       EXPECT_GE(params.values(f, 0), speaker.closure_mm - 1e-12);
     }

@@ -1,8 +1,7 @@
 #include "simulator/speaker.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -51,12 +50,14 @@ class Reader {
                  std::array<double, kNumLabialParams>* values) const {
     const YAML::Node node = Find(a, b);
     if (!node) return;
-    if (!node.IsMap()) throw DataError(file_, Place(a, b, node), "expected {LA: .., PR: .., ST: .., JA: ..}");
+    if (!node.IsMap())
+      throw DataError(file_, Place(a, b, node), "expected {LA: .., PR: .., ST: .., JA: ..}");
     for (auto it = node.begin(); it != node.end(); ++it) {
       LabialParam param;
       const std::string key = it->first.as<std::string>();
       if (!ParseLabialParam(key, &param)) {
-        throw DataError(file_, Place(a, b, it->first), "unknown parameter '" + key + "' (LA, PR, ST, JA)");
+        throw DataError(file_, Place(a, b, it->first),
+                        "unknown parameter '" + key + "' (LA, PR, ST, JA)");
       }
       try {
         (*values)[static_cast<int>(param)] = it->second.as<double>();
@@ -78,7 +79,8 @@ class Reader {
   std::string Place(const std::string& a, const std::string& b, const YAML::Node& node) const {
     const std::string key = b.empty() ? a : a + "." + b;
     const YAML::Mark mark = node.Mark();
-    if (mark.line >= 0) return LinePlace(static_cast<std::size_t>(mark.line) + 1) + " (" + key + ")";
+    if (mark.line >= 0)
+      return LinePlace(static_cast<std::size_t>(mark.line) + 1) + " (" + key + ")";
     return key;
   }
 
@@ -100,37 +102,79 @@ PhoneClass PhoneClass::FromPhoneme(const Phoneme& ph) {
   c.kind = ph.is_vowel() ? Kind::kVowel : Kind::kConsonant;
   c.semivowel = ph.is_semivowel();
   switch (ph.height) {
-    case labial::Height::kClose: c.height = Height::kClose; break;
-    case labial::Height::kNearClose: c.height = Height::kNearClose; break;
-    case labial::Height::kCloseMid: c.height = Height::kCloseMid; break;
+    case labial::Height::kClose:
+      c.height = Height::kClose;
+      break;
+    case labial::Height::kNearClose:
+      c.height = Height::kNearClose;
+      break;
+    case labial::Height::kCloseMid:
+      c.height = Height::kCloseMid;
+      break;
     case labial::Height::kNone:
-    case labial::Height::kMid: c.height = Height::kMid; break;
-    case labial::Height::kOpenMid: c.height = Height::kOpenMid; break;
-    case labial::Height::kNearOpen: c.height = Height::kNearOpen; break;
-    case labial::Height::kOpen: c.height = Height::kOpen; break;
+    case labial::Height::kMid:
+      c.height = Height::kMid;
+      break;
+    case labial::Height::kOpenMid:
+      c.height = Height::kOpenMid;
+      break;
+    case labial::Height::kNearOpen:
+      c.height = Height::kNearOpen;
+      break;
+    case labial::Height::kOpen:
+      c.height = Height::kOpen;
+      break;
   }
   switch (ph.backness) {
-    case labial::Backness::kFront: c.backness = Backness::kFront; break;
+    case labial::Backness::kFront:
+      c.backness = Backness::kFront;
+      break;
     case labial::Backness::kNone:
-    case labial::Backness::kCentral: c.backness = Backness::kCentral; break;
-    case labial::Backness::kBack: c.backness = Backness::kBack; break;
+    case labial::Backness::kCentral:
+      c.backness = Backness::kCentral;
+      break;
+    case labial::Backness::kBack:
+      c.backness = Backness::kBack;
+      break;
   }
   c.rounded = ph.rounding == Rounding::kRounded;
   c.nasal = ph.nasal;
   switch (ph.place) {
-    case labial::Place::kBilabial: c.place = Place::kBilabial; break;
-    case labial::Place::kLabiodental: c.place = Place::kLabiodental; break;
-    case labial::Place::kDental: c.place = Place::kDental; break;
+    case labial::Place::kBilabial:
+      c.place = Place::kBilabial;
+      break;
+    case labial::Place::kLabiodental:
+      c.place = Place::kLabiodental;
+      break;
+    case labial::Place::kDental:
+      c.place = Place::kDental;
+      break;
     case labial::Place::kNone:
     case labial::Place::kAlveolar:
-    case labial::Place::kRetroflex: c.place = Place::kAlveolar; break;
-    case labial::Place::kPostalveolar: c.place = Place::kPostalveolar; break;
-    case labial::Place::kPalatal: c.place = Place::kPalatal; break;
-    case labial::Place::kLabiopalatal: c.place = Place::kLabialPalatal; break;
-    case labial::Place::kLabiovelar: c.place = Place::kLabialVelar; break;
-    case labial::Place::kVelar: c.place = Place::kVelar; break;
-    case labial::Place::kUvular: c.place = Place::kUvular; break;
-    case labial::Place::kGlottal: c.place = Place::kGlottal; break;
+    case labial::Place::kRetroflex:
+      c.place = Place::kAlveolar;
+      break;
+    case labial::Place::kPostalveolar:
+      c.place = Place::kPostalveolar;
+      break;
+    case labial::Place::kPalatal:
+      c.place = Place::kPalatal;
+      break;
+    case labial::Place::kLabiopalatal:
+      c.place = Place::kLabialPalatal;
+      break;
+    case labial::Place::kLabiovelar:
+      c.place = Place::kLabialVelar;
+      break;
+    case labial::Place::kVelar:
+      c.place = Place::kVelar;
+      break;
+    case labial::Place::kUvular:
+      c.place = Place::kUvular;
+      break;
+    case labial::Place::kGlottal:
+      c.place = Place::kGlottal;
+      break;
   }
   c.fricative = ph.manner == Manner::kFricative || ph.manner == Manner::kAffricate;
   c.approximant = ph.manner == Manner::kApproximant || ph.manner == Manner::kLateral ||
@@ -154,7 +198,8 @@ PhoneTargets Speaker::Targets(const PhoneClass& phone) const {
   PhoneTargets t;
   switch (phone.kind) {
     case PhoneClass::Kind::kSilence:
-      for (int p = 0; p < kNumLabialParams; ++p) t[p] = Constrain(rest_mm[p], silence_stiffness_per_s);
+      for (int p = 0; p < kNumLabialParams; ++p)
+        t[p] = Constrain(rest_mm[p], silence_stiffness_per_s);
       break;
     case PhoneClass::Kind::kVowel: {
       const int h = static_cast<int>(phone.height);
@@ -168,9 +213,9 @@ PhoneTargets Speaker::Targets(const PhoneClass& phone) const {
         t[kST] = Constrain(rounded_st_mm, stiffness_per_s[kST]);
       } else {
         t[kPR] = Constrain(unrounded_pr_mm, stiffness_per_s[kPR]);
-        t[kST] = Constrain(phone.backness == PhoneClass::Backness::kFront ? spread_st_mm[h]
-                                                                          : back_unrounded_st_mm,
-                           stiffness_per_s[kST]);
+        t[kST] = Constrain(
+            phone.backness == PhoneClass::Backness::kFront ? spread_st_mm[h] : back_unrounded_st_mm,
+            stiffness_per_s[kST]);
       }
       break;
     }
@@ -228,8 +273,10 @@ void Speaker::Validate(const std::string& file) const {
   auto fail = [&](const std::string& what) { throw DataError(file, "speaker " + id, what); };
   if (lead_s < 0 || lead_s > 0.5) fail("anticipation.lead_ms must be in [0, 500]");
   if (expansion < 0 || expansion > 1.5) fail("anticipation.expansion must be in [0, 1.5]");
-  if (look_ahead_s < 0 || look_ahead_s > 0.2) fail("anticipation.look_ahead_ms must be in [0, 200]");
-  if (reach_fraction <= 0 || reach_fraction > 1) fail("anticipation.reach_fraction must be in (0, 1]");
+  if (look_ahead_s < 0 || look_ahead_s > 0.2)
+    fail("anticipation.look_ahead_ms must be in [0, 200]");
+  if (reach_fraction <= 0 || reach_fraction > 1)
+    fail("anticipation.reach_fraction must be in (0, 1]");
   if (min_stiffness_per_s <= 0) fail("dynamics.min_stiffness_per_s must be positive");
   if (closure_mm < 0) fail("closure_mm must be >= 0");
   for (double s : stiffness_per_s) {

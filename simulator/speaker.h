@@ -92,15 +92,15 @@ struct Speaker {
   std::array<double, 7> rounded_pr_mm = {9, 8.5, 7.5, 7, 6, 5, 4};
   std::array<double, 7> spread_st_mm = {7, 6.5, 5, 4, 3, 2, 1.5};  // front unrounded
   double unrounded_pr_mm = -1.0;
-  double rounded_st_mm = 0.0;        // before the ST-PR coupling
+  double rounded_st_mm = 0.0;  // before the ST-PR coupling
   double back_unrounded_st_mm = 1.0;
-  double rounded_la_scale = 0.75;    // rounded vowels are narrower
+  double rounded_la_scale = 0.75;  // rounded vowels are narrower
   double nasal_la_scale = 0.9;
 
   double bilabial_overshoot_mm = 3.0;  // virtual target below contact: closure is always reached
   double labiodental_la_mm = 6.0;
-  double consonant_ja_mm = 2.5;        // jaw for non-velar obstruents
-  double postalveolar_pr_mm = 5.0;     // /S Z/ protrude
+  double consonant_ja_mm = 2.5;     // jaw for non-velar obstruents
+  double postalveolar_pr_mm = 5.0;  // /S Z/ protrude
 
   std::array<double, kNumLabialParams> stiffness_per_s = {35, 24, 26, 30};  // vowels
   double bilabial_stiffness_per_s = 75;

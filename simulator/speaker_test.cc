@@ -28,15 +28,17 @@ TEST(Speaker, BadValuesNameTheFileAndKey) {
     ParseSpeaker("strategy: sideways\n", "bad.yaml");
     FAIL();
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.yaml: line 1 (strategy): unknown strategy 'sideways'"),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("bad.yaml: line 1 (strategy): unknown strategy 'sideways'"),
+        std::string::npos)
         << e.what();
   }
   try {
     ParseSpeaker("vowels:\n  LA: [1, 2]\n", "bad.yaml");
     FAIL();
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("line 2 (vowels.LA): expected a list of 7 numbers"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("line 2 (vowels.LA): expected a list of 7 numbers"),
+              std::string::npos)
         << e.what();
   }
   EXPECT_THROW(ParseSpeaker("rest: {XX: 1}\n", "bad.yaml"), DataError);
