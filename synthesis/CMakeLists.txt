@@ -24,5 +24,6 @@ labial_add_test(NAME synthesis_tests
     synthesizer_test.cc
     incremental_test.cc
     sppas_test.cc
+    evaluation_test.cc
     testing/synthetic_speaker.h testing/synthetic_speaker.cc
   LINK_LIBS labial_synthesis labial_training)
