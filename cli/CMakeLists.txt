@@ -29,6 +29,12 @@ endif()
 target_sources(labial PRIVATE train_command.cc)
 target_link_libraries(labial PRIVATE labial_training)
 # synthesis: synth, evaluate
+target_sources(labial PRIVATE synth_command.cc)
+target_link_libraries(labial PRIVATE labial_synthesis)
+if(TARGET labial_plot)
+  target_link_libraries(labial PRIVATE labial_plot)
+  set_property(SOURCE synth_command.cc APPEND PROPERTY COMPILE_DEFINITIONS LABIAL_HAVE_PLOT=1)
+endif()
 # the main job: run, demo, merge
 target_link_libraries(labial PRIVATE labial_core CLI11::CLI11)
 labial_set_warnings(labial)
