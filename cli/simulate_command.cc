@@ -1,11 +1,11 @@
 // labial simulate: a simulated stereo corpus with ground truth at every stage.
-#include <CLI/CLI.hpp>
-
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
+
+#include <CLI/CLI.hpp>
 
 #include "cli/command.h"
 #include "core/data_dir.h"
@@ -41,7 +41,8 @@ std::filesystem::path ResolveSpeaker(const std::string& name) {
   if (std::filesystem::exists(in_data)) return in_data;
   const std::filesystem::path with_ext = DataDir() / "speakers" / (name + ".yaml");
   if (std::filesystem::exists(with_ext)) return with_ext;
-  throw DataError(given, "", "no such speaker file (nor in " + (DataDir() / "speakers").string() + ")");
+  throw DataError(given, "",
+                  "no such speaker file (nor in " + (DataDir() / "speakers").string() + ")");
 }
 
 void SetupSimulate(CLI::App& app) {
@@ -51,30 +52,51 @@ void SetupSimulate(CLI::App& app) {
       "Generate a simulated corpus: a synthetic speaker's articulation (target-approximation "
       "dynamics), painted face markers, a calibrated stereo rig at 120 Hz, rendered images and "
       "chessboard images, TextGrids, ground truth in HDF5 and the manifest");
-  sub->add_option("--preset", flags->preset, "tiny (unit tests), demo (the main job), paper (the full design)")
+  sub->add_option("--preset", flags->preset,
+                  "tiny (unit tests), demo (the main job), paper (the full design)")
       ->capture_default_str();
   sub->add_option("--speaker", flags->speaker,
                   "Speaker YAML file, or the name of one in the data folder's speakers/ "
                   "(spk_lookahead, spk_timelocked, spk_expansionist)")
       ->capture_default_str();
-  sub->add_option("--seed", flags->seed, "Random seed: the same seed gives the same bytes")->capture_default_str();
+  sub->add_option("--seed", flags->seed, "Random seed: the same seed gives the same bytes")
+      ->capture_default_str();
   sub->add_option("--out", flags->out, "Corpus folder to write")->required();
-  sub->add_flag("--no-render", flags->no_render,
-                "No images: items are recorded as ground-truth tracks (manifest `tracks:` entries)");
-  sub->add_option("--threads", flags->threads, "Worker threads (0: all cores); the output does not depend on it")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
-  sub->add_option("--occlusion", flags->occlusion, "Probability per item and lip corner of an occlusion in one camera")
-      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  sub->add_option("--drop-frames", flags->drop_frames, "Probability per frame and camera of a dropped (repeated) frame")
-      ->check(CLI::Range(0.0, 0.49))->capture_default_str();
+  sub->add_flag(
+      "--no-render", flags->no_render,
+      "No images: items are recorded as ground-truth tracks (manifest `tracks:` entries)");
+  sub->add_option("--threads", flags->threads,
+                  "Worker threads (0: all cores); the output does not depend on it")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  sub->add_option("--occlusion", flags->occlusion,
+                  "Probability per item and lip corner of an occlusion in one camera")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--drop-frames", flags->drop_frames,
+                  "Probability per frame and camera of a dropped (repeated) frame")
+      ->check(CLI::Range(0.0, 0.49))
+      ->capture_default_str();
   sub->add_option("--noise", flags->noise_sd, "Sensor noise, 8-bit levels (0: noise-free)")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
-  sub->add_option("--width", flags->width, "Image width, px")->check(CLI::Range(64, 8192))->capture_default_str();
-  sub->add_option("--height", flags->height, "Image height, px")->check(CLI::Range(64, 8192))->capture_default_str();
-  sub->add_option("--focal", flags->focal_px, "Focal length, px")->check(CLI::PositiveNumber)->capture_default_str();
-  sub->add_option("--board", flags->board, "Chessboard inner corners COLSxROWS")->capture_default_str();
-  sub->add_option("--square", flags->square_mm, "Chessboard square, mm")->check(CLI::PositiveNumber)->capture_default_str();
-  sub->add_option("--poses", flags->poses, "Chessboard poses")->check(CLI::Range(3, 100))->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  sub->add_option("--width", flags->width, "Image width, px")
+      ->check(CLI::Range(64, 8192))
+      ->capture_default_str();
+  sub->add_option("--height", flags->height, "Image height, px")
+      ->check(CLI::Range(64, 8192))
+      ->capture_default_str();
+  sub->add_option("--focal", flags->focal_px, "Focal length, px")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_option("--board", flags->board, "Chessboard inner corners COLSxROWS")
+      ->capture_default_str();
+  sub->add_option("--square", flags->square_mm, "Chessboard square, mm")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_option("--poses", flags->poses, "Chessboard poses")
+      ->check(CLI::Range(3, 100))
+      ->capture_default_str();
   DeferOn(sub, [flags] {
     sim::SimulateOptions options;
     options.preset = flags->preset;
@@ -91,14 +113,17 @@ void SetupSimulate(CLI::App& app) {
     options.rig.focal_px = flags->focal_px;
     int cols = 0, rows = 0;
     char x = 0;
-    if (std::sscanf(flags->board.c_str(), "%d%c%d", &cols, &x, &rows) != 3 || (x != 'x' && x != 'X')) {
-      throw UsageError("--board expects COLSxROWS inner corners, e.g. 9x6, not '" + flags->board + "'");
+    if (std::sscanf(flags->board.c_str(), "%d%c%d", &cols, &x, &rows) != 3 ||
+        (x != 'x' && x != 'X')) {
+      throw UsageError("--board expects COLSxROWS inner corners, e.g. 9x6, not '" + flags->board +
+                       "'");
     }
     options.board.cols = cols;
     options.board.rows = rows;
     options.board.square_mm = flags->square_mm;
     options.board.poses = flags->poses;
-    if (!options.Check()) throw UsageError("simulate: inconsistent options (board must not be square)");
+    if (!options.Check())
+      throw UsageError("simulate: inconsistent options (board must not be square)");
     auto progress = MakeProgressBar();
     const sim::SimulateSummary summary = sim::Simulate(options, progress.get());
     std::printf("%s\n", summary.BriefReport().c_str());
