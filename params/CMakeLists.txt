@@ -15,3 +15,9 @@ labial_add_test(NAME params_tests
     labial_params_test.cc
     ema_test.cc
   LINK_LIBS labial_params)
+
+# The simulator's ground truth through the params stage (the simulator only produces the data).
+labial_add_test(NAME params_simulator_tests
+  SRCS
+    simulator_truth_test.cc
+  LINK_LIBS labial_params labial_simulator)

@@ -105,9 +105,9 @@ int main(int argc, char** argv) {
 
   std::printf(
       "smoothing spline + GCV (cubic), labial vs scipy.interpolate.make_smoothing_spline\n");
-  std::printf("%9s %10s %10s %10s %10s %8s %10s %10s %11s %11s %10s\n", "n", "labial_cpu",
+  std::printf("%9s %10s %10s %10s %10s %8s %10s %10s %11s %11s %10s %6s\n", "n", "labial_cpu",
               "labial_wall", "scipy_cpu", "scipy_wall", "ratio", "growth_lab", "growth_sci",
-              "lam_labial", "lam_scipy", "diff/range");
+              "lam_labial", "lam_scipy", "diff/range", "evals");
   double prev_ours = 0.0, prev_scipy = 0.0;
   for (int n : {1000, 10000, 100000, 1000000}) {
     const Data d = Make(n, 17u + static_cast<unsigned>(n));
@@ -153,8 +153,9 @@ int main(int argc, char** argv) {
                   scipy_s / prev_scipy);
     std::snprintf(ls, sizeof ls, std::isnan(scipy_lam) ? "-" : "%.6g", scipy_lam);
     std::snprintf(dc, sizeof dc, std::isnan(diff) ? "-" : "%.1e", diff);
-    std::printf("%9d %10.4f %10.4f %10s %10s %8s %10s %10s %11.6g %11s %10s\n", n, ours, ours_wall,
-                scipy_col, scipy_wall_col, ratio_col, gl, gs, summary.lam, ls, dc);
+    std::printf("%9d %10.4f %10.4f %10s %10s %8s %10s %10s %11.6g %11s %10s %6d\n", n, ours,
+                ours_wall, scipy_col, scipy_wall_col, ratio_col, gl, gs, summary.lam, ls, dc,
+                summary.gcv_evaluations);
     std::fflush(stdout);
     prev_ours = ours;
     prev_scipy = std::isnan(scipy_s) ? 0.0 : scipy_s;

@@ -76,6 +76,7 @@ class BandedLdlt {
     p_ = p;
     l_.assign(static_cast<std::size_t>(n) * p, 0.0);
     d_.resize(n);
+    if (p == 2) return Factor2(n, a);
     for (int j = 0; j < n; ++j) {
       double dj = a[j * (p + 1)];
       for (int k = std::max(0, j - p); k < j; ++k) {
@@ -96,6 +97,16 @@ class BandedLdlt {
 
   void Solve(std::vector<double>* b) const {
     std::vector<double>& x = *b;
+    if (p_ == 2 && n_ >= 3) {
+      const double* l = l_.data();
+      if (n_ > 1) x[1] -= l[0] * x[0];
+      for (int i = 2; i < n_; ++i)
+        x[i] -= l[2 * (i - 1)] * x[i - 1] + l[2 * (i - 2) + 1] * x[i - 2];
+      for (int i = 0; i < n_; ++i) x[i] /= d_[i];
+      x[n_ - 2] -= l[2 * (n_ - 2)] * x[n_ - 1];
+      for (int i = n_ - 3; i >= 0; --i) x[i] -= l[2 * i] * x[i + 1] + l[2 * i + 1] * x[i + 2];
+      return;
+    }
     for (int i = 0; i < n_; ++i) {
       for (int k = std::max(0, i - p_); k < i; ++k) x[i] -= L(i, k) * x[k];
     }
@@ -111,6 +122,22 @@ class BandedLdlt {
     const int w = p_ + 1;
     std::vector<double>& s = *out;
     s.assign(static_cast<std::size_t>(n_) * w, 0.0);
+    if (p_ == 2 && n_ >= 3) {
+      const double* l = l_.data();
+      const int e = n_ - 1;
+      s[e * 3] = 1.0 / d_[e];
+      s[(e - 1) * 3 + 1] = -l[2 * (e - 1)] * s[e * 3];
+      s[(e - 1) * 3] = 1.0 / d_[e - 1] - l[2 * (e - 1)] * s[(e - 1) * 3 + 1];
+      for (int i = n_ - 3; i >= 0; --i) {
+        const double l1 = l[2 * i], l2 = l[2 * i + 1];
+        const double s02 = -(l1 * s[(i + 1) * 3 + 1] + l2 * s[(i + 2) * 3]);
+        const double s01 = -(l1 * s[(i + 1) * 3] + l2 * s[(i + 1) * 3 + 1]);
+        s[i * 3 + 2] = s02;
+        s[i * 3 + 1] = s01;
+        s[i * 3] = 1.0 / d_[i] - (l1 * s01 + l2 * s02);
+      }
+      return;
+    }
     for (int i = n_ - 1; i >= 0; --i) {
       const int kmax = std::min(n_ - 1, i + p_);
       for (int j = kmax; j > i; --j) {
@@ -127,6 +154,25 @@ class BandedLdlt {
   }
 
  private:
+  // Bandwidth 2 (cubic splines): l_[2 j] = L(j + 1, j), l_[2 j + 1] = L(j + 2, j).
+  bool Factor2(int n, const std::vector<double>& a) {
+    double* l = l_.data();
+    double* d = d_.data();
+    for (int j = 0; j < n; ++j) {
+      double dj = a[j * 3];
+      double a1 = j + 1 < n ? a[j * 3 + 1] : 0.0;
+      if (j >= 1) {
+        dj -= l[2 * (j - 1)] * l[2 * (j - 1)] * d[j - 1];
+        a1 -= l[2 * (j - 1) + 1] * l[2 * (j - 1)] * d[j - 1];
+      }
+      if (j >= 2) dj -= l[2 * (j - 2) + 1] * l[2 * (j - 2) + 1] * d[j - 2];
+      if (!(dj > 0.0)) return false;
+      d[j] = dj;
+      if (j + 1 < n) l[2 * j] = a1 / dj;
+      if (j + 2 < n) l[2 * j + 1] = a[j * 3 + 2] / dj;
+    }
+    return true;
+  }
   double L(int i, int k) const { return l_[k * p_ + (i - k - 1)]; }  // 1 <= i - k <= p
   int n_ = 0, p_ = 0;
   std::vector<double> l_, d_;

@@ -228,7 +228,17 @@ TEST(Resample, FillsShortGapsLeavesLongOnesAndChangesRate) {
   EXPECT_TRUE(std::isnan(same[120]));
 }
 
-// scipy.interpolate.make_smoothing_spline (Debian python3-scipy) on the same data.
+// scipy.interpolate.make_smoothing_spline (Debian python3-scipy) on the same data. All runs of a
+// test go to one Python process (its start-up with scipy costs about a second).
+struct ScipyJob {
+  Data data;
+  double lam = kNaN;  // NaN: GCV
+  Eigen::VectorXd grid;
+  // Filled by RunScipy:
+  double scipy_lam = kNaN;
+  Eigen::VectorXd values;
+};
+
 class ScipyAgreement : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -239,44 +249,54 @@ class ScipyAgreement : public ::testing::Test {
     }
   }
 
-  // Runs scipy on `d`, with lam (NaN: GCV). Returns the spline at `grid` and scipy's lam.
-  Eigen::VectorXd RunScipy(const Data& d, double lam, const Eigen::VectorXd& grid,
-                           double* scipy_lam) {
-    const std::filesystem::path csv = dir_ / "data.csv", script = dir_ / "run.py";
-    {
-      std::ofstream f(csv);
+  void RunScipy(std::vector<ScipyJob>* jobs) {
+    const std::filesystem::path script = dir_ / "run.py";
+    for (std::size_t j = 0; j < jobs->size(); ++j) {
+      const ScipyJob& job = (*jobs)[j];
+      std::ofstream f(dir_ / ("data" + std::to_string(j) + ".csv"));
       f.precision(17);
-      for (int i = 0; i < d.x.size(); ++i) f << d.x[i] << "," << d.y[i] << "," << d.w[i] << "\n";
-      std::ofstream g(dir_ / "grid.csv");
+      for (int i = 0; i < job.data.x.size(); ++i) {
+        f << job.data.x[i] << "," << job.data.y[i] << "," << job.data.w[i] << "\n";
+      }
+      std::ofstream g(dir_ / ("grid" + std::to_string(j) + ".csv"));
       g.precision(17);
-      for (int i = 0; i < grid.size(); ++i) g << grid[i] << "\n";
+      for (int i = 0; i < job.grid.size(); ++i) g << job.grid[i] << "\n";
+      std::ofstream l(dir_ / ("lam" + std::to_string(j) + ".txt"));
+      l.precision(17);
+      l << (std::isnan(job.lam) ? std::string("nan") : std::to_string(job.lam)) << "\n";
+    }
+    {
       std::ofstream py(script);
       // The lam scipy's GCV picks is read from its minimize_scalar result.
-      py << "import sys, numpy as np\n"
+      py << "import sys, os, numpy as np\n"
             "from scipy.interpolate import _bsplines, make_smoothing_spline\n"
-            "d = np.loadtxt(sys.argv[1], delimiter=','); g = np.loadtxt(sys.argv[2])\n"
-            "lam = float(sys.argv[3]); found = {}\n"
-            "orig = _bsplines.minimize_scalar\n"
+            "orig = _bsplines.minimize_scalar; found = {}\n"
             "def spy(*a, **k):\n"
             "    r = orig(*a, **k); found['lam'] = r.x; return r\n"
             "_bsplines.minimize_scalar = spy\n"
-            "s = make_smoothing_spline(d[:,0], d[:,1], w=d[:,2], lam=None if np.isnan(lam) else "
-            "lam)\n"
-            "print(repr(found.get('lam', lam)))\n"
-            "for v in s(g): print(repr(float(v)))\n";
+            "d0 = sys.argv[1]\n"
+            "for j in range(int(sys.argv[2])):\n"
+            "    d = np.loadtxt(os.path.join(d0, f'data{j}.csv'), delimiter=',')\n"
+            "    g = np.loadtxt(os.path.join(d0, f'grid{j}.csv'))\n"
+            "    lam = float(open(os.path.join(d0, f'lam{j}.txt')).read()); found.clear()\n"
+            "    s = make_smoothing_spline(d[:,0], d[:,1], w=d[:,2], "
+            "lam=None if np.isnan(lam) else lam)\n"
+            "    print(repr(found.get('lam', lam)))\n"
+            "    for v in s(g): print(repr(float(v)))\n";
     }
-    std::ostringstream cmd;
-    cmd.precision(17);
-    cmd << "/usr/bin/python3 " << script << " " << csv << " " << (dir_ / "grid.csv") << " "
-        << (std::isnan(lam) ? std::string("nan") : std::to_string(lam));
     std::string out;
-    EXPECT_EQ(testing::RunCommand(cmd.str(), &out), 0) << out;
+    ASSERT_EQ(testing::RunCommand("/usr/bin/python3 " + script.string() + " " + dir_.string() +
+                                      " " + std::to_string(jobs->size()),
+                                  &out),
+              0)
+        << out;
     std::istringstream in(out);
-    in >> *scipy_lam;
-    Eigen::VectorXd values(grid.size());
-    for (int i = 0; i < grid.size(); ++i) in >> values[i];
-    EXPECT_FALSE(in.fail()) << out;
-    return values;
+    for (ScipyJob& job : *jobs) {
+      in >> job.scipy_lam;
+      job.values.resize(job.grid.size());
+      for (int i = 0; i < job.grid.size(); ++i) in >> job.values[i];
+    }
+    ASSERT_FALSE(in.fail()) << out;
   }
 
   testing::TempDir tmp_;
@@ -288,43 +308,55 @@ Eigen::VectorXd Grid(const Data& d, int points) {
 }
 
 TEST_F(ScipyAgreement, SameLamGivesTheSameCurve) {
+  std::vector<ScipyJob> jobs;
   for (bool weights : {false, true}) {
-    const Data d = MakeData(300, 100.0, 11, weights);
-    const Eigen::VectorXd grid = Grid(d, 1001);
     for (double lam : {0.05, 3.0, 200.0}) {
-      double scipy_lam;
-      const Eigen::VectorXd ref = RunScipy(d, lam, grid, &scipy_lam);
-      SmoothingSplineOptions options;
-      options.lam = lam;
-      const Eigen::VectorXd ours = SmoothingSpline::Fit(d.x, d.y, d.w, options).Evaluate(grid);
-      double max_rel = 0.0;
-      for (int i = 0; i < grid.size(); ++i) {
-        max_rel = std::max(max_rel, std::abs(ours[i] - ref[i]) / std::max(std::abs(ref[i]), 1e-3));
-      }
-      EXPECT_LT(max_rel, 1e-6) << "lam " << lam << " weights " << weights;
-      std::printf("scipy same lam %g weights %d: max relative difference %.3g\n", lam, weights,
-                  max_rel);
+      ScipyJob job;
+      job.data = MakeData(300, 100.0, 11, weights);
+      job.lam = lam;
+      job.grid = Grid(job.data, 1001);
+      jobs.push_back(std::move(job));
     }
+  }
+  RunScipy(&jobs);
+  for (const ScipyJob& job : jobs) {
+    SmoothingSplineOptions options;
+    options.lam = job.lam;
+    const Eigen::VectorXd ours =
+        SmoothingSpline::Fit(job.data.x, job.data.y, job.data.w, options).Evaluate(job.grid);
+    double max_rel = 0.0;
+    for (int i = 0; i < job.grid.size(); ++i) {
+      max_rel = std::max(
+          max_rel, std::abs(ours[i] - job.values[i]) / std::max(std::abs(job.values[i]), 1e-3));
+    }
+    const bool weights = job.data.w.minCoeff() != 1.0;
+    EXPECT_LT(max_rel, 1e-6) << "lam " << job.lam << " weights " << weights;
+    std::printf("scipy same lam %g weights %d: max relative difference %.3g\n", job.lam, weights,
+                max_rel);
   }
 }
 
 TEST_F(ScipyAgreement, GcvPicksTheSameLamAndCurve) {
+  std::vector<ScipyJob> jobs;
   for (unsigned seed : {21u, 22u, 23u}) {
-    const Data d = MakeData(300, 100.0, seed, seed == 23u);
-    const Eigen::VectorXd grid = Grid(d, 1001);
-    double scipy_lam;
-    const Eigen::VectorXd ref = RunScipy(d, kNaN, grid, &scipy_lam);
+    ScipyJob job;
+    job.data = MakeData(300, 100.0, seed, seed == 23u);
+    job.grid = Grid(job.data, 1001);
+    jobs.push_back(std::move(job));
+  }
+  RunScipy(&jobs);
+  for (const ScipyJob& job : jobs) {
     SmoothingSplineSummary summary;
-    const SmoothingSpline s =
-        SmoothingSpline::Fit(d.x, d.y, d.w, SmoothingSplineOptions(), &summary);
-    const double range = ref.maxCoeff() - ref.minCoeff();
-    const double max_diff = (s.Evaluate(grid) - ref).cwiseAbs().maxCoeff() / range;
-    const double lam_rel = std::abs(summary.lam - scipy_lam) / scipy_lam;
-    EXPECT_LT(lam_rel, 1e-3) << "ours " << summary.lam << " scipy " << scipy_lam;
+    const SmoothingSpline s = SmoothingSpline::Fit(job.data.x, job.data.y, job.data.w,
+                                                   SmoothingSplineOptions(), &summary);
+    const double range = job.values.maxCoeff() - job.values.minCoeff();
+    const double max_diff = (s.Evaluate(job.grid) - job.values).cwiseAbs().maxCoeff() / range;
+    const double lam_rel = std::abs(summary.lam - job.scipy_lam) / job.scipy_lam;
+    EXPECT_TRUE(summary.lam_from_gcv);
+    EXPECT_LT(lam_rel, 1e-3) << "ours " << summary.lam << " scipy " << job.scipy_lam;
     EXPECT_LT(max_diff, 1e-6);
-    std::printf(
-        "scipy GCV seed %u: lam ours %.9g scipy %.9g (relative %.3g), curves %.3g of range\n", seed,
-        summary.lam, scipy_lam, lam_rel, max_diff);
+    std::printf("scipy GCV: lam ours %.9g scipy %.9g (relative %.3g), curves %.3g of range\n",
+                summary.lam, job.scipy_lam, lam_rel, max_diff);
   }
 }
 
