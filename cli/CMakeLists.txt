@@ -36,6 +36,8 @@ if(TARGET labial_plot)
   set_property(SOURCE synth_command.cc APPEND PROPERTY COMPILE_DEFINITIONS LABIAL_HAVE_PLOT=1)
 endif()
 # the main job: run, demo, merge
+target_sources(labial PRIVATE run_command.cc)
+target_link_libraries(labial PRIVATE labial_pipeline labial_simulator)
 target_link_libraries(labial PRIVATE labial_core CLI11::CLI11)
 labial_set_warnings(labial)
 install(TARGETS labial RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -3,9 +3,11 @@ labial_add_library(NAME labial_pipeline
   SRCS
     lip_animation.h lip_animation.cc
     report.h report.cc
+    run.h run.cc
+    run_report.h run_report.cc
     stamp.h stamp.cc
-  PUBLIC_LINK_LIBS labial_core
-  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json labial::opencv)
+  PUBLIC_LINK_LIBS labial_core labial_tracking labial_params labial_training labial_synthesis
+  PRIVATE_LINK_LIBS labial_plot nlohmann_json::nlohmann_json labial::opencv)
 
 labial_add_test(NAME pipeline_tests
   SRCS

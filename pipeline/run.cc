@@ -1,0 +1,460 @@
+#include "pipeline/run.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/data_dir.h"
+#include "core/error.h"
+#include "core/io/track_file.h"
+#include "core/log.h"
+#include "core/phonetics/inventory.h"
+#include "pipeline/run_report.h"
+#include "pipeline/stamp.h"
+#include "synthesis/synthesizer.h"
+#include "tracking/head_motion.h"
+#include "training/reference_set.h"
+#include "training/training_items.h"
+
+namespace labial::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Runs fn(i) for i in [0, n) on `threads` threads (0: hardware concurrency).
+template <typename Fn>
+void ParallelFor(std::size_t n, int threads, Fn fn) {
+  const unsigned hardware = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t workers =
+      std::min<std::size_t>(n, threads > 0 ? static_cast<std::size_t>(threads) : hardware);
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i = next++; i < n; i = next++) fn(i);
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (auto& thread : pool) thread.join();
+}
+
+// The marker map and template: what turns an item's markers into its parameters.
+void AddMarkerSetup(const MarkerSetup& markers, Fingerprint* fp) {
+  for (const auto& marker : markers.template_markers) {
+    fp->Add("template",
+            fmt::format("{} {:.17g} {:.17g} {:.17g}", marker.name, marker.position_mm.x(),
+                        marker.position_mm.y(), marker.position_mm.z()));
+  }
+  for (const auto& rigid : markers.rigid) fp->Add("rigid", rigid);
+  for (const LabialParam param : kAllLabialParams) {
+    const auto& mapping = markers.mapping(param);
+    if (!mapping) continue;
+    std::string text = fmt::format("{} kind={} axis={} sign={} deviation={}",
+                                   LabialParamName(param), static_cast<int>(mapping->kind),
+                                   mapping->axis, mapping->axis_sign, mapping->deviation);
+    for (const auto& name : mapping->markers) text += " " + name;
+    fp->Add("param", text);
+  }
+}
+
+void AddParamsOptions(const ItemParamsOptions& options, Fingerprint* fp) {
+  const SmoothingSplineOptions& spline = options.smoothing.spline;
+  fp->Add("smooth", options.smooth ? "1" : "0")
+      .Add("degree", spline.degree)
+      .Add("lam", spline.lam)
+      .Add("gcv_range", fmt::format("{} {} {} {}", spline.gcv_log10_min, spline.gcv_log10_max,
+                                    spline.gcv_grid_step, spline.gcv_tolerance))
+      .Add("max_gap_s", options.smoothing.max_gap_s)
+      .Add("ema_sets", options.ema_sensor_sets_file.string())
+      .Add("ema_set", options.ema_sensor_set);
+  if (!options.ema_sensor_sets_file.empty()) fp->AddFileContent(options.ema_sensor_sets_file);
+}
+
+fs::path ItemFile(const RunOptions& options, const std::string& id) {
+  return options.out_dir / "items" / (id + ".h5");
+}
+fs::path ItemStamp(const RunOptions& options, const std::string& id) {
+  return options.out_dir / "items" / (id + ".stamp.json");
+}
+fs::path CaptureFile(const RunOptions& options, const std::string& id) {
+  return options.out_dir / "capture" / (id + ".h5");
+}
+
+// The fingerprint of one item's parameters. Stereo items build on their capture output.
+std::string ItemFingerprint(const Manifest& manifest, const ManifestItem& item,
+                            const RunOptions& options) {
+  Fingerprint fp;
+  fp.Add("labial", Version()).Add("item", item.id);
+  if (item.recording_kind == RecordingKind::kStereo) {
+    fp.AddFileContent(CaptureFile(options, item.id));
+  } else {
+    fp.AddFileMetadata(item.tracks.file.path).Add("tracks_item", item.tracks.item);
+  }
+  AddMarkerSetup(manifest.markers, &fp);
+  AddParamsOptions(options.params, &fp);
+  return fp.Hex();
+}
+
+// Markers in the world frame (a simulated or imported recording) are brought into the head frame
+// with the manifest's rigid markers and template, as capture does for stereo recordings, so that
+// axis-based parameters (PR along the head's forward axis) do not depend on the head's pose.
+MarkerTracks InHeadFrame(const MarkerTracks& markers, const MarkerSetup& setup,
+                         const HeadMotionOptions& options) {
+  if (markers.frame == MarkerFrame::kHead || setup.rigid.size() < 3 || !setup.has_template()) {
+    return markers;
+  }
+  std::vector<Eigen::Vector3d> reference;
+  for (const std::string& name : setup.rigid) {
+    const auto it = std::find_if(setup.template_markers.begin(), setup.template_markers.end(),
+                                 [&](const TemplateMarker& m) { return m.name == name; });
+    if (it == setup.template_markers.end()) return markers;
+    reference.push_back(it->position_mm);
+  }
+  return RemoveHeadMotion(markers, setup.rigid, reference, options);
+}
+
+// Ingests one item: its parameters (and markers) into DIR/items/<id>.h5, then its stamp.
+ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
+                       const RunOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  ItemOutcome outcome;
+  outcome.id = item.id;
+  try {
+    if (item.recording_kind == RecordingKind::kStereo &&
+        !fs::exists(CaptureFile(options, item.id))) {
+      throw DataError(item.stereo.left.path, "item " + item.id,
+                      "the stereo recording could not be captured (see the capture summary)");
+    }
+    const std::string fingerprint = ItemFingerprint(manifest, item, options);
+    const fs::path stamp_path = ItemStamp(options, item.id);
+    if (!options.force && StampIsCurrent(stamp_path, fingerprint)) {
+      outcome.status = ItemStatus::kReused;
+      outcome.frames = TrackFileReader(ItemFile(options, item.id)).ReadParams(item.id).num_frames();
+      outcome.seconds = SecondsSince(start);
+      return outcome;
+    }
+    ItemParams params;
+    if (item.recording_kind == RecordingKind::kStereo) {
+      const MarkerTracks markers =
+          TrackFileReader(CaptureFile(options, item.id)).ReadMarkers(item.id);
+      params = ParamsFromMarkers(markers, manifest.markers, options.params);
+      params.item_id = item.id;
+    } else if (item.tracks.format == TracksFormat::kLabialHdf5 &&
+               TrackFileReader(item.tracks.file.path)
+                   .HasMarkers(item.tracks.item.empty() ? item.id : item.tracks.item)) {
+      const MarkerTracks markers =
+          TrackFileReader(item.tracks.file.path)
+              .ReadMarkers(item.tracks.item.empty() ? item.id : item.tracks.item);
+      params =
+          ParamsFromMarkers(InHeadFrame(markers, manifest.markers, options.capture.head_motion),
+                            manifest.markers, options.params);
+      params.item_id = item.id;
+    } else {
+      params = LoadItemParams(manifest, item, options.params);
+    }
+    TrackFileWriter writer(ItemFile(options, item.id));
+    writer.SetRootAttribute("fingerprint", fingerprint);
+    if (params.markers.num_frames() > 0 && params.markers.num_markers() > 0) {
+      writer.AddMarkers(item.id, params.markers);
+    }
+    writer.AddParams(item.id, params.params);
+    writer.Commit();
+    Stamp stamp;
+    stamp.fingerprint = fingerprint;
+    stamp.outputs = {item.id + ".h5"};
+    stamp.summary_json = fmt::format(R"({{"frames": {}, "unavailable": {}}})",
+                                     params.params.num_frames(), params.unavailable.size());
+    WriteStamp(stamp_path, stamp);
+    outcome.status = ItemStatus::kDone;
+    outcome.frames = params.params.num_frames();
+  } catch (const DataError& e) {
+    outcome.status = ItemStatus::kFailed;
+    outcome.error = e.what();
+  } catch (const UsageError& e) {
+    outcome.status = ItemStatus::kFailed;
+    outcome.error = e.what();
+  }
+  outcome.seconds = SecondsSince(start);
+  return outcome;
+}
+
+// All ingested items' parameters in one track file, for training and evaluation.
+void WriteParamsFile(const Manifest& manifest, const std::vector<ItemOutcome>& outcomes,
+                     const RunOptions& options) {
+  TrackFileWriter writer(options.out_dir / "params.h5");
+  writer.SetRootAttribute("speaker", manifest.speaker.id);
+  for (const ItemOutcome& outcome : outcomes) {
+    if (outcome.status != ItemStatus::kDone && outcome.status != ItemStatus::kReused) continue;
+    writer.AddParams(outcome.id,
+                     TrackFileReader(ItemFile(options, outcome.id)).ReadParams(outcome.id));
+  }
+  writer.Commit();
+}
+
+// The manifest restricted to the items that were ingested.
+Manifest IngestedItems(const Manifest& manifest, const std::vector<ItemOutcome>& outcomes) {
+  Manifest subset = manifest;
+  subset.items.clear();
+  for (std::size_t i = 0; i < manifest.items.size(); ++i) {
+    if (outcomes[i].status == ItemStatus::kDone || outcomes[i].status == ItemStatus::kReused) {
+      subset.items.push_back(manifest.items[i]);
+    }
+  }
+  return subset;
+}
+
+std::string TrainingFingerprint(const Manifest& trained, const RunOptions& options) {
+  Fingerprint fp;
+  fp.Add("labial", Version())
+      .Add("speaker", trained.speaker.id)
+      .Add("language", trained.speaker.language);
+  for (const ManifestItem& item : trained.items) {
+    if (item.split != Split::kTrain) continue;
+    fp.Add("item", item.id).Add("category", ItemCategoryName(item.category));
+    const fs::path stamp = ItemStamp(options, item.id);
+    fp.AddFingerprint("params", ReadStamp(stamp).fingerprint);
+    if (item.annotation)
+      fp.AddFileContent(item.annotation->file.path).Add("tier", item.annotation->tier);
+  }
+  for (const auto& [name, value] : options.training.ToMap()) fp.Add("option:" + name, value);
+  return fp.Hex();
+}
+
+// The evaluation's inputs: the reference set, the test items and the options.
+std::string EvaluationFingerprint(const Manifest& trained, const RunOptions& options,
+                                  const std::string& training_fingerprint) {
+  Fingerprint fp;
+  fp.Add("labial", Version()).AddFingerprint("training", training_fingerprint);
+  for (const ManifestItem& item : trained.items) {
+    if (item.split != Split::kTest) continue;
+    fp.Add("item", item.id)
+        .AddFingerprint("params", ReadStamp(ItemStamp(options, item.id)).fingerprint);
+    if (item.annotation)
+      fp.AddFileContent(item.annotation->file.path).Add("tier", item.annotation->tier);
+  }
+  const EvaluationOptions& e = options.evaluation;
+  fp.Add("baseline", e.run_baseline ? "1" : "0")
+      .Add("ablation", e.run_ablation ? "1" : "0")
+      .Add("plots", e.plots ? "1" : "0")
+      .Add("closure_tolerance_mm", e.closure_tolerance_mm)
+      .Add("adaptation", e.synthesis.amplitude_adaptation ? "1" : "0")
+      .Add("speech_rate", e.synthesis.speech_rate)
+      .Add("hyperarticulation", e.synthesis.hyperarticulation)
+      .Add("knot_spacing_s", e.synthesis.knot_spacing_s)
+      .Add("phrase_pause_s", e.synthesis.phrase_pause_s);
+  return fp.Hex();
+}
+
+// Evaluates the reference set on the test split into DIR/evaluation, and keeps the predicted
+// trajectory of the first test item (DIR/evaluation/trajectories.h5) for the report's animation.
+void EvaluateStage(const Manifest& trained, const RunOptions& options,
+                   const std::string& fingerprint, Progress* progress, RunSummary* summary) {
+  const fs::path dir = options.out_dir / "evaluation";
+  const fs::path stamp_path = options.out_dir / "evaluation.stamp.json";
+  if (!options.force && StampIsCurrent(stamp_path, fingerprint)) {
+    const Stamp stamp = ReadStamp(stamp_path);
+    const auto json = nlohmann::json::parse(stamp.summary_json);
+    summary->evaluated = true;
+    summary->evaluation_reused = true;
+    summary->overall_rmse_percent = json.value("rmse_percent", 0.0);
+    summary->overall_r = json.value("r", 0.0);
+    return;
+  }
+  const Inventory inventory = Inventory::Load(trained.speaker.language);
+  TrainingItemsOptions items_options;
+  items_options.params_file = options.out_dir / "params.h5";
+  items_options.item_params = options.params;
+  items_options.train_split_only = false;
+  std::vector<TrainingItem> train;
+  std::vector<TrainingItem> test;
+  for (TrainingItem& item : LoadTrainingItems(trained, inventory, items_options, progress)) {
+    (item.split == Split::kTest ? test : train).push_back(std::move(item));
+  }
+  const ReferenceSet set = ReadReferenceSet(summary->reference_set);
+  summary->evaluation = Evaluate(set, inventory, train, test, options.evaluation, dir, progress);
+  // The first test item's prediction on its measured grid, for the lip animation.
+  const TrainingItem& first = test.front();
+  SynthesisOptions synthesis = options.evaluation.synthesis;
+  synthesis.rate_hz = first.params.rate_hz;
+  const Synthesizer synthesizer(set, inventory, synthesis);
+  const SynthesisResult predicted =
+      synthesizer.SynthesizeOnGrid(first.phones, first.params.start_s, first.params.num_frames());
+  TrackFileWriter trajectories(dir / "trajectories.h5");
+  trajectories.AddParams(first.id, predicted.tracks);
+  trajectories.Commit();
+
+  summary->evaluated = true;
+  summary->overall_rmse_percent = summary->evaluation.labial.rmse_percent;
+  summary->overall_r = summary->evaluation.labial.r;
+  WriteStamp(stamp_path, Stamp{fingerprint,
+                               {"evaluation/summary.json", "evaluation/trajectories.h5"},
+                               fmt::format(R"({{"rmse_percent": {:.17g}, "r": {:.17g}}})",
+                                           summary->overall_rmse_percent, summary->overall_r)});
+}
+
+}  // namespace
+
+bool RunOptions::Check() const {
+  return !out_dir.empty() && shard_count >= 1 && shard_index >= 0 && shard_index < shard_count &&
+         threads >= 0 && capture.Check() && params.Check() && training.Check() &&
+         evaluation.Check();
+}
+
+std::size_t RunSummary::Count(ItemStatus status) const {
+  std::size_t n = 0;
+  for (const auto& item : items) n += item.status == status ? 1 : 0;
+  return n;
+}
+
+std::string RunSummary::BriefReport() const {
+  std::string out =
+      fmt::format("items: {} ingested, {} reused, {} failed", Count(ItemStatus::kDone),
+                  Count(ItemStatus::kReused), Count(ItemStatus::kFailed));
+  if (Count(ItemStatus::kOtherShard) > 0) {
+    out += fmt::format(", {} in other shards", Count(ItemStatus::kOtherShard));
+  }
+  out += "\n";
+  for (const auto& item : items) {
+    if (item.status == ItemStatus::kFailed)
+      out += fmt::format("  failed {}: {}\n", item.id, item.error);
+  }
+  if (trained) out += "training:\n" + training.BriefReport() + "\n";
+  if (training_reused) out += "training: reference set up to date, reused\n";
+  if (!reference_set.empty()) out += "reference set: " + reference_set.string() + "\n";
+  if (evaluated && !evaluation_reused) out += evaluation.Table() + "\n";
+  if (evaluated) {
+    out += fmt::format("evaluation (test split{}): RMSE {:.2f} % of range, r {:.3f}\n",
+                       evaluation_reused ? ", up to date" : "", overall_rmse_percent, overall_r);
+  }
+  if (!report.empty()) out += "report: " + report.string() + "\n";
+  out += fmt::format("time: {:.1f} s", seconds);
+  return out;
+}
+
+RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress* progress) {
+  if (!options.Check()) throw UsageError("run: invalid options");
+  const auto start = std::chrono::steady_clock::now();
+  RunSummary summary;
+  std::error_code ec;
+  fs::create_directories(options.out_dir / "items", ec);
+  if (ec) throw DataError(options.out_dir, "", "cannot create the output folder: " + ec.message());
+
+  // This shard's items.
+  Manifest shard = manifest;
+  shard.items.clear();
+  std::vector<bool> mine(manifest.items.size());
+  for (std::size_t i = 0; i < manifest.items.size(); ++i) {
+    mine[i] = ShardOfItem(manifest.items[i].id, options.shard_count) == options.shard_index;
+    if (mine[i]) shard.items.push_back(manifest.items[i]);
+  }
+
+  // Stereo items: capture and tracking (resumable by its own fingerprints).
+  CaptureRunOptions capture_options;
+  capture_options.capture = options.capture;
+  capture_options.threads = options.threads;
+  capture_options.force = options.force;
+  summary.capture = RunCapture(shard, options.out_dir / "capture", capture_options, progress);
+
+  // Every item: parameters.
+  summary.items.resize(manifest.items.size());
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < manifest.items.size(); ++i) {
+    summary.items[i].id = manifest.items[i].id;
+    if (mine[i]) {
+      todo.push_back(i);
+    } else {
+      summary.items[i].status = ItemStatus::kOtherShard;
+    }
+  }
+  ReportStart(progress, "parameters", todo.size());
+  ParallelFor(todo.size(), options.threads, [&](std::size_t k) {
+    const std::size_t i = todo[k];
+    summary.items[i] = IngestItem(manifest, manifest.items[i], options);
+    if (summary.items[i].status == ItemStatus::kFailed) {
+      Log().error("{}", summary.items[i].error);
+    }
+    ReportAdvance(progress);
+  });
+  ReportFinish(progress);
+
+  const std::size_t ingested =
+      summary.Count(ItemStatus::kDone) + summary.Count(ItemStatus::kReused);
+  if (options.shard_count > 1) {
+    summary.seconds = SecondsSince(start);
+    return summary;  // training needs every item: `labial merge`, then a final run
+  }
+  if (ingested == 0) throw DataError(manifest.path, "", "no item could be ingested");
+  WriteParamsFile(manifest, summary.items, options);
+
+  const Manifest trained = IngestedItems(manifest, summary.items);
+  std::string training_fingerprint;
+  if (options.train) {
+    summary.reference_set = options.out_dir / "speaker.h5";
+    const fs::path stamp_path = options.out_dir / "speaker.stamp.json";
+    training_fingerprint = TrainingFingerprint(trained, options);
+    const std::string& fingerprint = training_fingerprint;
+    if (!options.force && StampIsCurrent(stamp_path, fingerprint)) {
+      summary.training_reused = true;
+    } else {
+      const Inventory inventory = Inventory::Load(manifest.speaker.language);
+      TrainingItemsOptions items_options;
+      items_options.params_file = options.out_dir / "params.h5";
+      items_options.item_params = options.params;
+      items_options.train_split_only = true;
+      const std::vector<TrainingItem> items =
+          LoadTrainingItems(trained, inventory, items_options, progress);
+      const ReferenceSet set = TrainReferenceSet(
+          items, inventory, options.training, MetadataFor(manifest), progress, &summary.training);
+      WriteReferenceSet(summary.reference_set, set);
+      WriteStamp(stamp_path, Stamp{fingerprint, {"speaker.h5"}, "{}"});
+      summary.trained = true;
+    }
+  }
+  const bool has_test =
+      std::any_of(trained.items.begin(), trained.items.end(),
+                  [](const ManifestItem& item) { return item.split == Split::kTest; });
+  if (options.train && options.evaluate && has_test) {
+    EvaluateStage(trained, options, EvaluationFingerprint(trained, options, training_fingerprint),
+                  progress, &summary);
+  }
+  if (options.report) summary.report = WriteRunReport(manifest, options, summary);
+  summary.seconds = SecondsSince(start);
+  return summary;
+}
+
+std::size_t MergeShards(const std::vector<fs::path>& shard_dirs, const fs::path& out_dir) {
+  std::size_t merged = 0;
+  for (const auto& sub : {fs::path("items"), fs::path("capture")}) {
+    fs::create_directories(out_dir / sub);
+    for (const fs::path& dir : shard_dirs) {
+      if (!fs::is_directory(dir / sub)) continue;
+      for (const auto& entry : fs::directory_iterator(dir / sub)) {
+        const fs::path target = out_dir / sub / entry.path().filename();
+        if (fs::exists(target) && fs::equivalent(target, entry.path())) continue;
+        if (fs::exists(target)) {
+          if (ReadFile(target) != ReadFile(entry.path())) {
+            throw DataError(entry.path(), "",
+                            "differs from " + target.string() + ": two shards hold one item");
+          }
+          continue;
+        }
+        const fs::path temp = target.string() + ".merging";
+        fs::copy_file(entry.path(), temp, fs::copy_options::overwrite_existing);
+        fs::rename(temp, target);
+        if (entry.path().extension() == ".json" && sub == "items") ++merged;
+      }
+    }
+  }
+  return merged;
+}
+
+}  // namespace labial::pipeline
