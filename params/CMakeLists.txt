@@ -8,7 +8,7 @@ labial_add_library(NAME labial_params
     item_params.h item_params.cc
     smooth_csv.h smooth_csv.cc
   PUBLIC_LINK_LIBS labial_core
-  PRIVATE_LINK_LIBS PkgConfig::MATIO yaml-cpp nlohmann_json::nlohmann_json)
+  PRIVATE_LINK_LIBS labial_tracking PkgConfig::MATIO yaml-cpp nlohmann_json::nlohmann_json)
 
 labial_add_test(NAME params_tests
   SRCS

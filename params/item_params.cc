@@ -10,6 +10,7 @@
 #include "core/log.h"
 #include "params/ema_import.h"
 #include "params/ema_sensor_sets.h"
+#include "tracking/head_motion.h"
 
 namespace labial {
 namespace {
@@ -57,12 +58,25 @@ ItemParams ParamsFromMarkers(const MarkerTracks& markers, const MarkerSetup& mar
   out.definitions_source = "manifest marker map";
   ParamOptions popt;
   popt.reference_positions = marker_setup.template_markers;
+  // Axis-based parameters (PR along the head's forward axis) are defined in the head frame: world-
+  // frame tracks (imported, simulated) are aligned on the rigid markers' template positions first,
+  // as capture does for stereo recordings.
   if (markers.frame != MarkerFrame::kHead) {
-    Log().warn(
-        "params: marker tracks are in the world frame, not the head frame; head motion "
-        "is not removed");
+    std::vector<Eigen::Vector3d> reference;
+    for (const std::string& name : marker_setup.rigid) {
+      for (const TemplateMarker& marker : marker_setup.template_markers) {
+        if (marker.name == name) reference.push_back(marker.position_mm);
+      }
+    }
+    if (reference.size() >= 3 && reference.size() == marker_setup.rigid.size()) {
+      out.markers = RemoveHeadMotion(markers, marker_setup.rigid, reference, HeadMotionOptions());
+    } else {
+      Log().warn(
+          "params: marker tracks are in the world frame and the manifest names fewer than 3 "
+          "rigid template markers; head motion is not removed");
+    }
   }
-  out.raw = ComputeParams(markers, out.definitions, popt, &out.unavailable);
+  out.raw = ComputeParams(out.markers, out.definitions, popt, &out.unavailable);
   Finish(&out, options);
   return out;
 }

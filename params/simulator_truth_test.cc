@@ -1,8 +1,8 @@
 // The simulator's ground truth: LA, PR, ST, JA extracted from its true head-frame markers with the
 // manifest's marker map match the simulator's own parameters to under 0.1 mm RMS.
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "core/data_dir.h"
 #include "core/io/manifest.h"
@@ -52,6 +52,37 @@ TEST(SimulatorTruth, ExtractedParamsMatchTheSimulatorsOwnToATenthOfAMillimetre) 
     }
   }
   std::printf("simulator truth: %zu items, worst RMS %.2g mm\n", manifest.items.size(), worst);
+}
+
+// The ingest path users take: the manifest's tracks are the WORLD-frame markers, with head motion;
+// LoadItemParams brings them into the head frame on the rigid markers before the marker map.
+TEST(SimulatorTruth, WorldFrameTracksGiveTheSimulatorsParamsThroughLoadItemParams) {
+  testing::TempDir dir;
+  sim::SimulateOptions o;
+  o.preset = "tiny";
+  o.speaker_file = DataFile("speakers/spk_lookahead.yaml");
+  o.seed = 11;
+  o.out_dir = dir / "corpus";
+  o.render = false;
+  sim::Simulate(o, nullptr);
+  const Manifest manifest = LoadManifest(dir / "corpus" / "manifest.yaml");
+  ItemParamsOptions options;
+  options.smooth = false;
+  double worst = 0.0;
+  for (const ManifestItem& item : manifest.items) {
+    const ItemParams ours = LoadItemParams(manifest, item, options);
+    ASSERT_EQ(ours.markers.frame, MarkerFrame::kHead) << item.id;
+    const ParamTracks expected =
+        TrackFileReader(dir / "corpus" / "truth" / (item.id + ".h5")).ReadParams(item.id);
+    ASSERT_EQ(ours.raw.num_frames(), expected.num_frames());
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      const Eigen::ArrayXd d = (ours.raw.values.col(p) - expected.values.col(p)).array();
+      const double rms = std::sqrt(d.square().mean());
+      EXPECT_LT(rms, 0.1) << item.id << " " << LabialParamName(static_cast<LabialParam>(p));
+      worst = std::max(worst, rms);
+    }
+  }
+  std::printf("world-frame tracks: %zu items, worst RMS %.2g mm\n", manifest.items.size(), worst);
 }
 
 }  // namespace

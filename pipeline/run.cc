@@ -18,7 +18,6 @@
 #include "pipeline/run_report.h"
 #include "pipeline/stamp.h"
 #include "synthesis/synthesizer.h"
-#include "tracking/head_motion.h"
 #include "training/reference_set.h"
 #include "training/training_items.h"
 
@@ -104,24 +103,6 @@ std::string ItemFingerprint(const Manifest& manifest, const ManifestItem& item,
   return fp.Hex();
 }
 
-// Markers in the world frame (a simulated or imported recording) are brought into the head frame
-// with the manifest's rigid markers and template, as capture does for stereo recordings, so that
-// axis-based parameters (PR along the head's forward axis) do not depend on the head's pose.
-MarkerTracks InHeadFrame(const MarkerTracks& markers, const MarkerSetup& setup,
-                         const HeadMotionOptions& options) {
-  if (markers.frame == MarkerFrame::kHead || setup.rigid.size() < 3 || !setup.has_template()) {
-    return markers;
-  }
-  std::vector<Eigen::Vector3d> reference;
-  for (const std::string& name : setup.rigid) {
-    const auto it = std::find_if(setup.template_markers.begin(), setup.template_markers.end(),
-                                 [&](const TemplateMarker& m) { return m.name == name; });
-    if (it == setup.template_markers.end()) return markers;
-    reference.push_back(it->position_mm);
-  }
-  return RemoveHeadMotion(markers, setup.rigid, reference, options);
-}
-
 // Ingests one item: its parameters (and markers) into DIR/items/<id>.h5, then its stamp.
 ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
                        const RunOptions& options) {
@@ -147,16 +128,6 @@ ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
       const MarkerTracks markers =
           TrackFileReader(CaptureFile(options, item.id)).ReadMarkers(item.id);
       params = ParamsFromMarkers(markers, manifest.markers, options.params);
-      params.item_id = item.id;
-    } else if (item.tracks.format == TracksFormat::kLabialHdf5 &&
-               TrackFileReader(item.tracks.file.path)
-                   .HasMarkers(item.tracks.item.empty() ? item.id : item.tracks.item)) {
-      const MarkerTracks markers =
-          TrackFileReader(item.tracks.file.path)
-              .ReadMarkers(item.tracks.item.empty() ? item.id : item.tracks.item);
-      params =
-          ParamsFromMarkers(InHeadFrame(markers, manifest.markers, options.capture.head_motion),
-                            manifest.markers, options.params);
       params.item_id = item.id;
     } else {
       params = LoadItemParams(manifest, item, options.params);
