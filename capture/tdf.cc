@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 
+#include <Eigen/LU>  // MatrixBase::determinant
 #include <fmt/format.h>
 
 #include "core/atomic_file.h"

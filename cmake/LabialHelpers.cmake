@@ -2,6 +2,11 @@
 # are included as SYSTEM).
 function(labial_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  # GCC 12 at -O3 reports -Wrestrict inside libstdc++'s std::string concatenation, a false
+  # positive (GCC bug 105329) that would fail every release build with -Werror.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   if(LABIAL_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
