@@ -63,7 +63,8 @@ TEST(StereoRecording, ReportsDroppedFramesAndSync) {
   ASSERT_EQ(rec.check().left.dropped_frames.size(), 1u);
   EXPECT_EQ(rec.check().left.dropped_frames[0], 4);
   EXPECT_EQ(rec.check().left.first_index, 1);
-  EXPECT_NE(rec.check().Report().find("left camera dropped 1 frames, at stereo frames 3"), std::string::npos)
+  EXPECT_NE(rec.check().Report().find("left camera dropped 1 frames, at stereo frames 3"),
+            std::string::npos)
       << rec.check().Report();
   StereoFrame f;
   for (int i = 0; i < 4; ++i) ASSERT_TRUE(rec.Next(&f));

@@ -1,7 +1,7 @@
+#include <string>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
-#include <string>
 
 #include "core/atomic_file.h"
 #include "core/io/manifest.h"
@@ -45,9 +45,9 @@ TEST(ExampleManifest, CheckCommandPrintsSummaryOrEveryProblem) {
   text.replace(text.find("category: cv\n"), 13, "category: cvc\n");
   text.replace(text.find("split: test"), 11, "split: dev");
   WriteFileAtomically(dir / "bad.yaml", text);
-  EXPECT_EQ(testing::RunCommand(program + " manifest check '" + (dir / "bad.yaml").string() + "'",
-                                &out),
-            1)
+  EXPECT_EQ(
+      testing::RunCommand(program + " manifest check '" + (dir / "bad.yaml").string() + "'", &out),
+      1)
       << out;
   EXPECT_THAT(out, HasSubstr((dir / "bad.yaml").string() +
                              ": line 32: item 'cv_pa': unknown category 'cvc'"));
