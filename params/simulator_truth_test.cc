@@ -15,16 +15,21 @@
 namespace labial {
 namespace {
 
-TEST(SimulatorTruth, ExtractedParamsMatchTheSimulatorsOwnToATenthOfAMillimetre) {
-  testing::TempDir dir;
+// A tiny simulated corpus (tracks only) in dir/corpus, and its manifest.
+Manifest SimulateTinyCorpus(const testing::TempDir& dir, std::uint64_t seed) {
   sim::SimulateOptions o;
   o.preset = "tiny";
   o.speaker_file = DataFile("speakers/spk_lookahead.yaml");
-  o.seed = 7;
+  o.seed = seed;
   o.out_dir = dir / "corpus";
   o.render = false;
   sim::Simulate(o, nullptr);
-  const Manifest manifest = LoadManifest(dir / "corpus" / "manifest.yaml");
+  return LoadManifest(dir / "corpus" / "manifest.yaml");
+}
+
+TEST(SimulatorTruth, ExtractedParamsMatchTheSimulatorsOwnToATenthOfAMillimetre) {
+  testing::TempDir dir;
+  const Manifest manifest = SimulateTinyCorpus(dir, 7);
   ASSERT_FALSE(manifest.items.empty());
   const ParamDefinitions defs = DefinitionsFromManifest(manifest.markers);
   ParamOptions popt;
@@ -58,14 +63,7 @@ TEST(SimulatorTruth, ExtractedParamsMatchTheSimulatorsOwnToATenthOfAMillimetre) 
 // LoadItemParams brings them into the head frame on the rigid markers before the marker map.
 TEST(SimulatorTruth, WorldFrameTracksGiveTheSimulatorsParamsThroughLoadItemParams) {
   testing::TempDir dir;
-  sim::SimulateOptions o;
-  o.preset = "tiny";
-  o.speaker_file = DataFile("speakers/spk_lookahead.yaml");
-  o.seed = 11;
-  o.out_dir = dir / "corpus";
-  o.render = false;
-  sim::Simulate(o, nullptr);
-  const Manifest manifest = LoadManifest(dir / "corpus" / "manifest.yaml");
+  const Manifest manifest = SimulateTinyCorpus(dir, 11);
   ItemParamsOptions options;
   options.smooth = false;
   double worst = 0.0;
