@@ -100,9 +100,12 @@ void PrintItem(const ItemParams& ip) {
                 lo, hi, gaps, smooth.c_str());
   }
   for (const std::string& u : ip.unavailable) std::printf("  (%s)\n", u.c_str());
-  if (ip.dropout_frames) std::printf("  %zu sensor dropout frames -> gaps\n", ip.dropout_frames);
+  if (ip.dropout_frames) {
+    std::printf("  %zu sensor samples were dropouts (all zero) -> gaps\n", ip.dropout_frames);
+  }
   if (ip.phones) {
-    std::printf("  %zu phones (%s)\n", ip.phones->intervals.size(), ip.phone_set.c_str());
+    std::printf("  %zu phones (%s)\n", ip.phones->intervals.size(),
+                ip.phone_set.empty() ? "manifest annotation" : ip.phone_set.c_str());
   }
 }
 

@@ -21,3 +21,9 @@ labial_add_test(NAME params_simulator_tests
   SRCS
     simulator_truth_test.cc
   LINK_LIBS labial_params labial_simulator)
+
+# The commands (`labial smooth`, `labial import ema`, `labial params`) run as a user runs them.
+labial_add_test(NAME params_command_tests
+  SRCS
+    params_command_test.cc
+  LINK_LIBS labial_core labial::opencv)

@@ -44,7 +44,8 @@ struct ItemParams {
   ParamDefinitions definitions;                   // what was used
   std::vector<std::string> unavailable;           // reasons, e.g. "ST: no definition"
   std::vector<SmoothingSplineSummary> smoothing;  // per parameter (empty entries if unavailable)
-  std::size_t dropout_frames = 0;                 // EMA sensor dropouts turned into gaps
+  std::size_t dropout_frames =
+      0;  // EMA sensor samples (sensor x frame) that were dropouts, now gaps
 };
 
 // Smooths each available column of `params`; unavailable columns stay NaN.
