@@ -3,3 +3,4 @@
 add_subdirectory(spline)
 add_subdirectory(tracking)
 add_subdirectory(synthesis)
+add_subdirectory(training)
