@@ -17,3 +17,9 @@ labial_add_test(NAME training_tests
     sigmoid_fit_test.cc
     training_test.cc
   LINK_LIBS labial_training Ceres::ceres)
+
+# Anticipation strategies through the whole path: simulated markers -> params -> training.
+labial_add_test(NAME training_strategy_tests
+  SRCS
+    strategy_test.cc
+  LINK_LIBS labial_training labial_simulator)
