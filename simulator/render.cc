@@ -31,7 +31,8 @@ cv::Mat Quantize(const cv::Mat& image, double noise_sd, Rng* rng) {
                            static_cast<double>(bits >> 48) - 2.0 * 65535.0;
         v += k * sum;
       }
-      o[c] = static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
+      // Round half away from zero, as std::lround, for the clamped non-negative value.
+      o[c] = static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0) + 0.5);
     }
   }
   return out;
