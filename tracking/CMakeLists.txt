@@ -13,6 +13,12 @@ labial_add_library(NAME labial_tracking
   PUBLIC_LINK_LIBS labial_capture labial_core labial::opencv Eigen3::Eigen
   PRIVATE_LINK_LIBS)
 
+# Eigen's fixed-size algebra runs ~100x slower unoptimised: the per-frame geometry is optimised in
+# Debug builds too (debug information is kept), so that tests on real recordings (gait9.tdf: 1,686
+# frames x 7 cameras) take seconds, not minutes.
+set_source_files_properties(correspondence.cc triangulation.cc marker_tracker.cc assignment.cc
+  detection.cc rigid.cc PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+
 labial_add_test(NAME tracking_tests
   SRCS
     detection_test.cc

@@ -97,7 +97,7 @@ std::string CaptureOptions::Fingerprint() const {
   o << "tracker=" << Num(t.template_gate_mm) << "," << t.label_search_frames << ","
     << Num(t.gate_mm) << "," << Num(t.gate_growth_mm_per_frame) << "," << Num(t.max_gate_mm) << ","
     << t.max_extrapolation_frames << "," << Num(t.max_fill_gap_s) << "," << t.fill_context_frames
-    << "\n";
+    << "," << Num(t.position_gain) << "," << Num(t.velocity_gain) << "\n";
   o << "head_motion=" << head_motion.iterations << "," << head_motion.min_rigid_markers << ","
     << remove_head_motion << "\n";
   o << "recording=" << Num(recording.rate_hz) << "," << recording.max_first_index << ","

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <utility>
 
 #include <Eigen/Dense>
 
@@ -54,16 +55,15 @@ bool DepthInRange(const ProjectionMatrix& P, const Eigen::Vector3d& X,
 }
 
 std::vector<FramePoint> MatchStereo(const std::vector<ProjectionMatrix>& views,
+                                    const Eigen::Matrix3d& F,
                                     const std::vector<std::vector<Eigen::Vector2d>>& points,
                                     const CorrespondenceOptions& options,
                                     const TriangulationOptions& triangulation,
                                     CorrespondenceStats* stats) {
-  const Eigen::Matrix3d F = FundamentalFromProjections(views[0], views[1]);
   const auto& a = points[0];
   const auto& b = points[1];
   const double forbidden = std::numeric_limits<double>::infinity();
   Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(a.size(), b.size(), forbidden);
-  std::vector<TriangulatedPoint> tri(a.size() * b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     for (std::size_t j = 0; j < b.size(); ++j) {
       const double d = SymmetricEpipolarDistance(F, a[i], b[j]);
@@ -108,24 +108,89 @@ struct Candidate {
   Eigen::Vector3d position;
 };
 
+// For one point X, the nearest point of view v within the reprojection gate (squared px), or -1.
+int NearestInView(const ProjectionMatrix& P, const std::vector<Eigen::Vector2d>& points,
+                  const Eigen::Vector3d& X, double gate2, const CorrespondenceOptions& options) {
+  if (points.empty() || !DepthInRange(P, X, options)) return -1;
+  const Eigen::Vector2d x = ProjectIdeal(P, X);
+  if (!x.allFinite()) return -1;
+  double best = gate2;
+  int best_k = -1;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const double d2 = (points[k] - x).squaredNorm();
+    if (d2 < best) {
+      best = d2;
+      best_k = static_cast<int>(k);
+    }
+  }
+  return best_k;
+}
+
+// Triangulates `obs` (linear, then refined); while the worst view's reprojection error exceeds
+// the gate, drops that view (a neighbouring marker's image taken as support) and triangulates
+// again. Keeps `detection` (per view: point index or -1) in step with `obs`.
+TriangulatedPoint RefineDroppingOutliers(const std::vector<ProjectionMatrix>& views,
+                                         const CorrespondenceOptions& options,
+                                         const TriangulationOptions& triangulation,
+                                         std::vector<ViewObservation>* obs,
+                                         std::vector<int>* detection) {
+  while (true) {
+    const TriangulatedPoint t = TriangulatePoint(views, *obs, triangulation);
+    if (!t.valid || t.max_reprojection_px <= options.max_reprojection_px ||
+        static_cast<int>(obs->size()) <= 2) {
+      return t;
+    }
+    std::size_t worst = 0;
+    double worst_e = -1;
+    for (std::size_t k = 0; k < obs->size(); ++k) {
+      const double e = (ProjectIdeal(views[(*obs)[k].view], t.position) - (*obs)[k].pixel).norm();
+      if (e > worst_e) {
+        worst_e = e;
+        worst = k;
+      }
+    }
+    (*detection)[(*obs)[worst].view] = -1;
+    obs->erase(obs->begin() + static_cast<std::ptrdiff_t>(worst));
+  }
+}
+
 std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& views,
+                                       const std::vector<Eigen::Matrix3d>& fundamental,
                                        const std::vector<std::vector<Eigen::Vector2d>>& points,
                                        const CorrespondenceOptions& options,
                                        const TriangulationOptions& triangulation,
                                        CorrespondenceStats* stats) {
   const int nv = static_cast<int>(views.size());
+  // Each 2D point gets a global index; a pair of global indices that some candidate already
+  // contains is not tried again: with N views a marker seen by k of them is proposed by k (k - 1)
+  // / 2 pairs, which would all gather the same support.
+  std::vector<int> first(nv + 1, 0);
+  for (int v = 0; v < nv; ++v) first[v + 1] = first[v] + static_cast<int>(points[v].size());
+  const std::size_t total = static_cast<std::size_t>(first[nv]);
+  std::vector<char> covered(total * total, 0);
+  auto cover = [&](const std::vector<int>& detection) {
+    for (int a = 0; a < nv; ++a) {
+      if (detection[a] < 0) continue;
+      for (int b = a + 1; b < nv; ++b) {
+        if (detection[b] < 0) continue;
+        covered[(first[a] + detection[a]) * total + first[b] + detection[b]] = 1;
+      }
+    }
+  };
   std::vector<Candidate> candidates;
   std::vector<ViewObservation> obs;
   const double gate2 = options.max_reprojection_px * options.max_reprojection_px;
   for (int va = 0; va < nv; ++va) {
     for (int vb = va + 1; vb < nv; ++vb) {
       if (points[va].empty() || points[vb].empty()) continue;
-      const Eigen::Matrix3d F = FundamentalFromProjections(views[va], views[vb]);
+      const Eigen::Matrix3d& F = fundamental[va * nv + vb];
       for (std::size_t i = 0; i < points[va].size(); ++i) {
         const Eigen::Vector3d h1(points[va][i].x(), points[va][i].y(), 1.0);
         const Eigen::Vector3d l2 = F * h1;
         const double l2n = l2.head<2>().norm();
+        const std::size_t row = (first[va] + i) * total + first[vb];
         for (std::size_t j = 0; j < points[vb].size(); ++j) {
+          if (covered[row + j]) continue;
           const Eigen::Vector3d h2(points[vb][j].x(), points[vb][j].y(), 1.0);
           if (std::abs(h2.dot(l2)) / l2n > 2.0 * options.max_epipolar_px) continue;  // quick
           if (SymmetricEpipolarDistance(F, points[va][i], points[vb][j]) >
@@ -133,7 +198,7 @@ std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& view
             continue;
           }
           obs = {{va, points[va][i]}, {vb, points[vb][j]}};
-          const Eigen::Vector3d X = TriangulateLinear(views, obs);
+          Eigen::Vector3d X = TriangulateLinear(views, obs);
           if (!X.allFinite() || !DepthInRange(views[va], X, options) ||
               !DepthInRange(views[vb], X, options)) {
             continue;
@@ -143,30 +208,28 @@ std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& view
           c.detection.assign(nv, -1);
           c.detection[va] = static_cast<int>(i);
           c.detection[vb] = static_cast<int>(j);
-          // Support from the other views: the nearest point within the gate.
-          for (int vc = 0; vc < nv; ++vc) {
-            if (vc == va || vc == vb || points[vc].empty()) continue;
-            if (!DepthInRange(views[vc], X, options)) continue;
-            const Eigen::Vector2d x = ProjectIdeal(views[vc], X);
-            if (!x.allFinite()) continue;
-            double best = gate2;
-            int best_k = -1;
-            for (std::size_t k = 0; k < points[vc].size(); ++k) {
-              const double d2 = (points[vc][k] - x).squaredNorm();
-              if (d2 < best) {
-                best = d2;
-                best_k = static_cast<int>(k);
-              }
+          // Support from the other views: the nearest point within the gate; twice, the second
+          // time around the point triangulated from all the first pass found (a two-view point
+          // from a short baseline can be off by more than the gate in a distant view).
+          for (int pass = 0; pass < 2; ++pass) {
+            obs.resize(2);
+            for (int vc = 0; vc < nv; ++vc) {
+              if (vc == va || vc == vb) continue;
+              c.detection[vc] = NearestInView(views[vc], points[vc], X, gate2, options);
+              if (c.detection[vc] >= 0) obs.push_back({vc, points[vc][c.detection[vc]]});
             }
-            if (best_k >= 0) {
-              c.detection[vc] = best_k;
-              obs.push_back({vc, points[vc][best_k]});
-            }
+            if (pass == 1 || obs.size() < 3) break;
+            const Eigen::Vector3d all = TriangulateLinear(views, obs);
+            if (!all.allFinite()) break;
+            X = all;
           }
           c.views = static_cast<int>(obs.size());
           if (c.views < options.min_views) continue;
-          const TriangulatedPoint t = TriangulatePoint(views, obs, triangulation);
-          if (!t.valid) continue;
+          const TriangulatedPoint t =
+              RefineDroppingOutliers(views, options, triangulation, &obs, &c.detection);
+          if (!t.valid || static_cast<int>(obs.size()) < options.min_views) continue;
+          cover(c.detection);
+          c.views = static_cast<int>(obs.size());
           c.rms = t.rms_reprojection_px;
           c.position = t.position;
           candidates.push_back(std::move(c));
@@ -194,8 +257,12 @@ std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& view
         }
       }
       if (static_cast<int>(obs.size()) < std::max(options.min_views, 3)) continue;
-      const TriangulatedPoint t = TriangulatePoint(views, obs, triangulation);
-      if (!t.valid || t.max_reprojection_px > options.max_reprojection_px) continue;
+      const TriangulatedPoint t =
+          RefineDroppingOutliers(views, options, triangulation, &obs, &detection);
+      if (!t.valid || t.max_reprojection_px > options.max_reprojection_px ||
+          static_cast<int>(obs.size()) < std::max(options.min_views, 3)) {
+        continue;
+      }
       FramePoint p;
       p.position = t.position;
       p.rms_reprojection_px = t.rms_reprojection_px;
@@ -206,7 +273,6 @@ std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& view
       out.push_back(std::move(p));
       continue;
     }
-    if (c.rms > options.max_reprojection_px) continue;
     FramePoint p;
     p.position = c.position;
     p.rms_reprojection_px = c.rms;
@@ -222,14 +288,34 @@ std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& view
 
 }  // namespace
 
+FrameMatcher::FrameMatcher(std::vector<ProjectionMatrix> views,
+                           const CorrespondenceOptions& options,
+                           const TriangulationOptions& triangulation)
+    : views_(std::move(views)), options_(options), triangulation_(triangulation) {
+  const std::size_t n = views_.size();
+  fundamental_.assign(n * n, Eigen::Matrix3d::Zero());
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = a + 1; b < n; ++b) {
+      fundamental_[a * n + b] = FundamentalFromProjections(views_[a], views_[b]);
+    }
+  }
+}
+
+std::vector<FramePoint> FrameMatcher::Match(const std::vector<std::vector<Eigen::Vector2d>>& points,
+                                            CorrespondenceStats* stats) const {
+  if (views_.size() < 2 || points.size() != views_.size()) return {};
+  if (views_.size() == 2) {
+    return MatchStereo(views_, fundamental_[1], points, options_, triangulation_, stats);
+  }
+  return MatchMultiView(views_, fundamental_, points, options_, triangulation_, stats);
+}
+
 std::vector<FramePoint> MatchAndTriangulate(const std::vector<ProjectionMatrix>& views,
                                             const std::vector<std::vector<Eigen::Vector2d>>& points,
                                             const CorrespondenceOptions& options,
                                             const TriangulationOptions& triangulation,
                                             CorrespondenceStats* stats) {
-  if (views.size() < 2 || points.size() != views.size()) return {};
-  if (views.size() == 2) return MatchStereo(views, points, options, triangulation, stats);
-  return MatchMultiView(views, points, options, triangulation, stats);
+  return FrameMatcher(views, options, triangulation).Match(points, stats);
 }
 
 }  // namespace labial

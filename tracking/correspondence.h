@@ -64,6 +64,23 @@ std::vector<FramePoint> MatchAndTriangulate(const std::vector<ProjectionMatrix>&
                                             const TriangulationOptions& triangulation,
                                             CorrespondenceStats* stats = nullptr);
 
+// The same for many frames of one rig: the views' fundamental matrices are computed once.
+// Thread-safe (Match is const).
+class FrameMatcher {
+ public:
+  FrameMatcher(std::vector<ProjectionMatrix> views, const CorrespondenceOptions& options,
+               const TriangulationOptions& triangulation);
+  std::vector<FramePoint> Match(const std::vector<std::vector<Eigen::Vector2d>>& points,
+                                CorrespondenceStats* stats = nullptr) const;
+  const std::vector<ProjectionMatrix>& views() const { return views_; }
+
+ private:
+  std::vector<ProjectionMatrix> views_;
+  CorrespondenceOptions options_;
+  TriangulationOptions triangulation_;
+  std::vector<Eigen::Matrix3d> fundamental_;  // [a * n + b] for views a < b
+};
+
 // The fundamental matrix between two ideal-pixel views: x2^T F x1 = 0.
 Eigen::Matrix3d FundamentalFromProjections(const ProjectionMatrix& P1, const ProjectionMatrix& P2);
 

@@ -17,6 +17,8 @@ namespace labial {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Anchor triples tried per labelling frame (the largest template triangles first).
+constexpr std::size_t kAnchorTriples = 8;
 
 struct Labelling {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // template -> frame
@@ -70,52 +72,66 @@ Labelling LabelFrame(const std::vector<Eigen::Vector3d>& points,
                      const TrackerOptions& options) {
   Labelling best;
   best.matched = 0;
-  // The anchor triple: the largest triangle among the candidates.
+  // Anchor triples: the largest triangles among the candidates, several of them, so that one
+  // marker missing from the frame does not defeat the labelling.
   std::vector<int> pool = anchors;
   if (pool.size() < 3) {
     pool.resize(templ.size());
     for (std::size_t i = 0; i < templ.size(); ++i) pool[i] = static_cast<int>(i);
   }
-  int a = -1, b = -1, c = -1;
-  double best_area = 0;
+  if (points.size() < 3) return best;
+  struct Triple {
+    double area;
+    int a, b, c;
+  };
+  std::vector<Triple> triples;
   for (std::size_t i = 0; i < pool.size(); ++i) {
     for (std::size_t j = i + 1; j < pool.size(); ++j) {
       for (std::size_t k = j + 1; k < pool.size(); ++k) {
         const double area =
             (templ[pool[j]] - templ[pool[i]]).cross(templ[pool[k]] - templ[pool[i]]).norm();
-        if (area > best_area) {
-          best_area = area;
-          a = pool[i];
-          b = pool[j];
-          c = pool[k];
-        }
+        if (area > 0) triples.push_back({area, pool[i], pool[j], pool[k]});
       }
     }
   }
-  if (a < 0 || points.size() < 3) return best;
-  const double dab = (templ[a] - templ[b]).norm();
-  const double dac = (templ[a] - templ[c]).norm();
-  const double dbc = (templ[b] - templ[c]).norm();
-  const double tol = options.template_gate_mm;
-  Eigen::Matrix3Xd from(3, 3), to(3, 3);
-  from << templ[a], templ[b], templ[c];
+  const std::size_t tries = std::min<std::size_t>(triples.size(), kAnchorTriples);
+  std::partial_sort(triples.begin(), triples.begin() + static_cast<std::ptrdiff_t>(tries),
+                    triples.end(),
+                    [](const Triple& x, const Triple& y) { return x.area > y.area; });
+  // Prefer triples of distinct markers: each marker in at most two of the tried triples.
+  std::vector<int> uses(templ.size(), 0);
   const int n = static_cast<int>(points.size());
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      if (j == i || std::abs((points[i] - points[j]).norm() - dab) > tol) continue;
-      for (int k = 0; k < n; ++k) {
-        if (k == i || k == j) continue;
-        if (std::abs((points[i] - points[k]).norm() - dac) > tol ||
-            std::abs((points[j] - points[k]).norm() - dbc) > tol) {
-          continue;
+  const double tol = options.template_gate_mm;
+  for (std::size_t t = 0, tried = 0; t < triples.size() && tried < tries; ++t) {
+    const int a = triples[t].a, b = triples[t].b, c = triples[t].c;
+    if (tried > 0 && (uses[a] >= 2 || uses[b] >= 2 || uses[c] >= 2)) continue;
+    ++tried;
+    ++uses[a];
+    ++uses[b];
+    ++uses[c];
+    const double dab = (templ[a] - templ[b]).norm();
+    const double dac = (templ[a] - templ[c]).norm();
+    const double dbc = (templ[b] - templ[c]).norm();
+    Eigen::Matrix3Xd from(3, 3), to(3, 3);
+    from << templ[a], templ[b], templ[c];
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) {
+        if (j == i || std::abs((points[i] - points[j]).norm() - dab) > tol) continue;
+        for (int k = 0; k < n; ++k) {
+          if (k == i || k == j) continue;
+          if (std::abs((points[i] - points[k]).norm() - dac) > tol ||
+              std::abs((points[j] - points[k]).norm() - dbc) > tol) {
+            continue;
+          }
+          to << points[i], points[j], points[k];
+          Labelling h;
+          if (!RigidAlign(from, to, &h.pose)) continue;
+          ScoreHypothesis(points, templ, options, &h);
+          if (Better(h, best)) best = h;
         }
-        to << points[i], points[j], points[k];
-        Labelling h;
-        if (!RigidAlign(from, to, &h.pose)) continue;
-        ScoreHypothesis(points, templ, options, &h);
-        if (Better(h, best)) best = h;
       }
     }
+    if (best.matched == static_cast<int>(templ.size())) break;
   }
   return best;
 }
@@ -125,6 +141,7 @@ struct TrackState {
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // mm per frame
   int miss = 0;                                        // frames unseen since `last`
   bool known = false;
+  bool has_velocity = false;
 };
 
 }  // namespace
@@ -132,7 +149,8 @@ struct TrackState {
 bool TrackerOptions::Check() const {
   return template_gate_mm > 0 && label_search_frames >= 1 && gate_mm > 0 &&
          gate_growth_mm_per_frame >= 0 && max_gate_mm >= gate_mm && max_extrapolation_frames >= 0 &&
-         max_fill_gap_s >= 0 && fill_context_frames >= 2;
+         max_fill_gap_s >= 0 && fill_context_frames >= 2 && position_gain > 0 &&
+         position_gain <= 1 && velocity_gain >= 0 && velocity_gain <= 1;
 }
 
 std::string TrackingSummary::BriefReport() const {
@@ -282,7 +300,10 @@ MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& point
     } else {
       // Not seen: expected where the aligned template puts it, with a wide gate.
       initial[i].last = label.pose * template_positions[i];
-      initial[i].miss = options.max_extrapolation_frames + 1;
+      // Unseen beyond the filled gaps: its first observation restarts the filter there.
+      initial[i].miss = std::max(options.max_extrapolation_frames,
+                                 static_cast<int>(std::floor(options.max_fill_gap_s * rate_hz))) +
+                        1;
       initial[i].known = true;
     }
   }
@@ -317,14 +338,31 @@ MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& point
           continue;
         }
         taken[j] = 1;
+        const Eigen::Vector3d& z = pts[j];
         if (t.miss > 0) {
           ++s->reacquisitions;
           if (t.miss > max_fill) ++s->identity_changes;
-          t.velocity = Eigen::Vector3d::Zero();
-        } else {
-          t.velocity = pts[j] - t.last;
         }
-        t.last = pts[j];
+        if (t.miss > max_fill) {
+          // Too long unseen for continuity to vouch for the velocity: restart the filter.
+          t.last = z;
+          t.velocity = Eigen::Vector3d::Zero();
+          t.has_velocity = false;
+        } else if (!t.has_velocity) {
+          // Second observation: the velocity is measured directly (a fast marker, e.g. a foot
+          // in gait, is lost at once while a zero velocity is filtered up).
+          t.velocity = (z - t.last) / (t.miss + 1);
+          t.last = z;
+          t.has_velocity = true;
+        } else {
+          // Alpha-beta filter: the prediction corrected by the innovation, so that one noisy
+          // point (a two-view triangulation) does not throw the next predictions off.
+          const int ahead = std::min(t.miss + 1, options.max_extrapolation_frames);
+          const Eigen::Vector3d predicted = t.last + t.velocity * ahead;
+          const Eigen::Vector3d innovation = z - predicted;
+          t.last = predicted + options.position_gain * innovation;
+          t.velocity += options.velocity_gain * innovation / (t.miss + 1);
+        }
         t.miss = 0;
         tracks.positions.block<1, 3>(f, 3 * i) = pts[j].transpose();
       }

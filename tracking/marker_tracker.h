@@ -10,7 +10,8 @@
 //    and refined by Kabsch on its matches; the best labels the first frame where the whole template
 //    (or the most of it) is found.
 // 2. Frame to frame, forward and backward from that frame: each marker's position is predicted with
-//    constant velocity (held after `max_extrapolation_frames` unseen frames), and markers are
+//    constant velocity (an alpha-beta filter; the velocity is no longer applied after
+//    `max_extrapolation_frames` unseen frames), and markers are
 //    assigned to the frame's points by a gated optimal assignment (Hungarian) on squared distance;
 //    the gate grows while a marker is unseen.
 // 3. Gaps: runs of unseen frames between two observations, up to `max_fill_gap_s`, are filled with
@@ -40,6 +41,12 @@ struct TrackerOptions {
   // Constant-velocity extrapolation over at most this many unseen frames; then the last velocity
   // stops being applied.
   int max_extrapolation_frames = 3;
+  // Alpha-beta filter of each marker's position and velocity (the prediction's state): shares of
+  // the innovation (measurement - prediction) added to the position and, per frame, to the
+  // velocity. 1 and 1 would follow every measurement; the defaults satisfy Kalata's
+  // beta = alpha^2 / (2 - alpha) for a constant-velocity target in white noise.
+  double position_gain = 0.75;
+  double velocity_gain = 0.45;
   // Gaps of at most this duration are filled by the smoothing spline (s); longer ones stay NaN.
   double max_fill_gap_s = 0.1;
   // Observed frames used on each side of a gap for the spline.

@@ -25,26 +25,56 @@ double Depth(const ProjectionMatrix& P, const Eigen::Vector3d& point) {
 Eigen::Vector3d TriangulateLinear(const std::vector<ProjectionMatrix>& views,
                                   const std::vector<ViewObservation>& observations) {
   const Eigen::Vector3d nan = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  const int n = static_cast<int>(observations.size());
-  if (n < 2) return nan;
-  // Condition: translate and scale pixels per problem (Hartley), which matters for pixels ~1000.
-  Eigen::MatrixXd A(2 * n, 4);
-  for (int i = 0; i < n; ++i) {
-    const ProjectionMatrix& P = views[observations[i].view];
-    const Eigen::Vector2d& x = observations[i].pixel;
-    Eigen::Matrix<double, 1, 4> r1 = x.x() * P.row(2) - P.row(0);
-    Eigen::Matrix<double, 1, 4> r2 = x.y() * P.row(2) - P.row(1);
-    const double s1 = r1.norm(), s2 = r2.norm();
-    A.row(2 * i) = s1 > 0 ? Eigen::Matrix<double, 1, 4>(r1 / s1) : r1;
-    A.row(2 * i + 1) = s2 > 0 ? Eigen::Matrix<double, 1, 4>(r2 / s2) : r2;
+  if (observations.size() < 2) return nan;
+  // A^T A accumulated row by row (rows normalised per view, which conditions pixels ~1000 as
+  // well as Hartley's scaling does): no allocation, and 4x4 whatever the number of views.
+  Eigen::Matrix4d ata = Eigen::Matrix4d::Zero();
+  for (const ViewObservation& o : observations) {
+    const ProjectionMatrix& P = views[o.view];
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Matrix<double, 1, 4> r = o.pixel[k] * P.row(2) - P.row(k);
+      const double n2 = r.squaredNorm();
+      if (n2 > 0) ata.noalias() += r.transpose() * r / n2;
+    }
   }
-  // Smallest eigenvector of A^T A (4x4): cheaper than an SVD of A for many views.
-  const Eigen::Matrix4d ata = A.transpose() * A;
+  // Smallest eigenvector of A^T A: cheaper than an SVD of A for many views.
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(ata);
   const Eigen::Vector4d X = eig.eigenvectors().col(0);
   if (std::abs(X[3]) < 1e-12) return nan;
   return X.head<3>() / X[3];
 }
+
+namespace {
+
+// Sum of squared reprojection errors at p, with the Gauss-Newton normal equations (J^T J, J^T r)
+// when asked; false when p is behind a view.
+bool Normal(const std::vector<ProjectionMatrix>& views,
+            const std::vector<ViewObservation>& observations, const Eigen::Vector3d& p,
+            double* cost, Eigen::Matrix3d* jtj, Eigen::Vector3d* jtr) {
+  *cost = 0;
+  if (jtj != nullptr) {
+    jtj->setZero();
+    jtr->setZero();
+  }
+  for (const ViewObservation& o : observations) {
+    const ProjectionMatrix& P = views[o.view];
+    const Eigen::Vector3d h = P.leftCols<3>() * p + P.col(3);
+    if (!(h.z() > 0)) return false;
+    const double iz = 1.0 / h.z();
+    const double u = h.x() * iz, v = h.y() * iz;
+    const double ru = u - o.pixel.x(), rv = v - o.pixel.y();
+    *cost += ru * ru + rv * rv;
+    if (jtj != nullptr) {
+      const Eigen::Vector3d ju = (P.row(0).head<3>() - u * P.row(2).head<3>()).transpose() * iz;
+      const Eigen::Vector3d jv = (P.row(1).head<3>() - v * P.row(2).head<3>()).transpose() * iz;
+      jtj->noalias() += ju * ju.transpose() + jv * jv.transpose();
+      jtr->noalias() += ju * ru + jv * rv;
+    }
+  }
+  return true;
+}
+
+}  // namespace
 
 TriangulatedPoint TriangulatePoint(const std::vector<ProjectionMatrix>& views,
                                    const std::vector<ViewObservation>& observations,
@@ -53,46 +83,27 @@ TriangulatedPoint TriangulatePoint(const std::vector<ProjectionMatrix>& views,
   Eigen::Vector3d X = TriangulateLinear(views, observations);
   if (!X.allFinite()) return out;
   const int n = static_cast<int>(observations.size());
-  auto residuals = [&](const Eigen::Vector3d& p, Eigen::VectorXd* r,
-                       Eigen::Matrix<double, Eigen::Dynamic, 3>* J) -> bool {
-    r->resize(2 * n);
-    if (J != nullptr) J->resize(2 * n, 3);
-    for (int i = 0; i < n; ++i) {
-      const ProjectionMatrix& P = views[observations[i].view];
-      const Eigen::Vector3d h = P.leftCols<3>() * p + P.col(3);
-      if (!(h.z() > 0)) return false;
-      const double iz = 1.0 / h.z();
-      (*r)[2 * i] = h.x() * iz - observations[i].pixel.x();
-      (*r)[2 * i + 1] = h.y() * iz - observations[i].pixel.y();
-      if (J != nullptr) {
-        J->row(2 * i) = (P.row(0).head<3>() - h.x() * iz * P.row(2).head<3>()) * iz;
-        J->row(2 * i + 1) = (P.row(1).head<3>() - h.y() * iz * P.row(2).head<3>()) * iz;
-      }
-    }
-    return true;
-  };
-  Eigen::VectorXd r;
-  Eigen::Matrix<double, Eigen::Dynamic, 3> J;
-  if (!residuals(X, &r, &J)) {
+  double cost = 0;
+  Eigen::Matrix3d H;
+  Eigen::Vector3d g;
+  if (!Normal(views, observations, X, &cost, &H, &g)) {
     if (options.require_positive_depth) return out;
   } else {
-    double cost = r.squaredNorm();
     double lambda = 1e-6;
     for (int it = 0; it < options.max_iterations; ++it) {
-      const Eigen::Matrix3d H = J.transpose() * J;
-      const Eigen::Vector3d g = J.transpose() * r;
       Eigen::Matrix3d Hd = H;
       Hd.diagonal() *= (1.0 + lambda);
       const Eigen::Vector3d step = -Hd.ldlt().solve(g);
       if (!step.allFinite()) break;
       const Eigen::Vector3d candidate = X + step;
-      Eigen::VectorXd rc;
-      Eigen::Matrix<double, Eigen::Dynamic, 3> Jc;
-      if (residuals(candidate, &rc, &Jc) && rc.squaredNorm() <= cost) {
+      double cost_c = 0;
+      Eigen::Matrix3d Hc;
+      Eigen::Vector3d gc;
+      if (Normal(views, observations, candidate, &cost_c, &Hc, &gc) && cost_c <= cost) {
         X = candidate;
-        r = rc;
-        J = Jc;
-        cost = rc.squaredNorm();
+        cost = cost_c;
+        H = Hc;
+        g = gc;
         lambda = std::max(1e-9, lambda * 0.1);
         if (step.norm() < options.step_tolerance_mm) break;
       } else {
