@@ -81,7 +81,13 @@ class StereoRecording::Source {
     cv::Mat image =
         cv::imread(file.string(), options_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
     if (image.empty()) {
-      throw DataError(file, fmt::format("frame {}", index), "cannot decode this image");
+      std::error_code ec;
+      const auto bytes = std::filesystem::file_size(file, ec);
+      throw DataError(file, fmt::format("frame {}", index),
+                      ec ? "cannot read this image: " + ec.message()
+                         : fmt::format("cannot decode this image ({} bytes: damaged, truncated or "
+                                       "not an image format OpenCV reads)",
+                                       bytes));
     }
     return image;
   }

@@ -29,6 +29,7 @@ struct RunFlags {
   bool no_evaluate = false;
   bool no_report = false;
   bool baseline = false;
+  double annotation_tolerance_s = pipeline::RunOptions().annotation_tolerance_s;
 };
 
 void AddRunFlags(CLI::App* sub, RunFlags* flags) {
@@ -41,6 +42,11 @@ void AddRunFlags(CLI::App* sub, RunFlags* flags) {
   sub->add_flag("--baseline", flags->baseline,
                 "Also fit and evaluate the Cohen & Massaro baseline (slow: a Ceres fit of every "
                 "segment's dominance function)");
+  sub->add_option("--annotation-tolerance", flags->annotation_tolerance_s,
+                  "Seconds by which an item's annotation may miss or overrun either end of its "
+                  "recording before the item fails")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
 }
 
 // The one place where flags become RunOptions.
@@ -55,7 +61,8 @@ pipeline::RunOptions ToOptions(const RunFlags& flags, const std::filesystem::pat
   options.evaluate = !flags.no_evaluate;
   options.report = !flags.no_report;
   options.evaluation.run_baseline = flags.baseline;
-  if (!options.Check()) throw UsageError("run: invalid options");
+  options.annotation_tolerance_s = flags.annotation_tolerance_s;
+  if (!options.Check()) throw UsageError("run: invalid options: " + options.Problems());
   return options;
 }
 

@@ -2,19 +2,31 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
 #include <mutex>
+#include <regex>
 #include <thread>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <signal.h>
+#include <unistd.h>
 
+#include "capture/calibration.h"
+#include "capture/recording.h"
+#include "core/annotation/annotation.h"
 #include "core/atomic_file.h"
 #include "core/data_dir.h"
 #include "core/error.h"
 #include "core/io/track_file.h"
 #include "core/log.h"
 #include "core/phonetics/inventory.h"
+#include "core/phonetics/symbol_map.h"
 #include "pipeline/run_report.h"
 #include "pipeline/stamp.h"
 #include "synthesis/synthesizer.h"
@@ -100,26 +112,145 @@ std::string ItemFingerprint(const Manifest& manifest, const ManifestItem& item,
   }
   AddMarkerSetup(manifest.markers, &fp);
   AddParamsOptions(options.params, &fp);
+  // The annotation is checked against the recording at ingest.
+  if (item.annotation) {
+    fp.AddFileContent(item.annotation->file.path)
+        .Add("tier", item.annotation->tier)
+        .Add("annotation_tolerance_s", options.annotation_tolerance_s);
+  }
   return fp.Hex();
 }
 
+// What the ingest of every item shares: the inventory and symbol maps its annotation is read with.
+struct IngestContext {
+  Inventory inventory;
+  SymbolMap map;
+};
+
+// Runs of unavailable frames left in the smoothed parameters: gaps longer than the smoothing
+// fills (markers lost for a while), reported so that nobody mistakes them for measured data.
+std::vector<std::string> UnfilledGaps(const ParamTracks& params) {
+  constexpr int kMaxShown = 5;  // per parameter
+  std::vector<std::string> out;
+  const Eigen::Index n = params.num_frames();
+  for (const LabialParam param : kAllLabialParams) {
+    const int p = static_cast<int>(param);
+    if (!params.available[p]) continue;
+    int gaps = 0;
+    for (Eigen::Index f = 0; f < n;) {
+      if (std::isfinite(params.values(f, p))) {
+        ++f;
+        continue;
+      }
+      Eigen::Index end = f;
+      while (end < n && !std::isfinite(params.values(end, p))) ++end;
+      if (++gaps <= kMaxShown) {
+        out.push_back(fmt::format("{}: {:.2f} s gap (frames {}-{}, {:.3f}-{:.3f} s) left unfilled",
+                                  LabialParamName(param),
+                                  static_cast<double>(end - f) / params.rate_hz, f, end - 1,
+                                  params.start_s + static_cast<double>(f) / params.rate_hz,
+                                  params.start_s + static_cast<double>(end - 1) / params.rate_hz));
+      }
+      f = end;
+    }
+    if (gaps > kMaxShown) {
+      out.push_back(
+          fmt::format("{}: {} more gaps left unfilled", LabialParamName(param), gaps - kMaxShown));
+    }
+  }
+  return out;
+}
+
+// The item's annotation: every label a phoneme of the inventory (or mapped to one), and its span
+// that of the recording, within the tolerance. Throws DataError naming the annotation file.
+void CheckAnnotation(const ManifestItem& item, const ParamTracks& params,
+                     const IngestContext& context, double tolerance_s) {
+  if (!item.annotation) return;
+  const fs::path& file = item.annotation->file.path;
+  const Tier tier = ReadPhoneTier(file, item.annotation->tier);
+  const PhoneSequence phones = MapTier(tier, context.inventory, context.map);
+  const std::string tier_place = "tier \"" + tier.name + "\"";
+  if (tier.intervals.empty()) throw DataError(file, tier_place, "the tier has no interval");
+  const double rec_start = params.start_s;
+  const double rec_end = params.start_s + static_cast<double>(params.num_frames()) / params.rate_hz;
+  const std::string recording = fmt::format("the recording of item {} ({} frames, {:.3f}-{:.3f} s)",
+                                            item.id, params.num_frames(), rec_start, rec_end);
+  // The source line of the interval holding a phone, for the message.
+  const auto place_of = [&](const Phone& phone) {
+    for (const Interval& interval : tier.intervals) {
+      if (interval.start_s <= phone.start_s + 1e-9 && interval.end_s >= phone.end_s - 1e-9 &&
+          interval.line > 0) {
+        return LinePlace(interval.line);
+      }
+    }
+    return tier_place;
+  };
+  for (const Phone& phone : phones.phones) {
+    if (phone.pause) continue;
+    if (phone.end_s > rec_end + tolerance_s || phone.start_s < rec_start - tolerance_s) {
+      throw DataError(
+          file, place_of(phone),
+          fmt::format("phone '{}' ({:.3f}-{:.3f} s) lies outside {}: the annotation does not "
+                      "belong to this recording, or the recording is cut short",
+                      phone.label.empty() ? phone.symbol : phone.label, phone.start_s, phone.end_s,
+                      recording));
+    }
+  }
+  const double ann_start = tier.intervals.front().start_s;
+  const double ann_end = tier.intervals.back().end_s;
+  if (ann_start > rec_start + tolerance_s || ann_end < rec_end - tolerance_s) {
+    throw DataError(
+        file, tier_place,
+        fmt::format("the annotation covers {:.3f}-{:.3f} s but {}: {:.3f} s of it are not "
+                    "annotated (tolerance {} s)",
+                    ann_start, ann_end, recording,
+                    std::max(0.0, ann_start - rec_start) + std::max(0.0, rec_end - ann_end),
+                    tolerance_s));
+  }
+}
+
+std::vector<std::string> WarningsFromStamp(const Stamp& stamp) {
+  std::vector<std::string> out;
+  try {
+    const auto json = nlohmann::json::parse(stamp.summary_json);
+    if (json.contains("warnings")) {
+      for (const auto& w : json["warnings"]) out.push_back(w.get<std::string>());
+    }
+  } catch (const nlohmann::json::exception&) {
+    // A stamp from an older version: no warnings saved.
+  }
+  return out;
+}
+
 // Ingests one item: its parameters (and markers) into DIR/items/<id>.h5, then its stamp.
+// `capture_error`: for a stereo item, why its capture failed in this run (empty: it did not).
 ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
-                       const RunOptions& options) {
+                       const RunOptions& options, const IngestContext& context,
+                       const std::string& capture_error) {
   const auto start = std::chrono::steady_clock::now();
   ItemOutcome outcome;
   outcome.id = item.id;
   try {
-    if (item.recording_kind == RecordingKind::kStereo &&
-        !fs::exists(CaptureFile(options, item.id))) {
-      throw DataError(item.stereo.left.path, "item " + item.id,
-                      "the stereo recording could not be captured (see the capture summary)");
+    if (item.recording_kind == RecordingKind::kStereo) {
+      // A capture that failed now must not let an earlier run's capture output stand in for it.
+      if (!capture_error.empty()) {
+        outcome.status = ItemStatus::kFailed;
+        outcome.error = capture_error;
+        outcome.seconds = SecondsSince(start);
+        return outcome;
+      }
+      if (!fs::exists(CaptureFile(options, item.id))) {
+        throw DataError(item.stereo.left.path, "item " + item.id,
+                        "the stereo recording was not captured (no " +
+                            CaptureFile(options, item.id).string() + ")");
+      }
     }
     const std::string fingerprint = ItemFingerprint(manifest, item, options);
     const fs::path stamp_path = ItemStamp(options, item.id);
     if (!options.force && StampIsCurrent(stamp_path, fingerprint)) {
       outcome.status = ItemStatus::kReused;
       outcome.frames = TrackFileReader(ItemFile(options, item.id)).ReadParams(item.id).num_frames();
+      outcome.warnings = WarningsFromStamp(ReadStamp(stamp_path));
       outcome.seconds = SecondsSince(start);
       return outcome;
     }
@@ -132,6 +263,8 @@ ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
     } else {
       params = LoadItemParams(manifest, item, options.params);
     }
+    CheckAnnotation(item, params.params, context, options.annotation_tolerance_s);
+    outcome.warnings = UnfilledGaps(params.params);
     TrackFileWriter writer(ItemFile(options, item.id));
     writer.SetRootAttribute("fingerprint", fingerprint);
     if (params.markers.num_frames() > 0 && params.markers.num_markers() > 0) {
@@ -142,8 +275,11 @@ ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
     Stamp stamp;
     stamp.fingerprint = fingerprint;
     stamp.outputs = {item.id + ".h5"};
-    stamp.summary_json = fmt::format(R"({{"frames": {}, "unavailable": {}}})",
-                                     params.params.num_frames(), params.unavailable.size());
+    nlohmann::json summary_json;
+    summary_json["frames"] = params.params.num_frames();
+    summary_json["unavailable"] = params.unavailable.size();
+    summary_json["warnings"] = outcome.warnings;
+    stamp.summary_json = summary_json.dump();
     WriteStamp(stamp_path, stamp);
     outcome.status = ItemStatus::kDone;
     outcome.frames = params.params.num_frames();
@@ -241,6 +377,9 @@ void EvaluateStage(const Manifest& trained, const RunOptions& options,
     return;
   }
   const Inventory inventory = Inventory::Load(trained.speaker.language);
+  // Written into a staging folder that replaces DIR/evaluation only once complete, so that a
+  // failure (a full disk) leaves the previous evaluation whole.
+  StagingDir staging(dir);
   TrainingItemsOptions items_options;
   items_options.params_file = options.out_dir / "params.h5";
   items_options.item_params = options.params;
@@ -251,7 +390,8 @@ void EvaluateStage(const Manifest& trained, const RunOptions& options,
     (item.split == Split::kTest ? test : train).push_back(std::move(item));
   }
   const ReferenceSet set = ReadReferenceSet(summary->reference_set);
-  summary->evaluation = Evaluate(set, inventory, train, test, options.evaluation, dir, progress);
+  summary->evaluation =
+      Evaluate(set, inventory, train, test, options.evaluation, staging.path(), progress);
   // The first test item's prediction on its measured grid, for the lip animation.
   const TrainingItem& first = test.front();
   SynthesisOptions synthesis = options.evaluation.synthesis;
@@ -259,9 +399,10 @@ void EvaluateStage(const Manifest& trained, const RunOptions& options,
   const Synthesizer synthesizer(set, inventory, synthesis);
   const SynthesisResult predicted =
       synthesizer.SynthesizeOnGrid(first.phones, first.params.start_s, first.params.num_frames());
-  TrackFileWriter trajectories(dir / "trajectories.h5");
+  TrackFileWriter trajectories(staging.path() / "trajectories.h5");
   trajectories.AddParams(first.id, predicted.tracks);
   trajectories.Commit();
+  staging.Commit();
 
   summary->evaluated = true;
   summary->overall_rmse_percent = summary->evaluation.labial.rmse_percent;
@@ -272,13 +413,121 @@ void EvaluateStage(const Manifest& trained, const RunOptions& options,
                                            summary->overall_rmse_percent, summary->overall_r)});
 }
 
+// The image size (width, height) the rig's calibration is for, from its file or its first left
+// chessboard image, and where that came from; {0, 0} when the file does not say. Throws DataError
+// when the calibration file cannot be read.
+std::pair<int, int> CalibrationImageSize(const Rig& rig, fs::path* source) {
+  if (rig.has_calibration_file()) {
+    *source = rig.calibration.path;
+    const capture::StereoCalibration calibration =
+        capture::ReadStereoCalibration(rig.calibration.path);
+    return {calibration.left.width, calibration.left.height};
+  }
+  if (rig.calibration_images && !rig.calibration_images->left_files.empty()) {
+    *source = rig.calibration_images->left_files.front();
+    const cv::Mat image = cv::imread(source->string(), cv::IMREAD_UNCHANGED);
+    if (image.empty()) throw DataError(*source, "", "cannot decode this calibration image");
+    return {image.cols, image.rows};
+  }
+  return {0, 0};
+}
+
+// Opens each stereo item's recording before the capture: frame counts, rates and sizes of both
+// cameras, and their image size against the calibration's (a calibration of another camera mode
+// would triangulate nonsense). Returns why each item that cannot be captured fails.
+std::map<std::string, std::string> CheckStereoRecordings(const Manifest& shard,
+                                                         const RunOptions& options) {
+  std::map<std::string, std::string> errors;
+  if (!shard.rig) return errors;  // RunCapture says so
+  fs::path calibration_source;
+  std::pair<int, int> size{0, 0};
+  try {
+    size = CalibrationImageSize(*shard.rig, &calibration_source);
+  } catch (const DataError& e) {
+    for (const ManifestItem& item : shard.items) {
+      if (item.recording_kind == RecordingKind::kStereo)
+        errors[item.id] = std::string("calibration: ") + e.what();
+    }
+    return errors;
+  }
+  capture::RecordingOptions recording = options.capture.recording;
+  if (recording.rate_hz <= 0) recording.rate_hz = shard.rate_hz;
+  for (const ManifestItem& item : shard.items) {
+    if (item.recording_kind != RecordingKind::kStereo) continue;
+    try {
+      const capture::StereoRecording opened(item.stereo.left.path.string(),
+                                            item.stereo.right.path.string(), recording);
+      const capture::RecordingCheck& check = opened.check();
+      for (const capture::SourceInfo* camera : {&check.left, &check.right}) {
+        if (size.first > 0 && (camera->width != size.first || camera->height != size.second)) {
+          throw DataError(camera->source, "",
+                          fmt::format("images of {}x{} pixels, but the calibration {} is for "
+                                      "{}x{}: calibrate this camera mode",
+                                      camera->width, camera->height, calibration_source.string(),
+                                      size.first, size.second));
+        }
+      }
+    } catch (const DataError& e) {
+      errors[item.id] = e.what();
+    }
+  }
+  return errors;
+}
+
+// AtomicFile's temporaries (NAME.tmp.PID.HEX) whose process no longer runs: what a run killed
+// half-way leaves behind. Only the job's own folders are searched.
+void RemoveStaleTemporaries(const fs::path& out_dir) {
+  static const std::regex kTemporary(R"(.+\.tmp\.([0-9]+)\.(?:[0-9a-f]+|old))");
+  std::vector<fs::path> stale;
+  const auto consider = [&](const fs::path& path) {
+    std::smatch match;
+    const std::string name = path.filename().string();
+    if (!std::regex_match(name, match, kTemporary)) return;
+    const long pid = std::strtol(match[1].str().c_str(), nullptr, 10);
+    if (pid > 0 && pid != ::getpid() && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+      stale.push_back(path);
+    }
+  };
+  std::error_code ec;
+  for (fs::directory_iterator it(out_dir, ec), end; !ec && it != end; it.increment(ec)) {
+    consider(it->path());  // files, and staging folders (StagingDir)
+  }
+  for (const char* sub : {"items", "capture", "evaluation", "report"}) {
+    ec.clear();
+    for (fs::recursive_directory_iterator it(out_dir / sub, ec), end; !ec && it != end;
+         it.increment(ec)) {
+      consider(it->path());
+    }
+  }
+  for (const fs::path& path : stale) {
+    if (fs::remove_all(path, ec) > 0 && !ec) {
+      Log().info("removed {}, left by a run that was stopped", path.string());
+    }
+  }
+}
+
 }  // namespace
 
-bool RunOptions::Check() const {
-  return !out_dir.empty() && shard_count >= 1 && shard_index >= 0 && shard_index < shard_count &&
-         threads >= 0 && capture.Check() && params.Check() && training.Check() &&
-         evaluation.Check();
+std::string RunOptions::Problems() const {
+  std::vector<std::string> problems;
+  if (out_dir.empty()) problems.push_back("no output folder");
+  if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count) {
+    problems.push_back(fmt::format("shard {} of {}", shard_index + 1, shard_count));
+  }
+  if (threads < 0) problems.push_back(fmt::format("{} threads", threads));
+  if (!(annotation_tolerance_s >= 0) || !std::isfinite(annotation_tolerance_s)) {
+    problems.push_back(fmt::format("annotation tolerance {} s", annotation_tolerance_s));
+  }
+  if (!capture.Check()) problems.push_back("capture options (CaptureOptions::Check)");
+  if (!params.Check()) problems.push_back("parameter options (ItemParamsOptions::Check)");
+  if (!training.Check()) problems.push_back("training options (TrainingOptions::Check)");
+  if (!evaluation.Check()) problems.push_back("evaluation options (EvaluationOptions::Check)");
+  std::string out;
+  for (const std::string& problem : problems) out += (out.empty() ? "" : "; ") + problem;
+  return out;
 }
+
+bool RunOptions::Check() const { return Problems().empty(); }
 
 std::size_t RunSummary::Count(ItemStatus status) const {
   std::size_t n = 0;
@@ -297,6 +546,8 @@ std::string RunSummary::BriefReport() const {
   for (const auto& item : items) {
     if (item.status == ItemStatus::kFailed)
       out += fmt::format("  failed {}: {}\n", item.id, item.error);
+    for (const std::string& warning : item.warnings)
+      out += fmt::format("  warning {}: {}\n", item.id, warning);
   }
   if (trained) out += "training:\n" + training.BriefReport() + "\n";
   if (training_reused) out += "training: reference set up to date, reused\n";
@@ -312,12 +563,13 @@ std::string RunSummary::BriefReport() const {
 }
 
 RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress* progress) {
-  if (!options.Check()) throw UsageError("run: invalid options");
+  if (!options.Check()) throw UsageError("run: invalid options: " + options.Problems());
   const auto start = std::chrono::steady_clock::now();
   RunSummary summary;
   std::error_code ec;
   fs::create_directories(options.out_dir / "items", ec);
   if (ec) throw DataError(options.out_dir, "", "cannot create the output folder: " + ec.message());
+  RemoveStaleTemporaries(options.out_dir);
 
   // This shard's items.
   Manifest shard = manifest;
@@ -333,7 +585,31 @@ RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress*
   capture_options.capture = options.capture;
   capture_options.threads = options.threads;
   capture_options.force = options.force;
-  summary.capture = RunCapture(shard, options.out_dir / "capture", capture_options, progress);
+  // Why each stereo item's capture failed; a rig that cannot be calibrated fails them all, and
+  // the items recorded as tracks still go on.
+  std::map<std::string, std::string> capture_errors = CheckStereoRecordings(shard, options);
+  Manifest capturable = shard;
+  capturable.items.clear();
+  for (const ManifestItem& item : shard.items) {
+    if (!capture_errors.count(item.id)) capturable.items.push_back(item);
+  }
+  try {
+    summary.capture =
+        RunCapture(capturable, options.out_dir / "capture", capture_options, progress);
+    for (const ItemCaptureSummary& item : summary.capture.items) {
+      if (item.failed) capture_errors[item.item_id] = item.error;
+    }
+  } catch (const DataError& e) {
+    Log().error("capture: {}", e.what());
+    for (const ManifestItem& item : capturable.items) {
+      if (item.recording_kind == RecordingKind::kStereo) {
+        capture_errors[item.id] = std::string("calibration: ") + e.what();
+      }
+    }
+  }
+  IngestContext context;
+  context.inventory = Inventory::Load(manifest.speaker.language);
+  context.map = SymbolMap::AllBuiltin(manifest.speaker.language);
 
   // Every item: parameters.
   summary.items.resize(manifest.items.size());
@@ -349,7 +625,9 @@ RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress*
   ReportStart(progress, "parameters", todo.size());
   ParallelFor(todo.size(), options.threads, [&](std::size_t k) {
     const std::size_t i = todo[k];
-    summary.items[i] = IngestItem(manifest, manifest.items[i], options);
+    const auto error = capture_errors.find(manifest.items[i].id);
+    summary.items[i] = IngestItem(manifest, manifest.items[i], options, context,
+                                  error == capture_errors.end() ? std::string() : error->second);
     if (summary.items[i].status == ItemStatus::kFailed) {
       Log().error("{}", summary.items[i].error);
     }
@@ -363,7 +641,13 @@ RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress*
     summary.seconds = SecondsSince(start);
     return summary;  // training needs every item: `labial merge`, then a final run
   }
-  if (ingested == 0) throw DataError(manifest.path, "", "no item could be ingested");
+  if (ingested == 0) {
+    std::string failures;
+    for (const ItemOutcome& item : summary.items) {
+      if (item.status == ItemStatus::kFailed) failures += "\n  " + item.id + ": " + item.error;
+    }
+    throw DataError(manifest.path, "", "no item could be ingested:" + failures);
+  }
   WriteParamsFile(manifest, summary.items, options);
 
   const Manifest trained = IngestedItems(manifest, summary.items);

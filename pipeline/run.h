@@ -43,6 +43,9 @@ struct RunOptions {
   bool train = true;
   bool evaluate = true;
   bool report = true;
+  // An item's annotation must span its recording: phones may not run past either end, and the
+  // annotation may not stop short of either end, by more than this (s). Otherwise the item fails.
+  double annotation_tolerance_s = 0.1;
 
   CaptureOptions capture;
   ItemParamsOptions params;
@@ -50,6 +53,8 @@ struct RunOptions {
   EvaluationOptions evaluation;
 
   bool Check() const;
+  // The option groups failing Check(), for the error message; empty when Check() passes.
+  std::string Problems() const;
 };
 
 enum class ItemStatus { kDone, kReused, kFailed, kOtherShard };
@@ -58,6 +63,9 @@ struct ItemOutcome {
   std::string id;
   ItemStatus status = ItemStatus::kDone;
   std::string error;  // for kFailed: the DataError's text (file, place, problem)
+  // Problems the job went on with, e.g. a parameter left unavailable over a gap longer than the
+  // smoothing fills ("LA: 1.00 s gap (frames 60-179, 0.500-1.492 s) left unfilled").
+  std::vector<std::string> warnings;
   std::size_t frames = 0;
   double seconds = 0.0;
 };
@@ -83,8 +91,11 @@ struct RunSummary {
 };
 
 // Runs the job. Throws DataError when the job cannot go on (no item ingested, training impossible,
-// the output folder unwritable); a failing item is reported in the summary and left out while the
-// others go on. `progress` may be null (not owned).
+// the output folder unwritable or full); a failing item (its recording unreadable, its calibration
+// missing, its annotation naming an unknown symbol or not spanning its recording) is reported in
+// the summary and left out while the others go on. Temporary files that a killed run left behind
+// (AtomicFile's NAME.tmp.PID.N of a process that no longer runs) are removed first. `progress`
+// may be null (not owned).
 RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress* progress);
 
 // Joins the item results of shard folders into `out_dir` (which may be one of them). Throws

@@ -15,6 +15,7 @@
 #include "core/log.h"
 #include "pipeline/lip_animation.h"
 #include "pipeline/report.h"
+#include "pipeline/stamp.h"
 #include "plot/plot.h"
 #include "training/reference_set.h"
 
@@ -68,7 +69,7 @@ void CaptureSection(const RunSummary& summary, Report* report) {
 }
 
 void ParamsSection(const Manifest& manifest, const RunOptions& options, const RunSummary& summary,
-                   Report* report) {
+                   const fs::path& figures, Report* report) {
   report->Heading("Parameter tracks");
   std::map<ItemCategory, int> plotted;
   for (std::size_t i = 0; i < manifest.items.size(); ++i) {
@@ -81,13 +82,13 @@ void ParamsSection(const Manifest& manifest, const RunOptions& options, const Ru
     const plot::Figure figure = plot::ParamFigure(
         fmt::format("{} ({}, {})", item.id, ItemCategoryName(item.category), SplitName(item.split)),
         {{"smoothed", params.rate_hz, params.start_s, params.values, false}}, PhoneMarks(item));
-    const fs::path png = options.out_dir / "report" / "figures" / ("params_" + item.id + ".png");
+    const fs::path png = figures / ("params_" + item.id + ".png");
     plot::WritePng(png, figure, 1100, 800);
     report->Image(png, item.id + ": LA, PR, ST, JA with the phone segmentation");
   }
 }
 
-void SigmoidsSection(const RunOptions& options, const RunSummary& summary, Report* report) {
+void SigmoidsSection(const RunSummary& summary, const fs::path& figures, Report* report) {
   if (summary.reference_set.empty() || !fs::exists(summary.reference_set)) return;
   const ReferenceSet set = ReadReferenceSet(summary.reference_set);
   report->Heading("Learnt sigmoids");
@@ -136,13 +137,14 @@ void SigmoidsSection(const RunOptions& options, const RunSummary& summary, Repor
                  "median fit error % of range"},
                 rows);
   if (!figure.panels.empty()) {
-    const fs::path png = options.out_dir / "report" / "figures" / "sigmoids.png";
+    const fs::path png = figures / "sigmoids.png";
     plot::WritePng(png, figure, 1100, 220 * static_cast<int>(figure.panels.size()) + 120);
     report->Image(png, "Every reference sigmoid of the speaker, per parameter, centred on its t0");
   }
 }
 
-void EvaluationSection(const Manifest& manifest, const RunOptions& options, Report* report) {
+void EvaluationSection(const Manifest& manifest, const RunOptions& options, const fs::path& figures,
+                       Report* report) {
   const fs::path dir = options.out_dir / "evaluation";
   const fs::path file = dir / "summary.json";
   if (!fs::exists(file)) return;
@@ -198,7 +200,7 @@ void EvaluationSection(const Manifest& manifest, const RunOptions& options, Repo
     std::vector<TimedLabel> phones;
     for (const auto& mark : PhoneMarks(item))
       phones.push_back({mark.start_s, mark.end_s, mark.label});
-    const fs::path video = options.out_dir / "report" / "figures" / ("lips_" + item.id + ".webm");
+    const fs::path video = figures / ("lips_" + item.id + ".webm");
     WriteLipAnimation(video, {{"measured", measured}, {"predicted", reader.ReadParams(item.id)}},
                       phones);
     report->Video(video, item.id +
@@ -216,13 +218,17 @@ fs::path WriteRunReport(const Manifest& manifest, const RunOptions& options,
   report.Paragraph(fmt::format("Manifest {} ({} items, language {}).", manifest.path.string(),
                                manifest.items.size(), manifest.speaker.language));
   report.Preformatted(summary.BriefReport());
+  // The figures go to a staging folder that replaces DIR/report/figures once the page is written:
+  // a failure (a full disk) leaves the previous report and its figures as they were.
+  StagingDir figures(options.out_dir / "report" / "figures");
   CalibrationSection(options, &report);
   CaptureSection(summary, &report);
-  ParamsSection(manifest, options, summary, &report);
-  SigmoidsSection(options, summary, &report);
-  EvaluationSection(manifest, options, &report);
+  ParamsSection(manifest, options, summary, figures.path(), &report);
+  SigmoidsSection(summary, figures.path(), &report);
+  EvaluationSection(manifest, options, figures.path(), &report);
   const fs::path path = options.out_dir / "report" / "index.html";
   report.Write(path);
+  figures.Commit();
   return path;
 }
 

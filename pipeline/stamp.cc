@@ -1,11 +1,13 @@
 #include "pipeline/stamp.h"
 
+#include <atomic>
 #include <charconv>
 #include <chrono>
 #include <cstdint>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -81,6 +83,47 @@ void WriteStamp(const std::filesystem::path& stamp_path, const Stamp& stamp) {
   for (const auto& output : stamp.outputs) json["outputs"].push_back(output.generic_string());
   json["summary"] = nlohmann::json::parse(stamp.summary_json);
   WriteFileAtomically(stamp_path, json.dump(2) + "\n");
+}
+
+namespace {
+std::atomic<unsigned> staging_count{0};
+}  // namespace
+
+StagingDir::StagingDir(std::filesystem::path final_dir) : final_(std::move(final_dir)) {
+  staging_ = final_;
+  staging_ += fmt::format(".tmp.{}.{:x}", ::getpid(), staging_count++);
+  std::error_code ec;
+  std::filesystem::remove_all(staging_, ec);
+  std::filesystem::create_directories(staging_, ec);
+  if (ec) throw DataError(staging_, "", "cannot create this folder: " + ec.message());
+}
+
+StagingDir::~StagingDir() {
+  if (committed_) return;
+  std::error_code ec;
+  std::filesystem::remove_all(staging_, ec);
+}
+
+void StagingDir::Commit() {
+  // The previous folder is moved aside (under a temporary name too), the new one renamed into
+  // place, then the previous one removed: renames only, which a full disk does not stop.
+  std::error_code ec;
+  std::filesystem::path previous = final_;
+  previous += fmt::format(".tmp.{}.old", ::getpid());
+  std::filesystem::remove_all(previous, ec);
+  const bool had_previous = std::filesystem::exists(final_);
+  if (had_previous) {
+    std::filesystem::rename(final_, previous, ec);
+    if (ec) throw DataError(final_, "", "cannot move the previous folder aside: " + ec.message());
+  }
+  std::filesystem::rename(staging_, final_, ec);
+  if (ec) {
+    std::error_code ignored;
+    if (had_previous) std::filesystem::rename(previous, final_, ignored);
+    throw DataError(final_, "", "cannot put the new folder in place: " + ec.message());
+  }
+  committed_ = true;
+  if (had_previous) std::filesystem::remove_all(previous, ec);
 }
 
 int ShardOfItem(std::string_view item_id, int count) {

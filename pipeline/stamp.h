@@ -51,6 +51,26 @@ Stamp ReadStamp(const std::filesystem::path& stamp_path);
 // Writes the stamp atomically (after its outputs were committed).
 void WriteStamp(const std::filesystem::path& stamp_path, const Stamp& stamp);
 
+// A folder of results written as a whole: its files go to path() (DIR.tmp.PID.N beside DIR, the
+// name a later run recognises as left over and removes), and Commit() replaces DIR with it. Without
+// Commit() (an exception, a full disk) the destructor removes it and DIR stays as it was.
+class StagingDir {
+ public:
+  explicit StagingDir(std::filesystem::path final_dir);
+  ~StagingDir();
+  StagingDir(const StagingDir&) = delete;
+  StagingDir& operator=(const StagingDir&) = delete;
+
+  const std::filesystem::path& path() const { return staging_; }
+  // Throws DataError naming the folder when it cannot be put in place.
+  void Commit();
+
+ private:
+  std::filesystem::path final_;
+  std::filesystem::path staging_;
+  bool committed_ = false;
+};
+
 // The shard (0-based) an item belongs to among `count` shards: a stable hash of its id, so the
 // same item always goes to the same shard whatever the manifest's order.
 int ShardOfItem(std::string_view item_id, int count);

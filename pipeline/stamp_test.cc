@@ -73,5 +73,40 @@ TEST(Shard, ParsesOneBasedIndex) {
   EXPECT_THROW(ParseShard("2/", &index, &count), UsageError);
 }
 
+TEST(StagingDir, ReplacesTheFolderOnlyOnCommit) {
+  testing::TempDir dir;
+  const auto final_dir = dir / "evaluation";
+  WriteFileAtomically(final_dir / "summary.json", "old");
+  WriteFileAtomically(final_dir / "items/a.png", "old plot");
+  {
+    StagingDir staging(final_dir);
+    EXPECT_NE(staging.path(), final_dir);
+    EXPECT_EQ(staging.path().parent_path(), final_dir.parent_path());
+    WriteFileAtomically(staging.path() / "summary.json", "half");
+    // No Commit(): as when the disk fills up half-way.
+  }
+  EXPECT_EQ(ReadFile(final_dir / "summary.json"), "old");
+  EXPECT_EQ(ReadFile(final_dir / "items/a.png"), "old plot");
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()),
+                          std::filesystem::directory_iterator()),
+            1);  // the staging folder is gone
+  {
+    StagingDir staging(final_dir);
+    WriteFileAtomically(staging.path() / "summary.json", "new");
+    staging.Commit();
+  }
+  EXPECT_EQ(ReadFile(final_dir / "summary.json"), "new");
+  EXPECT_FALSE(std::filesystem::exists(final_dir / "items/a.png"));  // replaced as a whole
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()),
+                          std::filesystem::directory_iterator()),
+            1);
+  // A first commit, with no previous folder.
+  const auto fresh = dir / "figures";
+  StagingDir staging(fresh);
+  WriteFileAtomically(staging.path() / "a.png", "png");
+  staging.Commit();
+  EXPECT_EQ(ReadFile(fresh / "a.png"), "png");
+}
+
 }  // namespace
 }  // namespace labial::pipeline
