@@ -132,6 +132,11 @@ MarkerDetector::MarkerDetector(const DetectionOptions& options) : options_(optio
   if (!options_.Check()) throw std::invalid_argument("MarkerDetector: invalid DetectionOptions");
   const int window = options_.BackgroundWindow();
   kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(window, window));
+  // Half resolution: a window covering the same area plus one pixel of interpolation margin.
+  const int half = (window / 2 + 1) | 1;
+  if (options_.min_diameter_px >= 2.0) {
+    half_kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(half, half));
+  }
 }
 
 std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& image) {
@@ -151,9 +156,20 @@ std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& image) {
     grey = &grey_;
   }
   const double scale = grey->depth() == CV_16U ? 257.0 : 1.0;
-  // Background: closing removes dark spots smaller than the window, opening bright ones.
-  cv::morphologyEx(*grey, background_, options_.bright_markers ? cv::MORPH_OPEN : cv::MORPH_CLOSE,
-                   kernel_);
+  // Background: closing removes dark spots smaller than the window, opening bright ones. It only
+  // decides which pixels are marker candidates (centres are measured against a plane fitted
+  // around each blob in the full image), so it is computed at half resolution, on 2x2 means,
+  // with a half window, and brought back by bilinear interpolation: a quarter of the pixels.
+  const int op = options_.bright_markers ? cv::MORPH_OPEN : cv::MORPH_CLOSE;
+  if (half_kernel_.empty() || grey->cols < 4 * half_kernel_.cols ||
+      grey->rows < 4 * half_kernel_.rows) {
+    cv::morphologyEx(*grey, background_, op, kernel_);
+  } else {
+    cv::resize(*grey, small_, cv::Size((grey->cols + 1) / 2, (grey->rows + 1) / 2), 0, 0,
+               cv::INTER_AREA);
+    cv::morphologyEx(small_, small_background_, op, half_kernel_);
+    cv::resize(small_background_, background_, grey->size(), 0, 0, cv::INTER_LINEAR);
+  }
   if (options_.bright_markers) {
     cv::subtract(*grey, background_, contrast_);
   } else {

@@ -58,8 +58,9 @@ class MarkerDetector {
 
  private:
   DetectionOptions options_;
-  cv::Mat kernel_;
-  cv::Mat grey_, background_, contrast_, mask_, labels_, stats_, centroids_;
+  cv::Mat kernel_, half_kernel_;  // half_kernel_ empty: markers too small for half resolution
+  cv::Mat grey_, small_, small_background_, background_, contrast_, mask_, labels_, stats_,
+      centroids_;
 };
 
 }  // namespace labial

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Core>
@@ -128,7 +129,7 @@ struct Result {
   double median_error_mm = 0;
 };
 
-// mode 0: decode only; 1: ours; 2: baseline.
+// mode 0: decode only; 1: ours; 2: baseline; 3: ours, one thread per camera.
 Result Run(int mode, const Config& config, const Scene& scene, const std::filesystem::path& left,
            const std::filesystem::path& right) {
   cv::VideoCapture cl(left.string()), cr(right.string());
@@ -143,6 +144,7 @@ Result Run(int mode, const Config& config, const Scene& scene, const std::filesy
   labial::MarkerDetector dl(detection), dr(detection);
   labial::CorrespondenceOptions correspondence;
   const labial::TriangulationOptions triangulation;
+  const labial::FrameMatcher matcher(scene.views, correspondence, triangulation);
   cv::SimpleBlobDetector::Params params;
   params.filterByColor = true;
   params.blobColor = 0;
@@ -163,6 +165,38 @@ Result Run(int mode, const Config& config, const Scene& scene, const std::filesy
   const auto start = std::chrono::steady_clock::now();
   int frames = 0;
   for (; frames < config.frames; ++frames) {
+    if (mode == 3) {
+      // Ours with one thread per camera (decode + grey + detect), then matching: how
+      // CaptureStereoItem's cameras can share a two-core machine.
+      std::vector<labial::MarkerDetection> da, db;
+      bool ok_right = false;
+      std::thread right([&] {
+        ok_right = cr.read(right_frame);
+        if (!ok_right) return;
+        cv::cvtColor(right_frame, gr, cv::COLOR_BGR2GRAY);
+        db = dr.Detect(gr);
+      });
+      const bool ok_left = cl.read(left_frame);
+      if (ok_left) {
+        cv::cvtColor(left_frame, gl, cv::COLOR_BGR2GRAY);
+        da = dl.Detect(gl);
+      }
+      right.join();
+      if (!ok_left || !ok_right) break;
+      std::vector<std::vector<Eigen::Vector2d>> pts(2);
+      for (const auto& d : da) pts[0].push_back(d.centre);
+      for (const auto& d : db) pts[1].push_back(d.centre);
+      std::vector<Eigen::Vector3d> found;
+      for (const auto& p : matcher.Match(pts)) found.push_back(p.position);
+      points += static_cast<long>(found.size());
+      const auto truth = MarkersAt(scene, frames);
+      for (const auto& p : found) {
+        double best = 1e300;
+        for (const auto& t : truth) best = std::min(best, (p - t).norm());
+        errors.push_back(best);
+      }
+      continue;
+    }
     if (!cl.read(left_frame) || !cr.read(right_frame)) break;
     if (mode == 0) continue;
     cv::cvtColor(left_frame, gl, cv::COLOR_BGR2GRAY);
@@ -174,10 +208,7 @@ Result Run(int mode, const Config& config, const Scene& scene, const std::filesy
       std::vector<std::vector<Eigen::Vector2d>> pts(2);
       for (const auto& d : a) pts[0].push_back(d.centre);
       for (const auto& d : b) pts[1].push_back(d.centre);
-      for (const auto& p :
-           labial::MatchAndTriangulate(scene.views, pts, correspondence, triangulation)) {
-        found.push_back(p.position);
-      }
+      for (const auto& p : matcher.Match(pts)) found.push_back(p.position);
     } else {
       std::vector<cv::KeyPoint> ka, kb;
       blobs->detect(gl, ka);
@@ -281,22 +312,31 @@ int main(int argc, char** argv) {
   }
   std::printf("stereo video: %d frames %dx%d, %d markers, codec %s\n", config.frames, config.width,
               config.height, config.markers, codec.c_str());
-  const char* names[3] = {"decode only (floor)", "labial (detect+match+triangulate)",
-                          "baseline (SimpleBlobDetector+triangulatePoints)"};
-  Result best[3];
+  const char* names[4] = {"decode only (floor)", "labial (detect+match+triangulate)",
+                          "baseline (SimpleBlobDetector+triangulatePoints)",
+                          "labial, a thread per camera"};
+  Result best[4];
   for (int rep = 0; rep < config.repeat; ++rep) {
-    for (int mode = 0; mode < 3; ++mode) {
+    for (int mode = 0; mode < 4; ++mode) {
       const Result r = Run(mode, config, scene, left, right);
       if (r.fps > best[mode].fps) best[mode] = r;
     }
   }
   std::printf("%-50s %12s %10s %14s\n", "pipeline", "stereo fps", "points/fr", "median err mm");
-  for (int mode = 0; mode < 3; ++mode) {
+  for (int mode = 0; mode < 4; ++mode) {
     std::printf("%-50s %12.1f %10.1f %14.3f\n", names[mode], best[mode].fps,
                 best[mode].points_per_frame, best[mode].median_error_mm);
   }
+  // Processing time per stereo frame beyond decoding (ms), single-threaded.
+  const double decode_ms = 1000.0 / best[0].fps;
+  const double ours_ms = 1000.0 / best[1].fps - decode_ms;
+  const double base_ms = 1000.0 / best[2].fps - decode_ms;
   std::printf("labial / baseline: %.2fx (goal >= 3x); decode / labial: %.2fx (goal <= 2x)\n",
               best[1].fps / best[2].fps, best[0].fps / best[1].fps);
+  std::printf("threaded: labial / baseline %.2fx, decode / labial %.2fx\n",
+              best[3].fps / best[2].fps, best[0].fps / best[3].fps);
+  std::printf("beyond decode: labial %.2f ms, baseline %.2f ms per stereo frame (%.2fx)\n", ours_ms,
+              base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
   if (temporary) std::filesystem::remove_all(config.dir);
   return 0;
 }
