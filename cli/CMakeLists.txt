@@ -20,11 +20,7 @@ target_sources(labial PRIVATE track_command.cc)
 target_link_libraries(labial PRIVATE labial_tracking)
 # params: import ema, params, smooth
 target_sources(labial PRIVATE params_command.cc)
-target_link_libraries(labial PRIVATE labial_params)
-if(TARGET labial_plot)
-  target_link_libraries(labial PRIVATE labial_plot)
-  set_property(SOURCE params_command.cc APPEND PROPERTY COMPILE_DEFINITIONS LABIAL_HAVE_PLOT=1)
-endif()
+target_link_libraries(labial PRIVATE labial_params labial_plot)
 # training: train, refset
 target_sources(labial PRIVATE train_command.cc)
 target_link_libraries(labial PRIVATE labial_training)

@@ -22,9 +22,7 @@
 #include "params/ema_import.h"
 #include "params/item_params.h"
 #include "params/smooth_csv.h"
-#if LABIAL_HAVE_PLOT
 #include "plot/plot.h"
-#endif
 
 namespace labial::cli {
 namespace {
@@ -123,7 +121,6 @@ std::string ParamsCsv(const ParamTracks& p) {
 }
 
 void WritePlot(const std::filesystem::path& path, const ItemParams& ip) {
-#if LABIAL_HAVE_PLOT
   std::vector<plot::NamedTrack> tracks;
   tracks.push_back({"smoothed", ip.params.rate_hz, ip.params.start_s, ip.params.values, false});
   tracks.push_back({"raw", ip.raw.rate_hz, ip.raw.start_s, ip.raw.values, true});
@@ -135,10 +132,6 @@ void WritePlot(const std::filesystem::path& path, const ItemParams& ip) {
   const plot::Figure figure = plot::ParamFigure(
       fmt::format("{}: labial parameters ({})", ip.item_id, ip.definitions_source), tracks, phones);
   plot::WritePng(path, figure, 1400, 1000);
-#else
-  (void)ip;
-  throw UsageError("--plot " + path.string() + ": this labial was built without plot support");
-#endif
 }
 
 // ---------------------------------------------------------------- smooth

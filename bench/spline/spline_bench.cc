@@ -109,6 +109,7 @@ int main(int argc, char** argv) {
               "labial_wall", "scipy_cpu", "scipy_wall", "ratio", "growth_lab", "growth_sci",
               "lam_labial", "lam_scipy", "diff/range", "evals");
   double prev_ours = 0.0, prev_scipy = 0.0;
+  double ours_1e5 = std::nan(""), scipy_1e5 = std::nan("");
   for (int n : {1000, 10000, 100000, 1000000}) {
     const Data d = Make(n, 17u + static_cast<unsigned>(n));
     // Best of `repeats` (one run at 1e6).
@@ -157,8 +158,19 @@ int main(int argc, char** argv) {
                 ours_wall, scipy_col, scipy_wall_col, ratio_col, gl, gs, summary.lam, ls, dc,
                 summary.gcv_evaluations);
     std::fflush(stdout);
+    if (n == 100000) {
+      ours_1e5 = ours;
+      scipy_1e5 = scipy_s;
+    }
     prev_ours = ours;
     prev_scipy = std::isnan(scipy_s) ? 0.0 : scipy_s;
+  }
+  // The line scripts/bench.sh gathers: name | labial | baseline | ratio | goal | status.
+  if (!std::isnan(scipy_1e5)) {
+    const double ratio = scipy_1e5 / ours_1e5;
+    std::printf(
+        "RESULT|smoothing spline + GCV, n = 1e5 (CPU s)|%.3f s|scipy %.2f s|%.0fx|>= 100x|%s\n",
+        ours_1e5, scipy_1e5, ratio, ratio >= 100.0 ? "met" : "MISSED");
   }
   if (scipy_max_n < 1000000) {
     std::printf(

@@ -268,6 +268,18 @@ int main(int argc, char** argv) {
         "python3-scipy)\n",
         python.c_str(), rc, scipy_err.size(), samples.size());
   }
+  // The lines scripts/bench.sh gathers: name | labial | baseline | ratio | goal | status.
+  std::printf(
+      "RESULT|training on the paper corpus, load + train (wall s)|%.2f s|goal 10 s|%.2f of "
+      "the goal|< 10 s|%s\n",
+      total, total / 10.0, total < 10.0 ? "met" : "MISSED");
+  if (rc == 0 && scipy_err.size() == samples.size()) {
+    std::printf(
+        "RESULT|sigmoid fits of %zu transitions (CPU s)|%.3f s|scipy curve_fit %.2f s|%.1fx|"
+        "faster than scipy|%s\n",
+        samples.size(), fit_cpu, scipy_cpu, scipy_cpu / fit_cpu,
+        scipy_cpu > fit_cpu ? "met" : "MISSED");
+  }
   std::filesystem::remove_all(tmp);
   return 0;
 }
