@@ -22,6 +22,7 @@ labial_add_test(NAME simulator_tests
     render_test.cc
     simulate_test.cc
     figures_test.cc
+    praat_test.cc
   LINK_LIBS labial_simulator)
 # Rendering is per-pixel Eigen arithmetic, some 50 times slower unoptimised: optimise the
 # simulator even in Debug builds so that the tiny preset stays a seconds-long test fixture.
