@@ -1,1 +1,20 @@
-# tests: see DESIGN.md. Targets are added here as the stage lands.
+# tests: end-to-end tests of the `labial` program (see DESIGN.md): the main job on simulated
+# corpora broken on purpose (robustness), and the report rendered in headless Chromium.
+labial_add_test(NAME robustness_tests
+  SRCS
+    end_to_end.h end_to_end.cc
+    recording_robustness_test.cc
+    robustness_test.cc
+  LINK_LIBS labial_core labial_training labial_simulator labial::opencv
+    nlohmann_json::nlohmann_json fmt::fmt)
+labial_add_test(NAME report_browser_tests
+  SRCS
+    end_to_end.h end_to_end.cc
+    report_browser_test.cc
+  LINK_LIBS labial_core)
+# They run the program: building them builds it.
+foreach(test robustness_tests report_browser_tests)
+  if(TARGET ${test})
+    add_dependencies(${test} labial)
+  endif()
+endforeach()

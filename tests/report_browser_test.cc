@@ -1,0 +1,112 @@
+// The main job's report (DIR/report/index.html) rendered in headless Chromium: every image loads
+// (naturalWidth > 0) and the lip animation's video decodes (its first frame is available).
+#include <regex>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/atomic_file.h"
+#include "core/testing/testing.h"
+#include "tests/end_to_end.h"
+
+namespace labial::e2e {
+namespace {
+
+using ::testing::HasSubstr;
+
+// Appended to a copy of the report: once the page and its media have loaded, writes what it found
+// into <pre id="labial-check">. The image with id "labial-control" is broken on purpose, to show
+// that a broken image is seen as one.
+constexpr const char* kCheckScript = R"html(
+<img id="labial-control" src="data:image/png;base64,iVBORw0KGgoAAAAA" alt="control">
+<pre id="labial-check">pending</pre>
+<script>
+window.addEventListener('load', function () {
+  var images = Array.prototype.filter.call(document.images, function (img) {
+    return img.id !== 'labial-control';
+  });
+  var broken = images.filter(function (img) { return !(img.complete && img.naturalWidth > 0); });
+  var control = document.getElementById('labial-control');
+  var videos = Array.prototype.slice.call(document.getElementsByTagName('video'));
+  var states = [];
+  function report() {
+    document.getElementById('labial-check').textContent =
+        'images=' + images.length + ' broken=' + broken.length +
+        ' control_broken=' + (control.naturalWidth === 0) +
+        ' videos=' + videos.length + ' ' + states.join(' ') + ' done';
+  }
+  var pending = videos.length;
+  if (pending === 0) { report(); return; }
+  videos.forEach(function (video) {
+    function settle(state) { states.push(state); if (--pending === 0) report(); }
+    if (video.readyState >= 2) {
+      settle('video=' + video.videoWidth + 'x' + video.videoHeight);
+      return;
+    }
+    video.addEventListener('loadeddata', function () {
+      settle('video=' + video.videoWidth + 'x' + video.videoHeight);
+    });
+    video.addEventListener('error', function () {
+      settle('video_error=' + (video.error ? video.error.code : '?'));
+    });
+    video.load();
+  });
+});
+</script>
+)html";
+
+std::string Chromium() {
+  for (const char* name : {"/usr/bin/chromium", "/usr/bin/chromium-browser"}) {
+    if (fs::exists(name)) return name;
+  }
+  return "";
+}
+
+TEST(ReportInBrowser, EveryImageLoadsAndTheVideoDecodes) {
+  LABIAL_REQUIRE_PROGRAM();
+  const std::string chromium = Chromium();
+  if (chromium.empty()) GTEST_SKIP() << "chromium is not installed (scripts/packages.txt)";
+  testing::TempDir dir;
+  SimulateTracksCorpus(dir / "corpus");
+  const Result run = Labial("run " + Quote(dir / "corpus/manifest.yaml") + " --out " +
+                            Quote(dir / "run") + " --threads 2");
+  ASSERT_EQ(run.code, 0) << run.output;
+  const fs::path report = dir / "run/report/index.html";
+  ASSERT_TRUE(fs::exists(report));
+
+  std::string html = ReadFile(report);
+  const std::size_t body_end = html.rfind("</body>");
+  ASSERT_NE(body_end, std::string::npos);
+  html.insert(body_end, kCheckScript);
+  const fs::path page = dir / "check.html";
+  WriteFileAtomically(page, html);
+
+  std::string out;
+  const int code = testing::RunCommand(
+      "timeout 120 " + Quote(chromium) +
+          " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run"
+          " --disable-background-networking --disable-component-update --disable-sync"
+          " --disable-dev-shm-usage --mute-audio --user-data-dir=" +
+          Quote(dir / "chromium-profile") + " --virtual-time-budget=30000 --dump-dom " +
+          Quote("file://" + page.string()) + " 2>/dev/null",
+      &out);
+  ASSERT_EQ(code, 0) << out.substr(0, 2000);
+  std::smatch check;
+  ASSERT_TRUE(std::regex_search(out, check, std::regex("<pre id=\"labial-check\">([^<]*)</pre>")))
+      << out.substr(0, 2000);
+  const std::string result = check[1].str();
+  SCOPED_TRACE(result);
+  ASSERT_THAT(result, HasSubstr(" done"));
+  EXPECT_THAT(result, HasSubstr(" broken=0 "));
+  EXPECT_THAT(result, HasSubstr(" control_broken=true "));
+  std::smatch images;
+  ASSERT_TRUE(std::regex_search(result, images, std::regex("images=([0-9]+)")));
+  // The parameter plots, the sigmoids and the evaluation's plot of the test sentence at least.
+  EXPECT_GE(std::stoi(images[1].str()), 5);
+  EXPECT_THAT(result, HasSubstr(" videos=1 "));
+  EXPECT_TRUE(std::regex_search(result, std::regex("video=[1-9][0-9]*x[1-9][0-9]*")));
+}
+
+}  // namespace
+}  // namespace labial::e2e
