@@ -1,8 +1,7 @@
 // labial synth --refset speaker.h5 (--in FILE | --text "..." [--lang fr]) --out traj.csv|traj.h5
 //   [--rate 120] [--plot traj.png] [--provenance prov.csv]: lip and jaw trajectories of a timed
 //   phoneme sequence from a speaker's reference set (synthesis/synthesizer.h).
-// labial evaluate --refset speaker.h5 --manifest M [--split test] --out DIR: predicted against
-//   measured, with the Cohen & Massaro baseline and the ablation (synthesis/evaluation.h).
+// (labial evaluate is in evaluate_command.cc.)
 #include <cstdio>
 #include <filesystem>
 #include <memory>

@@ -21,9 +21,19 @@ endif()
 labial_add_test(NAME synthesis_tests
   SRCS
     amplitude_adaptation_test.cc
+    cohen_massaro_test.cc
     synthesizer_test.cc
     incremental_test.cc
     sppas_test.cc
     evaluation_test.cc
     testing/synthetic_speaker.h testing/synthetic_speaker.cc
-  LINK_LIBS labial_synthesis labial_training)
+  LINK_LIBS labial_synthesis labial_training nlohmann_json::nlohmann_json)
+if(TARGET synthesis_tests AND TARGET labial_plot)
+  target_compile_definitions(synthesis_tests PRIVATE LABIAL_HAVE_PLOT=1)
+endif()
+
+# `labial evaluate` run as a user runs it (skipped when the labial program is not built).
+labial_add_test(NAME synthesis_command_tests
+  SRCS
+    evaluate_command_test.cc
+  LINK_LIBS labial_core nlohmann_json::nlohmann_json)

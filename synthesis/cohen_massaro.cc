@@ -1,5 +1,6 @@
 #include "synthesis/cohen_massaro.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -13,75 +14,198 @@
 namespace labial {
 namespace {
 
-constexpr int kBlockSize = 6;  // target, log alpha, log theta-, log theta+, offset, logit rho
+// Parameters of one phoneme on one parameter, in this order.
+enum Slot { kTarget = 0, kLogAlpha, kLogThetaAnt, kLogThetaCarry, kOffset, kLogitRho };
+constexpr int kBlockSize = 6;
+// Smoothing of |tau| at 0 so that |tau|^c is differentiable for c <= 1, s^2.
+constexpr double kTauEps = 1e-8;
+constexpr double kDenFloor = 1e-12;
 
 std::string SegmentSymbol(const Phone& p) { return p.pause ? std::string(kPauseSymbol) : p.symbol; }
 
+// One segment near a frame: its centre and its phoneme's parameter block (an index into the
+// frame's blocks).
 struct Segment {
   double centre = 0.0;
-  int block = 0;  // index into the frame's parameter blocks
+  int block = 0;
+  bool resistant = false;
 };
 
-// |tau|^c with a smooth floor so that derivatives exist at tau = 0 for c <= 1.
-template <typename T>
-T AbsPow(const T& tau, double c) {
-  using std::pow;
-  using std::sqrt;
-  return pow(sqrt(tau * tau + T(1e-8)), c);
-}
-
-template <typename T>
-T ModelValue(const std::vector<Segment>& segments, const std::vector<bool>& resistant,
-             T const* const* blocks, double t, double c) {
-  using std::exp;
-  const std::size_t n = segments.size();
-  std::vector<T> dom(n), shape(n);
-  for (std::size_t s = 0; s < n; ++s) {
-    const T* b = blocks[segments[s].block];
-    const T tau = T(t) - (T(segments[s].centre) + b[4]);
-    const T theta = tau < T(0.0) ? exp(b[2]) : exp(b[3]);
-    shape[s] = exp(-theta * AbsPow(tau, c));
-    dom[s] = exp(b[1]) * shape[s];
+// Scratch space of ModelEval, reused across frames (no allocation per frame once grown).
+struct Scratch {
+  std::vector<double> shape, dom, rho, keep, tau, theta, a, da, g;
+  std::vector<int> resistant;
+  void Resize(std::size_t n) {
+    if (shape.size() >= n) return;
+    for (auto* v : {&shape, &dom, &rho, &keep, &tau, &theta, &a, &da, &g}) v->resize(n);
   }
-  T num(0.0), den(1e-12);
-  for (std::size_t j = 0; j < n; ++j) {
-    T d = dom[j];
-    for (std::size_t s = 0; s < n; ++s) {
-      if (s == j || !resistant[segments[s].block]) continue;
-      const T rho = T(1.0) / (T(1.0) + exp(-blocks[segments[s].block][5]));
-      d = d * (T(1.0) - rho * shape[s]);
+};
+
+// The model's value at t over `segments`; with `grad` (one kBlockSize row per block, zeroed by the
+// caller), also its gradient with respect to every block's parameters (analytic).
+//   D_s = exp(la) exp(-theta a_s), a_s = (tau_s^2 + eps)^(c/2), tau_s = t - centre_s - offset
+//   D'_j = D_j prod_{s resistant, s != j} (1 - rho_s shape_s),  y = sum D'_j T_j / sum D'_j
+double ModelEval(const Segment* segments, std::size_t n, const double* const* blocks, double t,
+                 double c, Scratch* w, double* const* grad) {
+  w->Resize(n);
+  w->resistant.clear();
+  for (std::size_t s = 0; s < n; ++s) {
+    const double* b = blocks[segments[s].block];
+    const double tau = t - segments[s].centre - b[kOffset];
+    const double q = tau * tau + kTauEps;
+    const double a = c == 1.0 ? std::sqrt(q) : std::pow(q, 0.5 * c);
+    const double theta = std::exp(tau < 0.0 ? b[kLogThetaAnt] : b[kLogThetaCarry]);
+    const double shape = std::exp(-theta * a);
+    w->tau[s] = tau;
+    w->theta[s] = theta;
+    w->a[s] = a;
+    w->da[s] = c * tau * a / q;  // d a / d tau
+    w->shape[s] = shape;
+    w->dom[s] = std::exp(b[kLogAlpha]) * shape;
+    if (segments[s].resistant) {
+      const double rho = 1.0 / (1.0 + std::exp(-b[kLogitRho]));
+      w->rho[s] = rho;
+      w->keep[s] = 1.0 - rho * shape;
+      w->resistant.push_back(static_cast<int>(s));
     }
-    num += d * blocks[segments[j].block][0];
+  }
+  double num = 0.0, den = kDenFloor;
+  for (std::size_t j = 0; j < n; ++j) {
+    double d = w->dom[j];
+    for (int s : w->resistant) {
+      if (static_cast<std::size_t>(s) != j) d *= w->keep[s];
+    }
+    w->dom[j] = d;  // D'_j from here on
+    num += d * blocks[segments[j].block][kTarget];
     den += d;
   }
-  return num / den;
+  const double y = num / den;
+  if (grad == nullptr) return y;
+  double g_sum = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double* b = blocks[segments[j].block];
+    w->g[j] = w->dom[j] * (b[kTarget] - y) / den;  // dy / d log D'_j
+    g_sum += w->g[j];
+    double* row = grad[segments[j].block];
+    if (row == nullptr) continue;
+    row[kTarget] += w->dom[j] / den;
+    row[kLogAlpha] += w->g[j];
+  }
+  for (std::size_t s = 0; s < n; ++s) {
+    double* row = grad[segments[s].block];
+    if (row == nullptr) continue;
+    double dlog_shape = w->g[s];  // through D_s itself
+    if (segments[s].resistant) {
+      // Through every other segment's resistance factor (1 - rho_s shape_s).
+      const double others = g_sum - w->g[s];
+      const double keep = std::max(w->keep[s], 1e-300);
+      dlog_shape -= others * w->rho[s] * w->shape[s] / keep;
+      row[kLogitRho] -= others * w->shape[s] / keep * w->rho[s] * (1.0 - w->rho[s]);
+    }
+    const double ta = w->theta[s] * w->a[s];
+    row[w->tau[s] < 0.0 ? kLogThetaAnt : kLogThetaCarry] += dlog_shape * (-ta);
+    row[kOffset] += dlog_shape * w->theta[s] * w->da[s];
+  }
+  return y;
 }
 
-struct FrameResidual {
-  std::vector<Segment> segments;
-  std::vector<bool> resistant;  // per block
-  double t, measured, c;
-  template <typename T>
-  bool operator()(T const* const* blocks, T* residual) const {
-    residual[0] = ModelValue(segments, resistant, blocks, t, c) - T(measured);
+// One training frame: residual = model(t) - measured, with its analytic Jacobian.
+class FrameResidual final : public ceres::CostFunction {
+ public:
+  FrameResidual(std::vector<Segment> segments, int num_blocks, double t, double measured, double c)
+      : segments_(std::move(segments)), t_(t), measured_(measured), c_(c) {
+    set_num_residuals(1);
+    for (int b = 0; b < num_blocks; ++b) mutable_parameter_block_sizes()->push_back(kBlockSize);
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    thread_local Scratch scratch;
+    if (jacobians != nullptr) {
+      for (std::size_t b = 0; b < parameter_block_sizes().size(); ++b) {
+        if (jacobians[b] != nullptr) std::fill(jacobians[b], jacobians[b] + kBlockSize, 0.0);
+      }
+    }
+    residuals[0] =
+        ModelEval(segments_.data(), segments_.size(), parameters, t_, c_, &scratch, jacobians) -
+        measured_;
+    return std::isfinite(residuals[0]);
+  }
+
+ private:
+  std::vector<Segment> segments_;
+  double t_, measured_, c_;
+};
+
+// Weak prior on one block: weight * (x - x0) per slot (the target scaled by the range).
+class PriorCost final : public ceres::SizedCostFunction<kBlockSize, kBlockSize> {
+ public:
+  PriorCost(const std::array<double, kBlockSize>& x0, const std::array<double, kBlockSize>& weight)
+      : x0_(x0), weight_(weight) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    for (int k = 0; k < kBlockSize; ++k) residuals[k] = weight_[k] * (parameters[0][k] - x0_[k]);
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      std::fill(jacobians[0], jacobians[0] + kBlockSize * kBlockSize, 0.0);
+      for (int k = 0; k < kBlockSize; ++k) jacobians[0][k * kBlockSize + k] = weight_[k];
+    }
     return true;
   }
+
+ private:
+  std::array<double, kBlockSize> x0_, weight_;
 };
+
+// Half the sum of squared frame residuals (Ceres's cost of those blocks, the priors left out).
+double FrameCost(ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& ids) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.residual_blocks = ids;
+  double cost = 0.0;
+  problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr);
+  return cost;
+}
 
 bool ClosureTarget(const Inventory& inventory, const std::string& symbol, LabialParam param) {
   const Phoneme* p = inventory.Find(symbol);
   return p != nullptr && p->Target(param) == TargetHint::kClosed;
 }
 
+std::array<double, kBlockSize> ToBlock(const CohenMassaroPhoneme& p) {
+  return {p.target,   p.log_alpha,       p.log_theta_anticipation, p.log_theta_carryover,
+          p.offset_s, p.resistance_logit};
+}
+
 }  // namespace
 
+double CohenMassaroValue(const std::vector<CohenMassaroSegment>& segments, double t,
+                         double exponent, std::vector<std::array<double, 6>>* gradient) {
+  static_assert(kBlockSize == 6);
+  const std::size_t n = segments.size();
+  std::vector<std::array<double, kBlockSize>> blocks(n);
+  std::vector<const double*> pointers(n);
+  std::vector<Segment> local(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    blocks[s] = ToBlock(segments[s].phoneme);
+    pointers[s] = blocks[s].data();
+    local[s] = {segments[s].centre_s, static_cast<int>(s), segments[s].resistant};
+  }
+  Scratch scratch;
+  if (gradient == nullptr) {
+    return ModelEval(local.data(), n, pointers.data(), t, exponent, &scratch, nullptr);
+  }
+  gradient->assign(n, std::array<double, kBlockSize>{});
+  std::vector<double*> rows(n);
+  for (std::size_t s = 0; s < n; ++s) rows[s] = (*gradient)[s].data();
+  return ModelEval(local.data(), n, pointers.data(), t, exponent, &scratch, rows.data());
+}
+
 bool CohenMassaroOptions::Check() const {
-  return exponent > 0.0 && window_s > 0.0 && frame_stride >= 1 && max_iterations >= 1 &&
-         num_threads >= 1;
+  return exponent > 0.0 && window_s > 0.0 && frame_stride >= 1 && max_frames >= 1 &&
+         max_iterations >= 1 && num_threads >= 1 && prior_weight >= 0.0 &&
+         std::isfinite(prior_weight);
 }
 
 std::string CohenMassaroSummary::BriefReport() const {
-  std::string s = fmt::format("Cohen & Massaro fit in {:.1f} s:", time_s);
+  std::string s = fmt::format("Cohen & Massaro fit in {:.2f} s:", time_s);
   for (LabialParam p : kAllLabialParams) {
     const int i = static_cast<int>(p);
     s += fmt::format(" {} rms {:.2f} -> {:.2f} mm ({} frames, {} it);", LabialParamName(p),
@@ -110,6 +234,7 @@ CohenMassaroModel CohenMassaroModel::Fit(const std::vector<TrainingItem>& items,
   CohenMassaroModel model;
   model.options_ = options;
   CohenMassaroSummary local;
+  bool any_frame = false;
   for (LabialParam param : kAllLabialParams) {
     const int pi = static_cast<int>(param);
     const ParamRange& range = refset.ranges[pi];
@@ -141,84 +266,112 @@ CohenMassaroModel CohenMassaroModel::Fit(const std::vector<TrainingItem>& items,
       symbols.push_back(s);
     }
     std::vector<std::array<double, kBlockSize>> values(symbols.size());
+    std::vector<bool> resistant(symbols.size());
     for (std::size_t b = 0; b < symbols.size(); ++b) {
-      const CohenMassaroPhoneme& ph = table[symbols[b]];
-      values[b] = {
-          ph.target,   ph.log_alpha,       ph.log_theta_anticipation, ph.log_theta_carryover,
-          ph.offset_s, ph.resistance_logit};
+      values[b] = ToBlock(table[symbols[b]]);
+      resistant[b] = model.resistant_[pi].count(symbols[b]) > 0;
     }
-    ceres::Problem problem;
+    // The stride that keeps at most max_frames frames.
+    std::size_t total = 0;
+    for (const TrainingItem& item : items) {
+      if (item.params.available[pi]) total += item.params.num_frames();
+    }
+    const std::size_t stride =
+        std::max<std::size_t>(static_cast<std::size_t>(options.frame_stride),
+                              (total + options.max_frames - 1) / options.max_frames);
+
+    ceres::Problem::Options po;
+    ceres::Problem problem(po);
     std::size_t residuals = 0;
+    std::vector<ceres::ResidualBlockId> frame_blocks;
+    std::vector<Segment> segments;
+    std::vector<double*> blocks;
+    std::vector<int> local_block(symbols.size(), -1);
     for (const TrainingItem& item : items) {
       const ParamTracks& tr = item.params;
-      if (!tr.available[pi] || tr.num_frames() == 0) continue;
       const std::vector<Phone>& ph = item.phones.phones;
-      for (std::size_t f = 0; f < tr.num_frames(); f += options.frame_stride) {
+      if (!tr.available[pi] || tr.num_frames() == 0 || ph.empty()) continue;
+      std::vector<double> centres(ph.size());
+      std::vector<int> global(ph.size());
+      for (std::size_t s = 0; s < ph.size(); ++s) {
+        centres[s] = 0.5 * (ph[s].start_s + ph[s].end_s);
+        global[s] = block_of[SegmentSymbol(ph[s])];
+      }
+      std::size_t lo = 0;
+      for (std::size_t f = 0; f < tr.num_frames(); f += stride) {
         const double v = tr.values(static_cast<Eigen::Index>(f), pi);
         if (!std::isfinite(v)) continue;
         const double t = tr.time(f);
-        if (ph.empty() || t < ph.front().start_s || t > ph.back().end_s) continue;
-        auto* functor = new FrameResidual;
-        functor->t = t;
-        functor->measured = v;
-        functor->c = options.exponent;
-        std::vector<double*> blocks;
-        std::map<int, int> local_block;
-        for (const Phone& p : ph) {
-          const double centre = 0.5 * (p.start_s + p.end_s);
-          if (std::abs(centre - t) > options.window_s) continue;
-          const int global = block_of[SegmentSymbol(p)];
-          auto it = local_block.find(global);
-          if (it == local_block.end()) {
-            it = local_block.emplace(global, static_cast<int>(blocks.size())).first;
-            blocks.push_back(values[global].data());
-            functor->resistant.push_back(model.resistant_[pi].count(symbols[global]) > 0);
+        if (t < ph.front().start_s || t > ph.back().end_s) continue;
+        while (lo < ph.size() && centres[lo] < t - options.window_s) ++lo;
+        segments.clear();
+        blocks.clear();
+        for (std::size_t s = lo; s < ph.size() && centres[s] <= t + options.window_s; ++s) {
+          int& lb = local_block[global[s]];
+          if (lb < 0) {
+            lb = static_cast<int>(blocks.size());
+            blocks.push_back(values[global[s]].data());
           }
-          functor->segments.push_back({centre, it->second});
+          segments.push_back({centres[s], lb, static_cast<bool>(resistant[global[s]])});
         }
-        if (functor->segments.empty()) {
-          delete functor;
-          continue;
+        for (std::size_t s = lo; s < ph.size() && centres[s] <= t + options.window_s; ++s) {
+          local_block[global[s]] = -1;
         }
-        auto* cost = new ceres::DynamicAutoDiffCostFunction<FrameResidual, 8>(functor);
-        for (std::size_t b = 0; b < blocks.size(); ++b) cost->AddParameterBlock(kBlockSize);
-        cost->SetNumResiduals(1);
-        problem.AddResidualBlock(cost, nullptr, blocks);
+        if (segments.empty()) continue;
+        frame_blocks.push_back(problem.AddResidualBlock(
+            new FrameResidual(segments, static_cast<int>(blocks.size()), t, v, options.exponent),
+            nullptr, blocks));
         ++residuals;
       }
     }
     local.residuals[pi] = residuals;
     if (residuals == 0) continue;
+    any_frame = true;
     const double span = std::max(range.span_mm(), 1e-3);
     for (std::size_t b = 0; b < symbols.size(); ++b) {
       double* x = values[b].data();
       if (!problem.HasParameterBlock(x)) continue;
-      problem.SetParameterLowerBound(x, 0, range.min_mm - 0.25 * span);
-      problem.SetParameterUpperBound(x, 0, range.max_mm + 0.25 * span);
-      problem.SetParameterLowerBound(x, 1, -4.0);
-      problem.SetParameterUpperBound(x, 1, 4.0);
-      for (int k : {2, 3}) {
-        problem.SetParameterLowerBound(x, k, std::log(1.0));
+      if (options.prior_weight > 0.0) {
+        const double w = options.prior_weight;
+        std::array<double, kBlockSize> x0 = values[b];
+        x0[kLogAlpha] = 0.0;
+        x0[kLogThetaAnt] = x0[kLogThetaCarry] = 3.0;
+        x0[kOffset] = 0.0;
+        const std::array<double, kBlockSize> weight = {w, w,        w,
+                                                       w, w * 10.0, resistant[b] ? w : 0.0};
+        problem.AddResidualBlock(new PriorCost(x0, weight), nullptr, x);
+      }
+      problem.SetParameterLowerBound(x, kTarget, range.min_mm - 0.25 * span);
+      problem.SetParameterUpperBound(x, kTarget, range.max_mm + 0.25 * span);
+      problem.SetParameterLowerBound(x, kLogAlpha, -4.0);
+      problem.SetParameterUpperBound(x, kLogAlpha, 4.0);
+      for (int k : {kLogThetaAnt, kLogThetaCarry}) {
+        problem.SetParameterLowerBound(x, k, std::log(4.0));
         problem.SetParameterUpperBound(x, k, std::log(500.0));
       }
-      problem.SetParameterLowerBound(x, 4, -0.1);
-      problem.SetParameterUpperBound(x, 4, 0.1);
-      if (model.resistant_[pi].count(symbols[b])) {
-        problem.SetParameterLowerBound(x, 5, -8.0);
-        problem.SetParameterUpperBound(x, 5, 8.0);
+      problem.SetParameterLowerBound(x, kOffset, -0.1);
+      problem.SetParameterUpperBound(x, kOffset, 0.1);
+      if (resistant[b]) {
+        problem.SetParameterLowerBound(x, kLogitRho, -8.0);
+        problem.SetParameterUpperBound(x, kLogitRho, 8.0);
       } else {
-        problem.SetManifold(x, new ceres::SubsetManifold(kBlockSize, {5}));
+        problem.SetManifold(x, new ceres::SubsetManifold(kBlockSize, {kLogitRho}));
       }
     }
     ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     so.max_num_iterations = options.max_iterations;
     so.num_threads = options.num_threads;
     so.logging_type = ceres::SILENT;
+    so.function_tolerance = 1e-4;  // relative cost change: ~0.01 % of the cost per step
+    std::string why;
+    if (!so.IsValid(&why)) so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    const double initial_cost = FrameCost(problem, frame_blocks);
     ceres::Solver::Summary cs;
     ceres::Solve(so, &problem, &cs);
-    local.initial_rms_mm[pi] = std::sqrt(2.0 * cs.initial_cost / static_cast<double>(residuals));
-    local.final_rms_mm[pi] = std::sqrt(2.0 * cs.final_cost / static_cast<double>(residuals));
+    local.initial_rms_mm[pi] = std::sqrt(2.0 * initial_cost / static_cast<double>(residuals));
+    local.final_rms_mm[pi] =
+        std::sqrt(2.0 * FrameCost(problem, frame_blocks) / static_cast<double>(residuals));
     local.iterations[pi] = static_cast<int>(cs.iterations.size());
     for (std::size_t b = 0; b < symbols.size(); ++b) {
       CohenMassaroPhoneme& ph = table[symbols[b]];
@@ -226,6 +379,7 @@ CohenMassaroModel CohenMassaroModel::Fit(const std::vector<TrainingItem>& items,
       ph = {x[0], x[1], x[2], x[3], x[4], x[5]};
     }
   }
+  if (!any_frame) throw DataError("Cohen & Massaro fit: no training item has frames to fit on");
   local.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   Log().info("{}", local.BriefReport());
   if (summary != nullptr) *summary = local;
@@ -240,42 +394,38 @@ ParamTracks CohenMassaroModel::Predict(const PhoneSequence& phones, double start
   out.values = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(num_frames), kNumLabialParams,
                                          std::numeric_limits<double>::quiet_NaN());
   const std::vector<Phone>& ph = phones.phones;
+  Scratch scratch;
+  std::vector<std::array<double, kBlockSize>> blocks(ph.size());
+  std::vector<const double*> pointers(ph.size());
+  std::vector<Segment> all(ph.size());
   for (LabialParam param : kAllLabialParams) {
     const int pi = static_cast<int>(param);
     if (!available_[pi]) {
       out.available[pi] = false;
       continue;
     }
-    // Blocks per segment: the fitted phoneme, or a neutral default for unseen phonemes.
-    std::vector<std::array<double, kBlockSize>> blocks(ph.size());
-    std::vector<const double*> pointers(ph.size());
-    std::vector<bool> resistant(ph.size());
-    std::vector<Segment> all(ph.size());
+    // One block per segment: the fitted phoneme, or a weak neutral default for unseen phonemes.
     for (std::size_t s = 0; s < ph.size(); ++s) {
       const std::string sym = SegmentSymbol(ph[s]);
       const CohenMassaroPhoneme* p = Find(param, sym);
       CohenMassaroPhoneme d;
       d.target = default_target_[pi];
-      d.log_alpha = -2.0;  // unseen: weak dominance
-      if (p == nullptr) p = &d;
-      blocks[s] = {
-          p->target,   p->log_alpha,       p->log_theta_anticipation, p->log_theta_carryover,
-          p->offset_s, p->resistance_logit};
+      d.log_alpha = -2.0;
+      blocks[s] = ToBlock(p != nullptr ? *p : d);
       pointers[s] = blocks[s].data();
-      resistant[s] = IsResistant(param, sym);
-      all[s] = {0.5 * (ph[s].start_s + ph[s].end_s), static_cast<int>(s)};
+      all[s] = {0.5 * (ph[s].start_s + ph[s].end_s), static_cast<int>(s), IsResistant(param, sym)};
     }
     std::size_t lo = 0;
     for (std::size_t f = 0; f < num_frames; ++f) {
       const double t = start_s + static_cast<double>(f) / rate_hz;
       while (lo < all.size() && all[lo].centre < t - options_.window_s) ++lo;
-      std::vector<Segment> near;
-      for (std::size_t s = lo; s < all.size() && all[s].centre <= t + options_.window_s; ++s) {
-        near.push_back(all[s]);
-      }
+      std::size_t hi = lo;
+      while (hi < all.size() && all[hi].centre <= t + options_.window_s) ++hi;
       double v = default_target_[pi];
-      if (!near.empty())
-        v = ModelValue<double>(near, resistant, pointers.data(), t, options_.exponent);
+      if (hi > lo) {
+        v = ModelEval(all.data() + lo, hi - lo, pointers.data(), t, options_.exponent, &scratch,
+                      nullptr);
+      }
       out.values(static_cast<Eigen::Index>(f), pi) = v;
     }
   }

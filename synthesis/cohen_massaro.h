@@ -15,7 +15,13 @@
 //   D'_j(t) = D_j(t) prod_{s resistant, s != j} (1 - rho_s exp(-theta_s |tau_s|^c)),
 // so that closures are reached, which blending alone cannot do (the paper's criticism).
 // T, alpha, theta^-, theta^+, offset (and rho) per phoneme and parameter are fitted with Ceres
-// (least squares on the measured tracks, bounds on every parameter); c is fixed.
+// (least squares on the measured tracks, bounds on every parameter, a weak prior towards the
+// phoneme statistics so that rare phonemes stay determined); c is fixed.
+//
+// Speed: one residual per subsampled training frame (at most max_frames per parameter), each with
+// an analytic Jacobian (O(segments x resistant segments) per frame, no automatic differentiation),
+// over block-sparse parameter blocks (one per phoneme) solved by sparse normal Cholesky: seconds
+// on a corpus of ~10 minutes of speech.
 
 #include <array>
 #include <cstddef>
@@ -32,12 +38,18 @@
 namespace labial {
 
 struct CohenMassaroOptions {
-  double exponent = 1.0;    // c of the dominance (> 0); Cohen & Massaro use ~1
-  double window_s = 0.6;    // segments further than this from a frame are ignored (> 0)
-  int frame_stride = 2;     // fit on every n-th frame of the training items (>= 1)
-  int max_iterations = 60;  // Ceres iterations per parameter (>= 1)
-  bool resistance = true;   // Cosi et al.'s resistance term for closures
-  int num_threads = 1;      // Ceres threads (>= 1)
+  double exponent = 1.0;  // c of the dominance (> 0); Cohen & Massaro use ~1
+  double window_s = 0.6;  // segments further than this from a frame are ignored (> 0)
+  int frame_stride = 2;   // fit on every n-th frame of the training items (>= 1)
+  // At most this many frames per parameter: the stride grows to keep below it (>= 1).
+  std::size_t max_frames = 8000;
+  int max_iterations = 40;  // Ceres iterations per parameter (>= 1)
+  // Weight of the prior residuals pulling each phoneme's parameters towards their initial values
+  // (target: the phoneme's mean at its centre; log alpha 0, log theta 3, offset 0): one residual
+  // of prior_weight x deviation per parameter (mm, log units; 10 x for the offset in s) (>= 0).
+  double prior_weight = 0.05;
+  bool resistance = true;  // Cosi et al.'s resistance term for closures
+  int num_threads = 1;     // Ceres threads (>= 1)
   bool Check() const;
 };
 
@@ -57,6 +69,19 @@ struct CohenMassaroSummary {
   double time_s = 0.0;
   std::string BriefReport() const;
 };
+
+// One segment for CohenMassaroValue: its centre (s), its phoneme's parameters, resistant or not.
+struct CohenMassaroSegment {
+  double centre_s = 0.0;
+  CohenMassaroPhoneme phoneme;
+  bool resistant = false;
+};
+
+// The model's value at t over `segments` (mm). With `gradient`, also its derivative with respect to
+// each segment's phoneme parameters (target, log alpha, log theta-, log theta+, offset, logit
+// rho), one row per segment: the analytic Jacobian the fit uses (exposed for its test).
+double CohenMassaroValue(const std::vector<CohenMassaroSegment>& segments, double t,
+                         double exponent, std::vector<std::array<double, 6>>* gradient = nullptr);
 
 class CohenMassaroModel {
  public:

@@ -95,6 +95,135 @@ std::string Cell(double x, const char* format) {
   return std::isfinite(x) ? fmt::format(fmt::runtime(format), x) : std::string("-");
 }
 
+std::string Escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string Base64(const std::string& bytes) {
+  static const char* const kAlphabet =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) |
+                       (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                       static_cast<unsigned char>(bytes[i + 2]);
+    for (int k = 3; k >= 0; --k) out += kAlphabet[(v >> (6 * k)) & 63];
+  }
+  if (i < bytes.size()) {
+    unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) v |= static_cast<unsigned char>(bytes[i + 1]) << 8;
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+// One model's row of the comparison: name, overall and per-parameter figures, closures.
+struct ModelRow {
+  std::string name;
+  const ModelScores* scores = nullptr;
+  const ClosureStats* closure = nullptr;
+};
+
+std::vector<ModelRow> Rows(const EvaluationSummary& s) {
+  std::vector<ModelRow> rows = {{"labial", &s.labial, &s.closure_labial}};
+  if (s.has_baseline) {
+    rows.push_back({"Cohen & Massaro + resistance (baseline)", &s.baseline, &s.closure_baseline});
+  }
+  if (s.has_ablation) {
+    rows.push_back({"labial without amplitude adaptation", &s.ablation, &s.closure_ablation});
+  }
+  return rows;
+}
+
+// The self-contained page: tables, then every item's plot embedded as a data URI.
+std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_dir) {
+  std::string h =
+      "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>labial evaluation</title>"
+      "<style>body{font-family:sans-serif;margin:1em 2em} table{border-collapse:collapse;"
+      "margin:0.5em 0} td,th{border:1px solid #999;padding:2px 6px;text-align:right} "
+      "td:first-child,th:first-child{text-align:left} img{max-width:100%}</style></head><body>\n"
+      "<h1>labial evaluation</h1>\n<p>" +
+      Escape(s.BriefReport()) +
+      "</p>\n<h2>Models side by side</h2>\n<table><tr><th>model</th>"
+      "<th>overall RMSE %</th><th>overall r</th>";
+  for (LabialParam p : kAllLabialParams) {
+    h += fmt::format("<th>{0} RMSE %</th><th>{0} r</th>", LabialParamName(p));
+  }
+  h += "<th>bilabials within tolerance</th></tr>\n";
+  for (const ModelRow& row : Rows(s)) {
+    h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td>", Escape(row.name),
+                     Cell(row.scores->rmse_percent, "{:.2f}"), Cell(row.scores->r, "{:.3f}"));
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      h += fmt::format("<td>{}</td><td>{}</td>", Cell(row.scores->params[p].rmse_percent, "{:.2f}"),
+                       Cell(row.scores->params[p].r, "{:.3f}"));
+    }
+    h += fmt::format("<td>{:.1f} % ({}/{})</td></tr>\n", 100.0 * row.closure->fraction(),
+                     row.closure->within, row.closure->bilabials);
+  }
+  h += "<tr><td>paper (Robert et al. 2007, 30 sentences)</td><td>11.66</td><td>0.67</td>";
+  for (int p = 0; p < kNumLabialParams; ++p) h += "<td>-</td><td>-</td>";
+  h += "<td>-</td></tr>\n</table>\n";
+  h += fmt::format(
+      "<p>Closure value of the speaker (mean LA at the centre of the bilabials): {:.2f} mm; the "
+      "measured tracks are within tolerance at {:.1f} % ({}/{}) of the bilabials.</p>\n",
+      s.closure_labial.closure_value_mm, 100.0 * s.closure_measured.fraction(),
+      s.closure_measured.within, s.closure_measured.bilabials);
+  if (s.has_baseline) h += "<p>" + Escape(s.baseline_fit.BriefReport()) + "</p>\n";
+  h += "<h2>Items</h2>\n<table><tr><th>item</th><th>duration s</th><th>labial RMSE %</th>"
+       "<th>labial r</th>";
+  if (s.has_baseline) h += "<th>baseline RMSE %</th><th>baseline r</th>";
+  if (s.has_ablation) h += "<th>ablation RMSE %</th><th>ablation r</th>";
+  h += "<th>fallback transitions</th></tr>\n";
+  for (const ItemEvaluation& it : s.items) {
+    h +=
+        fmt::format("<tr><td><a href=\"#{0}\">{0}</a></td><td>{1:.2f}</td><td>{2}</td><td>{3}</td>",
+                    Escape(it.id), it.duration_s, Cell(it.labial.rmse_percent, "{:.2f}"),
+                    Cell(it.labial.r, "{:.3f}"));
+    if (s.has_baseline) {
+      h += fmt::format("<td>{}</td><td>{}</td>", Cell(it.baseline.rmse_percent, "{:.2f}"),
+                       Cell(it.baseline.r, "{:.3f}"));
+    }
+    if (s.has_ablation) {
+      h += fmt::format("<td>{}</td><td>{}</td>", Cell(it.ablation.rmse_percent, "{:.2f}"),
+                       Cell(it.ablation.r, "{:.3f}"));
+    }
+    h += fmt::format("<td>{}</td></tr>\n", it.fallbacks);
+  }
+  h += "</table>\n";
+  for (const ItemEvaluation& it : s.items) {
+    if (it.plot.empty()) continue;
+    h += fmt::format(
+        "<h3 id=\"{0}\">{0}</h3>\n<img alt=\"{0}: predicted against measured\" "
+        "src=\"data:image/png;base64,{1}\">\n",
+        Escape(it.id), Base64(ReadFile(out_dir / it.plot)));
+  }
+  return h + "</body></html>\n";
+}
+
 }  // namespace
 
 bool EvaluationOptions::Check() const {
@@ -120,9 +249,7 @@ std::string EvaluationSummary::Table() const {
                 : std::string(" - |");
     return line + "\n";
   };
-  t += row("labial", labial, &closure_labial);
-  if (has_baseline) t += row("Cohen & Massaro + resistance", baseline, &closure_baseline);
-  if (has_ablation) t += row("labial without amplitude adaptation", ablation, &closure_ablation);
+  for (const ModelRow& r : Rows(*this)) t += row(r.name, *r.scores, r.closure);
   t += "| paper (Robert et al. 2007, 30 sentences) | 11.66 | 0.67 |";
   for (int p = 0; p < kNumLabialParams; ++p) t += " - | - |";
   t += " - |\n";
@@ -150,18 +277,37 @@ std::string EvaluationSummary::Json() const {
   if (has_baseline) j["models"]["baseline_cohen_massaro"] = ScoresJson(baseline);
   if (has_ablation) j["models"]["ablation_no_amplitude_adaptation"] = ScoresJson(ablation);
   j["models"]["paper"] = {{"overall", {{"rmse_percent", 11.66}, {"r", 0.67}}}};
+  // The side-by-side table for scripts (and the main job's report): one object per model.
+  j["comparison"] = nlohmann::json::array();
+  for (const ModelRow& r : Rows(*this)) {
+    nlohmann::json m = ScoresJson(*r.scores);
+    m["model"] = r.name;
+    m["rmse_percent"] = m["overall"]["rmse_percent"];
+    m["r"] = m["overall"]["r"];
+    m["bilabials_within_tolerance"] = r.closure->fraction();
+    j["comparison"].push_back(m);
+  }
+  j["comparison"].push_back(
+      {{"model", "paper (Robert et al. 2007)"}, {"rmse_percent", 11.66}, {"r", 0.67}});
   auto closure = [](const ClosureStats& c) {
     return nlohmann::json{{"bilabials", c.bilabials},
                           {"within", c.within},
                           {"fraction", c.fraction()},
                           {"closure_value_mm", c.closure_value_mm}};
   };
-  j["bilabial_closure"] = {{"labial", closure(closure_labial)}};
+  j["bilabial_closure"] = {{"labial", closure(closure_labial)},
+                           {"measured", closure(closure_measured)},
+                           {"tolerance_mm", closure_tolerance_mm}};
   if (has_baseline) j["bilabial_closure"]["baseline"] = closure(closure_baseline);
   if (has_ablation) j["bilabial_closure"]["ablation"] = closure(closure_ablation);
+  for (LabialParam p : kAllLabialParams) {
+    const double r = rest_mm[static_cast<int>(p)];
+    if (std::isfinite(r)) j["rest_posture_mm"][LabialParamName(p)] = r;
+  }
   j["train_items"] = train_items;
   j["test_items"] = test_items;
   j["time_s"] = time_s;
+  if (has_baseline) j["baseline_fit_time_s"] = baseline_fit.time_s;
   j["items"] = nlohmann::json::array();
   for (const ItemEvaluation& it : items) {
     nlohmann::json e = ScoresJson(it.labial);
@@ -210,10 +356,21 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
                                       &summary.baseline_fit);
     ReportFinish(progress);
   }
-  const Synthesizer synth(refset, inventory, options.synthesis);
-  SynthesisOptions ablation_options = options.synthesis;
+  // The rest posture at phrase boundaries: the reference set's pause statistics, else measured on
+  // the training items (the same split the reference set was trained on).
+  SynthesisOptions synthesis_options = options.synthesis;
+  if (refset.FindStats(std::string(kPauseSymbol), LabialParam::kLA) == nullptr &&
+      !train_items.empty()) {
+    const auto rest = MeasureRestPosture(train_items, synthesis_options.phrase_pause_s);
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      if (!std::isfinite(synthesis_options.rest_mm[p])) synthesis_options.rest_mm[p] = rest[p];
+    }
+    summary.rest_mm = synthesis_options.rest_mm;
+  }
+  SynthesisOptions ablation_options = synthesis_options;
   ablation_options.amplitude_adaptation = false;
-  const Synthesizer ablation(refset, inventory, ablation_options);
+  summary.closure_measured.closure_value_mm = closure;
+  summary.closure_tolerance_mm = options.closure_tolerance_mm;
 
   bool plots = options.plots && !out_dir.empty();
 #ifndef LABIAL_HAVE_PLOT
@@ -231,16 +388,14 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
       throw DataError("", "item " + item.id, "no frames or no phones to evaluate");
     }
     Accumulators a_labial, a_ablation, a_baseline;
-    SynthesisResult r =
-        synth.SynthesizeOnGrid(item.phones, measured.start_s, measured.num_frames());
     // Predictions on the measured grid at the measured rate.
-    r.tracks.rate_hz = measured.rate_hz;
-    {
-      SynthesisOptions o = options.synthesis;
-      o.rate_hz = measured.rate_hz;
-      const Synthesizer on_rate(refset, inventory, o);
-      r = on_rate.SynthesizeOnGrid(item.phones, measured.start_s, measured.num_frames());
-    }
+    SynthesisOptions on_rate = synthesis_options;
+    on_rate.rate_hz = measured.rate_hz;
+    const SynthesisResult r =
+        Synthesizer(refset, inventory, on_rate)
+            .SynthesizeOnGrid(item.phones, measured.start_s, measured.num_frames());
+    CountClosures(measured, item.phones, inventory, closure, options.closure_tolerance_mm,
+                  &summary.closure_measured);
     e.fallbacks = r.fallbacks.size();
     Accumulate(r.tracks, measured, &total_labial, &a_labial);
     CountClosures(r.tracks, item.phones, inventory, closure, options.closure_tolerance_mm,
@@ -300,22 +455,7 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
   if (!out_dir.empty()) {
     WriteFileAtomically(out_dir / "summary.json", summary.Json());
     WriteFileAtomically(out_dir / "table.md", summary.Table());
-    std::string html =
-        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>labial evaluation</title>"
-        "<style>body{font-family:sans-serif} table{border-collapse:collapse} td,th{border:1px "
-        "solid #999;padding:2px 6px}</style></head><body>\n<h1>labial evaluation</h1>\n<p>" +
-        summary.BriefReport() + "</p>\n<pre>" + summary.Table() + "</pre>\n<h2>Items</h2>\n";
-    for (const ItemEvaluation& it : summary.items) {
-      html += fmt::format("<h3>{}</h3><p>labial RMSE {} % r {}", it.id,
-                          Cell(it.labial.rmse_percent, "{:.2f}"), Cell(it.labial.r, "{:.3f}"));
-      if (summary.has_baseline) {
-        html += fmt::format("; baseline RMSE {} % r {}", Cell(it.baseline.rmse_percent, "{:.2f}"),
-                            Cell(it.baseline.r, "{:.3f}"));
-      }
-      html += "</p>\n";
-      if (!it.plot.empty()) html += fmt::format("<img src=\"{}\" width=\"1000\">\n", it.plot);
-    }
-    html += "</body></html>\n";
+    const std::string html = Html(summary, out_dir);
     WriteFileAtomically(out_dir / "index.html", html);
   }
   return summary;

@@ -35,8 +35,13 @@ struct EvaluationOptions {
   CohenMassaroOptions baseline;
   bool run_baseline = true;
   bool run_ablation = true;
-  bool plots = true;                  // a PNG per item and an HTML page (when built with plots)
-  double closure_tolerance_mm = 1.0;  // (> 0)
+  bool plots = true;  // a PNG per item and an HTML page (when built with plots)
+  double closure_tolerance_mm = 1.0;
+  // The rest posture used at phrase boundaries when the reference set has no pause statistics,
+  // measured on the training items (SynthesisOptions::rest_mm); NaN: not measured.
+  std::array<double, kNumLabialParams> rest_mm = {
+      SynthesisOptions::kUnknownMm, SynthesisOptions::kUnknownMm, SynthesisOptions::kUnknownMm,
+      SynthesisOptions::kUnknownMm};  // (> 0)
   bool Check() const;
 };
 
@@ -67,6 +72,14 @@ struct EvaluationSummary {
   ModelScores labial, ablation, baseline;
   bool has_ablation = false, has_baseline = false;
   ClosureStats closure_labial, closure_ablation, closure_baseline;
+  // The same count on the measured tracks (how often the speaker's own data is within tolerance).
+  ClosureStats closure_measured;
+  double closure_tolerance_mm = 1.0;
+  // The rest posture used at phrase boundaries when the reference set has no pause statistics,
+  // measured on the training items (SynthesisOptions::rest_mm); NaN: not measured.
+  std::array<double, kNumLabialParams> rest_mm = {
+      SynthesisOptions::kUnknownMm, SynthesisOptions::kUnknownMm, SynthesisOptions::kUnknownMm,
+      SynthesisOptions::kUnknownMm};
   std::vector<ItemEvaluation> items;
   CohenMassaroSummary baseline_fit;
   double time_s = 0.0;
@@ -78,8 +91,9 @@ struct EvaluationSummary {
 };
 
 // Evaluates on `test_items` (measured tracks + phones); the baseline is fitted on `train_items`.
-// With a non-empty `out_dir`, writes summary.json, table.md, and (with plots) a PNG per item
-// (predicted against measured with phone labels, as the paper's Figure 5) and index.html.
+// With a non-empty `out_dir`, writes summary.json, table.md, (with plots) a PNG per item
+// (items/<id>.png: predicted against measured with phone labels, as the paper's Figure 5), and
+// index.html, a self-contained page (the tables, every plot embedded); every file atomically.
 // Throws DataError when no test item is given, UsageError for invalid options.
 EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventory,
                            const std::vector<TrainingItem>& train_items,

@@ -81,7 +81,13 @@ bool SynthesisOptions::Check() const {
   };
   if (!positive(rate_hz) || !positive(speech_rate) || !positive(hyperarticulation)) return false;
   if (!positive(fallback_rate_per_s) || !positive(knot_spacing_s)) return false;
+  if (!(resistance_spread_percent >= 0.0) || !std::isfinite(resistance_spread_percent)) {
+    return false;
+  }
   if (!(phrase_pause_s >= 0.0)) return false;
+  for (double r : rest_mm) {
+    if (std::isinf(r)) return false;  // NaN: unknown
+  }
   if (!adaptation.Check() || !weights_ok(vowel_weights) || !weights_ok(consonant_weights)) {
     return false;
   }
@@ -159,6 +165,47 @@ std::vector<double> BarycentricWeights(
   return best_w;
 }
 
+std::array<double, kNumLabialParams> MeasureRestPosture(const std::vector<TrainingItem>& items,
+                                                        double min_pause_s) {
+  std::array<std::vector<double>, kNumLabialParams> values;
+  for (const TrainingItem& item : items) {
+    const ParamTracks& tr = item.params;
+    if (tr.num_frames() == 0 || tr.rate_hz <= 0.0) continue;
+    for (const Phone& p : item.phones.phones) {
+      if (!p.pause || p.duration_s() < min_pause_s) continue;
+      const double mid = 0.5 * (p.start_s + p.end_s), half = 0.1 * p.duration_s();
+      const long first =
+          std::max(0L, std::lround(std::ceil((mid - half - tr.start_s) * tr.rate_hz)));
+      const long last = std::min(static_cast<long>(tr.num_frames()) - 1,
+                                 std::lround(std::floor((mid + half - tr.start_s) * tr.rate_hz)));
+      for (int pi = 0; pi < kNumLabialParams; ++pi) {
+        if (!tr.available[pi]) continue;
+        double sum = 0.0;
+        int n = 0;
+        for (long f = first; f <= last; ++f) {
+          const double v = tr.values(f, pi);
+          if (Finite(v)) {
+            sum += v;
+            ++n;
+          }
+        }
+        if (n > 0) values[pi].push_back(sum / n);
+      }
+    }
+  }
+  std::array<double, kNumLabialParams> rest;
+  for (int pi = 0; pi < kNumLabialParams; ++pi) {
+    std::vector<double>& v = values[pi];
+    if (v.empty()) {
+      rest[pi] = kNaN;
+      continue;
+    }
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    rest[pi] = v[v.size() / 2];
+  }
+  return rest;
+}
+
 Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inventory,
                          SynthesisOptions options)
     : refset_(reference_set), inventory_(inventory), options_(std::move(options)) {
@@ -182,7 +229,8 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
     const PhonemeStats* pause = refset_.FindStats(std::string(kPauseSymbol), p);
     rest_[pi] = (pause != nullptr && pause->all.count > 0 && Finite(pause->all.centre_mean_mm))
                     ? pause->all.centre_mean_mm
-                    : neutral_[pi];
+                : Finite(options_.rest_mm[pi]) ? options_.rest_mm[pi]
+                                               : neutral_[pi];
   }
   std::array<double, kNumLabialParams> scale{};
   for (int p = 0; p < kNumLabialParams; ++p) {
@@ -258,6 +306,7 @@ bool Synthesizer::ResolveVowels(const ReferenceKey& key, ReferenceSigmoid* out,
     std::vector<ReferenceSigmoid> parts;
     std::vector<double> used;
     std::vector<std::string> names;
+    std::vector<std::string> anchor_of_part;
     double covered = 0.0;
     for (std::size_t k = 0; k < anchors_.size(); ++k) {
       if ((*weights)[k] <= 1e-9) continue;
@@ -276,6 +325,7 @@ bool Synthesizer::ResolveVowels(const ReferenceKey& key, ReferenceSigmoid* out,
       if (!found) continue;
       parts.push_back(r);
       used.push_back((*weights)[k]);
+      anchor_of_part.push_back(anchors_[k]);
       names.push_back(sub_detail == sub.ToString() ? sub_detail : "(" + sub_detail + ")");
       covered += (*weights)[k];
     }
@@ -285,6 +335,22 @@ bool Synthesizer::ResolveVowels(const ReferenceKey& key, ReferenceSigmoid* out,
     for (double w : used) total += w;
     for (double& w : used) w /= total;
     *out = Combine(key, parts, used);
+    // The interpolation is exact on the isolated vowels themselves: the completed end gets the
+    // residual between the vowel's isolated value and the same combination of the anchors'
+    // isolated values (the barycentric fit is approximate when the vowel lies outside the
+    // anchors' simplex, e.g. a front rounded or nasal vowel among /a i u y/).
+    const int pi = static_cast<int>(key.param);
+    const VowelReference* target = refset_.FindVowel(vowel);
+    if (target != nullptr && Finite(target->mean_mm[pi])) {
+      double interpolated = 0.0;
+      bool ok = true;
+      for (std::size_t k = 0; k < parts.size(); ++k) {
+        const VowelReference* a = refset_.FindVowel(anchor_of_part[k]);
+        ok = ok && a != nullptr && Finite(a->mean_mm[pi]);
+        if (ok) interpolated += used[k] * a->mean_mm[pi];
+      }
+      if (ok) (end == 0 ? out->vi : out->vf) += target->mean_mm[pi] - interpolated;
+    }
     *detail = JoinWeighted(names, used);
     return true;
   }
@@ -438,15 +504,52 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
   // Speech rate: times scaled about the first phone's start.
   const double origin = raw.front().start_s;
   const double rate = options_.speech_rate;
-  std::vector<Phone> ph = raw;
-  for (Phone& p : ph) {
+  std::vector<Phone> ph;
+  ph.reserve(raw.size() + 2);
+  const double grid_end_s = grid_start_s + static_cast<double>(num_frames - 1) / options_.rate_hz;
+  // Grid time outside the phones is silence (merged with a pause at either end).
+  auto silence = [](double from, double to) {
+    Phone p;
+    p.pause = true;
+    p.symbol = std::string(kPauseSymbol);
+    p.start_s = from;
+    p.end_s = to;
+    return p;
+  };
+  for (const Phone& r : raw) {
+    Phone p = r;
     p.start_s = origin + (p.start_s - origin) / rate;
     p.end_s = origin + (p.end_s - origin) / rate;
+    ph.push_back(p);
   }
+  std::size_t lead = 0;  // silence phones inserted before the input's first phone
+  if (grid_start_s < ph.front().start_s - 1e-9) {
+    if (ph.front().pause) {
+      ph.front().start_s = grid_start_s;
+    } else {
+      ph.insert(ph.begin(), silence(grid_start_s, ph.front().start_s));
+      lead = 1;
+    }
+  }
+  if (grid_end_s > ph.back().end_s + 1e-9) {
+    if (ph.back().pause) {
+      ph.back().end_s = grid_end_s;
+    } else {
+      ph.push_back(silence(ph.back().end_s, grid_end_s));
+    }
+  }
+  // Index of an input phone from an index into ph (the inserted silences map to their neighbour).
+  auto input_index = [&](std::size_t k) {
+    return std::min(raw.size() - 1, k >= lead ? k - lead : 0);
+  };
   PhoneSequence scaled{input.language, ph};
 
   SynthesisResult result;
   result.units = Segment(scaled);
+  for (SynthesisUnit& u : result.units) {
+    u.first_phone = input_index(u.first_phone);
+    u.last_phone = input_index(u.last_phone);
+  }
   ParamTracks& tracks = result.tracks;
   tracks.rate_hz = options_.rate_hz;
   tracks.start_s = grid_start_s;
@@ -507,6 +610,16 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
         node.a1 = w.a1;
         node.a2 = w.a2;
         node.a3 = w.a3;
+        if (options_.resistance_spread_percent > 0.0) {
+          const PhonemeStats* st = refset_.FindStats(p.symbol, param);
+          const double scale = 0.01 * options_.resistance_spread_percent * range.span_mm();
+          if (st != nullptr && st->all.count >= 2 && Finite(st->all.centre_sd_mm) && scale > 0.0) {
+            const double z = st->all.centre_sd_mm / scale;
+            const double resistance = 1.0 / (1.0 + z * z);
+            node.a2 *= resistance;
+            node.a3 *= resistance;
+          }
+        }
         const VowelReference* v = vowel ? refset_.FindVowel(p.symbol) : nullptr;
         if (v != nullptr && Finite(v->mean_mm[pi])) {
           node.target = hyper(v->mean_mm[pi]);
@@ -543,8 +656,8 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
                                   static_cast<int>(n), static_cast<int>(n + 1)});
       TransitionProvenance prov;
       prov.param = param;
-      prov.first_phone = a;
-      prov.last_phone = b;
+      prov.first_phone = input_index(a);
+      prov.last_phone = input_index(b);
       prov.key = key.ToString();
       prov.source = resolved.source;
       prov.detail = resolved.detail;
@@ -553,9 +666,9 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
       prov.sigmoid = piece.sig;
       result.source_counts[resolved.source] += 1;
       if (resolved.source == SigmoidSource::kFallback && !ph[a].pause && !ph[b].pause) {
-        result.fallbacks.push_back(fmt::format("{} phones {}-{} ({:.3f}-{:.3f} s): {}",
-                                               LabialParamName(param), a, b, ph[a].start_s,
-                                               ph[b].end_s, resolved.detail));
+        result.fallbacks.push_back(fmt::format(
+            "{} phones {}-{} ({:.3f}-{:.3f} s): {}", LabialParamName(param), input_index(a),
+            input_index(b), ph[a].start_s, ph[b].end_s, resolved.detail));
       }
       result.transitions.push_back(std::move(prov));
     }

@@ -10,7 +10,10 @@
 //  3. each transition's reference sigmoid retrieved by its key, or completed (missing vowels by
 //     barycentric coordinates among the anchor vowels /a i u y/, both vowels in two steps, missing
 //     clusters V1 C1 C2 V2 by overlapping V1 C1 V2 and V1 C2 V2), or, when nothing can be
-//     completed, built from the phoneme statistics; the provenance says which;
+//     completed, built from the phoneme statistics; the provenance says which. A completed
+//     vowel end keeps the residual of the barycentric fit on the isolated vowels (the
+//     interpolation reproduces the vowel's own isolated value, which the convex combination of
+//     the anchors alone does not for a vowel outside their simplex, e.g. a nasal vowel);
 //  4. temporal adaptation (t0 kept at its relative position between the end of the first phoneme
 //     and the onset of the last; RelativeT0::Absolute);
 //  5. amplitude adaptation (Eq. 2, synthesis/amplitude_adaptation.h);
@@ -23,7 +26,9 @@
 // "_" when the reference set has them, else the parameter's mean posture), and it decouples the
 // amplitude adaptation of the phrases on either side. Shorter pauses are neutral.
 
+#include <array>
 #include <cstddef>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -32,6 +37,7 @@
 #include "core/tracks.h"
 #include "synthesis/amplitude_adaptation.h"
 #include "training/reference_set.h"
+#include "training/training.h"
 
 namespace labial {
 
@@ -63,12 +69,24 @@ struct SynthesisOptions {
   PhonemeWeights vowel_weights;
   PhonemeWeights consonant_weights{1.0, 2.0, 2.0};
   std::map<std::string, PhonemeWeights> phoneme_weights;
+  // Resistance to coarticulation scales the paradigmatic weights (a2, a3) of each phoneme and
+  // parameter (the paper's "phoneme dependent" weights, applied "to phonemes having a certain
+  // degree of resistance"): a2, a3 x 1 / (1 + (sd / (resistance_spread_percent % of range))^2),
+  // sd the spread of the phoneme's value at its centre in the training data (the reference
+  // set's statistics). A closure (sd ~ 0) keeps its full weight; a phoneme whose value varies
+  // with its context is left to the junctions. 0 disables the scaling (>= 0).
+  double resistance_spread_percent = 5.0;
   // The vowels whose units were recorded systematically, among which missing vowels are
   // interpolated (barycentric coordinates in the isolated-vowel space). Language data: the
   // paper's French /a i u y/ by default; any vowel of the inventory with an isolated reference.
   std::vector<std::string> anchor_vowels = {"a", "i", "u", "y"};
   // Pauses at least this long (s) are phrase boundaries; shorter ones are neutral (>= 0).
   double phrase_pause_s = 0.15;
+  // The speaker's rest posture at phrase-boundary pauses, mm, per parameter, used when the
+  // reference set holds no statistics of the pause symbol "_"; NaN: unknown (then the parameter's
+  // mean posture over the phonemes). MeasureRestPosture() measures it on training items.
+  static constexpr double kUnknownMm = std::numeric_limits<double>::quiet_NaN();
+  std::array<double, kNumLabialParams> rest_mm = {kUnknownMm, kUnknownMm, kUnknownMm, kUnknownMm};
   // Rate of a sigmoid built from statistics when no reference can be completed, 1/s (> 0).
   double fallback_rate_per_s = 40.0;
   // Spline knot spacing, s (> 0): the concatenated sigmoids are sampled at this spacing and a
@@ -142,6 +160,12 @@ std::vector<double> BarycentricWeights(
     const std::vector<std::array<double, kNumLabialParams>>& anchors,
     const std::array<double, kNumLabialParams>& scale);
 
+// The speaker's rest posture: per parameter, the median over the pauses of `items` at least
+// `min_pause_s` long of the mean value over the middle fifth of the pause; NaN where no such pause
+// has a finite value.
+std::array<double, kNumLabialParams> MeasureRestPosture(const std::vector<TrainingItem>& items,
+                                                        double min_pause_s);
+
 // Not copyable state-free engine; the reference set and the inventory are NOT owned and must
 // outlive the synthesizer. Thread-safe: Synthesize is const and keeps no state.
 class Synthesizer {
@@ -159,7 +183,9 @@ class Synthesizer {
   SynthesisResult Synthesize(const PhoneSequence& phones) const;
 
   // As Synthesize, but the output grid starts at `grid_start_s` and has `num_frames` frames (used
-  // by the incremental synthesizer so that its frames coincide with the offline ones).
+  // by the incremental synthesizer so that its frames coincide with the offline ones, and by the
+  // evaluation on measured grids). Grid time before the first phone or after the last is silence:
+  // a pause there (a phrase boundary when it is long enough).
   SynthesisResult SynthesizeOnGrid(const PhoneSequence& phones, double grid_start_s,
                                    std::size_t num_frames) const;
 

@@ -1,0 +1,130 @@
+#include "synthesis/cohen_massaro.h"
+
+#include <cmath>
+#include <ctime>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "synthesis/testing/synthetic_speaker.h"
+
+namespace labial {
+namespace {
+
+TEST(CohenMassaroOptions, DefaultsAreValid) {
+  EXPECT_TRUE(CohenMassaroOptions().Check());
+  CohenMassaroOptions bad;
+  bad.max_frames = 0;
+  EXPECT_FALSE(bad.Check());
+}
+
+// The fit's analytic Jacobian against central differences, on segments either side of t (both
+// theta branches), with two resistant segments (the resistance products) and a shared centre.
+TEST(CohenMassaro, AnalyticGradientMatchesFiniteDifferences) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (double exponent : {1.0, 1.5}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<CohenMassaroSegment> segments;
+      for (int s = 0; s < 6; ++s) {
+        CohenMassaroSegment seg;
+        seg.centre_s = 0.08 * s + 0.01 * u(rng);
+        seg.phoneme.target = 10.0 * u(rng);
+        seg.phoneme.log_alpha = 0.5 * u(rng);
+        seg.phoneme.log_theta_anticipation = 3.0 + u(rng);
+        seg.phoneme.log_theta_carryover = 3.0 + u(rng);
+        seg.phoneme.offset_s = 0.02 * u(rng);
+        seg.resistant = s == 1 || s == 4;
+        seg.phoneme.resistance_logit = seg.resistant ? 2.0 * u(rng) : -20.0;
+        segments.push_back(seg);
+      }
+      const double t = 0.2 + 0.03 * u(rng);
+      std::vector<std::array<double, 6>> grad;
+      CohenMassaroValue(segments, t, exponent, &grad);
+      ASSERT_EQ(grad.size(), segments.size());
+      for (std::size_t s = 0; s < segments.size(); ++s) {
+        for (int k = 0; k < 6; ++k) {
+          if (k == 5 && !segments[s].resistant) continue;
+          auto field = [&](std::vector<CohenMassaroSegment>& v) -> double& {
+            CohenMassaroPhoneme& p = v[s].phoneme;
+            double* f[6] = {
+                &p.target,   &p.log_alpha,       &p.log_theta_anticipation, &p.log_theta_carryover,
+                &p.offset_s, &p.resistance_logit};
+            return *f[k];
+          };
+          const double h = k == 4 ? 1e-7 : 1e-6;
+          std::vector<CohenMassaroSegment> plus = segments, minus = segments;
+          field(plus) += h;
+          field(minus) -= h;
+          const double numeric =
+              (CohenMassaroValue(plus, t, exponent) - CohenMassaroValue(minus, t, exponent)) /
+              (2.0 * h);
+          EXPECT_NEAR(grad[s][k], numeric, 1e-5 * std::max(1.0, std::abs(numeric)))
+              << "segment " << s << " slot " << k << " exponent " << exponent;
+        }
+      }
+    }
+  }
+}
+
+// Blending alone cannot reach a closure between open vowels; the resistance term does.
+TEST(CohenMassaro, ResistanceForcesTheClosure) {
+  CohenMassaroPhoneme open;
+  open.target = 15.0;
+  CohenMassaroPhoneme closed;
+  closed.target = 0.0;
+  std::vector<CohenMassaroSegment> segments = {
+      {0.0, open, false}, {0.1, closed, false}, {0.2, open, false}};
+  const double blended = CohenMassaroValue(segments, 0.1, 1.0);
+  segments[1].resistant = true;
+  segments[1].phoneme.resistance_logit = 6.0;
+  const double resisted = CohenMassaroValue(segments, 0.1, 1.0);
+  EXPECT_GT(blended, 3.0);
+  EXPECT_LT(resisted, 0.5);
+}
+
+// On a synthetic speaker's corpus the fit takes seconds at most, lowers the frame RMS, and the
+// fitted model predicts held-out sentences with closures at the bilabials.
+TEST(CohenMassaro, FitIsFastAndPredictsHeldOutSentences) {
+  const Inventory inventory = Inventory::Load("fr");
+  testing::SyntheticSpeaker speaker(inventory);
+  std::mt19937 rng(31);
+  const std::vector<TrainingItem> items = speaker.Corpus(16, 4, &rng);
+  const ReferenceSet refset = speaker.Train(items);
+  std::vector<TrainingItem> train, test;
+  for (const TrainingItem& it : items) (it.split == Split::kTest ? test : train).push_back(it);
+  CohenMassaroSummary summary;
+  // CPU time of this process (the machine may be shared), one thread.
+  const std::clock_t started = std::clock();
+  const CohenMassaroModel model =
+      CohenMassaroModel::Fit(train, refset, inventory, CohenMassaroOptions(), &summary);
+  const double cpu_s = static_cast<double>(std::clock() - started) / CLOCKS_PER_SEC;
+  std::printf("%s (%.2f s CPU)\n", summary.BriefReport().c_str(), cpu_s);
+  EXPECT_LT(cpu_s, 10.0);
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    EXPECT_GT(summary.residuals[p], 100u);
+    EXPECT_LT(summary.final_rms_mm[p], summary.initial_rms_mm[p]) << p;
+  }
+  EXPECT_TRUE(model.IsResistant(LabialParam::kLA, "p"));
+  EXPECT_FALSE(model.IsResistant(LabialParam::kLA, "a"));
+  double worst_closure = 0.0;
+  int bilabials = 0;
+  for (const TrainingItem& it : test) {
+    const ParamTracks pred =
+        model.Predict(it.phones, it.params.start_s, it.params.num_frames(), it.params.rate_hz);
+    ASSERT_TRUE(pred.values.allFinite());
+    for (const Phone& ph : it.phones.phones) {
+      if (ph.pause || inventory.Get(ph.symbol).place != Place::kBilabial) continue;
+      const auto f = static_cast<Eigen::Index>(
+          std::lround((0.5 * (ph.start_s + ph.end_s) - pred.start_s) * pred.rate_hz));
+      worst_closure =
+          std::max(worst_closure, pred.values(f, 0) - speaker.Target(ph.symbol, LabialParam::kLA));
+      ++bilabials;
+    }
+  }
+  EXPECT_GT(bilabials, 0);
+  EXPECT_LT(worst_closure, 4.0);
+}
+
+}  // namespace
+}  // namespace labial
