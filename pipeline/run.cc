@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <regex>
 #include <thread>
 
@@ -224,9 +225,11 @@ std::vector<std::string> WarningsFromStamp(const Stamp& stamp) {
 
 // Ingests one item: its parameters (and markers) into DIR/items/<id>.h5, then its stamp.
 // `capture_error`: for a stereo item, why its capture failed in this run (empty: it did not).
+// `output_failure`: set when the item's results could not be written (the output folder full or
+// read-only), which is no fault of the item's and stops the job.
 ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
                        const RunOptions& options, const IngestContext& context,
-                       const std::string& capture_error) {
+                       const std::string& capture_error, std::optional<DataError>* output_failure) {
   const auto start = std::chrono::steady_clock::now();
   ItemOutcome outcome;
   outcome.id = item.id;
@@ -248,11 +251,16 @@ ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
     const std::string fingerprint = ItemFingerprint(manifest, item, options);
     const fs::path stamp_path = ItemStamp(options, item.id);
     if (!options.force && StampIsCurrent(stamp_path, fingerprint)) {
-      outcome.status = ItemStatus::kReused;
-      outcome.frames = TrackFileReader(ItemFile(options, item.id)).ReadParams(item.id).num_frames();
-      outcome.warnings = WarningsFromStamp(ReadStamp(stamp_path));
-      outcome.seconds = SecondsSince(start);
-      return outcome;
+      try {
+        outcome.frames =
+            TrackFileReader(ItemFile(options, item.id)).ReadParams(item.id).num_frames();
+        outcome.status = ItemStatus::kReused;
+        outcome.warnings = WarningsFromStamp(ReadStamp(stamp_path));
+        outcome.seconds = SecondsSince(start);
+        return outcome;
+      } catch (const DataError& e) {
+        Log().warn("{}; redoing item {}", e.what(), item.id);  // damaged since: redo it
+      }
     }
     ItemParams params;
     if (item.recording_kind == RecordingKind::kStereo) {
@@ -265,22 +273,27 @@ ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
     }
     CheckAnnotation(item, params.params, context, options.annotation_tolerance_s);
     outcome.warnings = UnfilledGaps(params.params);
-    TrackFileWriter writer(ItemFile(options, item.id));
-    writer.SetRootAttribute("fingerprint", fingerprint);
-    if (params.markers.num_frames() > 0 && params.markers.num_markers() > 0) {
-      writer.AddMarkers(item.id, params.markers);
+    try {
+      TrackFileWriter writer(ItemFile(options, item.id));
+      writer.SetRootAttribute("fingerprint", fingerprint);
+      if (params.markers.num_frames() > 0 && params.markers.num_markers() > 0) {
+        writer.AddMarkers(item.id, params.markers);
+      }
+      writer.AddParams(item.id, params.params);
+      writer.Commit();
+      Stamp stamp;
+      stamp.fingerprint = fingerprint;
+      stamp.outputs = {item.id + ".h5"};
+      nlohmann::json summary_json;
+      summary_json["frames"] = params.params.num_frames();
+      summary_json["unavailable"] = params.unavailable.size();
+      summary_json["warnings"] = outcome.warnings;
+      stamp.summary_json = summary_json.dump();
+      WriteStamp(stamp_path, stamp);
+    } catch (const DataError& e) {
+      *output_failure = e;
+      throw;
     }
-    writer.AddParams(item.id, params.params);
-    writer.Commit();
-    Stamp stamp;
-    stamp.fingerprint = fingerprint;
-    stamp.outputs = {item.id + ".h5"};
-    nlohmann::json summary_json;
-    summary_json["frames"] = params.params.num_frames();
-    summary_json["unavailable"] = params.unavailable.size();
-    summary_json["warnings"] = outcome.warnings;
-    stamp.summary_json = summary_json.dump();
-    WriteStamp(stamp_path, stamp);
     outcome.status = ItemStatus::kDone;
     outcome.frames = params.params.num_frames();
   } catch (const DataError& e) {
@@ -623,17 +636,36 @@ RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress*
     }
   }
   ReportStart(progress, "parameters", todo.size());
+  std::vector<std::optional<DataError>> output_failures(manifest.items.size());
+  std::atomic<bool> output_failed{false};
   ParallelFor(todo.size(), options.threads, [&](std::size_t k) {
     const std::size_t i = todo[k];
+    if (output_failed) {  // the job stops below
+      summary.items[i].status = ItemStatus::kFailed;
+      summary.items[i].error = "not attempted: the output folder cannot take the results";
+      return;
+    }
     const auto error = capture_errors.find(manifest.items[i].id);
     summary.items[i] = IngestItem(manifest, manifest.items[i], options, context,
-                                  error == capture_errors.end() ? std::string() : error->second);
+                                  error == capture_errors.end() ? std::string() : error->second,
+                                  &output_failures[i]);
+    if (output_failures[i]) output_failed = true;
     if (summary.items[i].status == ItemStatus::kFailed) {
       Log().error("{}", summary.items[i].error);
     }
     ReportAdvance(progress);
   });
   ReportFinish(progress);
+  // An output folder that cannot take the results (full, read-only) stops the job: training on the
+  // items that happened to fit would be a different job.
+  for (const auto& failure : output_failures) {
+    if (failure) {
+      throw DataError(failure->file(), failure->place(),
+                      failure->message() +
+                          "; the output folder cannot take the results: every result written so "
+                          "far is complete, rerun to resume once it can");
+    }
+  }
 
   const std::size_t ingested =
       summary.Count(ItemStatus::kDone) + summary.Count(ItemStatus::kReused);

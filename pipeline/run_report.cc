@@ -212,8 +212,10 @@ void EvaluationSection(const Manifest& manifest, const RunOptions& options, cons
 
 }  // namespace
 
-fs::path WriteRunReport(const Manifest& manifest, const RunOptions& options,
-                        const RunSummary& summary) {
+namespace {
+
+fs::path WriteRunReportOrThrow(const Manifest& manifest, const RunOptions& options,
+                               const RunSummary& summary) {
   Report report(fmt::format("{}: labial run", manifest.speaker.id));
   report.Paragraph(fmt::format("Manifest {} ({} items, language {}).", manifest.path.string(),
                                manifest.items.size(), manifest.speaker.language));
@@ -230,6 +232,20 @@ fs::path WriteRunReport(const Manifest& manifest, const RunOptions& options,
   report.Write(path);
   figures.Commit();
   return path;
+}
+
+}  // namespace
+
+fs::path WriteRunReport(const Manifest& manifest, const RunOptions& options,
+                        const RunSummary& summary) {
+  try {
+    return WriteRunReportOrThrow(manifest, options, summary);
+  } catch (const DataError& e) {
+    // Named by the report's folder: the file that failed may be a staging one, gone by now.
+    throw DataError(
+        options.out_dir / "report", "",
+        std::string("the report could not be written, the previous one is kept: ") + e.what());
+  }
 }
 
 }  // namespace labial::pipeline

@@ -213,9 +213,10 @@ TEST_F(RunRobustness, TruncatedOrForeignReferenceSetIsRefusedByEveryCommand) {
   EXPECT_THAT(Temporaries(dir_.path()), ::testing::IsEmpty());
 }
 
-// The output folder on a 2 MB file system: the parameters, reference set and evaluation fit, the
-// report's figures do not. The error names the file that could not be written, the run exits
-// with 1, nothing half-written is left and every earlier result is intact.
+// The output folder on a 2 MB file system. (1) The parameters, reference set and evaluation fit,
+// the report's figures do not. (2) The disk filled up before the parameters are redone. Each time
+// the error names the folder or file that could not be written, the run exits with 1, nothing
+// half-written is left and every earlier result is intact; with room again, the job resumes.
 TEST_F(RunRobustness, DiskFullNamesTheFileAndKeepsEarlierResults) {
   fs::create_directories(run());
   if (::mount("tmpfs", run().c_str(), "tmpfs", 0, "size=2m") != 0) {
@@ -231,25 +232,47 @@ TEST_F(RunRobustness, DiskFullNamesTheFileAndKeepsEarlierResults) {
   ASSERT_EQ(first.code, 0) << first.output;
   const auto before = Snapshot(run());
   ASSERT_TRUE(before.count("speaker.h5"));
+  ASSERT_TRUE(before.count("evaluation/summary.json"));
 
-  const Result full = RunJob("");
-  EXPECT_EQ(full.code, 1) << full.output;
-  EXPECT_TRUE(std::regex_search(
-      full.output, std::regex(std::regex_replace(run().string(),
-                                                 std::regex(R"([.^$|()\[\]{}*+?\\])"), R"(\$&)") +
-                              R"(/report/\S+: .*(No space left on device|disk full))")))
-      << full.output;
+  const Result report = RunJob("");
+  EXPECT_EQ(report.code, 1) << report.output;
+  EXPECT_THAT(report.output, HasSubstr((run() / "report").string() +
+                                       ": the report could not be written, the previous one is "
+                                       "kept: "));
+  EXPECT_TRUE(std::regex_search(report.output, std::regex("No space left on device|disk full")))
+      << report.output;
   EXPECT_THAT(Temporaries(run()), ::testing::IsEmpty());
   EXPECT_FALSE(fs::exists(run() / "report/index.html"));
-  // Every earlier result byte for byte; the report's figures did not stay behind either.
-  auto after = Snapshot(run());
-  EXPECT_EQ(after, before);
+  EXPECT_FALSE(fs::exists(run() / "report/figures"));
+  EXPECT_EQ(Snapshot(run()), before);  // byte for byte
 
-  // With room again, the same command completes, redoing only the report.
-  ::umount2(run().c_str(), MNT_DETACH);
-  unmount.path.clear();
-  const Result roomy = RunJob("");
-  EXPECT_EQ(roomy.code, 0) << roomy.output;
+  // Fill what is left, then redo every item.
+  {
+    std::FILE* filler = std::fopen((run() / "filler").c_str(), "wb");
+    ASSERT_NE(filler, nullptr);
+    const std::string block(64 * 1024, 'x');
+    while (std::fwrite(block.data(), 1, block.size(), filler) == block.size()) {
+    }
+    std::fclose(filler);
+  }
+  const Result items = RunJob("--no-report --force");
+  EXPECT_EQ(items.code, 1) << items.output;
+  EXPECT_TRUE(std::regex_search(
+      items.output,
+      std::regex(std::regex_replace((run() / "items").string(),
+                                    std::regex(R"([.^$|()\[\]{}*+?\\])"), R"(\$&)") +
+                 R"(/\w+\.(h5|stamp\.json): [\s\S]*(No space left on device|disk full)[\s\S]*the )"
+                 R"(output )"
+                 R"(folder cannot take the results)")))
+      << items.output;
+  EXPECT_THAT(items.output, Not(HasSubstr("training:")));  // stopped there
+  EXPECT_THAT(Temporaries(run()), ::testing::IsEmpty());
+  fs::remove(run() / "filler");
+  EXPECT_EQ(Snapshot(run()), before);
+
+  const Result resumed = RunJob("--no-report");
+  EXPECT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_THAT(resumed.output, HasSubstr("items: 0 ingested, 8 reused, 0 failed"));
 }
 
 // `labial run` killed with SIGKILL once a few items are done, then run again: the second run
