@@ -26,3 +26,9 @@ labial_add_test(NAME tracking_tests
     marker_tracker_test.cc
     triangulation_test.cc
   LINK_LIBS labial_tracking)
+
+# The simulator's rendered corpus through capture, against its ground truth (test-only links: the
+# simulator stands beside the stages, params sits above tracking).
+labial_add_test(NAME tracking_simulated_tests
+  SRCS simulated_capture_test.cc simulated_capture_eval.h
+  LINK_LIBS labial_tracking labial_params labial_simulator)

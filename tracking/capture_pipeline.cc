@@ -9,6 +9,7 @@
 #include <sstream>
 #include <thread>
 
+#include "core/atomic_file.h"
 #include "core/data_dir.h"
 #include "core/error.h"
 #include "core/io/sha256.h"
@@ -60,6 +61,14 @@ std::string SourceFingerprint(const std::string& source) {
   std::sort(lines.begin(), lines.end());
   for (const std::string& l : lines) out << l << "\n";
   return out.str();
+}
+
+// "name:size:mtime" of a file (any change shows, cheaply).
+std::string FileStamp(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  const auto time = std::filesystem::last_write_time(path, ec).time_since_epoch().count();
+  return path.string() + ":" + std::to_string(size) + ":" + std::to_string(time);
 }
 
 std::vector<Eigen::Vector2d> Undistort(const capture::CameraModel& camera,
@@ -336,11 +345,40 @@ CaptureRunSummary RunCapture(const Manifest& manifest, const std::filesystem::pa
     std::vector<fs::path> left = images.left_files, right = images.right_files;
     if (left.empty()) left = capture::ExpandGlob(images.left_pattern.string());
     if (right.empty()) right = capture::ExpandGlob(images.right_pattern.string());
-    capture::CalibrationSummary csum;
-    calibration = capture::CalibrateStereo(left, right, copts, &csum);
-    capture::WriteStereoCalibration(out_dir / "calibration.yml", calibration);
-    Log().info("capture: calibrated from {} image pairs, RMS {:.3f} px, epipolar {:.3f} px",
-               csum.num_used, csum.rms_px, csum.epipolar_error_px);
+    // Resumable: the calibration of a previous run is reused while its images (names, sizes,
+    // times) and board are unchanged; recalibrating could differ in the last bits (threads),
+    // which would change every item's fingerprint.
+    std::ostringstream key;
+    key << "board=" << copts.board_cols << "x" << copts.board_rows << "," << Num(copts.square_mm)
+        << "\n";
+    for (const fs::path& f : left) key << "left:" << FileStamp(f) << "\n";
+    for (const fs::path& f : right) key << "right:" << FileStamp(f) << "\n";
+    const std::string images_key = Sha256OfString(key.str());
+    const fs::path yml = out_dir / "calibration.yml";
+    const fs::path stamp = out_dir / "calibration.images.sha256";
+    std::error_code ec;
+    bool reused = false;
+    if (!options.force && fs::exists(yml, ec) && fs::exists(stamp, ec)) {
+      try {
+        if (ReadFile(stamp) == images_key) {
+          calibration = capture::ReadStereoCalibration(yml);
+          reused = true;
+          Log().info("capture: calibration of {} pairs reused from {}", left.size(), yml.string());
+        }
+      } catch (const DataError&) {
+        reused = false;  // unreadable: calibrate again
+      }
+    }
+    if (!reused) {
+      capture::CalibrationSummary csum;
+      calibration = capture::CalibrateStereo(left, right, copts, &csum);
+      capture::WriteStereoCalibration(yml, calibration);
+      // Written back through the reader, so that this run and a resumed one use the same bits.
+      calibration = capture::ReadStereoCalibration(yml);
+      WriteFileAtomically(stamp, images_key);
+      Log().info("capture: calibrated from {} image pairs, RMS {:.3f} px, epipolar {:.3f} px",
+                 csum.num_used, csum.rms_px, csum.epipolar_error_px);
+    }
   } else {
     throw DataError(manifest.path, "", "the rig has neither a calibration file nor images");
   }

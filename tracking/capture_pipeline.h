@@ -121,7 +121,8 @@ struct CaptureRunSummary {
 // DIR/<item id>.h5 (our track file: markers in the head frame, `markers_world`, `frame_stats`),
 // each written atomically with a fingerprint of its inputs, options and the tool version; an item
 // whose output carries the same fingerprint is skipped. The calibration comes from the rig's file
-// or from its chessboard images (then also written to DIR/calibration.yml). A failing item is
+// or from its chessboard images (then also written to DIR/calibration.yml, and reused by a later
+// run while the images and board are unchanged, unless `force`). A failing item is
 // reported and the others still run. `progress` may be null (not owned).
 CaptureRunSummary RunCapture(const Manifest& manifest, const std::filesystem::path& out_dir,
                              const CaptureRunOptions& options, Progress* progress = nullptr);

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -48,16 +49,24 @@ const Gait9& LoadAndTriangulate() {
     options.max_reprojection_px = 2.0;
     const FrameMatcher matcher(g.views, options, TriangulationOptions());
     const auto start = std::chrono::steady_clock::now();
-    std::vector<std::vector<Eigen::Vector2d>> ideal(c.num_cameras());
-    for (std::size_t f = 0; f < c.num_frames(); ++f) {
-      for (std::size_t v = 0; v < c.num_cameras(); ++v) {
-        ideal[v].clear();
-        for (const Eigen::Vector2d& p : c.points[f][v]) {
-          ideal[v].push_back(c.undistorted ? p : cams[v]->Undistort(p));
+    // Two threads, half of the frames each (FrameMatcher::Match is const and thread-safe).
+    g.frames.resize(c.num_frames());
+    auto work = [&](std::size_t first, std::size_t last) {
+      std::vector<std::vector<Eigen::Vector2d>> ideal(c.num_cameras());
+      for (std::size_t f = first; f < last; ++f) {
+        for (std::size_t v = 0; v < c.num_cameras(); ++v) {
+          ideal[v].clear();
+          for (const Eigen::Vector2d& p : c.points[f][v]) {
+            ideal[v].push_back(c.undistorted ? p : cams[v]->Undistort(p));
+          }
         }
+        g.frames[f] = matcher.Match(ideal);
       }
-      g.frames.push_back(matcher.Match(ideal));
-    }
+    };
+    const std::size_t half = c.num_frames() / 2;
+    std::thread second(work, half, c.num_frames());
+    work(0, half);
+    second.join();
     g.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return g;
   }();

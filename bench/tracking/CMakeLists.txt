@@ -4,3 +4,10 @@
 add_executable(tracking_bench tracking_bench.cc)
 target_link_libraries(tracking_bench PRIVATE labial_tracking labial::opencv Eigen3::Eigen)
 labial_set_warnings(tracking_bench)
+
+# The simulator's corpus through `labial capture` against its ground truth (issue 7's demo
+# figures). Run: build/<dir>/bench/tracking/simulated_capture_bench --preset demo --seed 1
+add_executable(simulated_capture_bench simulated_capture_bench.cc)
+target_link_libraries(simulated_capture_bench PRIVATE labial_tracking labial_params
+  labial_simulator)
+labial_set_warnings(simulated_capture_bench)
