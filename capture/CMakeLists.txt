@@ -12,3 +12,8 @@ labial_add_test(NAME capture_tests
 labial_add_test(NAME capture_command_tests
   SRCS capture_command_test.cc
   LINK_LIBS labial_capture)
+
+# libFuzzer targets of the mocap readers (preset fuzz only).
+labial_add_fuzzer(NAME fuzz_c3d SRCS c3d_fuzzer.cc fuzz_check.h LINK_LIBS labial_capture)
+labial_add_fuzzer(NAME fuzz_trc SRCS trc_fuzzer.cc fuzz_check.h LINK_LIBS labial_capture)
+labial_add_fuzzer(NAME fuzz_tdf SRCS tdf_fuzzer.cc fuzz_check.h LINK_LIBS labial_capture)
