@@ -275,6 +275,32 @@ TEST_F(RunRobustness, DiskFullNamesTheFileAndKeepsEarlierResults) {
   EXPECT_THAT(resumed.output, HasSubstr("items: 0 ingested, 8 reused, 0 failed"));
 }
 
+// What a stopped run leaves (an atomic write's temporary, a staging folder) goes at the next start,
+// when its process is gone; a running process's is left alone.
+TEST_F(RunRobustness, LeftoversOfAStoppedRunAreRemovedAndThoseOfALiveOneKept) {
+  const pid_t gone = ::fork();
+  ASSERT_GE(gone, 0);
+  if (gone == 0) ::_exit(0);
+  ::waitpid(gone, nullptr, 0);
+  const fs::path stale_file = run() / "items" / fmt::format("vowel_a.h5.tmp.{}.1f2e", gone);
+  const fs::path stale_dir = run() / fmt::format("evaluation.tmp.{}.0", gone);
+  const fs::path stale_old = run() / "report" / fmt::format("figures.tmp.{}.old", gone);
+  const fs::path live_file = run() / "items" / fmt::format("s001.h5.tmp.{}.77", ::getpid());
+  WriteFileAtomically(stale_file, "half an HDF5 file");
+  WriteFileAtomically(stale_dir / "summary.json", "{");
+  WriteFileAtomically(stale_old / "a.png", "png");
+  WriteFileAtomically(live_file, "being written");
+  const Result r = RunJob("--no-train --no-report");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(stale_file));
+  EXPECT_FALSE(fs::exists(stale_dir));
+  EXPECT_FALSE(fs::exists(stale_old));
+  EXPECT_TRUE(fs::exists(live_file));
+  EXPECT_THAT(r.output, HasSubstr("removed " + stale_file.string() +
+                                  ", left by a run that was "
+                                  "stopped"));
+}
+
 // `labial run` killed with SIGKILL once a few items are done, then run again: the second run
 // redoes only what was not finished, and every result equals that of a run never interrupted.
 TEST_F(RunRobustness, KilledHalfWayThenResumedEqualsAnUninterruptedRun) {
