@@ -32,6 +32,7 @@ struct EvaluateFlags {
   bool no_ablation = false;
   bool no_plots = false;
   bool paper_weights = false;
+  bool context_vowel_targets = false;
   double resistance_spread = SynthesisOptions().resistance_spread_percent;
   std::size_t baseline_frames = CohenMassaroOptions().max_frames;
   int baseline_iterations = CohenMassaroOptions().max_iterations;
@@ -51,6 +52,7 @@ void RunEvaluate(const EvaluateFlags& f) {
   // The paper's Eq. 2 weights: a2 (sigmoid starts) for vowels only.
   if (f.paper_weights) options.synthesis.consonant_weights.a2 = 0.0;
   options.synthesis.resistance_spread_percent = f.resistance_spread;
+  options.synthesis.vowel_targets_from_context = f.context_vowel_targets;
   if (f.method == "bobyqa") options.synthesis.adaptation.algorithm = AmplitudeAlgorithm::kBobyqa;
   if (f.method == "newuoa") options.synthesis.adaptation.algorithm = AmplitudeAlgorithm::kNewuoa;
   if (f.method == "praxis") options.synthesis.adaptation.algorithm = AmplitudeAlgorithm::kPraxis;
@@ -69,13 +71,12 @@ void RunEvaluate(const EvaluateFlags& f) {
   item_options.item_params.smooth = !f.no_smooth;
   item_options.item_params.ema_sensor_set = f.sensor_set;
   item_options.use_recorded_params = f.recorded_params;
-  // Only the items evaluated and, for the baseline, the training split are loaded.
+  // The items evaluated and the training split (the baseline's training data, and the speaker's
+  // rest posture at pauses when the reference set has no pause statistics).
   Manifest used = manifest;
   used.items.clear();
   for (const ManifestItem& item : manifest.items) {
-    if (item.split == split || (options.run_baseline && item.split == Split::kTrain)) {
-      used.items.push_back(item);
-    }
+    if (item.split == split || item.split == Split::kTrain) used.items.push_back(item);
   }
   std::unique_ptr<Progress> bar = MakeProgressBar();
   std::vector<TrainingItem> train, test;
@@ -139,6 +140,9 @@ void SetupEvaluate(CLI::App& app) {
   sub->add_flag("--paper-weights", f->paper_weights,
                 "Eq. 2 with the paper's weights: a2 for vowels only (default: resistant consonants "
                 "weigh their sigmoid starts too)");
+  sub->add_flag("--context-vowel-targets", f->context_vowel_targets,
+                "Eq. 2 vowel targets: the vowel's mean over its training contexts instead of its "
+                "isolated-vowel mean (the paper)");
   sub->add_option("--resistance-spread", f->resistance_spread,
                   "Eq. 2 paradigmatic weights scaled by 1 / (1 + (sd / (this % of range))^2), sd "
                   "the phoneme's spread at its centre; 0: unscaled")

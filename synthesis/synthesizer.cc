@@ -621,7 +621,13 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
           }
         }
         const VowelReference* v = vowel ? refset_.FindVowel(p.symbol) : nullptr;
-        if (v != nullptr && Finite(v->mean_mm[pi])) {
+        const PhonemeStats* in_context =
+            options_.vowel_targets_from_context ? refset_.FindStats(p.symbol, param) : nullptr;
+        if (in_context != nullptr && in_context->all.count > 0 &&
+            Finite(in_context->all.centre_mean_mm)) {
+          node.target = hyper(in_context->all.centre_mean_mm);
+          node.has_target = true;
+        } else if (v != nullptr && Finite(v->mean_mm[pi])) {
           node.target = hyper(v->mean_mm[pi]);
           node.has_target = true;
         } else {

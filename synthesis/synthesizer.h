@@ -76,6 +76,10 @@ struct SynthesisOptions {
   // set's statistics). A closure (sd ~ 0) keeps its full weight; a phoneme whose value varies
   // with its context is left to the junctions. 0 disables the scaling (>= 0).
   double resistance_spread_percent = 5.0;
+  // Paradigmatic target of a vowel in Eq. 2: its isolated-vowel mean (the paper), or its mean at
+  // the centre over every training context (connected speech: isolated vowels are
+  // hyperarticulated, so pulling sentence vowels to them overshoots).
+  bool vowel_targets_from_context = false;
   // The vowels whose units were recorded systematically, among which missing vowels are
   // interpolated (barycentric coordinates in the isolated-vowel space). Language data: the
   // paper's French /a i u y/ by default; any vowel of the inventory with an isolated reference.
