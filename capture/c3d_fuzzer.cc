@@ -8,6 +8,13 @@
 #include "capture/c3d.h"
 #include "capture/fuzz_check.h"
 #include "core/error.h"
+#include "core/log.h"
+
+// The readers log their recoveries (warnings); at thousands of inputs a second that is noise.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  labial::Log().set_level(spdlog::level::off);
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string bytes(reinterpret_cast<const char*>(data), size);

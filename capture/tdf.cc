@@ -35,7 +35,8 @@ class Cursor {
     pos_ += n;
   }
   void Need(std::size_t n) const {
-    if (n > end_ - pos_) {
+    // pos_ may start past end_ (a block-table entry beyond a truncated file): no underflow.
+    if (pos_ > end_ || n > end_ - pos_) {
       throw DataError(
           name_, fmt::format("byte {}", pos_),
           fmt::format("the {} ends at byte {}: {} more bytes expected", what_, end_, n));

@@ -140,5 +140,21 @@ TEST(ParseTdf, TruncationsAndCorruptionNeverCrash) {
   EXPECT_THROW(ParseTdf(bad, "bad.tdf"), DataError);
 }
 
+// Found by fuzz_tdf (heap-buffer-overflow): a valid header announcing 14 block entries in a file
+// that ends before the block table. Reading an entry beyond the end must be a DataError.
+TEST(ParseTdf, BlockTableBeyondTheEndOfTheFileIsAnError) {
+  LABIAL_REQUIRE_SHARED_DATA("mocap/tdf/gait9.tdf");
+  std::string bytes = ReadFile(Tdf("gait9.tdf")).substr(0, 24);  // key, version, count
+  bytes[20] = 14;
+  bytes[21] = bytes[22] = bytes[23] = 0;
+  bytes += std::string(57, '\0');  // 81 bytes: the table would start at byte 64
+  try {
+    ParseTdf(bytes, "short.tdf");
+    ADD_FAILURE() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("short.tdf: byte "), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace labial::capture
