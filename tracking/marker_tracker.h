@@ -39,8 +39,11 @@ struct TrackerOptions {
   double gate_growth_mm_per_frame = 1.0;
   double max_gate_mm = 15.0;
   // Constant-velocity extrapolation over at most this many unseen frames; then the last velocity
-  // stops being applied.
-  int max_extrapolation_frames = 3;
+  // stops being applied. 1 for faces: lips meeting at a closure merge into one point, and a
+  // lip extrapolated past the other takes its point when they part (the demo corpus had 4 UL/LL
+  // swaps with 3); gait, where a marker moves steadily through short dropouts, wants ~25 at
+  // 250 Hz.
+  int max_extrapolation_frames = 1;
   // Alpha-beta filter of each marker's position and velocity (the prediction's state): shares of
   // the innovation (measurement - prediction) added to the position and, per frame, to the
   // velocity. 1 and 1 would follow every measurement; the defaults satisfy Kalata's

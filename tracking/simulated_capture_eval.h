@@ -34,6 +34,7 @@ struct SimulatedCaptureScore {
   long recovered_marker_frames = 0;
   long swapped_marker_frames = 0;
   int swap_events = 0;
+  std::vector<std::string> swaps;      // "item marker: frames F..L on TRUTH_MARKER"
   std::vector<double> errors_mm;       // per recovered marker-frame (world frame)
   std::vector<double> head_errors_mm;  // the same in the head frame (calibration-pose free)
   double param_sq[kNumLabialParams] = {0, 0, 0, 0};
@@ -117,7 +118,18 @@ inline void ScoreCapturedItem(const Manifest& manifest, const std::string& id,
       }
       const bool swapped = d_other < d_own && d_own > 3.0;
       score->swapped_marker_frames += swapped;
-      if (swapped && !in_swap) ++score->swap_events;
+      if (swapped && !in_swap) {
+        ++score->swap_events;
+        int nearest = -1;
+        for (std::size_t m = 0; m < truth.num_markers(); ++m) {
+          const Eigen::Vector3d o = truth.Position(f, m);
+          if (static_cast<int>(m) != own[k] && o.allFinite() && (p - o).norm() <= d_other) {
+            nearest = static_cast<int>(m);
+          }
+        }
+        score->swaps.push_back(id + " " + world.names[k] + ": from frame " + std::to_string(f) +
+                               " on " + (nearest >= 0 ? truth.names[nearest] : "?"));
+      }
       in_swap = swapped;
     }
   }

@@ -92,6 +92,7 @@ int main(int argc, char** argv) {
         score.HeadPercentile(0.95), score.recovered_marker_frames, score.truth_marker_frames,
         100.0 * score.Recovered(), score.swapped_marker_frames, score.swap_events,
         score.ParamRmse(0), score.ParamRmse(1), score.ParamRmse(2), score.ParamRmse(3));
+    for (const std::string& swap : score.swaps) std::printf("  swap: %s\n", swap.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "simulated_capture_bench: %s\n", e.what());
     return 1;
