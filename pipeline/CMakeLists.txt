@@ -12,5 +12,6 @@ labial_add_library(NAME labial_pipeline
 labial_add_test(NAME pipeline_tests
   SRCS
     report_test.cc
+    run_test.cc
     stamp_test.cc
   LINK_LIBS labial_pipeline)

@@ -130,7 +130,9 @@ struct IngestContext {
 
 // Runs of unavailable frames left in the smoothed parameters: gaps longer than the smoothing
 // fills (markers lost for a while), reported so that nobody mistakes them for measured data.
-std::vector<std::string> UnfilledGaps(const ParamTracks& params) {
+// Smoothing never extrapolates, so a run at either end stays too: those are reported only when
+// longer than `max_gap_s` (a marker found a frame late is no news).
+std::vector<std::string> UnfilledGaps(const ParamTracks& params, double max_gap_s) {
   constexpr int kMaxShown = 5;  // per parameter
   std::vector<std::string> out;
   const Eigen::Index n = params.num_frames();
@@ -145,12 +147,15 @@ std::vector<std::string> UnfilledGaps(const ParamTracks& params) {
       }
       Eigen::Index end = f;
       while (end < n && !std::isfinite(params.values(end, p))) ++end;
-      if (++gaps <= kMaxShown) {
-        out.push_back(fmt::format("{}: {:.2f} s gap (frames {}-{}, {:.3f}-{:.3f} s) left unfilled",
-                                  LabialParamName(param),
-                                  static_cast<double>(end - f) / params.rate_hz, f, end - 1,
-                                  params.start_s + static_cast<double>(f) / params.rate_hz,
-                                  params.start_s + static_cast<double>(end - 1) / params.rate_hz));
+      const double length_s = static_cast<double>(end - f) / params.rate_hz;
+      const bool edge = f == 0 || end == n;
+      if ((!edge || length_s > max_gap_s) && ++gaps <= kMaxShown) {
+        out.push_back(
+            fmt::format("{}: {:.2f} s gap (frames {}-{}, {:.3f}-{:.3f} s{}) left unfilled",
+                        LabialParamName(param), length_s, f, end - 1,
+                        params.start_s + static_cast<double>(f) / params.rate_hz,
+                        params.start_s + static_cast<double>(end - 1) / params.rate_hz,
+                        !edge ? "" : (f == 0 ? ", at the start" : ", at the end")));
       }
       f = end;
     }
@@ -272,7 +277,7 @@ ItemOutcome IngestItem(const Manifest& manifest, const ManifestItem& item,
       params = LoadItemParams(manifest, item, options.params);
     }
     CheckAnnotation(item, params.params, context, options.annotation_tolerance_s);
-    outcome.warnings = UnfilledGaps(params.params);
+    outcome.warnings = UnfilledGaps(params.params, options.params.smoothing.max_gap_s);
     try {
       TrackFileWriter writer(ItemFile(options, item.id));
       writer.SetRootAttribute("fingerprint", fingerprint);

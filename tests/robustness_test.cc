@@ -131,14 +131,21 @@ TEST_F(RunRobustness, AnnotationNotSpanningItsRecordingFailsThatItem) {
 }
 
 TEST_F(RunRobustness, MarkersLostForASecondAreReportedAsAGapAndTheJobGoesOn) {
-  // The lips (UL, LL) of s001 lost from 0.5 s to 1.5 s: LA and PR cannot be measured there.
-  EditCorpusFile(corpus(), "truth/s001.h5", [](const fs::path& file) {
+  // The lips (UL, LL) of s001 lost from 0.5 s to 1.5 s: LA and PR cannot be measured there. The
+  // chin (JA) found 5 frames late: smoothing does not extrapolate, but that is no news. A lip
+  // corner (ST) lost for the last 40 frames: that is.
+  int frames = 0;
+  EditCorpusFile(corpus(), "truth/s001.h5", [&frames](const fs::path& file) {
     MarkerTracks markers = TrackFileReader(file).ReadMarkers("s001");
+    frames = static_cast<int>(markers.num_frames());
     for (const char* name : {"UL", "LL"}) {
       const int m = markers.MarkerIndex(name);
       ASSERT_GE(m, 0);
       markers.positions.block(60, 3 * m, 120, 3).setConstant(std::nan(""));
     }
+    markers.positions.block(0, 3 * markers.MarkerIndex("CH"), 5, 3).setConstant(std::nan(""));
+    markers.positions.block(frames - 40, 3 * markers.MarkerIndex("LC"), 40, 3)
+        .setConstant(std::nan(""));
     TrackFileWriter writer(file);
     writer.AddMarkers("s001", markers);
     writer.Commit();
@@ -150,12 +157,16 @@ TEST_F(RunRobustness, MarkersLostForASecondAreReportedAsAGapAndTheJobGoesOn) {
     EXPECT_THAT(r.output, HasSubstr(std::string("warning s001: ") + param +
                                     ": 1.00 s gap (frames 60-179, 0.500-1.492 s) left unfilled"));
   }
-  EXPECT_THAT(r.output, Not(HasSubstr("warning s001: ST")));
+  EXPECT_THAT(r.output, HasSubstr(fmt::format("warning s001: ST: 0.33 s gap (frames {}-{}, ",
+                                              frames - 40, frames - 1)));
+  EXPECT_THAT(r.output, HasSubstr(" s, at the end) left unfilled"));
+  EXPECT_THAT(r.output, Not(HasSubstr("warning s001: JA")));
   EXPECT_THAT(ReadFile(run() / "report/index.html"), HasSubstr("left unfilled"));
   // The gap is in the parameters, not interpolated over.
   const ParamTracks params = TrackFileReader(run() / "items/s001.h5").ReadParams("s001");
   EXPECT_TRUE(std::isnan(params.values(120, 0)));
   EXPECT_TRUE(std::isfinite(params.values(120, 2)));
+  EXPECT_TRUE(std::isnan(params.values(0, 3)));  // not filled, only not reported
 
   // A resumed run still reports it.
   const Result again = RunJob("--no-report");
