@@ -74,8 +74,10 @@ struct SynthesisOptions {
   // degree of resistance"): a2, a3 x 1 / (1 + (sd / (resistance_spread_percent % of range))^2),
   // sd the spread of the phoneme's value at its centre in the training data (the reference
   // set's statistics). A closure (sd ~ 0) keeps its full weight; a phoneme whose value varies
-  // with its context is left to the junctions. 0 disables the scaling (>= 0).
-  double resistance_spread_percent = 5.0;
+  // with its context is left to the junctions. 0 disables the scaling (>= 0), the default: on the
+  // simulator's paper corpus (30 test sentences) 5 % gave 10.0 % RMSE against 9.6 % unscaled,
+  // on the 4-sentence synthetic speaker of the tests 4.5 % against 5.6 %.
+  double resistance_spread_percent = 0.0;
   // Paradigmatic target of a vowel in Eq. 2: its isolated-vowel mean (the paper), or its mean at
   // the centre over every training context (connected speech: isolated vowels are
   // hyperarticulated, so pulling sentence vowels to them overshoots).
