@@ -494,8 +494,15 @@ std::map<std::string, std::string> CheckStereoRecordings(const Manifest& shard,
 
 // AtomicFile's temporaries (NAME.tmp.PID.HEX) whose process no longer runs: what a run killed
 // half-way leaves behind. Only the job's own folders are searched.
+const std::regex& TemporaryPattern() {
+  static const std::regex pattern(R"(.+\.tmp\.([0-9]+)\.(?:[0-9a-f]+|old))");
+  return pattern;
+}
+
+bool IsTemporaryName(const std::string& name) { return std::regex_match(name, TemporaryPattern()); }
+
 void RemoveStaleTemporaries(const fs::path& out_dir) {
-  static const std::regex kTemporary(R"(.+\.tmp\.([0-9]+)\.(?:[0-9a-f]+|old))");
+  const std::regex& kTemporary = TemporaryPattern();
   std::vector<fs::path> stale;
   const auto consider = [&](const fs::path& path) {
     std::smatch match;
@@ -739,9 +746,14 @@ std::size_t MergeShards(const std::vector<fs::path>& shard_dirs, const fs::path&
           }
           continue;
         }
-        const fs::path temp = target.string() + ".merging";
-        fs::copy_file(entry.path(), temp, fs::copy_options::overwrite_existing);
-        fs::rename(temp, target);
+        // A shard killed half-way leaves temporaries: never results.
+        if (IsTemporaryName(entry.path().filename().string())) continue;
+        AtomicFile out(target);
+        std::error_code ec;
+        fs::copy_file(entry.path(), out.temp_path(), fs::copy_options::overwrite_existing, ec);
+        if (ec)
+          throw DataError(target, "", "cannot copy " + entry.path().string() + ": " + ec.message());
+        out.Commit();
         if (entry.path().extension() == ".json" && sub == "items") ++merged;
       }
     }

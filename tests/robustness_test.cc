@@ -312,6 +312,38 @@ TEST_F(RunRobustness, LeftoversOfAStoppedRunAreRemovedAndThoseOfALiveOneKept) {
                                   "stopped"));
 }
 
+// Two shards ingested apart (one of them killed earlier, leaving a temporary), merged, then the
+// final run trains on them: every item reused, the same item results as one run over the corpus.
+TEST_F(RunRobustness, ShardsMergedThenTrainedEqualOneRun) {
+  const fs::path one = dir_ / "one";
+  const Result whole = Labial("run " + Quote(manifest()) + " --out " + Quote(one) + " --no-report");
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  int items = 0;
+  for (const char* shard : {"1/2", "2/2"}) {
+    const fs::path out = dir_ / (std::string("shard") + shard[0]);
+    const Result r = Labial("run " + Quote(manifest()) + " --out " + Quote(out) + " --shard " +
+                            shard + " --no-report");
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_THAT(r.output, HasSubstr(" in other shards"));
+    items += CountItemStamps(out);
+  }
+  ASSERT_EQ(items, 8);  // each item in exactly one shard
+  WriteFileAtomically(dir_ / "shard1/items/s001.h5.tmp.999999.ab", "half");
+  const Result merged = Labial("merge " + Quote(dir_ / "shard1") + " " + Quote(dir_ / "shard2") +
+                               " --out " + Quote(run()));
+  ASSERT_EQ(merged.code, 0) << merged.output;
+  EXPECT_THAT(merged.output, HasSubstr("merged 8 item results"));
+  EXPECT_THAT(Temporaries(run()), ::testing::IsEmpty());
+  const Result trained = RunJob("--no-report");
+  ASSERT_EQ(trained.code, 0) << trained.output;
+  EXPECT_THAT(trained.output, HasSubstr("items: 0 ingested, 8 reused, 0 failed"));
+  for (const auto& entry : fs::directory_iterator(one / "items")) {
+    EXPECT_EQ(ReadFile(run() / "items" / entry.path().filename()), ReadFile(entry.path()))
+        << entry.path().filename();
+  }
+  EXPECT_EQ(ReadFile(run() / "params.h5"), ReadFile(one / "params.h5"));
+}
+
 // `labial run` killed with SIGKILL once a few items are done, then run again: the second run
 // redoes only what was not finished, and every result equals that of a run never interrupted.
 TEST_F(RunRobustness, KilledHalfWayThenResumedEqualsAnUninterruptedRun) {
