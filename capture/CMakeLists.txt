@@ -17,3 +17,7 @@ labial_add_test(NAME capture_command_tests
 labial_add_fuzzer(NAME fuzz_c3d SRCS c3d_fuzzer.cc fuzz_check.h LINK_LIBS labial_capture)
 labial_add_fuzzer(NAME fuzz_trc SRCS trc_fuzzer.cc fuzz_check.h LINK_LIBS labial_capture)
 labial_add_fuzzer(NAME fuzz_tdf SRCS tdf_fuzzer.cc fuzz_check.h LINK_LIBS labial_capture)
+
+# The TDF camera model (undistortion by fixed-point iteration, Eigen) runs per 2D centroid: it is
+# optimised in Debug builds too, so that tests on gait9.tdf (~30,000 centroids) take seconds.
+set_source_files_properties(tdf.cc PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")

@@ -16,8 +16,10 @@ labial_add_library(NAME labial_tracking
 # Eigen's fixed-size algebra runs ~100x slower unoptimised: the per-frame geometry is optimised in
 # Debug builds too (debug information is kept), so that tests on real recordings (gait9.tdf: 1,686
 # frames x 7 cameras) take seconds, not minutes.
+# gait9_test.cc too: the linker keeps the first copy of each Eigen inline function it meets, and
+# the test's objects come first on the link line, so an unoptimised test would slow them all.
 set_source_files_properties(correspondence.cc triangulation.cc marker_tracker.cc assignment.cc
-  detection.cc rigid.cc PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+  detection.cc rigid.cc gait9_test.cc PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
 
 labial_add_test(NAME tracking_tests
   SRCS
