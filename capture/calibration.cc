@@ -227,7 +227,13 @@ StereoCalibration CalibrateStereo(const std::vector<std::filesystem::path>& left
     for (int k = 0; k < 2 && ok; ++k) {
       const std::filesystem::path& file = k == 0 ? left_images[i] : right_images[i];
       cv::Mat image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-      if (image.empty()) throw DataError(file, "", "cannot read this image");
+      if (image.empty()) {
+        throw DataError(file, "",
+                        std::filesystem::exists(file)
+                            ? "cannot decode this chessboard image (damaged, truncated or not an "
+                              "image format OpenCV reads)"
+                            : "no such chessboard image");
+      }
       if (image_size == cv::Size()) {
         image_size = image.size();
       } else if (image.size() != image_size) {

@@ -215,6 +215,23 @@ TEST_F(StereoRobustness, UnpairedCalibrationImagesStopTheJobBeforeAnyWork) {
   EXPECT_FALSE(fs::exists(run()));
 }
 
+TEST_F(StereoRobustness, DamagedChessboardImageFailsEveryStereoItemNamingTheImage) {
+  std::vector<fs::path> left;
+  for (const auto& entry : fs::directory_iterator(corpus() / "calib")) {
+    if (entry.path().filename().string().rfind("left", 0) == 0) left.push_back(entry.path());
+  }
+  std::sort(left.begin(), left.end());
+  ASSERT_GE(left.size(), 4u);
+  Replace(left[2], ReadFile(left[2]).substr(0, 100));  // cut short
+  const Result r = RunJob();
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("no item could be ingested"));
+  EXPECT_THAT(r.output, HasSubstr("vowel_a: calibration: " + left[2].string() +
+                                  ": cannot decode this chessboard image"));
+  EXPECT_THAT(r.output, HasSubstr("vowel_i: calibration: " + left[2].string()));
+  EXPECT_FALSE(fs::exists(run() / "capture/calibration.yml"));
+}
+
 TEST_F(StereoRobustness, CalibrationFileOfAnotherCameraModeOrNoRotationFailsTheItems) {
   const fs::path calibration = dir_ / "calib.yml";
   const Result calibrated = Labial("calibrate --left " + Quote(corpus() / "calib/left*.png") +
