@@ -161,10 +161,12 @@ TEST(Gait9, IdentitiesAreTrackedThroughTheTrial) {
   for (std::size_t f = 0; f < frames; ++f) {
     for (const FramePoint& p : g.frames[f]) points[f].push_back(p.position);
   }
+  // Gait at 250 Hz: markers >= 40 mm apart, feet up to ~20 mm per frame, noisy two-view points
+  // at the far end of the volume: wide gates, and extrapolation through dropouts of 0.1 s.
   TrackerOptions options;
   options.template_gate_mm = 5.0;
   options.label_search_frames = static_cast<int>(label_frame) + 1;
-  options.gate_mm = 20.0;
+  options.gate_mm = 25.0;
   options.max_gate_mm = 40.0;
   options.max_fill_gap_s = 0.04;
   options.max_extrapolation_frames = 25;
@@ -206,12 +208,12 @@ TEST(Gait9, IdentitiesAreTrackedThroughTheTrial) {
       on_other, unverifiable, summary.BriefReport().c_str());
   EXPECT_EQ(summary.label_frame, static_cast<int>(label_frame));
   EXPECT_EQ(summary.labelled_markers, static_cast<int>(names.size()));
-  // Measured (2026-12-13): 67.8 % of the vendor's marker-frames of the 11 labelled markers on
-  // their own marker, 203 marker-frames (1.8 % of ours) on another one (the vendor's unnamed
-  // fragments Mk28/Mk29 and the left knee markers, one of which enters after the labelled frame).
-  // Issue 7's goal, no frame on a wrong marker, is not met yet; these bounds keep what has been
-  // reached.
-  EXPECT_LT(static_cast<double>(on_other) / (on_own + on_other), 0.04);
+  // Measured (2026-12-13): 68.0 % of the vendor's marker-frames of the 11 labelled markers on
+  // their own marker, 8 marker-frames (0.07 % of ours) on another one. Issue 7's goal, no frame
+  // on a wrong marker, is not met yet, and a third of the marker-frames are lost (markers that
+  // leave the volume or drop to noisy two-view points at its far end are not found again); these
+  // bounds keep what has been reached. (Gates: 20 mm gave 203 wrong, 30 mm 308 wrong.)
+  EXPECT_LT(static_cast<double>(on_other) / (on_own + on_other), 0.005);
   EXPECT_GT(static_cast<double>(on_own) / vendor_frames, 0.65);
 }
 
