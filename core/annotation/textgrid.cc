@@ -161,7 +161,10 @@ class TextGridParser {
     annotation.xmin = Number("xmin of the TextGrid");
     annotation.xmax = Number("xmax of the TextGrid");
     const Token flag = Expect(Token::kFlag, "tiers? <exists>");
-    if (flag.text == "absent") return annotation;
+    if (flag.text == "absent") {  // no tiers: the time domain must still be valid
+      ValidateAnnotation(annotation, file_);
+      return annotation;
+    }
     if (flag.text != "exists") {
       throw DataError(file_, LinePlace(flag.line),
                       fmt::format("flag <{}>: expected <exists> or <absent>", flag.text));

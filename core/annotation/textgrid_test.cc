@@ -262,5 +262,24 @@ INSTANTIATE_TEST_SUITE_P(Encodings, TextGridPraat,
                                                                     : std::string("Utf16BigEndian");
                          });
 
+// Found by fuzz_textgrid: a TextGrid without tiers skipped the validation of its time domain, so
+// a backwards domain was accepted and only failed later.
+TEST(TextGrid, BackwardsTimeDomainWithoutTiersIsADataError) {
+  const std::string grid =
+      "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\nxmin = 5\nxmax = 4.5\n"
+      "tiers? <absent>\n";
+  try {
+    ParseTextGrid(grid, "backwards.TextGrid");
+    FAIL() << "accepted a time domain [5, 4.5]";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("backwards.TextGrid"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("xmin <= xmax"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(
+      ParseTextGrid("File type = \"ooTextFile\"\nObject class = \"TextGrid\"\nxmin = 0\nxmax = 1\n"
+                    "tiers? <absent>\n",
+                    "empty.TextGrid"));
+}
+
 }  // namespace
 }  // namespace labial
