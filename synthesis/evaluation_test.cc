@@ -38,6 +38,7 @@ TEST(Evaluation, SyntheticSpeakerHeldOutSentences) {
   std::vector<TrainingItem> train, test;
   for (const TrainingItem& it : items) (it.split == Split::kTest ? test : train).push_back(it);
   EvaluationOptions options;
+  options.baseline.max_frames = 2500;  // the full-size fit is CohenMassaro.FitIsFast...'s
   testing::TempDir dir;
   const EvaluationSummary s = Evaluate(refset, inventory, train, test, options, dir.path());
   std::printf("%s\n%s", s.BriefReport().c_str(), s.Table().c_str());
