@@ -1,13 +1,13 @@
 #include "core/atomic_file.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include "core/error.h"
 
@@ -27,12 +27,14 @@ std::filesystem::path MakeTempPath(const std::filesystem::path& final_path) {
 void SyncFile(const std::filesystem::path& path, const std::filesystem::path& shown) {
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0) {
-    throw DataError(shown, "", std::string("cannot open the written file: ") + std::strerror(errno));
+    throw DataError(shown, "",
+                    std::string("cannot open the written file: ") + std::strerror(errno));
   }
   const int rc = ::fsync(fd);
   const int err = errno;
   ::close(fd);
-  if (rc != 0) throw DataError(shown, "", std::string("cannot sync to disk: ") + std::strerror(err));
+  if (rc != 0)
+    throw DataError(shown, "", std::string("cannot sync to disk: ") + std::strerror(err));
 }
 
 }  // namespace
@@ -69,9 +71,15 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
   {
     std::ofstream stream(out.temp_path(), std::ios::binary | std::ios::trunc);
     if (!stream) throw DataError(path, "", "cannot open for writing");
+    errno = 0;
     stream.write(content.data(), static_cast<std::streamsize>(content.size()));
     stream.flush();
-    if (!stream) throw DataError(path, "", "write failed (disk full?)");
+    if (!stream) {
+      const int err = errno;
+      throw DataError(path, "",
+                      std::string("write failed: ") +
+                          (err != 0 ? std::strerror(err) : "the stream reported an error"));
+    }
   }
   out.Commit();
 }

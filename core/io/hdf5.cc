@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <string>
 #include <type_traits>
 #include <utility>
 
@@ -27,9 +28,33 @@ void Silence() {
   }
 }
 
+// One line of an HDF5 error description: the system's message where HDF5 quotes it (its
+// low-level write errors list time, file name, descriptor, errno, "error message = '...'", buffer
+// and sizes over several lines), otherwise the description with its whitespace collapsed.
+std::string OneLine(const char* desc) {
+  std::string d = desc;
+  const std::string key = "error message = '";
+  const std::size_t k = d.find(key);
+  if (k != std::string::npos) {
+    const std::size_t end = d.find('\'', k + key.size());
+    if (end != std::string::npos) {
+      const std::size_t head = d.find_first_of(":,");
+      return d.substr(0, std::min(head, k)) + ": " + d.substr(k + key.size(), end - k - key.size());
+    }
+  }
+  std::string out;
+  for (char c : d) {
+    const bool space = c == '\n' || c == '\r' || c == '\t' || c == ' ';
+    if (space && (out.empty() || out.back() == ' ')) continue;
+    out += space ? ' ' : c;
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
 herr_t CollectError(unsigned n, const H5E_error2_t* error, void* data) {
   auto* messages = static_cast<std::vector<std::string>*>(data);
-  if (error->desc != nullptr && error->desc[0] != '\0') messages->push_back(error->desc);
+  if (error->desc != nullptr && error->desc[0] != '\0') messages->push_back(OneLine(error->desc));
   (void)n;
   return 0;
 }
