@@ -10,6 +10,7 @@
 // marker-frames recovered, and the RMSE of LA, PR, ST, JA from the captured markers against the
 // ground-truth parameters. See tracking/simulated_capture_eval.h for the definitions.
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -93,6 +94,17 @@ int main(int argc, char** argv) {
         100.0 * score.Recovered(), score.swapped_marker_frames, score.swap_events,
         score.ParamRmse(0), score.ParamRmse(1), score.ParamRmse(2), score.ParamRmse(3));
     for (const std::string& swap : score.swaps) std::printf("  swap: %s\n", swap.c_str());
+    // The lines scripts/bench.sh gathers: what | labial | baseline | ratio | goal | status.
+    double worst = 0.0;
+    for (int p = 0; p < 4; ++p) worst = std::max(worst, score.ParamRmse(p));
+    std::printf(
+        "RESULT|captured %s corpus: worst of LA PR ST JA RMSE (mm)|%.3f mm|ground truth|-|"
+        "< 0.2 mm|%s\n",
+        preset.c_str(), worst, worst < 0.2 ? "met" : "MISSED");
+    std::printf(
+        "RESULT|captured %s corpus: identity swaps (marker-frames)|%ld|ground truth|-|0|%s\n",
+        preset.c_str(), score.swapped_marker_frames,
+        score.swapped_marker_frames == 0 ? "met" : "MISSED");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "simulated_capture_bench: %s\n", e.what());
     return 1;

@@ -337,6 +337,20 @@ int main(int argc, char** argv) {
               best[3].fps / best[2].fps, best[0].fps / best[3].fps);
   std::printf("beyond decode: labial %.2f ms, baseline %.2f ms per stereo frame (%.2fx)\n", ours_ms,
               base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
+  // The lines scripts/bench.sh gathers: what | labial | baseline | ratio | goal | status.
+  const double vs_base = best[1].fps / best[2].fps, vs_decode = best[0].fps / best[1].fps;
+  std::printf(
+      "RESULT|stereo tracking, decode to 3D (stereo fps)|%.1f fps|blob+triangulate %.1f fps|"
+      "%.2fx|>= 3x|%s\n",
+      best[1].fps, best[2].fps, vs_base, vs_base >= 3.0 ? "met" : "MISSED");
+  std::printf(
+      "RESULT|stereo tracking against decode alone (stereo fps)|%.1f fps|decode %.1f fps|"
+      "%.2fx slower|<= 2x slower|%s\n",
+      best[1].fps, best[0].fps, vs_decode, vs_decode <= 2.0 ? "met" : "MISSED");
+  std::printf(
+      "RESULT|tracking work beyond decode (ms per stereo frame)|%.2f ms|blob+triangulate "
+      "%.2f ms|%.2fx|-|info\n",
+      ours_ms, base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
   if (temporary) std::filesystem::remove_all(config.dir);
   return 0;
 }
