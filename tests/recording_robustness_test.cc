@@ -9,6 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <sys/file.h>
 #include <unistd.h>
@@ -16,6 +17,7 @@
 #include "core/atomic_file.h"
 #include "core/data_dir.h"
 #include "core/io/sha256.h"
+#include "core/io/track_file.h"
 #include "core/testing/testing.h"
 #include "simulator/simulate.h"
 #include "tests/end_to_end.h"
@@ -24,6 +26,7 @@ namespace labial::e2e {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 // Two isolated vowels rendered at 640x480 without supersampling, motion blur or sensor noise (the
 // fastest images the tracker still reads), 8 chessboard poses. Rendered once per build of this
@@ -274,6 +277,55 @@ TEST_F(StereoRobustness, CalibrationFileOfAnotherCameraModeOrNoRotationFailsTheI
   EXPECT_THAT(missing.output, HasSubstr(manifest().string()));
   EXPECT_THAT(missing.output, HasSubstr(calibration.string()));
   EXPECT_FALSE(fs::exists(run()));
+}
+
+// The inner-lip markers (UL, LL) painted out of the left camera's images for one second (frames
+// 13-132 of vowel_a's 146): they cannot be triangulated there, so LA and PR have a gap the job
+// reports and leaves unfilled, the job goes on, and once the markers are back they are found
+// again under their own names (LA matches the ground truth).
+TEST_F(StereoRobustness, LipMarkersLostForASecondInTheImagesLeaveAReportedGap) {
+  const std::string id = "vowel_a";
+  const TrackFileReader truth_file(corpus() / "truth" / (id + ".h5"));
+  const ExtraTrack pixels = truth_file.ReadExtra(id, "pixels_left");
+  const MarkerTracks truth = truth_file.ReadMarkers(id);
+  const int first = 13, last = 132;
+  for (int f = first; f <= last; ++f) {
+    const fs::path file = corpus() / "rec" / id / "left" / fmt::format("{:05d}.png", f);
+    cv::Mat image = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(image.empty()) << file;
+    for (const char* name : {"UL", "LL"}) {
+      const int m = truth.MarkerIndex(name);
+      const double u = pixels.values(f, 2 * m), v = pixels.values(f, 2 * m + 1);
+      // Skin beside the lip marker (along the lip, away from the other inner-lip marker).
+      const int su = static_cast<int>(std::lround(u + 14)), sv = static_cast<int>(std::lround(v));
+      const cv::Scalar skin = image.at<std::uint8_t>(sv, su);
+      cv::circle(image,
+                 cv::Point(static_cast<int>(std::lround(u)), static_cast<int>(std::lround(v))), 7,
+                 skin, cv::FILLED);
+    }
+    fs::remove(file);  // never write through the cache's hard link
+    ASSERT_TRUE(cv::imwrite(file.string(), image));
+  }
+  const Result r = RunJob();
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("items: 2 ingested, 0 reused, 0 failed"));
+  for (const char* param : {"LA", "PR"}) {
+    EXPECT_TRUE(std::regex_search(
+        r.output, std::regex("warning vowel_a: " + std::string(param) +
+                             ": (0\\.9[5-9]|1\\.0[0-5]) s gap \\(frames 1[2-4]-13[1-4], ")))
+        << r.output;
+  }
+  EXPECT_THAT(r.output, Not(HasSubstr("warning vowel_a: JA")));
+  const ParamTracks ours = TrackFileReader(run() / "items" / (id + ".h5")).ReadParams(id);
+  const ParamTracks expected = truth_file.ReadParams(id);
+  ASSERT_EQ(ours.num_frames(), expected.num_frames());
+  EXPECT_TRUE(std::isnan(ours.values(70, 0)));  // no invented data inside the gap
+  EXPECT_TRUE(std::isfinite(ours.values(70, 3)));
+  // Before and after the gap, LA is measured, and measured right: the lips kept their names.
+  for (int f : {5, 140}) {
+    ASSERT_TRUE(std::isfinite(ours.values(f, 0))) << f;
+    EXPECT_NEAR(ours.values(f, 0), expected.values(f, 0), 0.3) << "LA at frame " << f;
+  }
 }
 
 }  // namespace
