@@ -146,7 +146,8 @@ bool TrainingOptions::Check() const {
          st_on_pr_max_correlation >= -1.0 && st_on_pr_max_correlation <= 0.0 &&
          range_low_percentile >= 0.0 && range_high_percentile <= 100.0 &&
          range_low_percentile < range_high_percentile && centre_fraction > 0.0 &&
-         centre_fraction <= 1.0 && min_transition_s >= 0.0 && num_threads >= 0;
+         centre_fraction <= 1.0 && min_transition_s >= 0.0 && rest_min_pause_s >= 0.0 &&
+         num_threads >= 0;
 }
 
 std::map<std::string, std::string> TrainingOptions::ToMap() const {
@@ -174,6 +175,7 @@ std::map<std::string, std::string> TrainingOptions::ToMap() const {
       {"range_high_percentile", d(range_high_percentile)},
       {"centre_fraction", d(centre_fraction)},
       {"min_transition_s", d(min_transition_s)},
+      {"rest_min_pause_s", d(rest_min_pause_s)},
   };
 }
 
@@ -335,7 +337,17 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
     const PhoneSequence& seq = item->phones;
     for (std::size_t i = 0; i < seq.phones.size(); ++i) {
       const Phone& ph = seq.phones[i];
-      if (IsPause(ph)) continue;
+      if (IsPause(ph)) {
+        // The rest posture: statistics of the pause symbol over the long pauses.
+        if (ph.duration_s() < options.rest_min_pause_s) continue;
+        for (LabialParam p : kAllLabialParams) {
+          const int c = Index(p);
+          if (!item->params.available[c] || !set.ranges[c].available) continue;
+          overall[{c, std::string(kPauseSymbol)}].AddSegment(item->params, c, ph.start_s, ph.end_s,
+                                                             options.centre_fraction);
+        }
+        continue;
+      }
       const std::string context = Neighbour(seq, i, -1) + "_" + Neighbour(seq, i, +1);
       for (LabialParam p : kAllLabialParams) {
         const int c = Index(p);

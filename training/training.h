@@ -72,6 +72,10 @@ struct TrainingOptions {
   double centre_fraction = 0.2;
   // Transitions shorter than this (centre to centre, s) are not fitted (reason logged).
   double min_transition_s = 0.02;
+  // The speaker's rest posture: pauses at least this long (s) give the statistics of the pause
+  // symbol "_" (value at the pause's centre, as for phonemes), which synthesis uses at phrase
+  // boundaries. Shorter pauses are ignored (the articulators do not reach rest in them).
+  double rest_min_pause_s = 0.15;
 
   // Threads for the fits (0: hardware concurrency).
   int num_threads = 1;

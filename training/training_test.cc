@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/testing/testing.h"
 
 namespace labial {
 namespace {
@@ -287,6 +288,38 @@ TEST(TrainReferenceSet, PhonemeStatisticsAndVowelReferences) {
   EXPECT_EQ(p->by_context.at("a_i").count, 3u);
   EXPECT_NEAR(set.ranges[0].min_mm, 0.0, 0.2);
   EXPECT_NEAR(set.ranges[0].max_mm, 16.0, 0.2);
+}
+
+TEST(TrainReferenceSet, LongPausesGiveTheRestPostureAsPauseStatistics) {
+  const Truth truth = MakeTruth();
+  const std::vector<TrainingItem> items = MakeCorpus(truth, 31);
+  // The corpus's pauses last 0.1 s: shorter than the default, so no rest posture.
+  const ReferenceSet by_default =
+      TrainReferenceSet(items, TestInventory(), TrainingOptions(), Meta(), nullptr, nullptr);
+  EXPECT_EQ(by_default.FindStats("_", LA), nullptr);
+  TrainingOptions options;
+  options.rest_min_pause_s = 0.09;
+  const ReferenceSet set =
+      TrainReferenceSet(items, TestInventory(), options, Meta(), nullptr, nullptr);
+  std::size_t train_items = 0;
+  for (const TrainingItem& item : items) train_items += item.split == Split::kTrain;
+  for (LabialParam p : kAllLabialParams) {
+    const PhonemeStats* rest = set.FindStats("_", p);
+    ASSERT_NE(rest, nullptr) << LabialParamName(p);
+    EXPECT_EQ(rest->all.count, 2 * train_items);  // a pause at either end of every item
+    const ParamRange& r = set.ranges[static_cast<int>(p)];
+    EXPECT_GE(rest->all.centre_mean_mm, r.min_mm - 0.2);
+    EXPECT_LE(rest->all.centre_mean_mm, r.max_mm + 0.2);
+  }
+  // The pause is no phoneme of the inventory: it takes no part in the constraint table.
+  for (const ConstraintEntry& e : set.constraints.entries) EXPECT_NE(e.phoneme, "_");
+  // It survives the file.
+  labial::testing::TempDir dir;
+  WriteReferenceSet(dir / "rest.h5", set);
+  const ReferenceSet back = ReadReferenceSet(dir / "rest.h5");
+  ASSERT_NE(back.FindStats("_", LA), nullptr);
+  EXPECT_DOUBLE_EQ(back.FindStats("_", LA)->all.centre_mean_mm,
+                   set.FindStats("_", LA)->all.centre_mean_mm);
 }
 
 TEST(TrainReferenceSet, UnknownPhonemeNamesTheItem) {
