@@ -27,8 +27,10 @@ for b in "${benches[@]}"; do
   exe=$(find "$build/bench" -type f -name "$b" -perm -u+x | head -n 1)
   echo "=== $b ($exe)"
   start=$(date +%s)
-  if ! "$exe" >"$results/$b.txt" 2>&1; then
-    echo "RESULT|$b|-|-|-|runs without error|MISSED (exit status $?)" >>"$results/$b.txt"
+  status=0
+  "$exe" >"$results/$b.txt" 2>&1 || status=$?
+  if ((status != 0)); then
+    echo "RESULT|$b|-|-|-|runs without error|MISSED (exit status $status)" >>"$results/$b.txt"
   fi
   grep -v '^RESULT|' "$results/$b.txt" | tail -n 25
   echo "($(($(date +%s) - start)) s)"
@@ -40,4 +42,4 @@ grep -h '^RESULT|' "$results"/*.txt | cut -d'|' -f2- |
   awk -F'|' 'BEGIN { printf "%-58s %-12s %-24s %-16s %-18s %s\n", "measure", "labial",
                      "baseline", "ratio", "goal", "status" }
              { printf "%-58s %-12s %-24s %-16s %-18s %s\n", $1, $2, $3, $4, $5, $6 }'
-! grep -h '^RESULT|' "$results"/*.txt | grep -q 'MISSED'
+if grep -hq '^RESULT|.*|MISSED' "$results"/*.txt; then exit 1; fi
