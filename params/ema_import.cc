@@ -383,6 +383,8 @@ EmaRecording ReadEmuBundle(const std::filesystem::path& path) {
     bundle = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw DataError(path, fmt::format("byte {}", e.byte), "not valid JSON");
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond the range of a double
+    throw DataError(path, "", std::string("not valid JSON: ") + e.what());
   }
   if (!bundle.is_object() || !bundle.contains("ssffFiles") || !bundle["ssffFiles"].is_array()) {
     throw DataError(path, "", "not an EMU bundle (no 'ssffFiles' array)");

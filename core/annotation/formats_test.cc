@@ -80,6 +80,17 @@ TEST(Json, SyntaxErrorNamesTheLine) {
   }
 }
 
+// Found by fuzz_json: valid syntax whose number no double can hold threw nlohmann's out_of_range.
+TEST(Json, NumberBeyondADoubleIsADataError) {
+  try {
+    ParseJson("5586890.05191E480509110", "huge.json");
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("huge.json: "));
+    EXPECT_THAT(e.what(), HasSubstr("expected valid JSON"));
+  }
+}
+
 TEST(Json, MissingFieldNamesTheInterval) {
   try {
     ParseJson(R"({"tiers": [{"name": "x", "intervals": [{"start": 0, "label": "a"}]}]})", "m.json");

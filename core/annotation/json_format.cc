@@ -62,6 +62,13 @@ Annotation ParseJson(std::string_view text, const std::filesystem::path& file) {
     if (colon != std::string::npos) message = message.substr(colon);
     throw DataError(file, LinePlace(LineOfByte(text, byte)),
                     fmt::format("{} (byte {}): expected valid JSON", message, byte));
+  } catch (const json::exception& e) {
+    // Valid syntax the parser cannot hold, e.g. a number beyond the range of a double
+    // (found by fuzz_json: 5586890.05191E480509110).
+    std::string message = e.what();
+    const std::size_t bracket = message.find("] ");
+    if (bracket != std::string::npos) message = message.substr(bracket + 2);
+    throw DataError(file, "", fmt::format("{}: expected valid JSON", message));
   }
   if (!root.is_object()) {
     throw DataError(
