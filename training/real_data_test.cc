@@ -48,11 +48,12 @@ void ExpectSigmoidsDescribeMovements(const Trained& t, LabialParam p) {
   const ParamTrainingSummary& s = t.summary.params[static_cast<int>(p)];
   SCOPED_TRACE(LabialParamName(p));
   ASSERT_TRUE(s.available);
-  std::printf("%s %s: %zu transitions, %zu fitted; fit error %% of range: median %.2f, p90 %.2f, "
-              "max %.2f\n",
-              t.set.metadata.language.c_str(), LabialParamName(p), s.transitions_found,
-              s.transitions_fitted, s.FitErrorPercentile(50), s.FitErrorPercentile(90),
-              s.FitErrorPercentile(100));
+  std::printf(
+      "%s %s: %zu transitions, %zu fitted; fit error %% of range: median %.2f, p90 %.2f, "
+      "max %.2f\n",
+      t.set.metadata.language.c_str(), LabialParamName(p), s.transitions_found,
+      s.transitions_fitted, s.FitErrorPercentile(50), s.FitErrorPercentile(90),
+      s.FitErrorPercentile(100));
   EXPECT_GE(s.transitions_found, 8u);
   // Most real transitions are sigmoids, with small errors.
   EXPECT_GE(s.transitions_fitted * 10, s.transitions_found * 8);
