@@ -13,17 +13,10 @@
 namespace labial::capture {
 namespace {
 
-#define REQUIRE_PROGRAM()                                                       \
-  do {                                                                          \
-    if (!std::filesystem::exists(testing::LabialProgram())) {                   \
-      GTEST_SKIP() << "labial program not built: " << testing::LabialProgram(); \
-    }                                                                           \
-  } while (0)
-
 std::string Labial() { return testing::LabialProgram().string(); }
 
 TEST(CalibrateCommand, CalibratesOpenCvSampleImages) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   const std::filesystem::path data = "/usr/share/doc/opencv-doc/examples/data";
   if (!std::filesystem::exists(data / "left01.jpg")) GTEST_SKIP() << "opencv-doc absent";
   testing::TempDir dir;
@@ -44,7 +37,7 @@ TEST(CalibrateCommand, CalibratesOpenCvSampleImages) {
 }
 
 TEST(CalibrateCommand, BadUsageExitsWithTwo) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   std::string out;
   EXPECT_EQ(testing::RunCommand(Labial() + " calibrate --left 'a*' --right 'b*' --board 9by6 "
                                            "--square 1 --out /tmp/x.yml",
@@ -59,7 +52,7 @@ TEST(CalibrateCommand, BadUsageExitsWithTwo) {
 }
 
 TEST(ImportExportCommands, C3dToTrackFileToTrcAndC3d) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   LABIAL_REQUIRE_SHARED_DATA("mocap/c3d/c3d.org/sample01/Eb015pr.c3d");
   testing::TempDir dir;
   const std::string c3d =
@@ -103,7 +96,7 @@ TEST(ImportExportCommands, C3dToTrackFileToTrcAndC3d) {
 }
 
 TEST(ImportExportCommands, TdfAndTrcImportAndClearErrors) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   LABIAL_REQUIRE_SHARED_DATA("mocap/tdf/gait9.tdf");
   testing::TempDir dir;
   std::string out;

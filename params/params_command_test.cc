@@ -22,13 +22,6 @@
 namespace labial {
 namespace {
 
-#define REQUIRE_PROGRAM()                                                       \
-  do {                                                                          \
-    if (!std::filesystem::exists(testing::LabialProgram())) {                   \
-      GTEST_SKIP() << "labial program not built: " << testing::LabialProgram(); \
-    }                                                                           \
-  } while (0)
-
 std::string Labial() { return testing::LabialProgram().string(); }
 std::string Q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 
@@ -124,7 +117,7 @@ double Range(const std::vector<double>& v) {
 }
 
 TEST(SmoothCommand, GivenLamMatchesScipyOnEveryChannelAndKeepsTheHeader) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   testing::TempDir dir;
   const Signal s = MakeSignal(600, 7);
   WriteSignalCsv(s, dir / "in.csv");
@@ -167,7 +160,7 @@ TEST(SmoothCommand, GivenLamMatchesScipyOnEveryChannelAndKeepsTheHeader) {
 }
 
 TEST(SmoothCommand, GcvWithoutLamRemovesMostOfTheNoise) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   testing::TempDir dir;
   const Signal s = MakeSignal(1200, 11);
   WriteSignalCsv(s, dir / "in.csv");
@@ -191,7 +184,7 @@ TEST(SmoothCommand, GcvWithoutLamRemovesMostOfTheNoise) {
 }
 
 TEST(SmoothCommand, TimesThatGoBackNameTheFileAndLine) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   testing::TempDir dir;
   WriteFileAtomically(dir / "bad.csv", "t,x\n0,1\n0.1,2\n0.05,3\n0.2,4\n");
   std::string out;
@@ -214,7 +207,7 @@ double MinLa(const Csv& csv, double t0, double t1) {
 }
 
 TEST(ImportEmaCommand, HaskinsGivesTracksPhonesAndAPlotWithClosedLipsAtBilabials) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   LABIAL_REQUIRE_SHARED_DATA("ema/haskins_F01_B01_S01_R01_N.mat");
   const std::filesystem::path mat = testing::SharedDataDir() / "ema/haskins_F01_B01_S01_R01_N.mat";
   testing::TempDir dir;
@@ -274,7 +267,7 @@ TEST(ImportEmaCommand, HaskinsGivesTracksPhonesAndAPlotWithClosedLipsAtBilabials
 }
 
 TEST(ParamsCommand, EmuBundleHasStUnavailableAndTheDropoutAsAGap) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   LABIAL_REQUIRE_SHARED_DATA("ema/emu_dfgspp_mo1_prosody_0020_bndl.json");
   const std::filesystem::path json =
       testing::SharedDataDir() / "ema/emu_dfgspp_mo1_prosody_0020_bndl.json";
@@ -299,7 +292,7 @@ TEST(ParamsCommand, EmuBundleHasStUnavailableAndTheDropoutAsAGap) {
 }
 
 TEST(ParamsCommand, SimulatorMarkersGiveItsOwnParametersForEveryItem) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   testing::TempDir dir;
   std::string out;
   ASSERT_EQ(testing::RunCommand(Labial() + " simulate --preset tiny --seed 5 --no-render --out " +

@@ -14,13 +14,6 @@
 namespace labial {
 namespace {
 
-#define REQUIRE_PROGRAM()                                                       \
-  do {                                                                          \
-    if (!std::filesystem::exists(testing::LabialProgram())) {                   \
-      GTEST_SKIP() << "labial program not built: " << testing::LabialProgram(); \
-    }                                                                           \
-  } while (0)
-
 std::string Labial() { return "'" + testing::LabialProgram().string() + "'"; }
 std::string Q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 
@@ -53,7 +46,7 @@ class EvaluateCommandTest : public ::testing::Test {
 testing::TempDir* EvaluateCommandTest::dir_ = nullptr;
 
 TEST_F(EvaluateCommandTest, WritesSummaryPlotsAndPageWithTheSideBySideTable) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   const std::filesystem::path out_dir = dir_->path() / "eval";
   std::string out;
   ASSERT_EQ(
@@ -100,7 +93,7 @@ TEST_F(EvaluateCommandTest, WritesSummaryPlotsAndPageWithTheSideBySideTable) {
 }
 
 TEST_F(EvaluateCommandTest, BadUsageAndBadDataFail) {
-  REQUIRE_PROGRAM();
+  LABIAL_REQUIRE_PROGRAM();
   std::string out;
   EXPECT_EQ(testing::RunCommand(Labial() + " evaluate --refset " + Q(Refset()) + " --manifest " +
                                     Q(Manifest()) + " --split dev --out " + Q(dir_->path() / "x"),

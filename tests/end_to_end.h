@@ -12,17 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include "core/testing/testing.h"
+
 namespace labial::e2e {
 
 namespace fs = std::filesystem;
-
-// Skips the test when the `labial` program has not been built.
-#define LABIAL_REQUIRE_PROGRAM()                                                          \
-  do {                                                                                    \
-    if (!std::filesystem::exists(::labial::testing::LabialProgram())) {                   \
-      GTEST_SKIP() << "labial program not built: " << ::labial::testing::LabialProgram(); \
-    }                                                                                     \
-  } while (0)
 
 struct Result {
   int code = -1;       // exit status (-1: killed by a signal)

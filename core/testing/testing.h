@@ -1,10 +1,10 @@
 #ifndef LABIAL_CORE_TESTING_TESTING_H_
 #define LABIAL_CORE_TESTING_TESTING_H_
 
-#include <gtest/gtest.h>
-
 #include <filesystem>
 #include <string>
+
+#include <gtest/gtest.h>
 
 namespace labial::testing {
 
@@ -38,12 +38,20 @@ int RunCommand(const std::string& command, std::string* output);
 }  // namespace labial::testing
 
 // Skips the test with a clear message when the shared real data is not there.
-#define LABIAL_REQUIRE_SHARED_DATA(relative)                                           \
-  do {                                                                                 \
-    if (::labial::testing::SharedDataDir().empty() ||                                  \
-        !std::filesystem::exists(::labial::testing::SharedDataDir() / (relative))) {   \
-      GTEST_SKIP() << "shared data " << (relative) << " is absent (../shared/data)";   \
-    }                                                                                  \
+#define LABIAL_REQUIRE_SHARED_DATA(relative)                                         \
+  do {                                                                               \
+    if (::labial::testing::SharedDataDir().empty() ||                                \
+        !std::filesystem::exists(::labial::testing::SharedDataDir() / (relative))) { \
+      GTEST_SKIP() << "shared data " << (relative) << " is absent (../shared/data)"; \
+    }                                                                                \
+  } while (0)
+
+// Skips the test when the `labial` program has not been built.
+#define LABIAL_REQUIRE_PROGRAM()                                                          \
+  do {                                                                                    \
+    if (!std::filesystem::exists(::labial::testing::LabialProgram())) {                   \
+      GTEST_SKIP() << "labial program not built: " << ::labial::testing::LabialProgram(); \
+    }                                                                                     \
   } while (0)
 
 #endif  // LABIAL_CORE_TESTING_TESTING_H_
