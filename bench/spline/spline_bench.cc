@@ -19,20 +19,16 @@
 #include <string>
 #include <vector>
 
-#include <time.h>
 #include <unistd.h>
 
+#include "bench/bench_clock.h"
 #include "core/numerics/smoothing_spline.h"
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using labial::bench::CpuSeconds;
 
-double CpuSeconds() {
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
+using Clock = std::chrono::steady_clock;
 
 struct Data {
   Eigen::VectorXd x, y;

@@ -25,9 +25,9 @@
 #include <thread>
 #include <vector>
 
-#include <time.h>
 #include <unistd.h>
 
+#include "bench/bench_clock.h"
 #include "core/data_dir.h"
 #include "core/io/manifest.h"
 #include "core/log.h"
@@ -39,20 +39,8 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double CpuSeconds() {
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-struct Timer {
-  Clock::time_point wall0 = Clock::now();
-  double cpu0 = CpuSeconds();
-  double Wall() const { return std::chrono::duration<double>(Clock::now() - wall0).count(); }
-  double Cpu() const { return CpuSeconds() - cpu0; }
-};
+using labial::bench::CpuSeconds;
+using labial::bench::Timer;
 
 double Median(std::vector<double> v) {
   if (v.empty()) return std::nan("");
