@@ -5,6 +5,7 @@ labial_add_library(NAME labial_core
     atomic_file.h atomic_file.cc
     data_dir.h data_dir.cc
     error.h error.cc
+    html.h html.cc
     log.h log.cc
     progress.h
     tracks.h tracks.cc
@@ -35,4 +36,5 @@ labial_add_test(NAME core_tests
   SRCS
     atomic_file_test.cc
     error_test.cc
+    html_test.cc
   LINK_LIBS labial_core)

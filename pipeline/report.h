@@ -41,11 +41,6 @@ class Report {
   std::string body_;
 };
 
-// HTML-escapes text.
-std::string EscapeHtml(std::string_view text);
-// RFC 4648 base64.
-std::string Base64(std::string_view bytes);
-
 }  // namespace labial::pipeline
 
 #endif  // LABIAL_PIPELINE_REPORT_H_

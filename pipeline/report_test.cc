@@ -4,21 +4,12 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/html.h"
 #include "core/testing/testing.h"
 #include "pipeline/lip_animation.h"
 
 namespace labial::pipeline {
 namespace {
-
-TEST(Base64, MatchesRfc4648Vectors) {
-  EXPECT_EQ(Base64(""), "");
-  EXPECT_EQ(Base64("f"), "Zg==");
-  EXPECT_EQ(Base64("fo"), "Zm8=");
-  EXPECT_EQ(Base64("foo"), "Zm9v");
-  EXPECT_EQ(Base64("foob"), "Zm9vYg==");
-  EXPECT_EQ(Base64("fooba"), "Zm9vYmE=");
-  EXPECT_EQ(Base64("foobar"), "Zm9vYmFy");
-}
 
 TEST(Report, EscapesTextAndEmbedsImages) {
   testing::TempDir dir;
