@@ -7,6 +7,12 @@ labial_add_library(NAME labial_capture
 labial_add_test(NAME capture_tests
   SRCS calibration_test.cc c3d_test.cc trc_test.cc tdf_test.cc recording_test.cc
   LINK_LIBS labial_capture)
+# Video files through FFmpeg directly (fast decode straight to grey; sliced FFV1 writing).
+target_sources(labial_capture PRIVATE video.h video.cc)
+target_link_libraries(labial_capture PRIVATE PkgConfig::FFMPEG)
+if(TARGET capture_tests)
+  target_sources(capture_tests PRIVATE video_test.cc)
+endif()
 
 # End-to-end tests of the capture commands (skip when the labial program is not built).
 labial_add_test(NAME capture_command_tests

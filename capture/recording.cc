@@ -2,8 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <exception>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <regex>
+#include <thread>
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
@@ -11,6 +17,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "capture/calibration.h"
+#include "capture/video.h"
 #include "core/error.h"
 #include "core/log.h"
 
@@ -42,7 +49,8 @@ bool IsImageSequence(const std::string& source) { return HasPrintf(source) || Ha
 
 bool RecordingOptions::Check() const {
   return rate_hz > 0 && std::isfinite(rate_hz) && max_first_index >= 0 &&
-         max_frame_count_difference >= 0 && max_rate_difference >= 0;
+         max_frame_count_difference >= 0 && max_rate_difference >= 0 && decoder_threads >= 0 &&
+         read_ahead >= 0;
 }
 
 // One camera's frames: a list of files (with holes for dropped frames) or a video.
@@ -63,6 +71,16 @@ class StereoRecording::Source {
 
   // Frame `index` (0-based from the first file). Empty Mat for a dropped frame.
   cv::Mat Read(std::int64_t index) {
+    if (reader_) {
+      if (index != reader_->next_index()) reader_->Seek(index);
+      cv::Mat frame;
+      // Read() throws the DataError naming the file and frame itself.
+      if (!reader_->Read(&frame)) {
+        throw DataError(info_.source, fmt::format("frame {}", index),
+                        "cannot decode this video frame (truncated or damaged video)");
+      }
+      return frame;
+    }
     if (info_.is_video) {
       if (index != video_next_) {
         video_.set(cv::CAP_PROP_POS_FRAMES, static_cast<double>(index));
@@ -197,7 +215,37 @@ class StereoRecording::Source {
   void OpenVideo(const std::string& path) {
     info_.is_video = true;
     if (!std::filesystem::exists(path)) throw DataError(path, "", "no such video file");
-    if (!video_.open(path)) throw DataError(path, "", "cannot open this video (unknown format?)");
+    std::optional<DataError> ffmpeg_error;
+    if (options_.video_backend == VideoBackend::kFfmpeg) {
+      try {
+        VideoReaderOptions reader;
+        reader.grayscale = options_.grayscale;
+        reader.threads = options_.decoder_threads;
+        reader_ = std::make_unique<VideoReader>(path, reader);
+        info_.width = reader_->width();
+        info_.height = reader_->height();
+        info_.rate_hz = reader_->rate_hz();
+        if (!(info_.rate_hz > 0) || !std::isfinite(info_.rate_hz)) info_.rate_hz = options_.rate_hz;
+        info_.num_frames = reader_->num_frames();
+        if (info_.num_frames == 0) throw DataError(path, "", "the video has no frames");
+        info_.decoder =
+            fmt::format("ffmpeg {} {}, {} {} threads", reader_->codec_name(),
+                        reader_->pixel_format(), reader_->threads(), reader_->thread_kind());
+        return;
+      } catch (const DataError& e) {
+        // cv::VideoCapture may still read it (another backend); else this error is the clearer.
+        reader_.reset();
+        ffmpeg_error = e;
+      }
+    }
+    if (!video_.open(path)) {
+      if (ffmpeg_error) throw *ffmpeg_error;
+      throw DataError(path, "", "cannot open this video (unknown format?)");
+    }
+    if (ffmpeg_error) {
+      Log().info("{}: decoded with cv::VideoCapture ({})", path, ffmpeg_error->message());
+    }
+    info_.decoder = "opencv";
     info_.width = static_cast<int>(video_.get(cv::CAP_PROP_FRAME_WIDTH));
     info_.height = static_cast<int>(video_.get(cv::CAP_PROP_FRAME_HEIGHT));
     info_.rate_hz = video_.get(cv::CAP_PROP_FPS);
@@ -210,8 +258,84 @@ class StereoRecording::Source {
   RecordingOptions options_;
   SourceInfo info_;
   std::vector<std::filesystem::path> files_;  // image sequences; empty path = dropped frame
-  cv::VideoCapture video_;
+  std::unique_ptr<VideoReader> reader_;       // videos FFmpeg reads
+  cv::VideoCapture video_;                    // the others
   std::int64_t video_next_ = 0;
+
+ public:
+  int decoder_threads() const { return reader_ ? reader_->threads() : 1; }
+};
+
+// Reads one camera's frames [from, to) in a background thread, up to `capacity` ahead of Pop().
+// An error ends the thread and is rethrown by Pop() at the frame that failed.
+class StereoRecording::ReadAhead {
+ public:
+  ReadAhead(Source* source, std::int64_t from, std::int64_t to, int capacity)
+      : source_(source), next_pop_(from), capacity_(static_cast<std::size_t>(capacity)) {
+    thread_ = std::thread([this, from, to] { Run(from, to); });
+  }
+  ~ReadAhead() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    changed_.notify_all();
+    thread_.join();
+  }
+  ReadAhead(const ReadAhead&) = delete;
+  ReadAhead& operator=(const ReadAhead&) = delete;
+
+  std::int64_t next_pop() const { return next_pop_; }
+
+  cv::Mat Pop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [this] { return !queue_.empty(); });
+    Item item = std::move(queue_.front());
+    queue_.pop_front();
+    lock.unlock();
+    changed_.notify_all();
+    ++next_pop_;
+    if (item.error) std::rethrow_exception(item.error);
+    return item.image;
+  }
+
+ private:
+  struct Item {
+    cv::Mat image;
+    std::exception_ptr error;
+  };
+
+  void Run(std::int64_t from, std::int64_t to) {
+    for (std::int64_t i = from; i < to; ++i) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [this] { return stop_ || queue_.size() < capacity_; });
+        if (stop_) return;
+      }
+      Item item;
+      try {
+        item.image = source_->Read(i);
+      } catch (...) {
+        item.error = std::current_exception();
+      }
+      const bool failed = static_cast<bool>(item.error);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        queue_.push_back(std::move(item));
+      }
+      changed_.notify_all();
+      if (failed) return;
+    }
+  }
+
+  Source* source_;
+  std::int64_t next_pop_;
+  std::size_t capacity_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<Item> queue_;
+  bool stop_ = false;
+  std::thread thread_;  // last: started once the rest is set up
 };
 
 StereoRecording::StereoRecording(const std::string& left_source, const std::string& right_source,
@@ -269,14 +393,37 @@ StereoRecording::StereoRecording(const std::string& left_source, const std::stri
     Log().warn("{} / {}: {}", left_source, right_source, p);
 }
 
-StereoRecording::~StereoRecording() = default;
+StereoRecording::~StereoRecording() {
+  left_ahead_.reset();
+  right_ahead_.reset();
+}
+
+int StereoRecording::reader_threads() const { return options_.read_ahead > 0 ? 2 : 0; }
+
+int StereoRecording::decoder_threads_per_camera() const {
+  return std::max(left_->decoder_threads(), right_->decoder_threads());
+}
 
 bool StereoRecording::Next(StereoFrame* frame) {
   if (next_ >= check_.num_frames) return false;
   frame->index = next_;
   frame->time_s = static_cast<double>(next_) / rate_hz();
-  frame->left = left_->Read(next_);
-  frame->right = right_->Read(next_);
+  if (options_.read_ahead > 0) {
+    if (!left_ahead_ || left_ahead_->next_pop() != next_) {
+      left_ahead_.reset();
+      right_ahead_.reset();
+      left_ahead_ =
+          std::make_unique<ReadAhead>(left_.get(), next_, check_.num_frames, options_.read_ahead);
+      right_ahead_ =
+          std::make_unique<ReadAhead>(right_.get(), next_, check_.num_frames, options_.read_ahead);
+    }
+    // Left first, as without read-ahead: the left camera's error is the one reported.
+    frame->left = left_ahead_->Pop();
+    frame->right = right_ahead_->Pop();
+  } else {
+    frame->left = left_->Read(next_);
+    frame->right = right_->Read(next_);
+  }
   frame->left_dropped = frame->left.empty();
   frame->right_dropped = frame->right.empty();
   ++next_;
@@ -285,6 +432,10 @@ bool StereoRecording::Next(StereoFrame* frame) {
 
 void StereoRecording::Seek(std::int64_t index) {
   next_ = std::clamp<std::int64_t>(index, 0, check_.num_frames);
+  if (left_ahead_ && left_ahead_->next_pop() != next_) {
+    left_ahead_.reset();  // restarted from next_ by Next()
+    right_ahead_.reset();
+  }
 }
 
 std::string RecordingCheck::Report() const {

@@ -9,7 +9,10 @@
 //    RecordingOptions::max_first_index); a missing number inside the range is a dropped frame;
 //  - a glob ("rec/left/*.png"): the sorted matching files; the frame number is the last run of
 //    digits in each file name, so a missing number is a dropped frame;
-//  - anything else: a video file read with cv::VideoCapture.
+//  - anything else: a video file, decoded with FFmpeg directly (capture/video.h: straight to grey,
+//    frame and slice threads), or with cv::VideoCapture when FFmpeg cannot open it (or on request).
+// Both cameras are decoded concurrently, each in its own thread, a few frames ahead of Next()
+// (RecordingOptions::read_ahead), so that decoding overlaps the caller's work on a frame.
 
 #include <cstdint>
 #include <filesystem>
@@ -20,6 +23,11 @@
 #include <opencv2/core.hpp>
 
 namespace labial::capture {
+
+enum class VideoBackend {
+  kFfmpeg,  // capture/video.h's VideoReader; cv::VideoCapture for files FFmpeg cannot open
+  kOpenCv,  // cv::VideoCapture (then BGR -> grey with cv::cvtColor)
+};
 
 struct RecordingOptions {
   // Image sequences: frame rate to report (videos give their own), Hz.
@@ -33,6 +41,13 @@ struct RecordingOptions {
   int max_frame_count_difference = 0;
   // Relative tolerance between the two cameras' frame rates (videos).
   double max_rate_difference = 1e-3;
+  // Video decoder.
+  VideoBackend video_backend = VideoBackend::kFfmpeg;
+  // FFmpeg decoding threads per video (frame and slice threads); 0: one per core.
+  int decoder_threads = 0;
+  // Frames each camera decodes ahead of Next() in its own thread (a bounded queue per camera);
+  // 0: no background threads, Next() decodes both frames itself.
+  int read_ahead = 4;
 
   bool Check() const;
 };
@@ -47,6 +62,8 @@ struct SourceInfo {
   std::int64_t num_frames = 0;               // frames the reader will deliver (after the first)
   std::int64_t first_index = 0;              // image sequences: number of the first file
   std::vector<std::int64_t> dropped_frames;  // frame numbers missing inside the sequence
+  // Videos: how they are decoded ("ffmpeg ffv1 bgr0, 2 frame+slice threads", "opencv").
+  std::string decoder;
 };
 
 // Frame-count and sync check of a stereo pair.
@@ -89,13 +106,20 @@ class StereoRecording {
   bool Next(StereoFrame* frame);
   // Jumps to frame `index` (0-based); the next Next() returns it.
   void Seek(std::int64_t index);
+  // Threads decoding: the background readers (one per camera, 0 without read-ahead) and the
+  // FFmpeg threads of each video camera.
+  int reader_threads() const;
+  int decoder_threads_per_camera() const;
 
  private:
   class Source;
+  class ReadAhead;
   RecordingOptions options_;
   RecordingCheck check_;
   std::unique_ptr<Source> left_;
   std::unique_ptr<Source> right_;
+  std::unique_ptr<ReadAhead> left_ahead_;  // after the sources: stopped before they go
+  std::unique_ptr<ReadAhead> right_ahead_;
   std::int64_t next_ = 0;
 };
 

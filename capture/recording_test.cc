@@ -1,11 +1,16 @@
 #include "capture/recording.h"
 
 #include <string>
+#include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "capture/video.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/testing/testing.h"
 
@@ -114,6 +119,100 @@ TEST(StereoRecording, ReadsVideoFiles) {
     ++n;
   }
   EXPECT_EQ(n, 7);
+}
+
+// Colour frames of a moving dot on a gradient, different for the two cameras.
+cv::Mat Scene(int camera, int i) {
+  cv::Mat frame(48, 64, CV_8UC3);
+  for (int y = 0; y < frame.rows; ++y) {
+    for (int x = 0; x < frame.cols; ++x) {
+      frame.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<std::uint8_t>(2 * x + camera * 20),
+                    static_cast<std::uint8_t>(3 * y + i), static_cast<std::uint8_t>(100 + x - y));
+    }
+  }
+  cv::circle(frame, cv::Point(8 + 3 * i, 20 + camera), 4, cv::Scalar(20, 20, 20), cv::FILLED);
+  return frame;
+}
+
+// Sliced FFV1 videos per camera, the frames written kept (grey).
+std::vector<cv::Mat> WriteStereoFfv1(const std::filesystem::path& dir, int frames) {
+  std::vector<cv::Mat> grey;  // left, right, left, right, ...
+  Ffv1Writer left(dir / "left.mkv", Ffv1WriterOptions()), right(dir / "right.mkv", {});
+  for (int i = 0; i < frames; ++i) {
+    for (int camera : {0, 1}) {
+      const cv::Mat frame = Scene(camera, i);
+      (camera == 0 ? left : right).Write(frame);
+      cv::Mat g;
+      cv::cvtColor(frame, g, cv::COLOR_BGR2GRAY);
+      grey.push_back(g);
+    }
+  }
+  left.Close();
+  right.Close();
+  return grey;
+}
+
+// The FFmpeg decoder with read-ahead threads, without them, and cv::VideoCapture: the same grey
+// frames, the source's exactly (lossless FFV1 of colour frames, grey by COLOR_BGR2GRAY).
+TEST(StereoRecording, VideoBackendsAndReadAheadGiveTheSameFrames) {
+  testing::TempDir dir;
+  const std::vector<cv::Mat> grey = WriteStereoFfv1(dir.path(), 15);
+  for (const VideoBackend backend : {VideoBackend::kFfmpeg, VideoBackend::kOpenCv}) {
+    for (int read_ahead : {0, 1, 4}) {
+      RecordingOptions options;
+      options.video_backend = backend;
+      options.read_ahead = read_ahead;
+      StereoRecording rec((dir / "left.mkv").string(), (dir / "right.mkv").string(), options);
+      SCOPED_TRACE(rec.check().left.decoder + ", read-ahead " + std::to_string(read_ahead));
+      EXPECT_EQ(rec.check().left.decoder.rfind("ffmpeg ffv1 bgr0", 0) == 0,
+                backend == VideoBackend::kFfmpeg);
+      EXPECT_EQ(rec.reader_threads(), read_ahead > 0 ? 2 : 0);
+      EXPECT_EQ(rec.num_frames(), 15);
+      StereoFrame f;
+      int n = 0;
+      while (rec.Next(&f)) {
+        ASSERT_EQ(f.index, n);
+        EXPECT_EQ(cv::norm(f.left, grey[2 * n], cv::NORM_INF), 0) << n;
+        EXPECT_EQ(cv::norm(f.right, grey[2 * n + 1], cv::NORM_INF), 0) << n;
+        if (n == 5) {
+          rec.Seek(11);  // read-ahead restarts from the new position
+          n = 11;
+          continue;
+        }
+        ++n;
+      }
+      EXPECT_EQ(n, 15);
+    }
+  }
+}
+
+// A camera's video cut short, read ahead in its thread: the error reaches Next() at the frame
+// that failed, naming the file, after the frames before it were delivered.
+TEST(StereoRecording, TruncatedVideoReadAheadNamesFileAndFrame) {
+  testing::TempDir dir;
+  WriteStereoFfv1(dir.path(), 30);
+  const auto cut = dir / "right.mkv";
+  const std::string bytes = ReadFile(cut);
+  WriteFileAtomically(cut, bytes.substr(0, bytes.size() / 2));
+  for (const VideoBackend backend : {VideoBackend::kFfmpeg, VideoBackend::kOpenCv}) {
+    RecordingOptions options;
+    options.video_backend = backend;
+    StereoRecording rec((dir / "left.mkv").string(), cut.string(), options);
+    EXPECT_EQ(rec.num_frames(), 30);
+    StereoFrame f;
+    std::int64_t delivered = 0;
+    try {
+      while (rec.Next(&f)) ++delivered;
+      ADD_FAILURE() << "no error";
+    } catch (const DataError& e) {
+      EXPECT_EQ(e.file(), cut);
+      EXPECT_EQ(e.place(), "frame " + std::to_string(delivered));
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("cannot decode this video frame"));
+    }
+    EXPECT_GT(delivered, 5);
+    EXPECT_LT(delivered, 25);
+  }
 }
 
 TEST(IsImageSequence, TellsPatternsFromVideos) {

@@ -38,3 +38,7 @@ endif()
 if(LABIAL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
+
+# FFmpeg (Debian libavcodec-dev libavformat-dev libavutil-dev libswscale-dev): capture/video.cc
+# decodes recordings straight to the grey plane, with frame and slice threads.
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libswscale)
