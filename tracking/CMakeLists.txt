@@ -7,6 +7,7 @@ labial_add_library(NAME labial_tracking
     correspondence.h correspondence.cc
     head_motion.h head_motion.cc
     marker_tracker.h marker_tracker.cc
+    reidentification.h reidentification.cc
     rigid.h rigid.cc
     detection.h detection.cc
     triangulation.h triangulation.cc

@@ -170,6 +170,10 @@ TEST(Gait9, IdentitiesAreTrackedThroughTheTrial) {
   options.max_gate_mm = 40.0;
   options.max_fill_gap_s = 0.04;
   options.max_extrapolation_frames = 25;
+  // Re-identification: markers on one segment of a walking subject keep their distances to 12 mm
+  // (skin motion, and the noisy two-view points at the far end of the volume); pairs across a
+  // joint vary by tens of millimetres.
+  options.reidentification.rigid_spread_mm = 12.0;
   TrackingSummary summary;
   const auto start = std::chrono::steady_clock::now();
   const MarkerTracks ours =
@@ -208,13 +212,10 @@ TEST(Gait9, IdentitiesAreTrackedThroughTheTrial) {
       on_other, unverifiable, summary.BriefReport().c_str());
   EXPECT_EQ(summary.label_frame, static_cast<int>(label_frame));
   EXPECT_EQ(summary.labelled_markers, static_cast<int>(names.size()));
-  // Measured (2026-12-13): 68.0 % of the vendor's marker-frames of the 11 labelled markers on
-  // their own marker, 8 marker-frames (0.07 % of ours) on another one. Issue 7's goal, no frame
-  // on a wrong marker, is not met yet, and a third of the marker-frames are lost (markers that
-  // leave the volume or drop to noisy two-view points at its far end are not found again); these
-  // bounds keep what has been reached. (Gates: 20 mm gave 203 wrong, 30 mm 308 wrong.)
-  EXPECT_LT(static_cast<double>(on_other) / (on_own + on_other), 0.005);
-  EXPECT_GT(static_cast<double>(on_own) / vendor_frames, 0.65);
+  // Measured (2026-12-13): 83.5 % of the vendor's marker-frames of the 11 labelled markers on
+  // their own marker (68.0 % before re-identification by rigid partners), 8 on another one.
+  EXPECT_LE(on_other, 8);
+  EXPECT_GT(static_cast<double>(on_own) / vendor_frames, 0.83);
 }
 
 }  // namespace

@@ -150,7 +150,7 @@ bool TrackerOptions::Check() const {
   return template_gate_mm > 0 && label_search_frames >= 1 && gate_mm > 0 &&
          gate_growth_mm_per_frame >= 0 && max_gate_mm >= gate_mm && max_extrapolation_frames >= 0 &&
          max_fill_gap_s >= 0 && fill_context_frames >= 2 && position_gain > 0 &&
-         position_gain <= 1 && velocity_gain >= 0 && velocity_gain <= 1;
+         position_gain <= 1 && velocity_gain >= 0 && velocity_gain <= 1 && reidentification.Check();
 }
 
 std::string TrackingSummary::BriefReport() const {
@@ -160,8 +160,12 @@ std::string TrackingSummary::BriefReport() const {
       << " observed (" << (total > 0 ? 100.0 * marker_frames_observed / total : 0.0) << " %), "
       << marker_frames_filled << " filled, " << marker_frames_missing << " missing; " << gaps.size()
       << " gaps; " << reacquisitions << " reacquisitions, " << identity_changes
-      << " identity changes; labelled at frame " << label_frame << " (" << labelled_markers
-      << " markers, rms " << label_rms_mm << " mm)";
+      << " identity changes; re-identification: " << reidentification.rigid_pairs
+      << " rigid pairs, " << reidentification.verified_runs << " runs verified, "
+      << reidentification.rejected_runs << " rejected, " << reidentification.reidentified
+      << " tracklets re-identified (" << reidentification.reidentified_frames << " frames), "
+      << reidentification.ambiguous << " ambiguous; labelled at frame " << label_frame << " ("
+      << labelled_markers << " markers, rms " << label_rms_mm << " mm)";
   return out.str();
 }
 
@@ -288,6 +292,8 @@ MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& point
   s->labelled_markers = label.matched;
   s->label_rms_mm = label.rms;
 
+  // point_of[marker][frame]: the index of the marker's point in that frame, -1 when unseen.
+  std::vector<std::vector<int>> point_of(m, std::vector<int>(num_frames, -1));
   std::vector<char> taken_label(points[label_frame].size(), 0);
   std::vector<TrackState> initial(m);
   for (int i = 0; i < m; ++i) {
@@ -296,7 +302,7 @@ MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& point
       initial[i].last = points[label_frame][j];
       initial[i].known = true;
       taken_label[j] = 1;
-      tracks.positions.block<1, 3>(label_frame, 3 * i) = points[label_frame][j].transpose();
+      point_of[i][label_frame] = j;
     } else {
       // Not seen: expected where the aligned template puts it, with a wide gate.
       initial[i].last = label.pose * template_positions[i];
@@ -329,7 +335,6 @@ MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& point
         }
       }
       const std::vector<int> assigned = SolveAssignment(cost, kInf, 0.5);
-      std::vector<char> taken(n, 0);
       for (int i = 0; i < m; ++i) {
         TrackState& t = state[i];
         const int j = assigned[i];
@@ -337,12 +342,7 @@ MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& point
           ++t.miss;
           continue;
         }
-        taken[j] = 1;
         const Eigen::Vector3d& z = pts[j];
-        if (t.miss > 0) {
-          ++s->reacquisitions;
-          if (t.miss > max_fill) ++s->identity_changes;
-        }
         if (t.miss > max_fill) {
           // Too long unseen for continuity to vouch for the velocity: restart the filter.
           t.last = z;
@@ -364,17 +364,56 @@ MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& point
           t.velocity += options.velocity_gain * innovation / (t.miss + 1);
         }
         t.miss = 0;
-        tracks.positions.block<1, 3>(f, 3 * i) = pts[j].transpose();
+        point_of[i][f] = j;
       }
+    }
+  }
+
+  // 3. Re-identification after long gaps (or, when off, the tracker's reacquisitions as they are).
+  if (options.reidentification.enabled) {
+    TrackletLinkOptions link;
+    link.gate_mm = options.gate_mm;
+    link.gate_growth_mm_per_frame = options.gate_growth_mm_per_frame;
+    link.max_gate_mm = options.max_gate_mm;
+    link.max_extrapolation_frames = options.max_extrapolation_frames;
+    link.max_bridge_frames = max_fill;
+    link.position_gain = options.position_gain;
+    link.velocity_gain = options.velocity_gain;
+    Reidentify(points, label_frame, link, options.reidentification, &point_of,
+               &s->reidentification);
+  }
+  for (int f = 0; f < num_frames; ++f) {
+    std::vector<char> taken(points[f].size(), 0);
+    for (int i = 0; i < m; ++i) {
+      const int j = point_of[i][f];
+      if (j < 0) continue;
+      taken[j] = 1;
+      tracks.positions.block<1, 3>(f, 3 * i) = points[f][j].transpose();
+      ++s->marker_frames_observed;
+    }
+    if (f != label_frame) {
       for (char t : taken) s->unassigned_points += t ? 0 : 1;
     }
   }
-  for (int f = 0; f < num_frames; ++f) {
-    for (int i = 0; i < m; ++i)
-      s->marker_frames_observed += std::isfinite(tracks.positions(f, 3 * i));
+  for (int i = 0; i < m; ++i) {
+    // Reacquisitions: observations after unseen frames inside the observed span.
+    int previous = -1;
+    for (int f = 0; f < num_frames; ++f) {
+      if (point_of[i][f] < 0) continue;
+      if (previous >= 0 && f - previous > 1) {
+        ++s->reacquisitions;
+        if (!options.reidentification.enabled && f - previous - 1 > max_fill) {
+          ++s->identity_changes;
+        }
+      }
+      previous = f;
+    }
+  }
+  if (options.reidentification.enabled) {
+    s->identity_changes = s->reidentification.unverified_runs;
   }
 
-  // 3. Gaps.
+  // 4. Gaps.
   s->gaps = FillShortGaps(&tracks, options);
   for (const MarkerGap& g : s->gaps) {
     (g.filled ? s->marker_frames_filled : s->marker_frames_missing) += g.num_frames;

@@ -14,7 +14,12 @@
 //    `max_extrapolation_frames` unseen frames), and markers are
 //    assigned to the frame's points by a gated optimal assignment (Hungarian) on squared distance;
 //    the gate grows while a marker is unseen.
-// 3. Gaps: runs of unseen frames between two observations, up to `max_fill_gap_s`, are filled with
+// 3. Re-identification (tracking/reidentification.h): after a gap too long for continuity to
+//    vouch for the marker, its identity is decided by the markers that move rigidly with it
+//    (learnt from the frames where they were seen together); unassigned tracklets are given the
+//    identity of a lost marker they fit unambiguously, and the tracker's own reacquisitions that
+//    its partners contradict are undone.
+// 4. Gaps: runs of unseen frames between two observations, up to `max_fill_gap_s`, are filled with
 //    the smoothing spline (core/numerics/smoothing_spline.h) fitted to the observed samples around
 //    them; longer gaps, and frames before a marker's first or after its last observation, stay NaN
 //    and are reported.
@@ -25,6 +30,7 @@
 #include <Eigen/Core>
 
 #include "core/tracks.h"
+#include "tracking/reidentification.h"
 
 namespace labial {
 
@@ -54,6 +60,8 @@ struct TrackerOptions {
   double max_fill_gap_s = 0.1;
   // Observed frames used on each side of a gap for the spline.
   int fill_context_frames = 10;
+  // Re-identification of markers found again after a gap longer than max_fill_gap_s.
+  ReidentificationOptions reidentification;
 
   bool Check() const;
 };
@@ -76,10 +84,12 @@ struct TrackingSummary {
   long marker_frames_filled = 0;    // marker-frames filled by the spline
   long marker_frames_missing = 0;   // marker-frames left NaN
   long unassigned_points = 0;       // points of any frame that no marker took (ghosts, extras)
-  // Times a marker was found again after being unseen; those after a gap longer than
-  // max_fill_gap_s are counted as identity changes too: continuity does not vouch for them.
+  // Times a marker was found again after being unseen. Those after a gap longer than
+  // max_fill_gap_s that neither continuity nor the marker's rigid partners vouch for (a marker
+  // with no partner in view) are counted as identity changes.
   int reacquisitions = 0;
   int identity_changes = 0;
+  ReidentificationSummary reidentification;
   std::vector<MarkerGap> gaps;
   std::string BriefReport() const;
 };

@@ -47,6 +47,7 @@ std::vector<Eigen::Vector3d> FaceAt(const Face& face, int f) {
 }
 
 TEST(TrackerOptions, DefaultsAreValid) { EXPECT_TRUE(TrackerOptions().Check()); }
+TEST(ReidentificationOptions, DefaultsAreValid) { EXPECT_TRUE(ReidentificationOptions().Check()); }
 TEST(HeadMotionOptions, DefaultsAreValid) { EXPECT_TRUE(HeadMotionOptions().Check()); }
 
 TEST(TrackMarkers, KeepsIdentitiesThroughShuffleDropoutsAndGhosts) {
@@ -92,9 +93,94 @@ TEST(TrackMarkers, KeepsIdentitiesThroughShuffleDropoutsAndGhosts) {
   EXPECT_EQ(summary.marker_frames_filled, 4);
   EXPECT_EQ(summary.marker_frames_missing, 40);
   EXPECT_EQ(summary.reacquisitions, 2);
-  EXPECT_EQ(summary.identity_changes, 1);   // after the 40-frame gap
+  // After the 40-frame gap the chin is found again where its distances to the head markers say
+  // it should be: re-identified by its rigid partners, not by continuity alone.
+  EXPECT_EQ(summary.reidentification.verified_runs, 1);
+  EXPECT_EQ(summary.reidentification.rejected_runs, 0);
+  EXPECT_EQ(summary.identity_changes, 0);
   EXPECT_GT(summary.unassigned_points, 0);  // the ghosts
   ASSERT_EQ(summary.gaps.size(), 2u);
+}
+
+// Two rigid bodies of four markers each (e.g. two feet), moving in opposite directions and
+// crossing, each turning on its own. A3 leaves the volume for 60 frames while body A turns, and
+// comes back far from where its motion led; meanwhile a stray point sits where the tracker looks
+// for it. B2 and B3 are hidden together for 100 frames: they are at the same distances from B0
+// and B1 (on a circle about the B0-B1 axis), so when they come back nothing tells them apart.
+struct TwoBodies {
+  std::vector<std::string> names = {"A0", "A1", "A2", "A3", "B0", "B1", "B2", "B3"};
+  std::vector<Eigen::Vector3d> local = {{0, 0, 0}, {80, 0, 0}, {0, 60, 0},  {50, 40, 30},
+                                        {0, 0, 0}, {0, 80, 0}, {50, 40, 0}, {-50, 40, 0}};
+  Eigen::Vector3d At(int marker, int f) const {
+    const bool a = marker < 4;
+    const double angle =
+        a ? 0.8 * std::sin(2 * M_PI * f / 300.0) : 0.6 * std::sin(2 * M_PI * f / 250.0 + 1);
+    const Eigen::Vector3d axis = a ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitY();
+    const Eigen::Vector3d origin =
+        a ? Eigen::Vector3d(-200 + 1.0 * f, 0, 1000) : Eigen::Vector3d(200 - 1.0 * f, 30, 1010);
+    return origin + Eigen::AngleAxisd(angle, axis) * local[marker];
+  }
+};
+
+TEST(TrackMarkers, ReidentifiesMarkersThatComeBackByTheirRigidPartners) {
+  const TwoBodies bodies;
+  std::mt19937 rng(59);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  const int frames = 400;
+  const int a3_gone = 120, a3_back = 180;  // A3 out of the volume in [120, 180)
+  const int b_gone = 150, b_back = 250;    // B2 and B3 hidden in [150, 250)
+  std::vector<std::vector<Eigen::Vector3d>> points(frames);
+  Eigen::Vector3d stray;
+  for (int f = 0; f < frames; ++f) {
+    for (int m = 0; m < 8; ++m) {
+      if (m == 3 && f >= a3_gone && f < a3_back) continue;
+      if ((m == 6 || m == 7) && f >= b_gone && f < b_back) continue;
+      points[f].push_back(bodies.At(m, f) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    }
+    // The stray point: still, 3 mm from where A3 was last seen, from 12 frames into its absence
+    // until 20 frames after its return.
+    if (f == a3_gone) stray = bodies.At(3, a3_gone - 1) + Eigen::Vector3d(3, 0, 0);
+    if (f >= a3_gone + 12 && f < a3_back + 20) points[f].push_back(stray);
+    std::shuffle(points[f].begin(), points[f].end(), rng);
+  }
+  std::vector<Eigen::Vector3d> templ;
+  for (int m = 0; m < 8; ++m) templ.push_back(bodies.At(m, 0));
+  // The bodies cross: some marker of A passes within 25 mm of one of B.
+  double closest = 1e9;
+  for (int f = 0; f < frames; ++f) {
+    for (int a = 0; a < 4; ++a) {
+      for (int b = 4; b < 8; ++b)
+        closest = std::min(closest, (bodies.At(a, f) - bodies.At(b, f)).norm());
+    }
+  }
+  ASSERT_LT(closest, 25.0);
+  TrackingSummary summary;
+  const MarkerTracks tracks =
+      TrackMarkers(points, bodies.names, templ, {}, 100.0, TrackerOptions(), &summary);
+  EXPECT_EQ(summary.label_frame, 0);
+  int wrong = 0, a3_found = 0, b_after = 0;
+  for (int f = 0; f < frames; ++f) {
+    for (int m = 0; m < 8; ++m) {
+      const Eigen::Vector3d p = tracks.Position(f, m);
+      if (!p.allFinite()) continue;
+      wrong += (p - bodies.At(m, f)).norm() > 1.0;
+      a3_found += m == 3 && f >= a3_back;
+      b_after += (m == 6 || m == 7) && f >= b_back;
+    }
+  }
+  EXPECT_EQ(wrong, 0) << "marker-frames on the wrong marker (or on the stray point)";
+  // A3 carries its identity again from its return to the end.
+  EXPECT_EQ(a3_found, frames - a3_back);
+  EXPECT_GE(summary.reidentification.reidentified, 1);
+  // The tracker took the stray point for A3; its distances to A0, A1, A2 undid that.
+  EXPECT_GE(summary.reidentification.rejected_runs, 1);
+  // B2 and B3 are left unlabelled rather than guessed, and reported as ambiguous.
+  EXPECT_EQ(b_after, 0);
+  EXPECT_GE(summary.reidentification.ambiguous, 2);
+  for (int m : {0, 1, 2, 4, 5}) {
+    for (int f = 0; f < frames; ++f)
+      ASSERT_TRUE(tracks.Position(f, m).allFinite()) << m << " " << f;
+  }
 }
 
 TEST(TrackMarkers, LabelsWhenTheFirstFramesArePosedAnywhere) {
