@@ -4,10 +4,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
 #include <iomanip>
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <utility>
 
 #include "core/atomic_file.h"
 #include "core/data_dir.h"
@@ -83,6 +86,74 @@ std::vector<Eigen::Vector2d> Undistort(const capture::CameraModel& camera,
   return out;
 }
 
+// A helper thread that detects markers in one image at a time: Start() hands it an image,
+// Wait() returns its detections (rethrowing what Detect threw).
+class DetectionThread {
+ public:
+  explicit DetectionThread(const DetectionOptions& options)
+      : detector_(options), thread_([this] { Run(); }) {}
+  ~DetectionThread() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    changed_.notify_all();
+    thread_.join();
+  }
+  DetectionThread(const DetectionThread&) = delete;
+  DetectionThread& operator=(const DetectionThread&) = delete;
+
+  void Start(const cv::Mat& image) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      image_ = image;
+      busy_ = true;
+    }
+    changed_.notify_all();
+  }
+
+  std::vector<MarkerDetection> Wait() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [this] { return !busy_; });
+    image_ = cv::Mat();
+    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+    return std::move(result_);
+  }
+
+ private:
+  void Run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      changed_.wait(lock, [this] { return stop_ || busy_; });
+      if (stop_) return;
+      const cv::Mat image = image_;
+      lock.unlock();
+      std::vector<MarkerDetection> result;
+      std::exception_ptr error;
+      try {
+        result = detector_.Detect(image);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      lock.lock();
+      result_ = std::move(result);
+      error_ = error;
+      busy_ = false;
+      changed_.notify_all();
+    }
+  }
+
+  MarkerDetector detector_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  cv::Mat image_;
+  std::vector<MarkerDetection> result_;
+  std::exception_ptr error_;
+  bool busy_ = false;
+  bool stop_ = false;
+  std::thread thread_;  // last: started once the rest is set up
+};
+
 }  // namespace
 
 bool CaptureOptions::Check() const {
@@ -112,6 +183,9 @@ std::string CaptureOptions::Fingerprint() const {
   o << "recording=" << Num(recording.rate_hz) << "," << recording.max_first_index << ","
     << recording.grayscale << "," << recording.max_frame_count_difference << ","
     << Num(recording.max_rate_difference) << "\n";
+  // The decoder, not its threads: FFmpeg's luma and cv::VideoCapture's grey of YUV video differ.
+  o << "video_backend="
+    << (recording.video_backend == capture::VideoBackend::kFfmpeg ? "ffmpeg" : "opencv") << "\n";
   o << "max_frames=" << max_frames << "\n";
   return o.str();
 }
@@ -147,6 +221,9 @@ StereoPoints TriangulateStereoRecording(const std::string& left_source,
   const std::vector<ProjectionMatrix> views = {calibration.left.ProjectionMatrix(),
                                                calibration.right.ProjectionMatrix()};
   MarkerDetector left_detector(options.detection), right_detector(options.detection);
+  std::unique_ptr<DetectionThread> right_thread;
+  if (options.parallel_detection)
+    right_thread = std::make_unique<DetectionThread>(options.detection);
   long total = recording.num_frames();
   if (options.max_frames > 0) total = std::min(total, options.max_frames);
   ReportStart(progress, "triangulate", static_cast<std::size_t>(std::max(0L, total)));
@@ -157,8 +234,15 @@ StereoPoints TriangulateStereoRecording(const std::string& left_source,
     int nl = 0, nr = 0;
     if (!frame.left_dropped && !frame.right_dropped && !frame.left.empty() &&
         !frame.right.empty()) {
-      const auto dl = left_detector.Detect(frame.left);
-      const auto dr = right_detector.Detect(frame.right);
+      std::vector<MarkerDetection> dl, dr;
+      if (right_thread) {
+        right_thread->Start(frame.right);
+        dl = left_detector.Detect(frame.left);
+        dr = right_thread->Wait();
+      } else {
+        dl = left_detector.Detect(frame.left);
+        dr = right_detector.Detect(frame.right);
+      }
       nl = static_cast<int>(dl.size());
       nr = static_cast<int>(dr.size());
       ideal[0] = Undistort(calibration.left, dl);

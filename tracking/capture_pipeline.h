@@ -35,6 +35,10 @@ struct CaptureOptions {
   bool remove_head_motion = true;
   // Process at most this many frames per item (0: all).
   long max_frames = 0;
+  // Detect the right camera's markers in a helper thread while the calling thread detects the
+  // left one's (the recording already decodes each camera in its own thread, see
+  // RecordingOptions::read_ahead). Results do not depend on it.
+  bool parallel_detection = true;
 
   bool Check() const;
   // Every option, one "key=value" per line: the options' part of an output's fingerprint.

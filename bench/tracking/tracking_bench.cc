@@ -3,10 +3,26 @@
 // SimpleBlobDetector + cv::triangulatePoints.
 //
 //   tracking_bench [--frames N] [--width W] [--height H] [--markers M] [--dir DIR] [--repeat R]
+//                  [--decoder-threads T] [--read-ahead Q]
+//                  [--recording ffv1-yuv420p|ffv1-bgr0|ffv1-gray|opencv-ffv1|opencv-mjpg]
 //
 // The stereo videos are generated on demand (dark anti-aliased dots on a textured background,
-// seen by two cameras 120 mm apart at 600 mm), losslessly (FFV1) when OpenCV's video backend has
-// it, else MJPG, into DIR (default: a temporary folder), and removed at the end.
+// seen by two cameras 120 mm apart at 600 mm), lossless FFV1 in DIR (default: a temporary folder,
+// removed at the end): by default with capture::Ffv1Writer (FFV1 version 3, 4 slices, every frame
+// a key frame: a recording that decodes in parallel; pixels as a colour camera delivers them,
+// YUV 4:2:0, or bgr0 / gray), or by cv::VideoWriter (opencv-ffv1: FFV1 version 0/1, BGRA, no
+// slices, a key frame every 12 frames; opencv-mjpg: Motion JPEG, yuvj420p).
+//
+// Pipelines, each run R times (wall time and process CPU time per run):
+//  - decode only, labial's decoder: capture::StereoRecording (FFmpeg straight to grey, both
+//    cameras read ahead in their own threads) -- the floor of labial's pipeline;
+//  - decode only, cv::VideoCapture (to BGR), for the record;
+//  - labial: TriangulateStereoRecording, the `labial capture` path (decode, detect, undistort,
+//    match, triangulate);
+//  - labial on the old path (cv::VideoCapture, one camera after the other, no read-ahead, both
+//    cameras' detection in the calling thread);
+//  - baseline, as an OpenCV user writes it, single thread: cv::VideoCapture + cv::cvtColor +
+//    cv::SimpleBlobDetector + nearest epipolar line + cv::triangulatePoints.
 
 #include <algorithm>
 #include <chrono>
@@ -20,11 +36,18 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
+#include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <time.h>
 
+#include "capture/calibration.h"
+#include "capture/recording.h"
+#include "capture/video.h"
+#include "tracking/capture_pipeline.h"
 #include "tracking/correspondence.h"
 #include "tracking/detection.h"
 #include "tracking/triangulation.h"
@@ -39,6 +62,10 @@ struct Config {
   int height = 480;
   int markers = 30;
   int repeat = 3;
+  int decoder_threads = 0;  // labial's FFmpeg threads per camera (0: one per core)
+  int read_ahead = 4;       // labial's frames decoded ahead per camera
+  // ffv1-yuv420p, ffv1-bgr0, ffv1-gray (capture::Ffv1Writer), opencv-ffv1, opencv-mjpg.
+  std::string recording = "ffv1-yuv420p";
   std::filesystem::path dir;
 };
 
@@ -86,6 +113,24 @@ cv::Mat Render(const cv::Mat& texture, const ProjectionMatrix& P,
   return img;
 }
 
+// The bench's stereo camera pair as a calibration (no distortion): what `labial capture` gets.
+labial::capture::StereoCalibration Calibration(const Config& config, const Scene& scene) {
+  labial::capture::StereoCalibration calibration;
+  for (int v = 0; v < 2; ++v) {
+    labial::capture::CameraModel& c = v == 0 ? calibration.left : calibration.right;
+    const ProjectionMatrix& P = scene.views[v];
+    c.width = config.width;
+    c.height = config.height;
+    const double f = 1.9 * config.width;
+    c.K << f, 0, config.width / 2.0, 0, f, config.height / 2.0, 0, 0, 1;
+    c.R = c.K.inverse() * P.leftCols<3>();
+    c.T = c.K.inverse() * P.col(3);
+  }
+  calibration.R = calibration.right.R * calibration.left.R.transpose();
+  calibration.T = calibration.right.T - calibration.R * calibration.left.T;
+  return calibration;
+}
+
 bool WriteVideos(const Config& config, const Scene& scene, const std::filesystem::path& left,
                  const std::filesystem::path& right, std::string* codec) {
   std::mt19937 rng(59);
@@ -102,9 +147,33 @@ bool WriteVideos(const Config& config, const Scene& scene, const std::filesystem
   cv::Mat(smooth + fine).convertTo(tex, CV_8U);
   cv::Mat texture;
   cv::cvtColor(tex, texture, cv::COLOR_GRAY2BGR);
+  if (config.recording.rfind("ffv1-", 0) == 0) {
+    const std::string pixels = config.recording.substr(5);
+    labial::capture::Ffv1WriterOptions options;
+    options.rate_hz = 120.0;
+    options.yuv420 = pixels == "yuv420p";
+    const bool grey = pixels == "gray";
+    labial::capture::Ffv1Writer wl(left, options), wr(right, options);
+    cv::Mat image;
+    for (int f = 0; f < config.frames; ++f) {
+      const auto m = MarkersAt(scene, f);
+      for (int camera : {0, 1}) {
+        image = Render(texture, scene.views[camera], m);
+        if (grey) cv::cvtColor(image, image, cv::COLOR_BGR2GRAY);
+        (camera == 0 ? wl : wr).Write(image);
+      }
+    }
+    wl.Close();
+    wr.Close();
+    *codec = "FFV1 v3 " + pixels + ", 4 slices, key frames only (capture::Ffv1Writer)";
+    return true;
+  }
+  const bool mjpg = config.recording == "opencv-mjpg";
   for (const auto& [fourcc, name] :
-       {std::pair{cv::VideoWriter::fourcc('F', 'F', 'V', '1'), "FFV1"},
-        std::pair{cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), "MJPG"}}) {
+       {std::pair{cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
+                  "FFV1 v0/1 bgra, no slices, key frame every 12 (cv::VideoWriter)"},
+        std::pair{cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), "MJPG (cv::VideoWriter)"}}) {
+    if (mjpg && fourcc != cv::VideoWriter::fourcc('M', 'J', 'P', 'G')) continue;
     cv::VideoWriter wl(left.string(), fourcc, 120.0, cv::Size(config.width, config.height));
     cv::VideoWriter wr(right.string(), fourcc, 120.0, cv::Size(config.width, config.height));
     if (!wl.isOpened() || !wr.isOpened()) continue;
@@ -119,32 +188,104 @@ bool WriteVideos(const Config& config, const Scene& scene, const std::filesystem
   return false;
 }
 
+double CpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 struct Result {
-  double fps = 0;
+  double wall_s = 0;
+  double cpu_s = 0;
+  int frames = 0;
   double points_per_frame = 0;
   double median_error_mm = 0;
+  double fps() const { return wall_s > 0 ? frames / wall_s : 0; }
 };
 
-// mode 0: decode only; 1: ours; 2: baseline; 3: ours, one thread per camera.
-Result Run(int mode, const Config& config, const Scene& scene, const std::filesystem::path& left,
+enum Mode { kDecodeLabial, kDecodeOpenCv, kLabial, kLabialOldReader, kBaseline, kNumModes };
+
+// Nearest true marker per triangulated point (outside the timed work).
+void Accuracy(const Scene& scene, const std::vector<std::vector<Eigen::Vector3d>>& found,
+              Result* r) {
+  std::vector<double> errors;
+  long points = 0;
+  for (std::size_t f = 0; f < found.size(); ++f) {
+    const auto truth = MarkersAt(scene, static_cast<int>(f));
+    for (const auto& p : found[f]) {
+      double best = 1e300;
+      for (const auto& t : truth) best = std::min(best, (p - t).norm());
+      errors.push_back(best);
+    }
+    points += static_cast<long>(found[f].size());
+  }
+  r->points_per_frame = found.empty() ? 0 : static_cast<double>(points) / found.size();
+  if (!errors.empty()) {
+    std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+    r->median_error_mm = errors[errors.size() / 2];
+  }
+}
+
+labial::CaptureOptions LabialOptions(const Config& config, bool old_reader) {
+  labial::CaptureOptions options;
+  options.detection.min_contrast = 30;
+  options.detection.min_diameter_px = 3;
+  options.detection.max_diameter_px = 20;
+  options.recording.decoder_threads = config.decoder_threads;
+  options.recording.read_ahead = config.read_ahead;
+  if (old_reader) {
+    options.recording.video_backend = labial::capture::VideoBackend::kOpenCv;
+    options.recording.read_ahead = 0;
+    options.parallel_detection = false;
+  }
+  return options;
+}
+
+Result Run(Mode mode, const Config& config, const Scene& scene, const std::filesystem::path& left,
            const std::filesystem::path& right) {
+  Result r;
+  std::vector<std::vector<Eigen::Vector3d>> found;
+  if (mode == kDecodeLabial) {
+    const labial::CaptureOptions options = LabialOptions(config, false);
+    const auto start = std::chrono::steady_clock::now();
+    const double cpu = CpuSeconds();
+    labial::capture::StereoRecording recording(left.string(), right.string(), options.recording);
+    labial::capture::StereoFrame frame;
+    while (r.frames < config.frames && recording.Next(&frame)) ++r.frames;
+    r.wall_s = Seconds(start);
+    r.cpu_s = CpuSeconds() - cpu;
+    return r;
+  }
+  if (mode == kLabial || mode == kLabialOldReader) {
+    const labial::CaptureOptions options = LabialOptions(config, mode == kLabialOldReader);
+    const labial::capture::StereoCalibration calibration = Calibration(config, scene);
+    const auto start = std::chrono::steady_clock::now();
+    const double cpu = CpuSeconds();
+    const labial::StereoPoints points = labial::TriangulateStereoRecording(
+        left.string(), right.string(), calibration, options, nullptr);
+    r.wall_s = Seconds(start);
+    r.cpu_s = CpuSeconds() - cpu;
+    r.frames = static_cast<int>(points.frames.size());
+    for (const auto& frame : points.frames) {
+      found.emplace_back();
+      for (const labial::FramePoint& p : frame) found.back().push_back(p.position);
+    }
+    Accuracy(scene, found, &r);
+    return r;
+  }
+  // cv::VideoCapture, as an OpenCV user opens a video.
+  const auto start = std::chrono::steady_clock::now();
+  const double cpu = CpuSeconds();
   cv::VideoCapture cl(left.string()), cr(right.string());
   if (!cl.isOpened() || !cr.isOpened()) {
     std::fprintf(stderr, "cannot open the generated videos\n");
     std::exit(1);
   }
-  labial::DetectionOptions detection;
-  detection.min_contrast = 30;
-  detection.min_diameter_px = 3;
-  detection.max_diameter_px = 20;
-  labial::MarkerDetector dl(detection), dr(detection);
   labial::CorrespondenceOptions correspondence;
-  const labial::TriangulationOptions triangulation;
-  const labial::FrameMatcher matcher(scene.views, correspondence, triangulation);
   cv::SimpleBlobDetector::Params params;
   params.filterByColor = true;
   params.blobColor = 0;
@@ -152,113 +293,56 @@ Result Run(int mode, const Config& config, const Scene& scene, const std::filesy
   params.maxArea = 400;
   cv::Ptr<cv::SimpleBlobDetector> blobs = cv::SimpleBlobDetector::create(params);
   cv::Mat P0(3, 4, CV_64F), P1(3, 4, CV_64F);
-  for (int r = 0; r < 3; ++r) {
+  for (int i = 0; i < 3; ++i) {
     for (int c = 0; c < 4; ++c) {
-      P0.at<double>(r, c) = scene.views[0](r, c);
-      P1.at<double>(r, c) = scene.views[1](r, c);
+      P0.at<double>(i, c) = scene.views[0](i, c);
+      P1.at<double>(i, c) = scene.views[1](i, c);
     }
   }
   const Eigen::Matrix3d F = labial::FundamentalFromProjections(scene.views[0], scene.views[1]);
   cv::Mat left_frame, right_frame, gl, gr;
-  long points = 0;
-  std::vector<double> errors;
-  const auto start = std::chrono::steady_clock::now();
-  int frames = 0;
-  for (; frames < config.frames; ++frames) {
-    if (mode == 3) {
-      // Ours with one thread per camera (decode + grey + detect), then matching: how
-      // CaptureStereoItem's cameras can share a two-core machine.
-      std::vector<labial::MarkerDetection> da, db;
-      bool ok_right = false;
-      std::thread right([&] {
-        ok_right = cr.read(right_frame);
-        if (!ok_right) return;
-        cv::cvtColor(right_frame, gr, cv::COLOR_BGR2GRAY);
-        db = dr.Detect(gr);
-      });
-      const bool ok_left = cl.read(left_frame);
-      if (ok_left) {
-        cv::cvtColor(left_frame, gl, cv::COLOR_BGR2GRAY);
-        da = dl.Detect(gl);
-      }
-      right.join();
-      if (!ok_left || !ok_right) break;
-      std::vector<std::vector<Eigen::Vector2d>> pts(2);
-      for (const auto& d : da) pts[0].push_back(d.centre);
-      for (const auto& d : db) pts[1].push_back(d.centre);
-      std::vector<Eigen::Vector3d> found;
-      for (const auto& p : matcher.Match(pts)) found.push_back(p.position);
-      points += static_cast<long>(found.size());
-      const auto truth = MarkersAt(scene, frames);
-      for (const auto& p : found) {
-        double best = 1e300;
-        for (const auto& t : truth) best = std::min(best, (p - t).norm());
-        errors.push_back(best);
-      }
-      continue;
-    }
+  for (; r.frames < config.frames; ++r.frames) {
     if (!cl.read(left_frame) || !cr.read(right_frame)) break;
-    if (mode == 0) continue;
+    if (mode == kDecodeOpenCv) continue;
     cv::cvtColor(left_frame, gl, cv::COLOR_BGR2GRAY);
     cv::cvtColor(right_frame, gr, cv::COLOR_BGR2GRAY);
-    std::vector<Eigen::Vector3d> found;
-    if (mode == 1) {
-      const auto a = dl.Detect(gl);
-      const auto b = dr.Detect(gr);
-      std::vector<std::vector<Eigen::Vector2d>> pts(2);
-      for (const auto& d : a) pts[0].push_back(d.centre);
-      for (const auto& d : b) pts[1].push_back(d.centre);
-      for (const auto& p : matcher.Match(pts)) found.push_back(p.position);
-    } else {
-      std::vector<cv::KeyPoint> ka, kb;
-      blobs->detect(gl, ka);
-      blobs->detect(gr, kb);
-      // Nearest epipolar line, then cv::triangulatePoints.
-      std::vector<cv::Point2f> xa, xb;
-      for (const cv::KeyPoint& k : ka) {
-        const Eigen::Vector2d a(k.pt.x, k.pt.y);
-        double best = correspondence.max_epipolar_px;
-        int best_j = -1;
-        for (std::size_t j = 0; j < kb.size(); ++j) {
-          const double d =
-              labial::SymmetricEpipolarDistance(F, a, Eigen::Vector2d(kb[j].pt.x, kb[j].pt.y));
-          if (d < best) {
-            best = d;
-            best_j = static_cast<int>(j);
-          }
-        }
-        if (best_j >= 0) {
-          xa.push_back(k.pt);
-          xb.push_back(kb[best_j].pt);
+    std::vector<cv::KeyPoint> ka, kb;
+    blobs->detect(gl, ka);
+    blobs->detect(gr, kb);
+    // Nearest epipolar line, then cv::triangulatePoints.
+    std::vector<cv::Point2f> xa, xb;
+    for (const cv::KeyPoint& k : ka) {
+      const Eigen::Vector2d a(k.pt.x, k.pt.y);
+      double best = correspondence.max_epipolar_px;
+      int best_j = -1;
+      for (std::size_t j = 0; j < kb.size(); ++j) {
+        const double d =
+            labial::SymmetricEpipolarDistance(F, a, Eigen::Vector2d(kb[j].pt.x, kb[j].pt.y));
+        if (d < best) {
+          best = d;
+          best_j = static_cast<int>(j);
         }
       }
-      if (!xa.empty()) {
-        cv::Mat X;
-        cv::triangulatePoints(P0, P1, xa, xb, X);
-        X.convertTo(X, CV_64F);
-        for (int i = 0; i < X.cols; ++i) {
-          const double w = X.at<double>(3, i);
-          found.emplace_back(X.at<double>(0, i) / w, X.at<double>(1, i) / w,
-                             X.at<double>(2, i) / w);
-        }
+      if (best_j >= 0) {
+        xa.push_back(k.pt);
+        xb.push_back(kb[best_j].pt);
       }
     }
-    points += static_cast<long>(found.size());
-    // Accuracy (outside the timed work would be fairer, but it is tiny next to detection).
-    const auto truth = MarkersAt(scene, frames);
-    for (const auto& p : found) {
-      double best = 1e300;
-      for (const auto& t : truth) best = std::min(best, (p - t).norm());
-      errors.push_back(best);
+    found.emplace_back();
+    if (!xa.empty()) {
+      cv::Mat X;
+      cv::triangulatePoints(P0, P1, xa, xb, X);
+      X.convertTo(X, CV_64F);
+      for (int i = 0; i < X.cols; ++i) {
+        const double w = X.at<double>(3, i);
+        found.back().emplace_back(X.at<double>(0, i) / w, X.at<double>(1, i) / w,
+                                  X.at<double>(2, i) / w);
+      }
     }
   }
-  Result r;
-  r.fps = frames / Seconds(start);
-  r.points_per_frame = frames > 0 ? static_cast<double>(points) / frames : 0;
-  if (!errors.empty()) {
-    std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-    r.median_error_mm = errors[errors.size() / 2];
-  }
+  r.wall_s = Seconds(start);
+  r.cpu_s = CpuSeconds() - cpu;
+  Accuracy(scene, found, &r);
   return r;
 }
 
@@ -278,11 +362,19 @@ int main(int argc, char** argv) {
     else if (flag == "--markers")
       config.markers = std::stoi(value);
     else if (flag == "--repeat")
-      config.repeat = std::stoi(value);
+      config.repeat = std::max(1, std::stoi(value));
+    else if (flag == "--decoder-threads")
+      config.decoder_threads = std::stoi(value);
+    else if (flag == "--read-ahead")
+      config.read_ahead = std::stoi(value);
+    else if (flag == "--recording" &&
+             (value == "ffv1-yuv420p" || value == "ffv1-bgr0" || value == "ffv1-gray" ||
+              value == "opencv-ffv1" || value == "opencv-mjpg"))
+      config.recording = value;
     else if (flag == "--dir")
       config.dir = value;
     else {
-      std::fprintf(stderr, "unknown flag %s\n", flag.c_str());
+      std::fprintf(stderr, "unknown flag or value: %s %s\n", flag.c_str(), value.c_str());
       return 2;
     }
   }
@@ -304,51 +396,108 @@ int main(int argc, char** argv) {
     for (const auto& q : scene.rest) far &= (p - q).norm() > 14.0;
     if (far) scene.rest.push_back(p);
   }
-  const auto left = config.dir / "left.avi", right = config.dir / "right.avi";
+  const auto left = config.dir / "left.mkv", right = config.dir / "right.mkv";
   std::string codec;
   if (!WriteVideos(config, scene, left, right, &codec)) {
-    std::fprintf(stderr, "OpenCV cannot write FFV1 or MJPG video here\n");
+    std::fprintf(stderr, "cannot write FFV1 or MJPG video here\n");
     return 1;
   }
-  std::printf("stereo video: %d frames %dx%d, %d markers, codec %s\n", config.frames, config.width,
-              config.height, config.markers, codec.c_str());
-  const char* names[4] = {"decode only (floor)", "labial (detect+match+triangulate)",
-                          "baseline (SimpleBlobDetector+triangulatePoints)",
-                          "labial, a thread per camera"};
-  Result best[4];
+  int decoder_threads = 0, reader_threads = 0;
+  std::string decoder;
+  {
+    const labial::CaptureOptions options = LabialOptions(config, false);
+    const labial::capture::StereoRecording probe(left.string(), right.string(), options.recording);
+    decoder_threads = probe.decoder_threads_per_camera();
+    reader_threads = probe.reader_threads();
+    decoder = probe.check().left.decoder;
+  }
+  std::printf("stereo video: %d frames %dx%d, %d markers, %s; %u cores; %d runs each\n",
+              config.frames, config.width, config.height, config.markers, codec.c_str(),
+              std::thread::hardware_concurrency(), config.repeat);
+  std::printf("labial's decoder: %s per camera, %d reader threads (read-ahead %d frames)\n",
+              decoder.c_str(), reader_threads, config.read_ahead);
+  // Threads: the calling one, the right camera's detection helper, the reader per camera, and
+  // FFmpeg's decoding threads per camera (1: decoding in the reader itself).
+  const std::string ffmpeg = fmt::format("ffmpeg {}/camera", decoder_threads);
+  const std::string decode_threads = fmt::format("1+{} readers, {}", reader_threads, ffmpeg);
+  const std::string labial_threads =
+      fmt::format("1+1 detect+{} readers, {}", reader_threads, ffmpeg);
+  const char* names[kNumModes] = {
+      "decode only, labial's decoder (floor)", "decode only, cv::VideoCapture (BGR)",
+      "labial (decode+detect+match+triangulate)", "labial, old path (cv::VideoCapture, serial)",
+      "baseline (VideoCapture+SimpleBlobDetector+triang.)"};
+  const std::string threads[kNumModes] = {decode_threads, "1, OpenCV's ffmpeg", labial_threads,
+                                          "1, OpenCV's ffmpeg", "1, OpenCV's ffmpeg"};
+  std::vector<Result> runs[kNumModes];
   for (int rep = 0; rep < config.repeat; ++rep) {
-    for (int mode = 0; mode < 4; ++mode) {
-      const Result r = Run(mode, config, scene, left, right);
-      if (r.fps > best[mode].fps) best[mode] = r;
+    for (int mode = 0; mode < kNumModes; ++mode) {
+      runs[mode].push_back(Run(static_cast<Mode>(mode), config, scene, left, right));
     }
   }
-  std::printf("%-50s %12s %10s %14s\n", "pipeline", "stereo fps", "points/fr", "median err mm");
-  for (int mode = 0; mode < 4; ++mode) {
-    std::printf("%-50s %12.1f %10.1f %14.3f\n", names[mode], best[mode].fps,
-                best[mode].points_per_frame, best[mode].median_error_mm);
+  Result best[kNumModes];
+  double low[kNumModes], high[kNumModes];
+  std::printf("%-52s %8s %15s %9s %8s %8s %8s %s\n", "pipeline", "best fps", "fps range",
+              "CPU s/run", "CPU ms/f", "pts/fr", "err mm", "threads");
+  for (int mode = 0; mode < kNumModes; ++mode) {
+    low[mode] = 1e300;
+    high[mode] = 0;
+    double cpu = 0;
+    for (const Result& r : runs[mode]) {
+      if (r.fps() > best[mode].fps()) best[mode] = r;
+      low[mode] = std::min(low[mode], r.fps());
+      high[mode] = std::max(high[mode], r.fps());
+      cpu += r.cpu_s;
+    }
+    cpu /= static_cast<double>(runs[mode].size());
+    std::printf("%-52s %8.1f %6.1f .. %6.1f %9.2f %8.2f %8.1f %8.3f %s\n", names[mode],
+                best[mode].fps(), low[mode], high[mode], cpu,
+                1000.0 * cpu / std::max(1, best[mode].frames), best[mode].points_per_frame,
+                best[mode].median_error_mm, threads[mode].c_str());
   }
-  // Processing time per stereo frame beyond decoding (ms), single-threaded.
-  const double decode_ms = 1000.0 / best[0].fps;
-  const double ours_ms = 1000.0 / best[1].fps - decode_ms;
-  const double base_ms = 1000.0 / best[2].fps - decode_ms;
-  std::printf("labial / baseline: %.2fx (goal >= 3x); decode / labial: %.2fx (goal <= 2x)\n",
-              best[1].fps / best[2].fps, best[0].fps / best[1].fps);
-  std::printf("threaded: labial / baseline %.2fx, decode / labial %.2fx\n",
-              best[3].fps / best[2].fps, best[0].fps / best[3].fps);
-  std::printf("beyond decode: labial %.2f ms, baseline %.2f ms per stereo frame (%.2fx)\n", ours_ms,
-              base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
+  const double vs_base = best[kLabial].fps() / best[kBaseline].fps();
+  const double vs_decode = best[kDecodeLabial].fps() / best[kLabial].fps();
+  // Ratios per repetition (each run of a repetition against the same repetition's others): the
+  // range over a loaded machine.
+  double base_low = 1e300, base_high = 0, dec_low = 1e300, dec_high = 0;
+  for (int rep = 0; rep < config.repeat; ++rep) {
+    const double b = runs[kLabial][rep].fps() / runs[kBaseline][rep].fps();
+    const double d = runs[kDecodeLabial][rep].fps() / runs[kLabial][rep].fps();
+    base_low = std::min(base_low, b);
+    base_high = std::max(base_high, b);
+    dec_low = std::min(dec_low, d);
+    dec_high = std::max(dec_high, d);
+  }
+  std::printf(
+      "labial / baseline: %.2fx (per repetition %.2f .. %.2f; goal >= 3x); decode / labial: "
+      "%.2fx (%.2f .. %.2f; goal <= 2x)\n",
+      vs_base, base_low, base_high, vs_decode, dec_low, dec_high);
+  std::printf(
+      "labial / labial on the old path: %.2fx; labial's decoder / cv::VideoCapture: "
+      "%.2fx\n",
+      best[kLabial].fps() / best[kLabialOldReader].fps(),
+      best[kDecodeLabial].fps() / best[kDecodeOpenCv].fps());
+  // CPU per stereo frame beyond decoding (ms), from the CPU times.
+  const auto cpu_ms = [&](int mode) {
+    double cpu = 0;
+    for (const Result& r : runs[mode]) cpu += r.cpu_s / std::max(1, r.frames);
+    return 1000.0 * cpu / static_cast<double>(runs[mode].size());
+  };
+  const double ours_ms = cpu_ms(kLabial) - cpu_ms(kDecodeLabial);
+  const double base_ms = cpu_ms(kBaseline) - cpu_ms(kDecodeOpenCv);
+  std::printf("CPU beyond decode: labial %.2f ms, baseline %.2f ms per stereo frame (%.2fx)\n",
+              ours_ms, base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
   // The lines scripts/bench.sh gathers: what | labial | baseline | ratio | goal | status.
-  const double vs_base = best[1].fps / best[2].fps, vs_decode = best[0].fps / best[1].fps;
   std::printf(
       "RESULT|stereo tracking, decode to 3D (stereo fps)|%.1f fps|blob+triangulate %.1f fps|"
       "%.2fx|>= 3x|%s\n",
-      best[1].fps, best[2].fps, vs_base, vs_base >= 3.0 ? "met" : "MISSED");
+      best[kLabial].fps(), best[kBaseline].fps(), vs_base, vs_base >= 3.0 ? "met" : "MISSED");
   std::printf(
       "RESULT|stereo tracking against decode alone (stereo fps)|%.1f fps|decode %.1f fps|"
       "%.2fx slower|<= 2x slower|%s\n",
-      best[1].fps, best[0].fps, vs_decode, vs_decode <= 2.0 ? "met" : "MISSED");
+      best[kLabial].fps(), best[kDecodeLabial].fps(), vs_decode,
+      vs_decode <= 2.0 ? "met" : "MISSED");
   std::printf(
-      "RESULT|tracking work beyond decode (ms per stereo frame)|%.2f ms|blob+triangulate "
+      "RESULT|tracking CPU beyond decode (ms per stereo frame)|%.2f ms|blob+triangulate "
       "%.2f ms|%.2fx|-|info\n",
       ours_ms, base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
   if (temporary) std::filesystem::remove_all(config.dir);
