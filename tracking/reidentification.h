@@ -41,7 +41,7 @@ struct ReidentificationOptions {
   // Rigid partners: 90 % of the co-observed frames within this distance of the pair's median
   // distance (mm), over at least `min_pair_frames` frames.
   double rigid_spread_mm = 4.0;
-  int min_pair_frames = 20;
+  int min_pair_frames = 15;
   // A distance check passes within max(min_tolerance_mm, tolerance_factor x the pair's spread).
   double min_tolerance_mm = 3.0;
   double tolerance_factor = 2.5;
