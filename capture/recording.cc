@@ -270,8 +270,19 @@ class StereoRecording::Source {
 // An error ends the thread and is rethrown by Pop() at the frame that failed.
 class StereoRecording::ReadAhead {
  public:
-  ReadAhead(Source* source, std::int64_t from, std::int64_t to, int capacity)
-      : source_(source), next_pop_(from), capacity_(static_cast<std::size_t>(capacity)) {
+  struct Item {
+    cv::Mat image;
+    std::any result;
+    std::exception_ptr error;
+  };
+
+  ReadAhead(Source* source, int camera, const FrameWork& work, std::int64_t from, std::int64_t to,
+            int capacity)
+      : source_(source),
+        camera_(camera),
+        work_(work),
+        next_pop_(from),
+        capacity_(static_cast<std::size_t>(capacity)) {
     thread_ = std::thread([this, from, to] { Run(from, to); });
   }
   ~ReadAhead() {
@@ -287,7 +298,7 @@ class StereoRecording::ReadAhead {
 
   std::int64_t next_pop() const { return next_pop_; }
 
-  cv::Mat Pop() {
+  Item Pop() {
     std::unique_lock<std::mutex> lock(mutex_);
     changed_.wait(lock, [this] { return !queue_.empty(); });
     Item item = std::move(queue_.front());
@@ -296,15 +307,10 @@ class StereoRecording::ReadAhead {
     changed_.notify_all();
     ++next_pop_;
     if (item.error) std::rethrow_exception(item.error);
-    return item.image;
+    return item;
   }
 
  private:
-  struct Item {
-    cv::Mat image;
-    std::exception_ptr error;
-  };
-
   void Run(std::int64_t from, std::int64_t to) {
     for (std::int64_t i = from; i < to; ++i) {
       {
@@ -315,6 +321,7 @@ class StereoRecording::ReadAhead {
       Item item;
       try {
         item.image = source_->Read(i);
+        if (work_ && !item.image.empty()) item.result = work_(camera_, i, item.image);
       } catch (...) {
         item.error = std::current_exception();
       }
@@ -329,6 +336,8 @@ class StereoRecording::ReadAhead {
   }
 
   Source* source_;
+  int camera_;
+  FrameWork work_;
   std::int64_t next_pop_;
   std::size_t capacity_;
   std::mutex mutex_;
@@ -412,22 +421,36 @@ bool StereoRecording::Next(StereoFrame* frame) {
     if (!left_ahead_ || left_ahead_->next_pop() != next_) {
       left_ahead_.reset();
       right_ahead_.reset();
-      left_ahead_ =
-          std::make_unique<ReadAhead>(left_.get(), next_, check_.num_frames, options_.read_ahead);
-      right_ahead_ =
-          std::make_unique<ReadAhead>(right_.get(), next_, check_.num_frames, options_.read_ahead);
+      left_ahead_ = std::make_unique<ReadAhead>(left_.get(), 0, work_, next_, check_.num_frames,
+                                                options_.read_ahead);
+      right_ahead_ = std::make_unique<ReadAhead>(right_.get(), 1, work_, next_, check_.num_frames,
+                                                 options_.read_ahead);
     }
     // Left first, as without read-ahead: the left camera's error is the one reported.
-    frame->left = left_ahead_->Pop();
-    frame->right = right_ahead_->Pop();
+    ReadAhead::Item left = left_ahead_->Pop();
+    ReadAhead::Item right = right_ahead_->Pop();
+    frame->left = std::move(left.image);
+    frame->right = std::move(right.image);
+    frame->left_result = std::move(left.result);
+    frame->right_result = std::move(right.result);
   } else {
     frame->left = left_->Read(next_);
+    frame->left_result.reset();
+    if (work_ && !frame->left.empty()) frame->left_result = work_(0, next_, frame->left);
     frame->right = right_->Read(next_);
+    frame->right_result.reset();
+    if (work_ && !frame->right.empty()) frame->right_result = work_(1, next_, frame->right);
   }
   frame->left_dropped = frame->left.empty();
   frame->right_dropped = frame->right.empty();
   ++next_;
   return true;
+}
+
+void StereoRecording::SetFrameWork(FrameWork work) {
+  left_ahead_.reset();  // restarted with the work by Next()
+  right_ahead_.reset();
+  work_ = std::move(work);
 }
 
 void StereoRecording::Seek(std::int64_t index) {

@@ -14,8 +14,10 @@
 // Both cameras are decoded concurrently, each in its own thread, a few frames ahead of Next()
 // (RecordingOptions::read_ahead), so that decoding overlaps the caller's work on a frame.
 
+#include <any>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -84,7 +86,16 @@ struct StereoFrame {
   cv::Mat right;
   bool left_dropped = false;
   bool right_dropped = false;
+  // What StereoRecording::SetFrameWork's function returned for each camera's image (empty for a
+  // dropped frame or without a frame work).
+  std::any left_result;
+  std::any right_result;
 };
+
+// Work on one camera's decoded image (camera 0: left, 1: right), run in that camera's read-ahead
+// thread right after decoding: per-camera processing overlaps decoding and the other camera.
+// Called for one camera from one thread at a time, for the two cameras concurrently.
+using FrameWork = std::function<std::any(int camera, std::int64_t index, const cv::Mat& image)>;
 
 // Reads a stereo recording frame by frame. Not thread-safe; one reader per thread.
 class StereoRecording {
@@ -106,6 +117,10 @@ class StereoRecording {
   bool Next(StereoFrame* frame);
   // Jumps to frame `index` (0-based); the next Next() returns it.
   void Seek(std::int64_t index);
+  // Runs `work` on every frame Next() delivers from now on (in the read-ahead threads; in Next()
+  // itself without read-ahead); its results come in StereoFrame::left_result / right_result, and
+  // what it throws is rethrown by Next() for that frame.
+  void SetFrameWork(FrameWork work);
   // Threads decoding: the background readers (one per camera, 0 without read-ahead) and the
   // FFmpeg threads of each video camera.
   int reader_threads() const;
@@ -121,6 +136,7 @@ class StereoRecording {
   std::unique_ptr<ReadAhead> left_ahead_;  // after the sources: stopped before they go
   std::unique_ptr<ReadAhead> right_ahead_;
   std::int64_t next_ = 0;
+  FrameWork work_;
 };
 
 // Whether `source` names an image sequence (printf pattern or glob) rather than a video file.

@@ -215,6 +215,40 @@ TEST(StereoRecording, TruncatedVideoReadAheadNamesFileAndFrame) {
   }
 }
 
+// The frame work runs per camera on every delivered frame (in the reader threads with
+// read-ahead, in Next() without), its results come with the frame, its error at its frame.
+TEST(StereoRecording, FrameWorkResultsAndErrorsComeWithTheirFrame) {
+  testing::TempDir dir;
+  const std::vector<cv::Mat> grey = WriteStereoFfv1(dir.path(), 12);
+  for (int read_ahead : {0, 3}) {
+    SCOPED_TRACE("read-ahead " + std::to_string(read_ahead));
+    RecordingOptions options;
+    options.read_ahead = read_ahead;
+    StereoRecording rec((dir / "left.mkv").string(), (dir / "right.mkv").string(), options);
+    rec.SetFrameWork([](int camera, std::int64_t index, const cv::Mat& image) {
+      if (camera == 1 && index == 9) throw DataError("right.mkv", "frame 9", "work failed");
+      return std::any(std::make_pair(static_cast<int>(index), cv::mean(image)[0] + camera * 1000));
+    });
+    StereoFrame f;
+    int n = 0;
+    try {
+      while (rec.Next(&f)) {
+        const auto left = std::any_cast<std::pair<int, double>>(f.left_result);
+        const auto right = std::any_cast<std::pair<int, double>>(f.right_result);
+        EXPECT_EQ(left.first, n);
+        EXPECT_EQ(right.first, n);
+        EXPECT_DOUBLE_EQ(left.second, cv::mean(grey[2 * n])[0]);
+        EXPECT_DOUBLE_EQ(right.second, cv::mean(grey[2 * n + 1])[0] + 1000);
+        ++n;
+      }
+      ADD_FAILURE() << "the work's error did not reach Next()";
+    } catch (const DataError& e) {
+      EXPECT_EQ(e.place(), "frame 9");
+    }
+    EXPECT_EQ(n, 9);
+  }
+}
+
 TEST(IsImageSequence, TellsPatternsFromVideos) {
   EXPECT_TRUE(IsImageSequence("rec/left/%05d.png"));
   EXPECT_TRUE(IsImageSequence("rec/left/*.png"));

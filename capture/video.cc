@@ -392,7 +392,20 @@ struct Ffv1Writer::State {
     }
     codec->width = size.width;
     codec->height = size.height;
-    codec->pix_fmt = type == CV_8UC1 ? AV_PIX_FMT_GRAY8 : AV_PIX_FMT_BGR0;
+    codec->pix_fmt = type == CV_8UC1  ? AV_PIX_FMT_GRAY8
+                     : options.yuv420 ? AV_PIX_FMT_YUV420P
+                                      : AV_PIX_FMT_BGR0;
+    if (codec->pix_fmt == AV_PIX_FMT_YUV420P) {
+      if (size.width % 2 != 0 || size.height % 2 != 0) {
+        throw DataError(
+            path, "frame 0",
+            fmt::format("YUV 4:2:0 needs an even frame size, not {}x{}", size.width, size.height));
+      }
+      codec->color_range = AVCOL_RANGE_MPEG;
+      codec->colorspace = AVCOL_SPC_BT470BG;
+      codec->color_primaries = AVCOL_PRI_BT470BG;
+      codec->color_trc = AVCOL_TRC_SMPTE170M;
+    }
     codec->time_base = av_inv_q(av_d2q(options.rate_hz, 1 << 20));
     codec->framerate = av_d2q(options.rate_hz, 1 << 20);
     codec->gop_size = options.gop;
@@ -467,12 +480,27 @@ void Ffv1Writer::Write(const cv::Mat& image) {
   }
   int err = av_frame_get_buffer(s.frame, 0);
   if (err < 0) s.Fail(place, "out of memory", err);
-  cv::Mat target(s.size, s.type == CV_8UC1 ? CV_8UC1 : CV_8UC4, s.frame->data[0],
-                 static_cast<std::size_t>(s.frame->linesize[0]));
-  if (s.type == CV_8UC1) {
-    image.copyTo(target);
+  if (s.codec->pix_fmt == AV_PIX_FMT_YUV420P) {
+    // I420: the Y plane, then U and V at half size, one after the other.
+    cv::Mat i420;
+    cv::cvtColor(image, i420, cv::COLOR_BGR2YUV_I420);
+    const int w = s.size.width, h = s.size.height;
+    const std::uint8_t* src = i420.ptr<std::uint8_t>();
+    const int widths[3] = {w, w / 2, w / 2}, heights[3] = {h, h / 2, h / 2};
+    for (int p = 0; p < 3; ++p) {
+      for (int y = 0; y < heights[p]; ++y, src += widths[p]) {
+        std::copy(src, src + widths[p], s.frame->data[p] + y * s.frame->linesize[p]);
+      }
+    }
+    s.frame->color_range = AVCOL_RANGE_MPEG;
   } else {
-    cv::cvtColor(image, target, cv::COLOR_BGR2BGRA);
+    cv::Mat target(s.size, s.type == CV_8UC1 ? CV_8UC1 : CV_8UC4, s.frame->data[0],
+                   static_cast<std::size_t>(s.frame->linesize[0]));
+    if (s.type == CV_8UC1) {
+      image.copyTo(target);
+    } else {
+      cv::cvtColor(image, target, cv::COLOR_BGR2BGRA);
+    }
   }
   s.frame->pts = s.written;
   s.Encode(s.frame);

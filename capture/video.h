@@ -80,12 +80,17 @@ struct Ffv1WriterOptions {
   // Frames between key frames; 1 (every frame a key frame) lets frame threads decode frames in
   // parallel and makes seeking exact and cheap, for a few percent more bytes.
   int gop = 1;
+  // Colour frames stored as BT.601 limited-range YUV 4:2:0, as colour cameras deliver them (and
+  // as cv::cvtColor's COLOR_BGR2YUV_I420 computes it): half the data of bgr0, so about half the
+  // decoding work, lossless in luma up to rounding, chroma subsampled. Even sizes only.
+  bool yuv420 = false;
 
   bool Check() const;
 };
 
 // Writes a lossless FFV1 (version 3, slice CRCs) video; the container follows the file name's
-// extension (.mkv, .avi, .nut, ...). Frames: CV_8UC1 (stored grey) or CV_8UC3 BGR (stored bgr0),
+// extension (.mkv, .avi, .nut, ...). Frames: CV_8UC1 (stored grey) or CV_8UC3 BGR (stored bgr0,
+// or yuv420p with Ffv1WriterOptions::yuv420),
 // all of the first frame's size and type. Written under a temporary name and renamed into place
 // by Close(); without Close() nothing is left behind.
 class Ffv1Writer {

@@ -176,6 +176,35 @@ TEST(VideoReader, YuvLumaMatchesOpenCvsGreyWithinRounding) {
   if (codecs == 0) GTEST_SKIP() << "no MJPG or MPEG-4 writer in this OpenCV build";
 }
 
+// Colour stored as YUV 4:2:0 (as cameras deliver it): the grey is the source's grey within
+// rounding (the luma stretch: at most 2 levels), and cv::VideoCapture's grey (through swscale's
+// YUV -> BGR) within 3.
+TEST(VideoReader, Yuv420Ffv1GreyIsTheSourcesGreyWithinRounding) {
+  testing::TempDir dir;
+  const auto path = dir / "yuv.mkv";
+  Ffv1WriterOptions options;
+  options.yuv420 = true;
+  const std::vector<cv::Mat> written = WriteFfv1(path, 6, /*grey=*/false, options);
+  VideoReader reader(path);
+  EXPECT_EQ(reader.pixel_format(), "yuv420p");
+  const std::vector<cv::Mat> grey = ReadAll(path);
+  const std::vector<cv::Mat> opencv = ReadWithOpenCv(path);
+  ASSERT_EQ(grey.size(), written.size());
+  ASSERT_EQ(opencv.size(), written.size());
+  for (std::size_t i = 0; i < grey.size(); ++i) {
+    cv::Mat source;
+    cv::cvtColor(written[i], source, cv::COLOR_BGR2GRAY);
+    EXPECT_LE(MaxDifference(grey[i], source), 2) << i;
+    EXPECT_LE(MaxDifference(grey[i], opencv[i]), 3) << i;
+  }
+  EXPECT_THROW(
+      {
+        Ffv1Writer odd(dir / "odd.mkv", options);
+        odd.Write(ColourFrame(0, cv::Size(33, 20)));
+      },
+      DataError);
+}
+
 TEST(VideoReader, DecodesWithTheThreadsAskedFor) {
   testing::TempDir dir;
   const auto path = dir / "sliced.mkv";

@@ -1,12 +1,13 @@
 #include "tracking/capture_pipeline.h"
 
 #include <algorithm>
+#include <any>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
-#include <exception>
 #include <iomanip>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -86,74 +87,6 @@ std::vector<Eigen::Vector2d> Undistort(const capture::CameraModel& camera,
   return out;
 }
 
-// A helper thread that detects markers in one image at a time: Start() hands it an image,
-// Wait() returns its detections (rethrowing what Detect threw).
-class DetectionThread {
- public:
-  explicit DetectionThread(const DetectionOptions& options)
-      : detector_(options), thread_([this] { Run(); }) {}
-  ~DetectionThread() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      stop_ = true;
-    }
-    changed_.notify_all();
-    thread_.join();
-  }
-  DetectionThread(const DetectionThread&) = delete;
-  DetectionThread& operator=(const DetectionThread&) = delete;
-
-  void Start(const cv::Mat& image) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      image_ = image;
-      busy_ = true;
-    }
-    changed_.notify_all();
-  }
-
-  std::vector<MarkerDetection> Wait() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    changed_.wait(lock, [this] { return !busy_; });
-    image_ = cv::Mat();
-    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
-    return std::move(result_);
-  }
-
- private:
-  void Run() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    for (;;) {
-      changed_.wait(lock, [this] { return stop_ || busy_; });
-      if (stop_) return;
-      const cv::Mat image = image_;
-      lock.unlock();
-      std::vector<MarkerDetection> result;
-      std::exception_ptr error;
-      try {
-        result = detector_.Detect(image);
-      } catch (...) {
-        error = std::current_exception();
-      }
-      lock.lock();
-      result_ = std::move(result);
-      error_ = error;
-      busy_ = false;
-      changed_.notify_all();
-    }
-  }
-
-  MarkerDetector detector_;
-  std::mutex mutex_;
-  std::condition_variable changed_;
-  cv::Mat image_;
-  std::vector<MarkerDetection> result_;
-  std::exception_ptr error_;
-  bool busy_ = false;
-  bool stop_ = false;
-  std::thread thread_;  // last: started once the rest is set up
-};
-
 }  // namespace
 
 bool CaptureOptions::Check() const {
@@ -220,10 +153,14 @@ StereoPoints TriangulateStereoRecording(const std::string& left_source,
   out.problems = recording.check().problems;
   const std::vector<ProjectionMatrix> views = {calibration.left.ProjectionMatrix(),
                                                calibration.right.ProjectionMatrix()};
-  MarkerDetector left_detector(options.detection), right_detector(options.detection);
-  std::unique_ptr<DetectionThread> right_thread;
-  if (options.parallel_detection)
-    right_thread = std::make_unique<DetectionThread>(options.detection);
+  // One detector per camera: with parallel_detection each runs in its camera's reader thread.
+  auto detectors = std::make_shared<std::array<MarkerDetector, 2>>(std::array<MarkerDetector, 2>{
+      MarkerDetector(options.detection), MarkerDetector(options.detection)});
+  if (options.parallel_detection) {
+    recording.SetFrameWork([detectors](int camera, std::int64_t, const cv::Mat& image) {
+      return std::any((*detectors)[static_cast<std::size_t>(camera)].Detect(image));
+    });
+  }
   long total = recording.num_frames();
   if (options.max_frames > 0) total = std::min(total, options.max_frames);
   ReportStart(progress, "triangulate", static_cast<std::size_t>(std::max(0L, total)));
@@ -235,13 +172,12 @@ StereoPoints TriangulateStereoRecording(const std::string& left_source,
     if (!frame.left_dropped && !frame.right_dropped && !frame.left.empty() &&
         !frame.right.empty()) {
       std::vector<MarkerDetection> dl, dr;
-      if (right_thread) {
-        right_thread->Start(frame.right);
-        dl = left_detector.Detect(frame.left);
-        dr = right_thread->Wait();
+      if (options.parallel_detection) {
+        dl = std::any_cast<std::vector<MarkerDetection>>(std::move(frame.left_result));
+        dr = std::any_cast<std::vector<MarkerDetection>>(std::move(frame.right_result));
       } else {
-        dl = left_detector.Detect(frame.left);
-        dr = right_detector.Detect(frame.right);
+        dl = (*detectors)[0].Detect(frame.left);
+        dr = (*detectors)[1].Detect(frame.right);
       }
       nl = static_cast<int>(dl.size());
       nr = static_cast<int>(dr.size());

@@ -35,9 +35,9 @@ struct CaptureOptions {
   bool remove_head_motion = true;
   // Process at most this many frames per item (0: all).
   long max_frames = 0;
-  // Detect the right camera's markers in a helper thread while the calling thread detects the
-  // left one's (the recording already decodes each camera in its own thread, see
-  // RecordingOptions::read_ahead). Results do not depend on it.
+  // Detect each camera's markers in its reader thread right after decoding (see
+  // RecordingOptions::read_ahead; capture::StereoRecording::SetFrameWork), overlapping the other
+  // camera and the matching; else in the calling thread. Results do not depend on it.
   bool parallel_detection = true;
 
   bool Check() const;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -177,16 +179,113 @@ std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& image) {
   }
   cv::threshold(contrast_, mask_, options_.min_contrast * scale - 1e-9, 255, cv::THRESH_BINARY);
   if (mask_.depth() != CV_8U) mask_.convertTo(mask_, CV_8U);
-  const int num = cv::connectedComponentsWithStats(mask_, labels_, stats_, centroids_, 8, CV_32S);
+  const int num = components_.Label(mask_);
   if (grey->depth() == CV_8U) {
-    MeasureBlobs<unsigned char>(*grey, labels_, stats_, num, options_, scale, &out);
+    MeasureBlobs<unsigned char>(*grey, components_.labels(), components_.stats(), num, options_,
+                                scale, &out);
   } else {
-    MeasureBlobs<unsigned short>(*grey, labels_, stats_, num, options_, scale, &out);
+    MeasureBlobs<unsigned short>(*grey, components_.labels(), components_.stats(), num, options_,
+                                 scale, &out);
   }
   std::sort(out.begin(), out.end(), [](const MarkerDetection& a, const MarkerDetection& b) {
     return a.centre.y() != b.centre.y() ? a.centre.y() < b.centre.y() : a.centre.x() < b.centre.x();
   });
   return out;
+}
+
+int SparseComponents::Label(const cv::Mat& mask) {
+  CV_Assert(mask.type() == CV_8UC1);
+  const int rows = mask.rows, cols = mask.cols;
+  // Clear the previous frame's labels (only its runs were written).
+  if (labels_.rows != rows || labels_.cols != cols || labels_.type() != CV_32S) {
+    labels_ = cv::Mat::zeros(rows, cols, CV_32S);
+  } else {
+    for (const Run& r : runs_)
+      std::fill(labels_.ptr<int>(r.y) + r.x0, labels_.ptr<int>(r.y) + r.x1 + 1, 0);
+  }
+  runs_.clear();
+  row_begin_.assign(static_cast<std::size_t>(rows) + 1, 0);
+  // Runs, skipping empty stretches eight bytes at a time.
+  for (int y = 0; y < rows; ++y) {
+    row_begin_[y] = static_cast<int>(runs_.size());
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+    int x = 0;
+    while (x < cols) {
+      if (x + 8 <= cols) {
+        std::uint64_t word;
+        std::memcpy(&word, m + x, sizeof(word));
+        if (word == 0) {
+          x += 8;
+          continue;
+        }
+      }
+      if (m[x] == 0) {
+        ++x;
+        continue;
+      }
+      const int x0 = x;
+      while (x < cols && m[x] != 0) ++x;
+      runs_.push_back({y, x0, x - 1, static_cast<int>(runs_.size())});
+    }
+  }
+  row_begin_[rows] = static_cast<int>(runs_.size());
+  const auto find = [this](int r) {
+    while (runs_[r].parent != r) {
+      runs_[r].parent = runs_[runs_[r].parent].parent;  // path halving
+      r = runs_[r].parent;
+    }
+    return r;
+  };
+  // Union with the runs of the row above that touch (8-connectivity: overlapping or diagonal).
+  for (int y = 1; y < rows; ++y) {
+    int a = row_begin_[y - 1];
+    const int a_end = row_begin_[y];
+    for (int b = row_begin_[y]; b < row_begin_[y + 1]; ++b) {
+      while (a < a_end && runs_[a].x1 < runs_[b].x0 - 1) ++a;
+      for (int k = a; k < a_end && runs_[k].x0 <= runs_[b].x1 + 1; ++k) {
+        const int ra = find(k), rb = find(b);
+        if (ra != rb) runs_[std::max(ra, rb)].parent = std::min(ra, rb);
+      }
+    }
+  }
+  // Labels in raster order of each component's first run; stats as OpenCV gives them.
+  label_of_.assign(runs_.size(), 0);
+  int num = 1;
+  std::vector<int>& box = box_;
+  box.assign(5, 0);
+  for (int r = 0; r < static_cast<int>(runs_.size()); ++r) {
+    const int root = find(r);
+    if (label_of_[root] == 0) {
+      label_of_[root] = num++;
+      box.insert(box.end(), {runs_[r].x0, runs_[r].y, runs_[r].x1, runs_[r].y, 0});
+    }
+    const int label = label_of_[root];
+    int* b = &box[static_cast<std::size_t>(label) * 5];
+    const Run& run = runs_[r];
+    b[0] = std::min(b[0], run.x0);
+    b[2] = std::max(b[2], run.x1);
+    b[3] = std::max(b[3], run.y);
+    b[4] += run.x1 - run.x0 + 1;
+    std::fill(labels_.ptr<int>(run.y) + run.x0, labels_.ptr<int>(run.y) + run.x1 + 1, label);
+  }
+  stats_.create(num, cv::CC_STAT_MAX, CV_32S);
+  int* s0 = stats_.ptr<int>(0);
+  s0[cv::CC_STAT_LEFT] = 0;
+  s0[cv::CC_STAT_TOP] = 0;
+  s0[cv::CC_STAT_WIDTH] = cols;
+  s0[cv::CC_STAT_HEIGHT] = rows;
+  s0[cv::CC_STAT_AREA] = rows * cols;
+  for (int label = 1; label < num; ++label) {
+    const int* b = &box[static_cast<std::size_t>(label) * 5];
+    int* st = stats_.ptr<int>(label);
+    st[cv::CC_STAT_LEFT] = b[0];
+    st[cv::CC_STAT_TOP] = b[1];
+    st[cv::CC_STAT_WIDTH] = b[2] - b[0] + 1;
+    st[cv::CC_STAT_HEIGHT] = b[3] - b[1] + 1;
+    st[cv::CC_STAT_AREA] = b[4];
+    s0[cv::CC_STAT_AREA] -= b[4];
+  }
+  return num;
 }
 
 std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const DetectionOptions& options) {

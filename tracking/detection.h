@@ -49,6 +49,30 @@ struct MarkerDetection {
 // its contrast over the blob and a one-pixel border. Sorted by y then x. Thread-safe.
 std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const DetectionOptions& options);
 
+// 8-connected components of a binary 8-bit mask whose non-zero pixels are a small share of it
+// (marker candidates), from its horizontal runs: the same components, stats and labelling as
+// cv::connectedComponentsWithStats (labels numbered in raster order of each component's first
+// pixel; the background's row: its area, the whole image as its box), several times faster on
+// such masks. Reuses its buffers between calls; after Label(),
+// labels() holds each component's label on its pixels and 0 elsewhere.
+class SparseComponents {
+ public:
+  // Returns the number of labels, the background 0 included.
+  int Label(const cv::Mat& mask);
+  const cv::Mat& labels() const { return labels_; }  // CV_32S
+  const cv::Mat& stats() const { return stats_; }    // rows of cv::CC_STAT_*, CV_32S
+
+ private:
+  struct Run {
+    int y, x0, x1, parent;  // pixels [x0, x1] of row y; parent: union-find over runs
+  };
+  cv::Mat labels_, stats_;
+  std::vector<Run> runs_;       // the last mask's runs, row-major; only they are set in labels_
+  std::vector<int> row_begin_;  // first run of each row (rows + 1 entries)
+  std::vector<int> label_of_;   // per root run: its label
+  std::vector<int> box_;        // per label: left, top, right, bottom, area
+};
+
 // Same, reusing caller-owned scratch images between calls (for a per-camera loop at 120 Hz).
 class MarkerDetector {
  public:
@@ -59,8 +83,8 @@ class MarkerDetector {
  private:
   DetectionOptions options_;
   cv::Mat kernel_, half_kernel_;  // half_kernel_ empty: markers too small for half resolution
-  cv::Mat grey_, small_, small_background_, background_, contrast_, mask_, labels_, stats_,
-      centroids_;
+  cv::Mat grey_, small_, small_background_, background_, contrast_, mask_;
+  SparseComponents components_;
 };
 
 }  // namespace labial

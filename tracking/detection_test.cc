@@ -48,6 +48,63 @@ cv::Mat RenderScene(const std::vector<Disc>& discs, int width, int height, doubl
   return out;
 }
 
+// Same components as cv::connectedComponentsWithStats (8-connectivity): identical stats per
+// component, the background's area, and labels that induce the same partition, on masks with
+// diagonal contacts, U shapes joined only in a later row, runs across the 8-byte skipping and
+// touching the image edges, random sparse and dense masks, then an empty one (the previous labels
+// cleared).
+TEST(SparseComponents, SameComponentsAsOpenCv) {
+  std::mt19937 rng(11);
+  std::vector<cv::Mat> masks;
+  cv::Mat shapes = cv::Mat::zeros(40, 53, CV_8U);
+  cv::rectangle(shapes, cv::Rect(3, 3, 2, 10), 255, cv::FILLED);  // U: two legs ...
+  cv::rectangle(shapes, cv::Rect(9, 3, 2, 10), 255, cv::FILLED);
+  cv::rectangle(shapes, cv::Rect(3, 12, 8, 2), 255, cv::FILLED);  // ... joined at the bottom
+  shapes.at<std::uint8_t>(20, 20) = shapes.at<std::uint8_t>(21, 21) = 255;  // diagonal pair
+  shapes.at<std::uint8_t>(20, 24) = shapes.at<std::uint8_t>(21, 23) = 255;  // anti-diagonal
+  shapes.at<std::uint8_t>(25, 30) = shapes.at<std::uint8_t>(25, 32) = 255;  // gap: two
+  cv::rectangle(shapes, cv::Rect(0, 30, 53, 1), 255, cv::FILLED);           // a full row
+  cv::rectangle(shapes, cv::Rect(50, 0, 3, 40), 255, cv::FILLED);           // the right edge
+  shapes.at<std::uint8_t>(39, 0) = 255;                                     // a corner
+  masks.push_back(shapes);
+  for (const double share : {0.01, 0.05, 0.3, 0.6}) {
+    cv::Mat m(97, 131, CV_8U);
+    std::bernoulli_distribution on(share);
+    for (int y = 0; y < m.rows; ++y)
+      for (int x = 0; x < m.cols; ++x) m.at<std::uint8_t>(y, x) = on(rng) ? 255 : 0;
+    masks.push_back(m);
+  }
+  masks.push_back(cv::Mat::zeros(97, 131, CV_8U));
+  SparseComponents sparse;
+  for (std::size_t i = 0; i < masks.size(); ++i) {
+    SCOPED_TRACE("mask " + std::to_string(i));
+    const cv::Mat& mask = masks[i];
+    cv::Mat labels, stats, centroids;
+    const int expected =
+        cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    const int num = sparse.Label(mask);
+    ASSERT_EQ(num, expected);
+    // Labels map one to one, and each label's stats agree.
+    std::vector<int> to_opencv(num, -1), from_opencv(num, -1);
+    for (int y = 0; y < mask.rows; ++y) {
+      for (int x = 0; x < mask.cols; ++x) {
+        const int a = sparse.labels().at<int>(y, x), b = labels.at<int>(y, x);
+        ASSERT_EQ(a == 0, b == 0) << x << "," << y;
+        if (to_opencv[a] < 0) to_opencv[a] = b;
+        if (from_opencv[b] < 0) from_opencv[b] = a;
+        ASSERT_EQ(to_opencv[a], b) << x << "," << y;
+        ASSERT_EQ(from_opencv[b], a) << x << "," << y;
+      }
+    }
+    EXPECT_EQ(sparse.stats().at<int>(0, cv::CC_STAT_AREA), stats.at<int>(0, cv::CC_STAT_AREA));
+    for (int a = 1; a < num; ++a) {
+      for (int k = 0; k < cv::CC_STAT_MAX; ++k) {
+        EXPECT_EQ(sparse.stats().at<int>(a, k), stats.at<int>(to_opencv[a], k)) << a << " " << k;
+      }
+    }
+  }
+}
+
 TEST(DetectionOptions, DefaultsAreValid) { EXPECT_TRUE(DetectionOptions().Check()); }
 
 TEST(DetectionOptions, RejectsInconsistentSizes) {

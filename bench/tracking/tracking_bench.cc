@@ -416,12 +416,11 @@ int main(int argc, char** argv) {
               std::thread::hardware_concurrency(), config.repeat);
   std::printf("labial's decoder: %s per camera, %d reader threads (read-ahead %d frames)\n",
               decoder.c_str(), reader_threads, config.read_ahead);
-  // Threads: the calling one, the right camera's detection helper, the reader per camera, and
-  // FFmpeg's decoding threads per camera (1: decoding in the reader itself).
+  // Threads: the calling one (matching, triangulation), a reader per camera (decoding, then
+  // detection), and FFmpeg's decoding threads per camera (1: decoding in the reader itself).
   const std::string ffmpeg = fmt::format("ffmpeg {}/camera", decoder_threads);
   const std::string decode_threads = fmt::format("1+{} readers, {}", reader_threads, ffmpeg);
-  const std::string labial_threads =
-      fmt::format("1+1 detect+{} readers, {}", reader_threads, ffmpeg);
+  const std::string labial_threads = fmt::format("1+{} readers, {}", reader_threads, ffmpeg);
   const char* names[kNumModes] = {
       "decode only, labial's decoder (floor)", "decode only, cv::VideoCapture (BGR)",
       "labial (decode+detect+match+triangulate)", "labial, old path (cv::VideoCapture, serial)",
