@@ -268,7 +268,8 @@ bool Continues(const std::vector<std::vector<Eigen::Vector3d>>& points, const Ca
       }
       const int ahead = std::min(g + 1, std::max(1, link.max_extrapolation_frames));
       const Eigen::Vector3d predicted = x0 + velocity * ahead;
-      return (points[end][end_point] - predicted).norm() <= 2.0 * link.max_gate_mm;
+      if ((points[end][end_point] - predicted).norm() <= 2.0 * link.max_gate_mm) return true;
+      break;  // the nearest observation on this side decides it
     }
   }
   return false;

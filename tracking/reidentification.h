@@ -17,17 +17,27 @@
 //    with that median and spread.
 // 3. Candidates: the hint runs and the tracklets of the points no marker took (linked frame to
 //    frame by constant-velocity prediction and gated optimal assignment, as the tracker does).
-// 4. A candidate fits a marker when it is not observed in any of the candidate's frames and the
-//    candidate's distances to the marker's partners, in the frames where they were observed,
-//    agree with the learnt ones (at least `min_checks` checks, `min_pass_share` of them within
-//    tolerance). It is given that identity only when the match is unambiguous: it fits no other
-//    marker, and no other candidate overlapping it in time fits that marker. A wrong identity is
-//    worse than a gap, so ambiguous candidates are left unlabelled. A hint run whose distances
-//    contradict its marker is rejected. Accepted candidates add observations (and partners'
-//    evidence), so the decisions repeat until nothing changes.
+// 4. A candidate fits a marker when the marker is not observed in any of the candidate's frames
+//    and the candidate's distances to the marker's partners, in the frames where they were
+//    observed, agree with the learnt ones: at least `min_checks` checks (partner x frame),
+//    `min_pass_share` of them within tolerance, and more partners whose median distance over the
+//    candidate is the learnt one (to within the pair's spread) than partners whose is not. It is
+//    given that identity only when the match is unambiguous: it fits no other marker, and no
+//    other candidate overlapping it in time fits that marker; when it fits several, or shares
+//    its marker with such a competitor, only a candidate that continues the marker's own run
+//    (starting within `max_bridge_frames` of it, near where its motion leads) while no competitor
+//    does is given it. A wrong identity is worse than a gap, so ambiguous candidates are left
+//    unlabelled. A hint run that its partners clearly contradict (most checks fail, more
+//    partners disagree than agree) is rejected. Accepted candidates add observations (and
+//    partners' evidence), so the decisions repeat until nothing changes.
 // 5. Hint runs without enough evidence either way (a marker with no rigid partner in view) are
-//    kept, as the tracker proposed them, unless they fit another marker; they are the
-//    "identity changes" that continuity alone does not vouch for.
+//    kept, as the tracker proposed them, unless they fit another marker or another candidate in
+//    their frames fits theirs; only the tracker's extrapolation proposed them, so they are counted
+//    as identity changes (TrackingSummary).
+//
+// Distances, not a predicted position: they need no three partners in view (one or two suffice
+// over many frames), at the price of mirror images (a point at the same distances from every
+// partner), which the ambiguity rule leaves unlabelled.
 
 #include <vector>
 
