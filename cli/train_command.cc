@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "core/io/manifest.h"
 #include "core/phonetics/inventory.h"
+#include "synthesis/model_selection.h"
 #include "training/reference_set.h"
 #include "training/training.h"
 #include "training/training_items.h"
@@ -39,6 +40,9 @@ struct TrainFlags {
   bool no_smooth = false;
   bool recorded_params = false;
   std::string sensor_set;
+  bool no_select = false;
+  bool adopt_given = false;
+  int folds = ModelSelectionOptions().folds;
 };
 
 std::string CsvField(const std::string& s) {
@@ -107,7 +111,15 @@ void SetupTrain(CLI::App& app) {
   sub->add_flag("--recorded-params", f->recorded_params,
                 "Use the parameter tracks an item's .h5 track file already holds (e.g. a "
                 "simulator's ground truth) instead of recomputing them from its markers");
-  DeferOn(sub, [f] {
+  sub->add_flag("--no-select", f->no_select,
+                "No cross-validation: train with the given adopt threshold and leave Eq. 2's "
+                "weights as synthesis configures them (default: the adopt threshold and the Eq. 2 "
+                "paradigmatic scale of each parameter are chosen on held-out folds of the "
+                "training sentences)");
+  sub->add_option("--folds", f->folds, "Folds of the training sentences for the selection")
+      ->capture_default_str();
+  DeferOn(sub, [f, sub] {
+    f->adopt_given = sub->count("--adopt") > 0;
     TrainingOptions options;
     options.train_split_only = !f->all_splits;
     options.num_threads = f->threads;
@@ -140,10 +152,31 @@ void SetupTrain(CLI::App& app) {
     const std::vector<TrainingItem> items =
         LoadTrainingItems(manifest, inventory, item_options, bar.get());
     TrainingSummary summary;
+    ModelSelectionSummary selection;
+    ModelSelectionOptions selection_options;
+    selection_options.folds = f->folds;
+    // An adopt threshold given on the command line is kept; the selection still weighs Eq. 2.
+    if (f->adopt_given) selection_options.adopt_spread_percent.clear();
+    if (!selection_options.Check()) throw UsageError("--folds: at least 2");
+    // Cross-validation needs a training sentence per fold at least: a smaller corpus is trained
+    // as it is (and says so).
+    const std::size_t sentences = NumSelectionSentences(items, options);
+    const bool select = !f->no_select && sentences >= static_cast<std::size_t>(f->folds);
+    if (!f->no_select && !select) {
+      std::printf(
+          "No model selection: %zu training sentences for %d folds; the adopt threshold and Eq. 2 "
+          "weights stay as given\n",
+          sentences, f->folds);
+    }
     const ReferenceSet set =
-        TrainReferenceSet(items, inventory, options, MetadataFor(manifest), bar.get(), &summary);
+        !select ? TrainReferenceSet(items, inventory, options, MetadataFor(manifest), bar.get(),
+                                    &summary)
+                : TrainWithModelSelection(items, inventory, options, SynthesisOptions(),
+                                          selection_options, MetadataFor(manifest), bar.get(),
+                                          &summary, &selection);
     WriteReferenceSet(f->out, set);
     if (!f->transitions.empty()) WriteTransitionsCsv(f->transitions, summary);
+    if (select) std::printf("%s", selection.BriefReport().c_str());
     std::printf("%s", summary.BriefReport().c_str());
     std::printf("Wrote %s: %zu reference sigmoids, %zu phoneme statistics, %zu vowels\n",
                 f->out.c_str(), set.sigmoids.size(), set.phoneme_stats.size(), set.vowels.size());

@@ -11,6 +11,7 @@ labial_add_library(NAME labial_synthesis
     metrics.h metrics.cc
     cohen_massaro.h cohen_massaro.cc
     evaluation.h evaluation.cc
+    model_selection.h model_selection.cc
   PUBLIC_LINK_LIBS labial_training labial_core
   PRIVATE_LINK_LIBS NLopt::nlopt Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json)
 if(TARGET labial_plot)
@@ -26,8 +27,9 @@ labial_add_test(NAME synthesis_tests
     incremental_test.cc
     sppas_test.cc
     evaluation_test.cc
+    model_selection_test.cc
     testing/synthetic_speaker.h testing/synthetic_speaker.cc
-  LINK_LIBS labial_synthesis labial_training nlohmann_json::nlohmann_json)
+  LINK_LIBS labial_synthesis labial_training nlohmann_json::nlohmann_json fmt::fmt)
 if(TARGET synthesis_tests AND TARGET labial_plot)
   target_compile_definitions(synthesis_tests PRIVATE LABIAL_HAVE_PLOT=1)
 endif()

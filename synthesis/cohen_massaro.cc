@@ -242,16 +242,40 @@ CohenMassaroModel CohenMassaroModel::Fit(const std::vector<TrainingItem>& items,
     model.default_target_[pi] = range.available ? 0.5 * (range.min_mm + range.max_mm) : 0.0;
     if (!range.available) continue;
     auto& table = model.phonemes_[pi];
+    // The pause is a segment like any other here, centred on its middle: its target starts from
+    // the mean value there (the middle fifth) over the training pauses of at least 0.15 s, not
+    // from the reference set's rest posture (measured where a pause is farthest from speech, for
+    // labial's phrase boundaries): the baseline keeps the statistics it was designed with.
+    double pause_sum = 0.0;
+    std::size_t pause_count = 0;
+    for (const TrainingItem& item : items) {
+      const ParamTracks& tr = item.params;
+      if (!tr.available[pi] || tr.num_frames() == 0) continue;
+      for (const Phone& p : item.phones.phones) {
+        if (!p.pause || p.duration_s() < 0.15) continue;
+        const double mid = 0.5 * (p.start_s + p.end_s), half = 0.1 * p.duration_s();
+        double sum = 0.0;
+        int n = 0;
+        for (std::size_t f = 0; f < tr.num_frames(); ++f) {
+          const double t = tr.time(f);
+          if (t < mid - half - 1e-9 || t > mid + half + 1e-9) continue;
+          const double v = tr.values(static_cast<Eigen::Index>(f), pi);
+          if (std::isfinite(v)) sum += v, ++n;
+        }
+        if (n > 0) pause_sum += sum / n, ++pause_count;
+      }
+    }
     // Parameters of every phoneme seen in training, initialised from the statistics.
     for (const TrainingItem& item : items) {
       for (const Phone& p : item.phones.phones) {
         const std::string s = SegmentSymbol(p);
         if (table.count(s)) continue;
         CohenMassaroPhoneme ph;
-        const PhonemeStats* st = refset.FindStats(s, param);
+        const PhonemeStats* st = p.pause ? nullptr : refset.FindStats(s, param);
         ph.target = (st != nullptr && st->all.count > 0 && std::isfinite(st->all.centre_mean_mm))
                         ? st->all.centre_mean_mm
-                        : model.default_target_[pi];
+                    : p.pause && pause_count > 0 ? pause_sum / static_cast<double>(pause_count)
+                                                 : model.default_target_[pi];
         if (options.resistance && !p.pause && ClosureTarget(inventory, s, param)) {
           ph.resistance_logit = 0.0;
           model.resistant_[pi].insert(s);

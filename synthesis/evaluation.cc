@@ -317,6 +317,7 @@ std::string EvaluationSummary::Json() const {
     if (has_baseline) e["baseline"] = ScoresJson(it.baseline);
     if (has_ablation) e["ablation"] = ScoresJson(it.ablation);
     if (!it.plot.empty()) e["plot"] = it.plot;
+    if (!it.tracks_csv.empty()) e["tracks_csv"] = it.tracks_csv;
     j["items"].push_back(e);
   }
   return j.dump(2) + "\n";
@@ -420,6 +421,35 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
       CountClosures(base, item.phones, inventory, closure, options.closure_tolerance_mm,
                     &summary.closure_baseline);
       e.baseline = Scores(a_baseline, refset);
+    }
+    if (!out_dir.empty()) {
+      // Every frame of every model beside the measured one, for scripts (residuals by context).
+      std::string csv = "time_s";
+      const std::vector<std::pair<std::string, const ParamTracks*>> columns = {
+          {"measured", &measured},
+          {"labial", &r.tracks},
+          {"ablation", summary.has_ablation ? &ablated : nullptr},
+          {"baseline", summary.has_baseline ? &base : nullptr}};
+      for (const auto& [name, tracks] : columns) {
+        if (tracks == nullptr) continue;
+        for (LabialParam p : kAllLabialParams)
+          csv += fmt::format(",{}_{}", name, LabialParamName(p));
+      }
+      csv += '\n';
+      for (std::size_t f = 0; f < measured.num_frames(); ++f) {
+        csv += fmt::format("{:.6f}", measured.time(f));
+        for (const auto& [name, tracks] : columns) {
+          if (tracks == nullptr) continue;
+          for (int p = 0; p < kNumLabialParams; ++p) {
+            const double v =
+                tracks->available[p] ? tracks->values(static_cast<Eigen::Index>(f), p) : kNaN;
+            csv += std::isfinite(v) ? fmt::format(",{:.4f}", v) : std::string(",nan");
+          }
+        }
+        csv += '\n';
+      }
+      e.tracks_csv = "items/" + item.id + ".csv";
+      WriteFileAtomically(out_dir / e.tracks_csv, csv);
     }
 #ifdef LABIAL_HAVE_PLOT
     if (plots) {

@@ -63,6 +63,9 @@ struct ItemEvaluation {
   double duration_s = 0.0;
   ModelScores labial, ablation, baseline;
   std::string plot;  // file name in the output folder, empty without plots
+  // items/<id>.csv in the output folder: time_s, then measured_LA .. JA, labial_*, ablation_*,
+  // baseline_* (the models run), mm, one row per measured frame; empty without an output folder.
+  std::string tracks_csv;
   std::size_t fallbacks = 0;
 };
 
@@ -91,7 +94,8 @@ struct EvaluationSummary {
 };
 
 // Evaluates on `test_items` (measured tracks + phones); the baseline is fitted on `train_items`.
-// With a non-empty `out_dir`, writes summary.json, table.md, (with plots) a PNG per item
+// With a non-empty `out_dir`, writes summary.json, table.md, items/<id>.csv (every model's
+// frames beside the measured ones), (with plots) a PNG per item
 // (items/<id>.png: predicted against measured with phone labels, as the paper's Figure 5), and
 // index.html, a self-contained page (the tables, every plot embedded); every file atomically.
 // Throws DataError when no test item is given, UsageError for invalid options.

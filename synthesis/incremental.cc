@@ -1,5 +1,6 @@
 #include "synthesis/incremental.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -32,11 +33,14 @@ double IncrementalSynthesizer::FinalUntil() const {
   const double origin = ph.front().start_s;
   auto out = [&](double t) { return origin + (t - origin) / o.speech_rate; };
   if (finished_) return std::numeric_limits<double>::infinity();
-  // The last phrase-boundary pause known: everything before its centre (less the spline's
-  // support) is decided.
+  // The last phrase-boundary pause known: everything before its anchor as a pause between
+  // phrases (its centre, or pause_reach_s into it for a long pause; less the spline's support) is
+  // decided, whatever follows.
   for (std::size_t k = ph.size(); k-- > 0;) {
     if (ph[k].pause && ph[k].duration_s() >= o.phrase_pause_s) {
-      return out(0.5 * (ph[k].start_s + ph[k].end_s)) - 3.0 * o.knot_spacing_s;
+      const double anchor = std::min(out(0.5 * (ph[k].start_s + ph[k].end_s)),
+                                     out(ph[k].start_s) + synthesizer_.pause_reach_s());
+      return anchor - 3.0 * o.knot_spacing_s;
     }
   }
   return -std::numeric_limits<double>::infinity();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 
@@ -232,6 +233,13 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
                 : Finite(options_.rest_mm[pi]) ? options_.rest_mm[pi]
                                                : neutral_[pi];
   }
+  pause_reach_s_ = TrainingOptions().pause_reach_s;
+  auto reach = refset_.metadata.training_options.find("pause_reach_s");
+  if (reach != refset_.metadata.training_options.end()) {
+    char* end = nullptr;
+    const double v = std::strtod(reach->second.c_str(), &end);
+    if (end != reach->second.c_str() && std::isfinite(v) && v >= 0.0) pause_reach_s_ = v;
+  }
   std::array<double, kNumLabialParams> scale{};
   for (int p = 0; p < kNumLabialParams; ++p) {
     const double span = refset_.ranges[p].span_mm();
@@ -362,7 +370,10 @@ ResolvedSigmoid Synthesizer::Resolve(const ReferenceKey& key) const {
   result.reference.key = key;
   const bool pause_end =
       key.phonemes.front() == kPauseSymbol || key.phonemes.back() == kPauseSymbol;
-  if (!pause_end) {
+  // Transitions out of and back to rest are learnt as any other (training's pause transitions),
+  // and completed the same way on their phoneme end (a pause end is never completed: it has no
+  // isolated-vowel coordinates).
+  {
     if (Lookup(key, &result.reference)) {
       result.source = SigmoidSource::kRecorded;
       result.detail = key.ToString();
@@ -416,7 +427,8 @@ ResolvedSigmoid Synthesizer::Resolve(const ReferenceKey& key) const {
   r.t0 = RelativeT0{0.5, 0.0, 1.0};
   result.source = SigmoidSource::kFallback;
   result.detail = pause_end
-                      ? "phrase boundary: rest value at the pause"
+                      ? "phrase boundary: no reference to complete " + key.ToString() +
+                            " from; rest value at the pause"
                       : "no reference to complete " + key.ToString() + " from; statistics of " +
                             key.phonemes.front() + " and " + key.phonemes.back();
   return result;
@@ -586,7 +598,11 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
       const double w = neutral + h_factor * (v - neutral);
       return std::clamp(w, std::min(lo, v), std::max(hi, v));
     };
-    auto centre = [&](std::size_t k) { return 0.5 * (ph[k].start_s + ph[k].end_s); };
+    // A node's time: a phoneme's centre; a phrase-boundary pause's anchor (training's rule, so
+    // that the learnt windows match).
+    auto centre = [&](std::size_t k) {
+      return ph[k].pause ? PauseAnchor(ph, k, pause_reach_s_) : 0.5 * (ph[k].start_s + ph[k].end_s);
+    };
 
     struct Piece {
       Sigmoid sig;
@@ -594,6 +610,14 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
     };
     std::vector<Piece> pieces;
     AmplitudeProblem problem;
+    const SynthesisSettings& chosen = refset_.synthesis;
+    const bool settings = options_.use_reference_set_settings;
+    const double paradigmatic = settings ? chosen.paradigmatic_scale[pi] : 1.0;
+    AmplitudeAdaptationOptions adaptation = options_.adaptation;
+    if (settings && !std::isnan(chosen.stiffness[pi])) adaptation.ridge = chosen.stiffness[pi];
+    const bool context_targets = settings && chosen.context_vowel_targets[pi] >= 0
+                                     ? chosen.context_vowel_targets[pi] == 1
+                                     : options_.vowel_targets_from_context;
     for (std::size_t n = 0; n < nodes.size(); ++n) {
       const Phone& p = ph[nodes[n]];
       AmplitudeNode node;
@@ -622,7 +646,7 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
         }
         const VowelReference* v = vowel ? refset_.FindVowel(p.symbol) : nullptr;
         const PhonemeStats* in_context =
-            options_.vowel_targets_from_context ? refset_.FindStats(p.symbol, param) : nullptr;
+            vowel && context_targets ? refset_.FindStats(p.symbol, param) : nullptr;
         if (in_context != nullptr && in_context->all.count > 0 &&
             Finite(in_context->all.centre_mean_mm)) {
           node.target = hyper(in_context->all.centre_mean_mm);
@@ -638,6 +662,8 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
           }
         }
       }
+      node.a2 *= paradigmatic;
+      node.a3 *= paradigmatic;
       problem.nodes.push_back(node);
     }
     for (std::size_t n = 0; n + 1 < nodes.size(); ++n) {
@@ -658,7 +684,11 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
       piece.t_min = centre(a);
       piece.t_max = centre(b);
       pieces.push_back(piece);
-      problem.sigmoids.push_back({piece.sig.Eval(piece.t_min), piece.sig.Eval(piece.t_max),
+      // Eq. 2's initial and final values: at the window's ends; at a pause, the sigmoid's own
+      // start or end value (the rest it moves from or to), which does not depend on how long the
+      // pause is or on what follows it (incremental synthesis).
+      problem.sigmoids.push_back({ph[a].pause ? piece.sig.vi : piece.sig.Eval(piece.t_min),
+                                  ph[b].pause ? piece.sig.vf : piece.sig.Eval(piece.t_max),
                                   static_cast<int>(n), static_cast<int>(n + 1)});
       TransitionProvenance prov;
       prov.param = param;
@@ -680,7 +710,7 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
     }
     const std::size_t first_transition = result.transitions.size() - pieces.size();
     if (options_.amplitude_adaptation && !pieces.empty()) {
-      const AmplitudeAdaptationSummary s = AdaptAmplitudes(problem, options_.adaptation);
+      const AmplitudeAdaptationSummary s = AdaptAmplitudes(problem, adaptation);
       for (std::size_t i = 0; i < pieces.size(); ++i) {
         pieces[i].shift = s.shifts[i];
         result.transitions[first_transition + i].shift_mm = s.shifts[i];
@@ -688,8 +718,8 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
       result.adaptation_initial_cost += s.initial_cost;
       result.adaptation_final_cost += s.final_cost;
     } else if (!pieces.empty()) {
-      const double cost = AmplitudeCost(problem, std::vector<double>(pieces.size(), 0.0),
-                                        options_.adaptation.ridge);
+      const double cost =
+          AmplitudeCost(problem, std::vector<double>(pieces.size(), 0.0), adaptation.ridge);
       result.adaptation_initial_cost += cost;
       result.adaptation_final_cost += cost;
     }

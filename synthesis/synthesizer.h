@@ -86,6 +86,9 @@ struct SynthesisOptions {
   // interpolated (barycentric coordinates in the isolated-vowel space). Language data: the
   // paper's French /a i u y/ by default; any vowel of the inventory with an isolated reference.
   std::vector<std::string> anchor_vowels = {"a", "i", "u", "y"};
+  // Apply the reference set's synthesis settings (ReferenceSet::synthesis: the Eq. 2 paradigmatic
+  // scale of each parameter chosen by cross-validation in training) on top of the weights above.
+  bool use_reference_set_settings = true;
   // Pauses at least this long (s) are phrase boundaries; shorter ones are neutral (>= 0).
   double phrase_pause_s = 0.15;
   // The speaker's rest posture at phrase-boundary pauses, mm, per parameter, used when the
@@ -182,6 +185,9 @@ class Synthesizer {
 
   const SynthesisOptions& options() const { return options_; }
   const ReferenceSet& reference_set() const { return refset_; }
+  // How far into a phrase-boundary pause its transitions reach (PauseAnchor), s: the reference
+  // set's training option pause_reach_s (the default for sets trained without it).
+  double pause_reach_s() const { return pause_reach_s_; }
 
   // The whole trajectory of `phones` (sorted, non-overlapping; pauses allowed). Throws DataError
   // for a phone sequence with no phoneme, unsorted times, or a symbol that is not in the
@@ -218,6 +224,7 @@ class Synthesizer {
   std::map<std::string, std::vector<double>> anchor_weights_;  // per non-anchor vowel
   std::array<double, kNumLabialParams> neutral_{};
   std::array<double, kNumLabialParams> rest_{};
+  double pause_reach_s_ = 0.5;  // the reference set's training option (PauseAnchor)
 };
 
 }  // namespace labial

@@ -16,7 +16,7 @@ labial_add_test(NAME training_tests
     reference_set_test.cc
     sigmoid_fit_test.cc
     training_test.cc
-  LINK_LIBS labial_training Ceres::ceres)
+  LINK_LIBS labial_training Ceres::ceres fmt::fmt)
 
 # Anticipation strategies through the whole path: simulated markers -> params -> training.
 labial_add_test(NAME training_strategy_tests

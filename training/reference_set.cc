@@ -1,6 +1,7 @@
 #include "training/reference_set.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <sstream>
@@ -551,6 +552,19 @@ void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& se
     WritePhonemeStats(root, set);
     WriteVowels(root, set);
     WriteConstraints(root, set);
+    {
+      hdf5::Group g = root.CreateGroup("synthesis");
+      const SynthesisSettings& st = set.synthesis;
+      g.SetAttribute("selected", static_cast<std::int64_t>(st.selected ? 1 : 0));
+      g.SetAttribute("paradigmatic_scale", std::vector<double>(st.paradigmatic_scale.begin(),
+                                                               st.paradigmatic_scale.end()));
+      g.SetAttribute("stiffness", std::vector<double>(st.stiffness.begin(), st.stiffness.end()));
+      g.SetAttribute("context_vowel_targets",
+                     std::vector<std::int64_t>(st.context_vowel_targets.begin(),
+                                               st.context_vowel_targets.end()));
+      g.SetAttribute("columns", std::string("LA PR ST JA"));
+      g.SetAttribute("method", st.method);
+    }
   }
   writer.Commit();
 }
@@ -603,6 +617,46 @@ ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
   ReadPhonemeStats(file, &set);
   ReadVowels(file, &set);
   ReadConstraints(file, &set);
+  if (m.format_version >= 2 && file.HasGroup("synthesis")) {
+    hdf5::Group g = file.OpenGroup("synthesis");
+    SynthesisSettings& st = set.synthesis;
+    st.selected = g.ReadIntAttribute("selected") != 0;
+    const std::vector<double> scale = g.ReadDoubleVectorAttribute("paradigmatic_scale");
+    if (scale.size() != kNumLabialParams) {
+      throw DataError(
+          path, "/synthesis",
+          fmt::format("paradigmatic_scale has {} values, expected 4 (LA PR ST JA)", scale.size()));
+    }
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      if (!(scale[p] >= 0.0) || !std::isfinite(scale[p])) {
+        throw DataError(
+            path, "/synthesis",
+            fmt::format("paradigmatic_scale[{}] = {} is not a finite value >= 0", p, scale[p]));
+      }
+      st.paradigmatic_scale[p] = scale[p];
+    }
+    const std::vector<double> stiffness = g.ReadDoubleVectorAttribute("stiffness");
+    const std::vector<std::int64_t> context = g.ReadIntVectorAttribute("context_vowel_targets");
+    if (stiffness.size() != kNumLabialParams || context.size() != kNumLabialParams) {
+      throw DataError(path, "/synthesis",
+                      "stiffness and context_vowel_targets need 4 values each (LA PR ST JA)");
+    }
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      if (!std::isnan(stiffness[p]) && !(stiffness[p] >= 0.0 && std::isfinite(stiffness[p]))) {
+        throw DataError(
+            path, "/synthesis",
+            fmt::format("stiffness[{}] = {} is not NaN or a finite value >= 0", p, stiffness[p]));
+      }
+      if (context[p] < -1 || context[p] > 1) {
+        throw DataError(
+            path, "/synthesis",
+            fmt::format("context_vowel_targets[{}] = {}: expected -1, 0 or 1", p, context[p]));
+      }
+      st.stiffness[p] = stiffness[p];
+      st.context_vowel_targets[p] = static_cast<int>(context[p]);
+    }
+    st.method = g.ReadStringAttribute("method");
+  }
   std::sort(set.phoneme_stats.begin(), set.phoneme_stats.end(),
             [](const PhonemeStats& a, const PhonemeStats& b) {
               if (a.param != b.param) return static_cast<int>(a.param) < static_cast<int>(b.param);

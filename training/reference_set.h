@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstddef>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -182,7 +183,7 @@ struct ParamRange {
 };
 
 struct ReferenceSetMetadata {
-  int format_version = 1;
+  int format_version = 2;
   std::string speaker;          // manifest speaker id
   std::string language;         // manifest language (BCP-47 or ISO 639, e.g. "fr")
   std::string tool_version;     // labial version that trained the set
@@ -192,8 +193,28 @@ struct ReferenceSetMetadata {
   std::map<std::string, std::string> training_options;
 };
 
+// Synthesis settings chosen for the speaker by cross-validation inside the training split
+// (synthesis/model_selection.h). Sets trained without selection, and every format-1 file, have
+// `selected` false and every scale 1 (synthesis as configured).
+struct SynthesisSettings {
+  bool selected = false;
+  // Scale of the Eq. 2 paradigmatic weights (a2, a3) of each parameter (>= 0).
+  std::array<double, kNumLabialParams> paradigmatic_scale = {1.0, 1.0, 1.0, 1.0};
+  // Weight of the term sum_i |s_i| that keeps each sigmoid at its recorded amplitude, relative
+  // to the a weights (>= 0); NaN: synthesis's own (AmplitudeAdaptationOptions::ridge).
+  std::array<double, kNumLabialParams> stiffness = {
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  // Paradigmatic target of a vowel: 1 its mean over its training contexts, 0 its isolated-vowel
+  // mean (the paper), -1 synthesis's own choice (SynthesisOptions::vowel_targets_from_context).
+  std::array<int, kNumLabialParams> context_vowel_targets = {-1, -1, -1, -1};
+  std::string method;  // how they were chosen, e.g. "4-fold cross-validation, 70 sentences"
+};
+
 struct ReferenceSet {
-  static constexpr int kFormatVersion = 1;
+  // 2: pause transitions ("_" keys), per-parameter adopt thresholds, /synthesis. Format-1 files
+  // are read as they are (no /synthesis group).
+  static constexpr int kFormatVersion = 2;
 
   ReferenceSetMetadata metadata;
   std::array<ParamRange, kNumLabialParams> ranges;
@@ -201,6 +222,7 @@ struct ReferenceSet {
   std::vector<PhonemeStats> phoneme_stats;       // sorted by (param, phoneme)
   std::map<std::string, VowelReference> vowels;  // by phoneme
   ConstraintTable constraints;
+  SynthesisSettings synthesis;
 
   // Lookup by key; nullptr when absent.
   const ReferenceSigmoid* Find(const ReferenceKey& key) const;

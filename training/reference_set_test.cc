@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "core/error.h"
@@ -131,7 +132,7 @@ TEST(ReferenceSet, WriteReadRoundTripsEverything) {
   const ReferenceSet set = SampleSet();
   WriteReferenceSet(path, set);
   const ReferenceSet back = ReadReferenceSet(path);
-  EXPECT_EQ(back.metadata.format_version, 1);
+  EXPECT_EQ(back.metadata.format_version, ReferenceSet::kFormatVersion);
   EXPECT_EQ(back.metadata.speaker, "spk01");
   EXPECT_EQ(back.metadata.language, "fr");
   EXPECT_EQ(back.metadata.tool_version, "0.1.0");
@@ -258,19 +259,42 @@ TEST(ReferenceSet, ForeignFilesAreDataErrors) {
 
 TEST(ReferenceSet, NewerFormatVersionIsRefused) {
   testing::TempDir dir;
-  const fs::path path = dir / "v2.h5";
+  const fs::path path = dir / "v3.h5";
   {
     hdf5::FileWriter w(path);
     w.root().SetAttribute("labial_format", "labial_reference_set");
-    w.root().SetAttribute("format_version", 2);
+    w.root().SetAttribute("format_version", ReferenceSet::kFormatVersion + 1);
     w.Commit();
   }
   try {
     ReadReferenceSet(path);
     FAIL();
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("format_version 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(
+                  fmt::format("format_version {}", ReferenceSet::kFormatVersion + 1)),
+              std::string::npos)
+        << e.what();
   }
+}
+
+TEST(ReferenceSet, SynthesisSettingsRoundTrip) {
+  testing::TempDir dir;
+  ReferenceSet set = SampleSet();
+  EXPECT_FALSE(set.synthesis.selected);
+  set.synthesis.selected = true;
+  set.synthesis.paradigmatic_scale = {0.0, 0.5, 1.0, 2.0};
+  set.synthesis.stiffness = {0.01, std::nan(""), 1.0, 0.3};
+  set.synthesis.context_vowel_targets = {-1, 0, 1, 1};
+  set.synthesis.method = "4-fold cross-validation";
+  WriteReferenceSet(dir / "s.h5", set);
+  const ReferenceSet back = ReadReferenceSet(dir / "s.h5");
+  EXPECT_TRUE(back.synthesis.selected);
+  EXPECT_EQ(back.synthesis.paradigmatic_scale, set.synthesis.paradigmatic_scale);
+  EXPECT_DOUBLE_EQ(back.synthesis.stiffness[0], 0.01);
+  EXPECT_TRUE(std::isnan(back.synthesis.stiffness[1]));
+  EXPECT_DOUBLE_EQ(back.synthesis.stiffness[3], 0.3);
+  EXPECT_EQ(back.synthesis.context_vowel_targets, set.synthesis.context_vowel_targets);
+  EXPECT_EQ(back.synthesis.method, "4-fold cross-validation");
 }
 
 TEST(ReferenceSet, FailedWriteLeavesThePreviousFile) {

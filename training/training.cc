@@ -140,14 +140,22 @@ std::string ReasonCategory(const std::string& reason) {
 
 }  // namespace
 
+double TrainingOptions::AdoptSpreadPercent(LabialParam param) const {
+  const double v = param_adopt_spread_percent[Index(param)];
+  return std::isnan(v) ? adopt_spread_percent : v;
+}
+
 bool TrainingOptions::Check() const {
+  for (double v : param_adopt_spread_percent) {
+    if (!std::isnan(v) && !(v >= 0.0 && v <= release_spread_percent)) return false;
+  }
   return fit.Check() && release_spread_percent > 0.0 && adopt_spread_percent >= 0.0 &&
          adopt_spread_percent <= release_spread_percent && min_occurrences >= 2 &&
          st_on_pr_max_correlation >= -1.0 && st_on_pr_max_correlation <= 0.0 &&
          range_low_percentile >= 0.0 && range_high_percentile <= 100.0 &&
          range_low_percentile < range_high_percentile && centre_fraction > 0.0 &&
          centre_fraction <= 1.0 && min_transition_s >= 0.0 && rest_min_pause_s >= 0.0 &&
-         num_threads >= 0;
+         pause_reach_s >= 0.0 && std::isfinite(pause_reach_s) && num_threads >= 0;
 }
 
 std::map<std::string, std::string> TrainingOptions::ToMap() const {
@@ -168,6 +176,10 @@ std::map<std::string, std::string> TrainingOptions::ToMap() const {
       {"refine_constraints", refine_constraints ? "true" : "false"},
       {"release_spread_percent", d(release_spread_percent)},
       {"adopt_spread_percent", d(adopt_spread_percent)},
+      {"adopt_spread_percent.LA", d(AdoptSpreadPercent(LabialParam::kLA))},
+      {"adopt_spread_percent.PR", d(AdoptSpreadPercent(LabialParam::kPR))},
+      {"adopt_spread_percent.ST", d(AdoptSpreadPercent(LabialParam::kST))},
+      {"adopt_spread_percent.JA", d(AdoptSpreadPercent(LabialParam::kJA))},
       {"min_occurrences", fmt::format("{}", min_occurrences)},
       {"use_st_on_pr", use_st_on_pr ? "true" : "false"},
       {"st_on_pr_max_correlation", d(st_on_pr_max_correlation)},
@@ -176,6 +188,8 @@ std::map<std::string, std::string> TrainingOptions::ToMap() const {
       {"centre_fraction", d(centre_fraction)},
       {"min_transition_s", d(min_transition_s)},
       {"rest_min_pause_s", d(rest_min_pause_s)},
+      {"pause_transitions", pause_transitions ? "true" : "false"},
+      {"pause_reach_s", d(pause_reach_s)},
   };
 }
 
@@ -232,15 +246,34 @@ ConstraintTable PriorConstraintTable(const Inventory& inventory) {
   return table;
 }
 
+double PauseAnchor(const std::vector<Phone>& phones, std::size_t i, double reach_s) {
+  const Phone& p = phones[i];
+  bool before = false, after = false;
+  for (std::size_t k = 0; k < i && !before; ++k) before = !IsPause(phones[k]);
+  for (std::size_t k = i + 1; k < phones.size() && !after; ++k) after = !IsPause(phones[k]);
+  const double reach = std::max(0.0, reach_s);
+  if (!before && after) return std::max(p.start_s, p.end_s - reach);
+  if (before && !after) return std::min(p.end_s, p.start_s + reach);
+  return 0.5 * (p.start_s + p.end_s);
+}
+
 std::vector<std::pair<std::size_t, std::size_t>> RelevantTransitions(
-    const PhoneSequence& phones, LabialParam param, const ConstraintTable& constraints) {
+    const PhoneSequence& phones, LabialParam param, const ConstraintTable& constraints,
+    double boundary_pause_s) {
   std::vector<std::pair<std::size_t, std::size_t>> out;
   bool have_previous = false;
   std::size_t previous = 0;
   for (std::size_t i = 0; i < phones.phones.size(); ++i) {
     const Phone& ph = phones.phones[i];
     if (IsPause(ph)) {
-      have_previous = false;  // a pause ends the chain
+      if (ph.duration_s() >= boundary_pause_s) {
+        // A phrase boundary: the end of one chain and the start of the next.
+        if (have_previous && !IsPause(phones.phones[previous])) out.emplace_back(previous, i);
+        previous = i;
+        have_previous = true;
+      } else {
+        have_previous = false;  // a pause ends the chain
+      }
       continue;
     }
     if (!constraints.Constrains(ph.symbol, param)) continue;
@@ -340,11 +373,18 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
       if (IsPause(ph)) {
         // The rest posture: statistics of the pause symbol over the long pauses.
         if (ph.duration_s() < options.rest_min_pause_s) continue;
+        // Measured around the pause's anchor (where it is farthest from speech), over
+        // centre_fraction of the pause, within the pause.
+        const double anchor = PauseAnchor(seq.phones, i, options.pause_reach_s);
+        const double half = 0.5 * options.centre_fraction * ph.duration_s();
+        const double a = std::clamp(anchor - half, ph.start_s, ph.end_s - 2.0 * half);
         for (LabialParam p : kAllLabialParams) {
           const int c = Index(p);
           if (!item->params.available[c] || !set.ranges[c].available) continue;
-          overall[{c, std::string(kPauseSymbol)}].AddSegment(item->params, c, ph.start_s, ph.end_s,
-                                                             options.centre_fraction);
+          // AddSegment's centre value is the mean over the middle centre_fraction of [a, b]:
+          // here the whole sub-interval around the anchor.
+          Accumulator& acc = overall[{c, std::string(kPauseSymbol)}];
+          acc.AddSegment(item->params, c, a, a + 2.0 * half, 1.0);
         }
         continue;
       }
@@ -440,13 +480,13 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
     } else if (e.prior) {
       e.reason = fmt::format("prior confirmed: spread {:.1f} % <= {:.1f} %", e.spread_percent,
                              options.release_spread_percent);
-    } else if (e.spread_percent <= options.adopt_spread_percent) {
+    } else if (e.spread_percent <= options.AdoptSpreadPercent(e.param)) {
       e.constrains = true;
       e.reason = fmt::format("learnt: spread {:.1f} % <= {:.1f} %", e.spread_percent,
-                             options.adopt_spread_percent);
+                             options.AdoptSpreadPercent(e.param));
     } else {
       e.reason = fmt::format("neutral: spread {:.1f} % > {:.1f} %", e.spread_percent,
-                             options.adopt_spread_percent);
+                             options.AdoptSpreadPercent(e.param));
     }
   }
   // ST on PR.
@@ -486,7 +526,9 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
     for (LabialParam p : kAllLabialParams) {
       const int c = Index(p);
       if (!item.params.available[c] || !set.ranges[c].available) continue;
-      for (const auto& [i, j] : RelevantTransitions(item.phones, p, set.constraints)) {
+      const double boundary = options.pause_transitions ? options.rest_min_pause_s
+                                                        : std::numeric_limits<double>::infinity();
+      for (const auto& [i, j] : RelevantTransitions(item.phones, p, set.constraints, boundary)) {
         const Phone& a = item.phones.phones[i];
         const Phone& b = item.phones.phones[j];
         FitJob job;
@@ -494,10 +536,16 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
         job.record.item_id = item.id;
         job.record.key.param = p;
         for (std::size_t m = i; m <= j; ++m) {
-          job.record.key.phonemes.push_back(item.phones.phones[m].symbol);
+          const Phone& ph = item.phones.phones[m];
+          job.record.key.phonemes.push_back(IsPause(ph) ? std::string(kPauseSymbol) : ph.symbol);
         }
-        job.record.window_begin_s = 0.5 * (a.start_s + a.end_s);
-        job.record.window_end_s = 0.5 * (b.start_s + b.end_s);
+        auto node_time = [&](std::size_t m) {
+          const Phone& ph = item.phones.phones[m];
+          return IsPause(ph) ? PauseAnchor(item.phones.phones, m, options.pause_reach_s)
+                             : 0.5 * (ph.start_s + ph.end_s);
+        };
+        job.record.window_begin_s = node_time(i);
+        job.record.window_end_s = node_time(j);
         job.record.end_of_first_s = a.end_s;
         job.record.onset_of_last_s = b.start_s;
         job.first_duration_s = a.duration_s();

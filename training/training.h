@@ -25,6 +25,7 @@
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -56,6 +57,13 @@ struct TrainingOptions {
   bool refine_constraints = true;  // false: the phonetic prior as it is
   double release_spread_percent = 20.0;
   double adopt_spread_percent = 5.0;
+  // Per-parameter adopt thresholds (LA PR ST JA), e.g. chosen by cross-validation
+  // (synthesis/model_selection.h); NaN: adopt_spread_percent. Each <= release_spread_percent.
+  std::array<double, kNumLabialParams> param_adopt_spread_percent = {
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  // The adopt threshold of one parameter (the per-parameter one when set).
+  double AdoptSpreadPercent(LabialParam param) const;
   std::size_t min_occurrences = 3;
   // ST on PR: used when enabled and the correlation r(ST, PR) <= this (stretching falls as
   // protrusion rises).
@@ -76,6 +84,15 @@ struct TrainingOptions {
   // symbol "_" (value at the pause's centre, as for phonemes), which synthesis uses at phrase
   // boundaries. Shorter pauses are ignored (the articulators do not reach rest in them).
   double rest_min_pause_s = 0.15;
+  // Phrase boundaries as transition ends: a pause at least rest_min_pause_s long is a node of the
+  // relevant transitions of every parameter (the rest posture constrains them all), so that the
+  // movements out of and back to rest are learnt as reference sigmoids ("_ p", "a _", ...) as
+  // every other transition. The pause stands at its anchor (PauseAnchor): an item's leading or
+  // trailing pause where it is farthest from speech, at most pause_reach_s (s) away from the
+  // speech (the articulators keep moving to rest well into a pause, so its centre is no rest
+  // value); a pause between phonemes at its centre. false: a pause only ends a chain.
+  bool pause_transitions = true;
+  double pause_reach_s = 0.5;
 
   // Threads for the fits (0: hardware concurrency).
   int num_threads = 1;
@@ -136,9 +153,18 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& items, const Inv
 
 // The relevant transitions of one phone sequence for one parameter under a constraint table:
 // pairs of indices (first, last) into phones.phones, consecutive constraining phonemes in a chain
-// without pauses.
+// without pauses. A pause at least `boundary_pause_s` long is itself a node (a phrase boundary:
+// the rest posture constrains every parameter) and so begins and ends chains; shorter pauses only
+// end a chain (the default: every pause only ends a chain).
 std::vector<std::pair<std::size_t, std::size_t>> RelevantTransitions(
-    const PhoneSequence& phones, LabialParam param, const ConstraintTable& constraints);
+    const PhoneSequence& phones, LabialParam param, const ConstraintTable& constraints,
+    double boundary_pause_s = std::numeric_limits<double>::infinity());
+
+// The time at which the pause phones[i] stands as a node of the relevant transitions (its "centre"
+// as a transition end): a pause with no phoneme before it (a leading pause) at
+// max(start, end - reach_s), one with no phoneme after it (trailing) at min(end, start + reach_s),
+// a pause between phonemes at its centre. Training and synthesis use the same rule.
+double PauseAnchor(const std::vector<Phone>& phones, std::size_t i, double reach_s);
 
 // The constraint table of the prior alone (every phoneme of the inventory), as used when the data
 // cannot refine it.

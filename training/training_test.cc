@@ -165,6 +165,61 @@ TEST(RelevantTransitions, IkyHasOneProtrusionTransition) {
   EXPECT_TRUE(RelevantTransitions(paused, PR, prior).empty());  // a pause ends the chain
 }
 
+TEST(RelevantTransitions, LongPausesArePhraseBoundaryNodes) {
+  const Inventory inv = TestInventory();
+  const ConstraintTable prior = PriorConstraintTable(inv);
+  // _ (0.3 s) i k y _ (0.1 s) a _ (0.3 s)
+  PhoneSequence seq;
+  double t = 0.0;
+  for (const auto& [s, d] : std::vector<std::pair<const char*, double>>{
+           {"_", 0.3}, {"i", 0.1}, {"k", 0.1}, {"y", 0.1}, {"_", 0.1}, {"a", 0.1}, {"_", 0.3}}) {
+    seq.phones.push_back(Phone{t, t + d, s, std::string(s) == "_", s});
+    t += d;
+  }
+  const auto pr = RelevantTransitions(seq, PR, prior, 0.15);
+  // _ -> i, i (k) y; the short pause ends the chain without being a node; a -> _.
+  ASSERT_EQ(pr.size(), 3u);
+  EXPECT_EQ(pr[0], std::make_pair(std::size_t{0}, std::size_t{1}));
+  EXPECT_EQ(pr[1], std::make_pair(std::size_t{1}, std::size_t{3}));
+  EXPECT_EQ(pr[2], std::make_pair(std::size_t{5}, std::size_t{6}));
+  // Without the boundary length every pause only ends a chain.
+  EXPECT_EQ(RelevantTransitions(seq, PR, prior).size(), 1u);
+  // Anchors: the leading pause where it is farthest from speech (within the reach), the trailing
+  // one likewise, a pause between phonemes at its centre.
+  EXPECT_DOUBLE_EQ(PauseAnchor(seq.phones, 0, 0.5), 0.0);
+  EXPECT_DOUBLE_EQ(PauseAnchor(seq.phones, 0, 0.1), 0.2);
+  EXPECT_DOUBLE_EQ(PauseAnchor(seq.phones, 4, 0.5), 0.65);
+  EXPECT_DOUBLE_EQ(PauseAnchor(seq.phones, 6, 0.5), 1.1);
+  EXPECT_DOUBLE_EQ(PauseAnchor(seq.phones, 6, 0.2), 1.0);
+}
+
+TEST(TrainReferenceSet, LearnsTransitionsOutOfAndBackToRest) {
+  const Truth truth = MakeTruth();
+  const std::vector<TrainingItem> items = MakeCorpus(truth, 37);
+  TrainingOptions options;
+  options.rest_min_pause_s = 0.09;  // the corpus's pauses last 0.1 s
+  TrainingSummary summary;
+  const ReferenceSet set =
+      TrainReferenceSet(items, TestInventory(), options, Meta(), nullptr, &summary);
+  std::size_t from_rest = 0, to_rest = 0;
+  for (const auto& [key, sig] : set.sigmoids) {
+    if (key.phonemes.front() == "_") ++from_rest;
+    if (key.phonemes.back() == "_") ++to_rest;
+    // Never a pause inside a key.
+    for (std::size_t k = 1; k + 1 < key.phonemes.size(); ++k) EXPECT_NE(key.phonemes[k], "_");
+  }
+  EXPECT_GT(from_rest, 0u);
+  EXPECT_GT(to_rest, 0u);
+  options.pause_transitions = false;
+  const ReferenceSet without =
+      TrainReferenceSet(items, TestInventory(), options, Meta(), nullptr, nullptr);
+  for (const auto& [key, sig] : without.sigmoids) {
+    EXPECT_NE(key.phonemes.front(), "_");
+    EXPECT_NE(key.phonemes.back(), "_");
+  }
+  EXPECT_EQ(set.metadata.training_options.at("pause_transitions"), "true");
+}
+
 TEST(TrainReferenceSet, RecoversGeneratingSigmoids) {
   const Truth truth = MakeTruth();
   const std::vector<TrainingItem> items = MakeCorpus(truth, 17);

@@ -1,0 +1,277 @@
+#include "synthesis/model_selection.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/log.h"
+
+namespace labial {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Pooled squared error per parameter, mm^2, and frames.
+struct Pool {
+  std::array<double, kNumLabialParams> sse{};
+  std::array<std::size_t, kNumLabialParams> n{};
+};
+
+void AddItem(const Synthesizer& synthesizer, const TrainingItem& item, Pool* pool) {
+  const ParamTracks& measured = item.params;
+  if (measured.num_frames() == 0 || item.phones.num_phonemes() == 0) return;
+  const SynthesisResult r =
+      synthesizer.SynthesizeOnGrid(item.phones, measured.start_s, measured.num_frames());
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    if (!measured.available[p] || !r.tracks.available[p]) continue;
+    for (Eigen::Index f = 0; f < measured.values.rows(); ++f) {
+      const double m = measured.values(f, p), y = r.tracks.values(f, p);
+      if (!std::isfinite(m) || !std::isfinite(y)) continue;
+      pool->sse[p] += (y - m) * (y - m);
+      ++pool->n[p];
+    }
+  }
+}
+
+}  // namespace
+
+bool ModelSelectionOptions::Check() const {
+  if (folds < 2) return false;
+  for (const std::vector<double>* v : {&adopt_spread_percent, &paradigmatic_scale, &stiffness}) {
+    for (double a : *v) {
+      if (!(a >= 0.0) || !std::isfinite(a)) return false;
+    }
+  }
+  return true;
+}
+
+std::string SelectionCandidate::Name() const {
+  return fmt::format("adopt {:g} %, paradigmatic scale {:g}, stiffness {:g}, {} vowel targets",
+                     adopt_spread_percent, paradigmatic_scale, stiffness,
+                     context_vowel_targets ? "in-context" : "isolated");
+}
+
+std::string ModelSelectionSummary::BriefReport() const {
+  std::string out = fmt::format(
+      "Model selection: {}-fold cross-validation over {} training sentences, {} candidates, "
+      "{:.1f} s\n",
+      folds, held_out_items, candidates.size(), time_s);
+  for (LabialParam p : kAllLabialParams) {
+    const int pi = static_cast<int>(p);
+    if (chosen[pi] >= candidates.size()) continue;
+    const SelectionCandidate& c = candidates[chosen[pi]];
+    // The held-out RMSE of each adopt threshold under the chosen Eq. 2 settings.
+    std::string by_adopt;
+    for (const SelectionCandidate& o : candidates) {
+      if (o.paradigmatic_scale == c.paradigmatic_scale && o.stiffness == c.stiffness &&
+          o.context_vowel_targets == c.context_vowel_targets) {
+        by_adopt += fmt::format(" {:g}:{:.2f}", o.adopt_spread_percent, o.rmse_percent[pi]);
+      }
+    }
+    out += fmt::format(
+        "  {}: {}: held-out RMSE {:.2f} % (without amplitude adaptation {:.2f} %; by adopt:{})\n",
+        LabialParamName(p), c.Name(), c.rmse_percent[pi], no_adaptation_rmse_percent[pi], by_adopt);
+  }
+  return out;
+}
+
+std::size_t NumSelectionSentences(const std::vector<TrainingItem>& items,
+                                  const TrainingOptions& training) {
+  std::size_t n = 0;
+  for (const TrainingItem& item : items) {
+    if (training.train_split_only && item.split != Split::kTrain) continue;
+    if (item.category == ItemCategory::kSentence && item.phones.num_phonemes() > 0 &&
+        item.params.num_frames() > 0) {
+      ++n;
+    }
+  }
+  return n;
+}
+
+ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
+                                     const Inventory& inventory, const TrainingOptions& training,
+                                     const SynthesisOptions& synthesis,
+                                     const ModelSelectionOptions& options,
+                                     const ReferenceSetMetadata& metadata, Progress* progress,
+                                     TrainingSummary* training_summary,
+                                     ModelSelectionSummary* summary_out) {
+  if (!options.Check()) throw UsageError("model selection options are invalid");
+  if (!training.Check()) throw UsageError("training options are invalid");
+  if (!synthesis.Check()) throw UsageError("synthesis options are invalid");
+  const auto started = std::chrono::steady_clock::now();
+
+  // The training items, and among them the sentences dealt into folds (sorted by id).
+  std::vector<const TrainingItem*> items;
+  for (const TrainingItem& item : all_items) {
+    if (training.train_split_only && item.split != Split::kTrain) continue;
+    items.push_back(&item);
+  }
+  std::vector<std::size_t> sentences;
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    if (items[k]->category == ItemCategory::kSentence && items[k]->phones.num_phonemes() > 0 &&
+        items[k]->params.num_frames() > 0) {
+      sentences.push_back(k);
+    }
+  }
+  if (sentences.size() < static_cast<std::size_t>(options.folds)) {
+    throw DataError(fmt::format(
+        "model selection: {} training sentences for {} folds (need at least one per fold)",
+        sentences.size(), options.folds));
+  }
+  std::sort(sentences.begin(), sentences.end(),
+            [&](std::size_t a, std::size_t b) { return items[a]->id < items[b]->id; });
+  std::vector<int> fold_of(items.size(), -1);
+  for (std::size_t s = 0; s < sentences.size(); ++s) {
+    fold_of[sentences[s]] = static_cast<int>(s % static_cast<std::size_t>(options.folds));
+  }
+
+  // The denominators: each parameter's range over the training items (as training's ranges).
+  std::array<double, kNumLabialParams> span{};
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const TrainingItem* item : items) {
+      if (!item->params.available[p]) continue;
+      for (Eigen::Index f = 0; f < item->params.values.rows(); ++f) {
+        const double v = item->params.values(f, p);
+        if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+      }
+    }
+    span[p] = hi > lo ? hi - lo : kNaN;
+  }
+
+  std::vector<double> adopts = options.adopt_spread_percent;
+  if (adopts.empty()) adopts.push_back(training.adopt_spread_percent);
+  // The Eq. 2 settings tried on every fold's reference sets; the last is the ablation.
+  struct Setting {
+    double scale, stiffness;
+    bool context;
+  };
+  std::vector<double> scales = options.paradigmatic_scale;
+  if (scales.empty()) scales.push_back(1.0);
+  std::vector<double> stiffnesses = options.stiffness;
+  if (stiffnesses.empty()) stiffnesses.push_back(synthesis.adaptation.ridge);
+  std::vector<bool> contexts = options.context_vowel_targets;
+  if (contexts.empty()) contexts.push_back(synthesis.vowel_targets_from_context);
+  std::vector<Setting> settings_tried;
+  for (double sc : scales) {
+    for (double st : stiffnesses) {
+      for (bool cx : contexts) settings_tried.push_back({sc, st, cx});
+    }
+  }
+  const std::size_t num_settings = settings_tried.size();
+  const double release =
+      std::max(training.release_spread_percent, *std::max_element(adopts.begin(), adopts.end()));
+
+  // pools[a][s]: the held-out errors of adopt candidate a and setting s over every fold (s ==
+  // num_settings: no amplitude adaptation).
+  std::vector<std::vector<Pool>> pools(adopts.size(), std::vector<Pool>(num_settings + 1));
+  ReportStart(progress, "cross-validation",
+              adopts.size() * static_cast<std::size_t>(options.folds));
+  for (int fold = 0; fold < options.folds; ++fold) {
+    std::vector<TrainingItem> train;
+    std::vector<const TrainingItem*> held_out;
+    for (std::size_t k = 0; k < items.size(); ++k) {
+      if (fold_of[k] == fold) {
+        held_out.push_back(items[k]);
+      } else {
+        train.push_back(*items[k]);
+      }
+    }
+    for (std::size_t a = 0; a < adopts.size(); ++a) {
+      TrainingOptions o = training;
+      o.train_split_only = false;  // the fold's items, whatever their split
+      o.release_spread_percent = release;
+      o.adopt_spread_percent = adopts[a];
+      o.param_adopt_spread_percent.fill(kNaN);
+      const ReferenceSet set = TrainReferenceSet(train, inventory, o, metadata, nullptr, nullptr);
+      for (std::size_t s = 0; s <= num_settings; ++s) {
+        SynthesisOptions so = synthesis;
+        so.use_reference_set_settings = false;
+        if (s < num_settings) {
+          const Setting& st = settings_tried[s];
+          so.vowel_weights.a2 *= st.scale;
+          so.vowel_weights.a3 *= st.scale;
+          so.consonant_weights.a2 *= st.scale;
+          so.consonant_weights.a3 *= st.scale;
+          for (auto& [symbol, w] : so.phoneme_weights) w.a2 *= st.scale, w.a3 *= st.scale;
+          so.adaptation.ridge = st.stiffness;
+          so.vowel_targets_from_context = st.context;
+        } else {
+          so.amplitude_adaptation = false;
+        }
+        for (const TrainingItem* item : held_out) {
+          so.rate_hz = item->params.rate_hz;
+          const Synthesizer on_rate(set, inventory, so);
+          AddItem(on_rate, *item, &pools[a][s]);
+        }
+      }
+      ReportAdvance(progress);
+    }
+  }
+  ReportFinish(progress);
+
+  auto rmse = [&](const Pool& pool, int p) {
+    return pool.n[p] > 0 && std::isfinite(span[p])
+               ? 100.0 * std::sqrt(pool.sse[p] / static_cast<double>(pool.n[p])) / span[p]
+               : kNaN;
+  };
+  ModelSelectionSummary summary;
+  summary.folds = options.folds;
+  summary.held_out_items = sentences.size();
+  summary.no_adaptation_rmse_percent.fill(kNaN);
+  for (std::size_t a = 0; a < adopts.size(); ++a) {
+    for (std::size_t s = 0; s < num_settings; ++s) {
+      SelectionCandidate c;
+      c.adopt_spread_percent = adopts[a];
+      c.paradigmatic_scale = settings_tried[s].scale;
+      c.stiffness = settings_tried[s].stiffness;
+      c.context_vowel_targets = settings_tried[s].context;
+      for (int p = 0; p < kNumLabialParams; ++p) c.rmse_percent[p] = rmse(pools[a][s], p);
+      summary.candidates.push_back(c);
+    }
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      const double r = rmse(pools[a][num_settings], p);
+      if (std::isnan(summary.no_adaptation_rmse_percent[p]) ||
+          r < summary.no_adaptation_rmse_percent[p]) {
+        summary.no_adaptation_rmse_percent[p] = r;
+      }
+    }
+  }
+  TrainingOptions final_options = training;
+  final_options.release_spread_percent = release;
+  SynthesisSettings settings;
+  settings.selected = true;
+  settings.method = fmt::format(
+      "{}-fold cross-validation over the {} training sentences (adopt threshold, Eq. 2 "
+      "paradigmatic scale, stiffness and vowel targets per parameter)",
+      options.folds, sentences.size());
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    // The least held-out RMSE; ties go to the earlier candidate (the given order).
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < summary.candidates.size(); ++k) {
+      const double r = summary.candidates[k].rmse_percent[p];
+      const double b = summary.candidates[best].rmse_percent[p];
+      if (std::isfinite(r) && (!std::isfinite(b) || r < b - 1e-12)) best = k;
+    }
+    const SelectionCandidate& c = summary.candidates[best];
+    summary.chosen[p] = best;
+    final_options.param_adopt_spread_percent[p] = c.adopt_spread_percent;
+    settings.paradigmatic_scale[p] = c.paradigmatic_scale;
+    settings.stiffness[p] = c.stiffness;
+    settings.context_vowel_targets[p] = c.context_vowel_targets ? 1 : 0;
+  }
+  ReferenceSet set =
+      TrainReferenceSet(all_items, inventory, final_options, metadata, progress, training_summary);
+  set.synthesis = settings;
+  summary.time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  Log().info("{}", summary.BriefReport());
+  if (summary_out != nullptr) *summary_out = std::move(summary);
+  return set;
+}
+
+}  // namespace labial

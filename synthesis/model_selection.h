@@ -1,0 +1,90 @@
+#ifndef LABIAL_SYNTHESIS_MODEL_SELECTION_H_
+#define LABIAL_SYNTHESIS_MODEL_SELECTION_H_
+
+// Model selection by cross-validation INSIDE the training split: the choices that training and
+// synthesis leave open (which neutral phonemes the speaker's data make constraining: the adopt
+// threshold of each parameter; the weights of Eq. 2's paradigmatic terms) are made on held-out
+// folds of the training items, never on the test split.
+//
+// The training items' sentences are dealt round-robin (sorted by id) into `folds` folds. For each
+// fold and each adopt candidate, a reference set is trained on every other training item (all the
+// logatoms and isolated vowels, the other folds' sentences); the fold's sentences are synthesised
+// with it under each synthesis candidate, on their measured grids, and the errors pooled per
+// parameter. Each parameter takes the (adopt, synthesis) pair of least pooled RMSE (% of the
+// parameter's range over the training items): synthesis treats the parameters independently, and
+// so does training except that ST follows the phonemes that constrain PR (ST-on-PR), which the
+// selection does not model. The final set is then trained on every training item with the chosen
+// adopt thresholds, and carries the chosen synthesis settings (ReferenceSet::synthesis).
+
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "core/phonetics/inventory.h"
+#include "core/progress.h"
+#include "synthesis/synthesizer.h"
+#include "training/reference_set.h"
+#include "training/training.h"
+
+namespace labial {
+
+struct ModelSelectionOptions {
+  // Folds of the training sentences (>= 2).
+  int folds = 4;
+  // Candidate adopt thresholds, % of range (each >= 0; the release threshold is raised to the
+  // largest). Empty: the training options' threshold is kept.
+  std::vector<double> adopt_spread_percent = {5.0, 10.0, 15.0, 20.0};
+  // Candidate Eq. 2 settings, every combination tried: scales of the paradigmatic weights (a2, a3
+  // of vowels and resistant consonants; >= 0), the stiffness that keeps each sigmoid at its
+  // recorded amplitude (the ridge weight, >= 0), and the vowels' paradigmatic targets (false: the
+  // isolated-vowel means, as the paper; true: the vowels' means in the training contexts). Empty:
+  // synthesis's own setting.
+  std::vector<double> paradigmatic_scale = {0.5, 1.0};
+  std::vector<double> stiffness = {0.01, 0.3, 1.0, 3.0};
+  std::vector<bool> context_vowel_targets = {false, true};
+  bool Check() const;
+};
+
+// One candidate's cross-validated figures.
+struct SelectionCandidate {
+  double adopt_spread_percent = 0.0;
+  double paradigmatic_scale = 1.0;
+  double stiffness = 0.01;
+  bool context_vowel_targets = false;
+  std::array<double, kNumLabialParams> rmse_percent{};  // pooled over the held-out sentences
+  std::string Name() const;  // "adopt 10 %, scale 1, stiffness 0.3, isolated targets"
+};
+
+struct ModelSelectionSummary {
+  int folds = 0;
+  std::size_t held_out_items = 0;  // training sentences, each held out once
+  std::vector<SelectionCandidate> candidates;
+  // Per parameter: the index of the chosen candidate, and the best held-out RMSE without the
+  // amplitude adaptation (the ablation, for comparison).
+  std::array<std::size_t, kNumLabialParams> chosen{};
+  std::array<double, kNumLabialParams> no_adaptation_rmse_percent{};
+  double time_s = 0.0;
+  std::string BriefReport() const;
+};
+
+// The training sentences the selection would hold out (items of category sentence, with phonemes
+// and frames, in the training split when training.train_split_only).
+std::size_t NumSelectionSentences(const std::vector<TrainingItem>& items,
+                                  const TrainingOptions& training);
+
+// Cross-validates and trains the final reference set (see the top of this file). `training` gives
+// every other training option; `synthesis` the synthesis options the candidates vary. Throws
+// DataError when fewer than `folds` training sentences are given (nothing to hold out),
+// UsageError for invalid options.
+ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& items,
+                                     const Inventory& inventory, const TrainingOptions& training,
+                                     const SynthesisOptions& synthesis,
+                                     const ModelSelectionOptions& options,
+                                     const ReferenceSetMetadata& metadata, Progress* progress,
+                                     TrainingSummary* training_summary,
+                                     ModelSelectionSummary* summary);
+
+}  // namespace labial
+
+#endif  // LABIAL_SYNTHESIS_MODEL_SELECTION_H_

@@ -1,0 +1,111 @@
+#include "synthesis/model_selection.h"
+
+#include <cmath>
+#include <random>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "synthesis/evaluation.h"
+#include "synthesis/testing/synthetic_speaker.h"
+
+namespace labial {
+namespace {
+
+TEST(ModelSelectionOptions, DefaultsAreValid) { EXPECT_TRUE(ModelSelectionOptions().Check()); }
+
+TEST(ModelSelectionOptions, RejectsOneFoldAndNegativeCandidates) {
+  ModelSelectionOptions o;
+  o.folds = 1;
+  EXPECT_FALSE(o.Check());
+  o = ModelSelectionOptions();
+  o.stiffness = {-1.0};
+  EXPECT_FALSE(o.Check());
+}
+
+ReferenceSetMetadata Meta() {
+  ReferenceSetMetadata m;
+  m.speaker = "synthetic";
+  m.language = "fr";
+  return m;
+}
+
+// The selection sees the training split only: the test sentences' tracks may be anything (here:
+// garbage) without changing a single choice; each parameter takes its least held-out RMSE; the
+// final set carries the choices and synthesis applies them.
+TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
+  const Inventory inventory = Inventory::Load("fr");
+  testing::SyntheticSpeaker speaker(inventory);
+  std::mt19937 rng(5);
+  std::vector<TrainingItem> items = speaker.Corpus(12, 3, &rng);
+  ModelSelectionOptions options;
+  options.folds = 3;
+  options.adopt_spread_percent = {5.0, 15.0};
+  options.paradigmatic_scale = {0.5, 1.0};
+  options.stiffness = {0.01, 1.0};
+  options.context_vowel_targets = {false};
+  ModelSelectionSummary summary;
+  TrainingSummary training_summary;
+  const ReferenceSet set =
+      TrainWithModelSelection(items, inventory, TrainingOptions(), SynthesisOptions(), options,
+                              Meta(), nullptr, &training_summary, &summary);
+  EXPECT_EQ(summary.folds, 3);
+  EXPECT_EQ(summary.held_out_items, 9u);  // the 12 - 3 training sentences
+  ASSERT_EQ(summary.candidates.size(), 2u * 2u * 2u);
+  EXPECT_TRUE(set.synthesis.selected);
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    const SelectionCandidate& chosen = summary.candidates[summary.chosen[p]];
+    for (const SelectionCandidate& c : summary.candidates) {
+      EXPECT_LE(chosen.rmse_percent[p], c.rmse_percent[p] + 1e-12);
+    }
+    EXPECT_EQ(set.synthesis.paradigmatic_scale[p], chosen.paradigmatic_scale);
+    EXPECT_EQ(set.synthesis.stiffness[p], chosen.stiffness);
+    EXPECT_EQ(set.metadata.training_options.at(std::string("adopt_spread_percent.") +
+                                               LabialParamName(static_cast<LabialParam>(p))),
+              fmt::format("{}", chosen.adopt_spread_percent));
+    EXPECT_TRUE(std::isfinite(summary.no_adaptation_rmse_percent[p]));
+  }
+  EXPECT_NE(summary.BriefReport().find("held-out RMSE"), std::string::npos);
+
+  // Test tracks replaced: the same choices.
+  for (TrainingItem& item : items) {
+    if (item.split == Split::kTest) item.params.values.setConstant(1e3);
+  }
+  ModelSelectionSummary again;
+  TrainWithModelSelection(items, inventory, TrainingOptions(), SynthesisOptions(), options, Meta(),
+                          nullptr, nullptr, &again);
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    EXPECT_EQ(again.chosen[p], summary.chosen[p]);
+    EXPECT_DOUBLE_EQ(again.candidates[again.chosen[p]].rmse_percent[p],
+                     summary.candidates[summary.chosen[p]].rmse_percent[p]);
+  }
+
+  // Synthesis applies the stored settings unless told not to.
+  const PhoneSequence phones = speaker.Phones({"a", "p", "u", "i", "m", "a"});
+  SynthesisOptions off;
+  off.use_reference_set_settings = false;
+  ReferenceSet modified = set;
+  modified.synthesis.stiffness.fill(1e3);  // every sigmoid pinned at its recorded amplitude
+  const SynthesisResult pinned = Synthesizer(modified, inventory).Synthesize(phones);
+  for (const TransitionProvenance& t : pinned.transitions) EXPECT_NEAR(t.shift_mm, 0.0, 1e-9);
+  const SynthesisResult free = Synthesizer(modified, inventory, off).Synthesize(phones);
+  double moved = 0.0;
+  for (const TransitionProvenance& t : free.transitions) moved += std::abs(t.shift_mm);
+  EXPECT_GT(moved, 0.0);
+}
+
+TEST(ModelSelection, TooFewSentencesForTheFoldsIsADataError) {
+  const Inventory inventory = Inventory::Load("fr");
+  testing::SyntheticSpeaker speaker(inventory);
+  std::mt19937 rng(2);
+  const std::vector<TrainingItem> items = speaker.Corpus(3, 1, &rng);
+  ModelSelectionOptions options;
+  options.folds = 4;
+  EXPECT_THROW(TrainWithModelSelection(items, inventory, TrainingOptions(), SynthesisOptions(),
+                                       options, Meta(), nullptr, nullptr, nullptr),
+               DataError);
+}
+
+}  // namespace
+}  // namespace labial
