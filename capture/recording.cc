@@ -221,6 +221,11 @@ class StereoRecording::Source {
         VideoReaderOptions reader;
         reader.grayscale = options_.grayscale;
         reader.threads = options_.decoder_threads;
+        if (reader.threads == 0) {
+          // Both cameras decode at once with read-ahead: half the cores each.
+          const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+          reader.threads = options_.read_ahead > 0 ? std::max(1, cores / 2) : cores;
+        }
         reader_ = std::make_unique<VideoReader>(path, reader);
         info_.width = reader_->width();
         info_.height = reader_->height();

@@ -45,7 +45,8 @@ struct RecordingOptions {
   double max_rate_difference = 1e-3;
   // Video decoder.
   VideoBackend video_backend = VideoBackend::kFfmpeg;
-  // FFmpeg decoding threads per video (frame and slice threads); 0: one per core.
+  // FFmpeg decoding threads per video (frame and slice threads); 0: the cores shared by the two
+  // cameras (half of them each, at least 1) with read-ahead, all of them without.
   int decoder_threads = 0;
   // Frames each camera decodes ahead of Next() in its own thread (a bounded queue per camera);
   // 0: no background threads, Next() decodes both frames itself.

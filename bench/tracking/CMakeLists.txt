@@ -2,7 +2,7 @@
 # alone and an OpenCV SimpleBlobDetector + cv::triangulatePoints baseline. Run:
 #   build/<dir>/bench/tracking/tracking_bench [--frames 240 --width 640 --height 480 --markers 30]
 #     [--repeat 3 --decoder-threads 0 --read-ahead 4]
-#     [--recording ffv1-yuv420p|ffv1-bgr0|ffv1-gray|opencv-ffv1|opencv-mjpg]
+#     [--recording ffv1-yuv420p,opencv-mjpg] (also ffv1-bgr0, ffv1-gray, opencv-ffv1)
 add_executable(tracking_bench tracking_bench.cc)
 target_link_libraries(tracking_bench PRIVATE labial_tracking labial::opencv Eigen3::Eigen fmt::fmt)
 labial_set_warnings(tracking_bench)

@@ -4,7 +4,8 @@
 //
 //   tracking_bench [--frames N] [--width W] [--height H] [--markers M] [--dir DIR] [--repeat R]
 //                  [--decoder-threads T] [--read-ahead Q]
-//                  [--recording ffv1-yuv420p|ffv1-bgr0|ffv1-gray|opencv-ffv1|opencv-mjpg]
+//                  [--recording R1,R2,...]   (default ffv1-yuv420p,opencv-mjpg)
+//   R: ffv1-yuv420p, ffv1-bgr0, ffv1-gray, opencv-ffv1, opencv-mjpg
 //
 // The stereo videos are generated on demand (dark anti-aliased dots on a textured background,
 // seen by two cameras 120 mm apart at 600 mm), lossless FFV1 in DIR (default: a temporary folder,
@@ -64,8 +65,10 @@ struct Config {
   int repeat = 3;
   int decoder_threads = 0;  // labial's FFmpeg threads per camera (0: one per core)
   int read_ahead = 4;       // labial's frames decoded ahead per camera
-  // ffv1-yuv420p, ffv1-bgr0, ffv1-gray (capture::Ffv1Writer), opencv-ffv1, opencv-mjpg.
-  std::string recording = "ffv1-yuv420p";
+  // ffv1-yuv420p, ffv1-bgr0, ffv1-gray (capture::Ffv1Writer), opencv-ffv1, opencv-mjpg: the
+  // recordings benched (--recording, comma-separated), and the one being benched.
+  std::vector<std::string> recordings = {"ffv1-yuv420p", "opencv-mjpg"};
+  std::string recording;
   std::filesystem::path dir;
 };
 
@@ -346,61 +349,14 @@ Result Run(Mode mode, const Config& config, const Scene& scene, const std::files
   return r;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  Config config;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i];
-    const std::string value = argv[i + 1];
-    if (flag == "--frames")
-      config.frames = std::stoi(value);
-    else if (flag == "--width")
-      config.width = std::stoi(value);
-    else if (flag == "--height")
-      config.height = std::stoi(value);
-    else if (flag == "--markers")
-      config.markers = std::stoi(value);
-    else if (flag == "--repeat")
-      config.repeat = std::max(1, std::stoi(value));
-    else if (flag == "--decoder-threads")
-      config.decoder_threads = std::stoi(value);
-    else if (flag == "--read-ahead")
-      config.read_ahead = std::stoi(value);
-    else if (flag == "--recording" &&
-             (value == "ffv1-yuv420p" || value == "ffv1-bgr0" || value == "ffv1-gray" ||
-              value == "opencv-ffv1" || value == "opencv-mjpg"))
-      config.recording = value;
-    else if (flag == "--dir")
-      config.dir = value;
-    else {
-      std::fprintf(stderr, "unknown flag or value: %s %s\n", flag.c_str(), value.c_str());
-      return 2;
-    }
-  }
-  const bool temporary = config.dir.empty();
-  if (temporary) {
-    config.dir = std::filesystem::temp_directory_path() /
-                 ("labial_tracking_bench_" + std::to_string(std::random_device()()));
-  }
-  std::filesystem::create_directories(config.dir);
-  Scene scene;
-  const double f = 1.9 * config.width;
-  scene.views = {Camera(-60, f, config.width / 2.0, config.height / 2.0),
-                 Camera(60, f, config.width / 2.0, config.height / 2.0)};
-  std::mt19937 rng(59);
-  std::uniform_real_distribution<double> ux(-55, 55), uy(-40, 40), uz(-10, 10);
-  while (static_cast<int>(scene.rest.size()) < config.markers) {
-    const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng));
-    bool far = true;
-    for (const auto& q : scene.rest) far &= (p - q).norm() > 14.0;
-    if (far) scene.rest.push_back(p);
-  }
+// One recording: written, then every pipeline run config.repeat times; prints the table and the
+// RESULT lines. False when no video can be written.
+bool BenchRecording(const Config& config, const Scene& scene) {
   const auto left = config.dir / "left.mkv", right = config.dir / "right.mkv";
   std::string codec;
   if (!WriteVideos(config, scene, left, right, &codec)) {
     std::fprintf(stderr, "cannot write FFV1 or MJPG video here\n");
-    return 1;
+    return false;
   }
   int decoder_threads = 0, reader_threads = 0;
   std::string decoder;
@@ -487,18 +443,91 @@ int main(int argc, char** argv) {
               ours_ms, base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
   // The lines scripts/bench.sh gathers: what | labial | baseline | ratio | goal | status.
   std::printf(
-      "RESULT|stereo tracking, decode to 3D (stereo fps)|%.1f fps|blob+triangulate %.1f fps|"
+      "RESULT|stereo tracking, decode to 3D, %s (stereo fps)|%.1f fps|blob+triangulate %.1f fps|"
       "%.2fx|>= 3x|%s\n",
-      best[kLabial].fps(), best[kBaseline].fps(), vs_base, vs_base >= 3.0 ? "met" : "MISSED");
+      config.recording.c_str(), best[kLabial].fps(), best[kBaseline].fps(), vs_base,
+      vs_base >= 3.0 ? "met" : "MISSED");
   std::printf(
-      "RESULT|stereo tracking against decode alone (stereo fps)|%.1f fps|decode %.1f fps|"
+      "RESULT|stereo tracking against decode alone, %s (stereo fps)|%.1f fps|decode %.1f fps|"
       "%.2fx slower|<= 2x slower|%s\n",
-      best[kLabial].fps(), best[kDecodeLabial].fps(), vs_decode,
+      config.recording.c_str(), best[kLabial].fps(), best[kDecodeLabial].fps(), vs_decode,
       vs_decode <= 2.0 ? "met" : "MISSED");
   std::printf(
-      "RESULT|tracking CPU beyond decode (ms per stereo frame)|%.2f ms|blob+triangulate "
+      "RESULT|tracking CPU beyond decode, %s (ms per stereo frame)|%.2f ms|blob+triangulate "
       "%.2f ms|%.2fx|-|info\n",
-      ours_ms, base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
+      config.recording.c_str(), ours_ms, base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
+  std::filesystem::remove(left);
+  std::filesystem::remove(right);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Config config;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    const std::string value = argv[i + 1];
+    if (flag == "--frames")
+      config.frames = std::stoi(value);
+    else if (flag == "--width")
+      config.width = std::stoi(value);
+    else if (flag == "--height")
+      config.height = std::stoi(value);
+    else if (flag == "--markers")
+      config.markers = std::stoi(value);
+    else if (flag == "--repeat")
+      config.repeat = std::max(1, std::stoi(value));
+    else if (flag == "--decoder-threads")
+      config.decoder_threads = std::stoi(value);
+    else if (flag == "--read-ahead")
+      config.read_ahead = std::stoi(value);
+    else if (flag == "--recording") {
+      config.recordings.clear();
+      std::size_t start = 0;
+      for (;;) {
+        const std::size_t comma = value.find(',', start);
+        const std::string name = value.substr(start, comma - start);
+        if (name != "ffv1-yuv420p" && name != "ffv1-bgr0" && name != "ffv1-gray" &&
+            name != "opencv-ffv1" && name != "opencv-mjpg") {
+          std::fprintf(stderr, "unknown recording %s\n", name.c_str());
+          return 2;
+        }
+        config.recordings.push_back(name);
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+      }
+    } else if (flag == "--dir")
+      config.dir = value;
+    else {
+      std::fprintf(stderr, "unknown flag or value: %s %s\n", flag.c_str(), value.c_str());
+      return 2;
+    }
+  }
+  const bool temporary = config.dir.empty();
+  if (temporary) {
+    config.dir = std::filesystem::temp_directory_path() /
+                 ("labial_tracking_bench_" + std::to_string(std::random_device()()));
+  }
+  std::filesystem::create_directories(config.dir);
+  Scene scene;
+  const double f = 1.9 * config.width;
+  scene.views = {Camera(-60, f, config.width / 2.0, config.height / 2.0),
+                 Camera(60, f, config.width / 2.0, config.height / 2.0)};
+  std::mt19937 rng(59);
+  std::uniform_real_distribution<double> ux(-55, 55), uy(-40, 40), uz(-10, 10);
+  while (static_cast<int>(scene.rest.size()) < config.markers) {
+    const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng));
+    bool far = true;
+    for (const auto& q : scene.rest) far &= (p - q).norm() > 14.0;
+    if (far) scene.rest.push_back(p);
+  }
+  const std::vector<std::string> recordings = config.recordings;
+  for (std::size_t i = 0; i < recordings.size(); ++i) {
+    if (i > 0) std::printf("\n");
+    config.recording = recordings[i];
+    if (!BenchRecording(config, scene)) return 1;
+  }
   if (temporary) std::filesystem::remove_all(config.dir);
   return 0;
 }
