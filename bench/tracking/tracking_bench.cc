@@ -24,6 +24,7 @@
 //    cameras' detection in the calling thread);
 //  - baseline, as an OpenCV user writes it, single thread: cv::VideoCapture + cv::cvtColor +
 //    cv::SimpleBlobDetector + nearest epipolar line + cv::triangulatePoints.
+// The headline ratios compare median runs; the per-repetition ratios give their range.
 
 #include <algorithm>
 #include <chrono>
@@ -389,9 +390,11 @@ bool BenchRecording(const Config& config, const Scene& scene) {
       runs[mode].push_back(Run(static_cast<Mode>(mode), config, scene, left, right));
     }
   }
+  // Per mode: the median run (the headline: robust to the load of a shared machine), the range,
+  // the best run (for the points and accuracy, identical in every run).
   Result best[kNumModes];
-  double low[kNumModes], high[kNumModes];
-  std::printf("%-52s %8s %15s %9s %8s %8s %8s %s\n", "pipeline", "best fps", "fps range",
+  double low[kNumModes], high[kNumModes], median[kNumModes];
+  std::printf("%-52s %8s %15s %9s %8s %8s %8s %s\n", "pipeline", "med. fps", "fps range",
               "CPU s/run", "CPU ms/f", "pts/fr", "err mm", "threads");
   for (int mode = 0; mode < kNumModes; ++mode) {
     low[mode] = 1e300;
@@ -404,13 +407,18 @@ bool BenchRecording(const Config& config, const Scene& scene) {
       cpu += r.cpu_s;
     }
     cpu /= static_cast<double>(runs[mode].size());
+    std::vector<double> fps;
+    for (const Result& r : runs[mode]) fps.push_back(r.fps());
+    std::sort(fps.begin(), fps.end());
+    median[mode] = fps.size() % 2 == 1 ? fps[fps.size() / 2]
+                                       : 0.5 * (fps[fps.size() / 2 - 1] + fps[fps.size() / 2]);
     std::printf("%-52s %8.1f %6.1f .. %6.1f %9.2f %8.2f %8.1f %8.3f %s\n", names[mode],
-                best[mode].fps(), low[mode], high[mode], cpu,
+                median[mode], low[mode], high[mode], cpu,
                 1000.0 * cpu / std::max(1, best[mode].frames), best[mode].points_per_frame,
                 best[mode].median_error_mm, threads[mode].c_str());
   }
-  const double vs_base = best[kLabial].fps() / best[kBaseline].fps();
-  const double vs_decode = best[kDecodeLabial].fps() / best[kLabial].fps();
+  const double vs_base = median[kLabial] / median[kBaseline];
+  const double vs_decode = median[kDecodeLabial] / median[kLabial];
   // Ratios per repetition (each run of a repetition against the same repetition's others): the
   // range over a loaded machine.
   double base_low = 1e300, base_high = 0, dec_low = 1e300, dec_high = 0;
@@ -429,8 +437,7 @@ bool BenchRecording(const Config& config, const Scene& scene) {
   std::printf(
       "labial / labial on the old path: %.2fx; labial's decoder / cv::VideoCapture: "
       "%.2fx\n",
-      best[kLabial].fps() / best[kLabialOldReader].fps(),
-      best[kDecodeLabial].fps() / best[kDecodeOpenCv].fps());
+      median[kLabial] / median[kLabialOldReader], median[kDecodeLabial] / median[kDecodeOpenCv]);
   // CPU per stereo frame beyond decoding (ms), from the CPU times.
   const auto cpu_ms = [&](int mode) {
     double cpu = 0;
@@ -445,12 +452,12 @@ bool BenchRecording(const Config& config, const Scene& scene) {
   std::printf(
       "RESULT|stereo tracking, decode to 3D, %s (stereo fps)|%.1f fps|blob+triangulate %.1f fps|"
       "%.2fx|>= 3x|%s\n",
-      config.recording.c_str(), best[kLabial].fps(), best[kBaseline].fps(), vs_base,
+      config.recording.c_str(), median[kLabial], median[kBaseline], vs_base,
       vs_base >= 3.0 ? "met" : "MISSED");
   std::printf(
       "RESULT|stereo tracking against decode alone, %s (stereo fps)|%.1f fps|decode %.1f fps|"
       "%.2fx slower|<= 2x slower|%s\n",
-      config.recording.c_str(), best[kLabial].fps(), best[kDecodeLabial].fps(), vs_decode,
+      config.recording.c_str(), median[kLabial], median[kDecodeLabial], vs_decode,
       vs_decode <= 2.0 ? "met" : "MISSED");
   std::printf(
       "RESULT|tracking CPU beyond decode, %s (ms per stereo frame)|%.2f ms|blob+triangulate "
