@@ -233,6 +233,33 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
                 : Finite(options_.rest_mm[pi]) ? options_.rest_mm[pi]
                                                : neutral_[pi];
   }
+  // Fallback dynamics: per parameter and kind of transition (to or from a pause or not; 0, 1 or
+  // more neutral phonemes inside), the medians of the recorded references' rate and t0 (its
+  // fraction over those with a gap between the constraining phonemes, its offset over the
+  // adjacent ones); the options' rate and a centred t0 where the set has none.
+  for (int pi = 0; pi < kNumLabialParams; ++pi) {
+    std::array<std::vector<double>, kFallbackBuckets> rates, fractions, offsets;
+    for (const auto& [key, ref] : refset_.sigmoids) {
+      if (static_cast<int>(key.param) != pi || !Finite(ref.c)) continue;
+      const int b = FallbackBucket(key);
+      rates[b].push_back(ref.c);
+      if (ref.t0.gap_s > 1e-9 && Finite(ref.t0.t0_fraction)) {
+        fractions[b].push_back(ref.t0.t0_fraction);
+      } else if (Finite(ref.t0.t0_offset_s)) {
+        offsets[b].push_back(ref.t0.t0_offset_s);
+      }
+    }
+    auto median = [](std::vector<double>& v, double otherwise) {
+      if (v.empty()) return otherwise;
+      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    for (int b = 0; b < kFallbackBuckets; ++b) {
+      FallbackShape& f = fallback_[pi][b];
+      f.c_per_s = median(rates[b], options_.fallback_rate_per_s);
+      f.t0 = RelativeT0{median(fractions[b], 0.5), median(offsets[b], 0.0), 1.0};
+    }
+  }
   pause_reach_s_ = TrainingOptions().pause_reach_s;
   auto reach = refset_.metadata.training_options.find("pause_reach_s");
   if (reach != refset_.metadata.training_options.end()) {
@@ -252,6 +279,12 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
     if (anchors_.empty()) continue;
     anchor_weights_[symbol] = BarycentricWeights(vowel.mean_mm, anchor_values, scale);
   }
+}
+
+int Synthesizer::FallbackBucket(const ReferenceKey& key) {
+  const bool pause = key.phonemes.front() == kPauseSymbol || key.phonemes.back() == kPauseSymbol;
+  const std::size_t inner = key.phonemes.size() >= 2 ? key.phonemes.size() - 2 : 0;
+  return (pause ? 3 : 0) + static_cast<int>(std::min<std::size_t>(inner, 2));
 }
 
 bool Synthesizer::IsVowel(const std::string& symbol) const {
@@ -423,8 +456,10 @@ ResolvedSigmoid Synthesizer::Resolve(const ReferenceKey& key) const {
   r.key = key;
   r.vi = PhonemeValue(key.phonemes.front(), key.param);
   r.vf = PhonemeValue(key.phonemes.back(), key.param);
-  r.c = options_.fallback_rate_per_s;
-  r.t0 = RelativeT0{0.5, 0.0, 1.0};
+  // The dynamics: the speaker's typical ones for this kind of transition (FallbackShape).
+  const FallbackShape& shape = fallback_[static_cast<int>(key.param)][FallbackBucket(key)];
+  r.c = shape.c_per_s;
+  r.t0 = shape.t0;
   result.source = SigmoidSource::kFallback;
   result.detail = pause_end
                       ? "phrase boundary: no reference to complete " + key.ToString() +

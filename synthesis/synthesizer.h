@@ -96,7 +96,10 @@ struct SynthesisOptions {
   // mean posture over the phonemes). MeasureRestPosture() measures it on training items.
   static constexpr double kUnknownMm = std::numeric_limits<double>::quiet_NaN();
   std::array<double, kNumLabialParams> rest_mm = {kUnknownMm, kUnknownMm, kUnknownMm, kUnknownMm};
-  // Rate of a sigmoid built from statistics when no reference can be completed, 1/s (> 0).
+  // Rate of a sigmoid built from statistics when no reference can be completed, 1/s (> 0), when
+  // the reference set holds no recorded reference of the same kind to take the speaker's typical
+  // rate and t0 from (medians over the parameter's references with the same number of neutral
+  // phonemes inside, and the same pause ends).
   double fallback_rate_per_s = 40.0;
   // Spline knot spacing, s (> 0): the concatenated sigmoids are sampled at this spacing and a
   // shape-preserving cubic (Fritsch-Carlson PCHIP) interpolates them, so the output never
@@ -225,6 +228,16 @@ class Synthesizer {
   std::array<double, kNumLabialParams> neutral_{};
   std::array<double, kNumLabialParams> rest_{};
   double pause_reach_s_ = 0.5;  // the reference set's training option (PauseAnchor)
+  // A fallback sigmoid's rate and t0, learnt from the set's recorded references per parameter and
+  // kind of transition (FallbackBucket).
+  struct FallbackShape {
+    double c_per_s = 40.0;
+    RelativeT0 t0{0.5, 0.0, 1.0};
+  };
+  static constexpr int kFallbackBuckets = 6;
+  // 0..2: 0, 1, >= 2 neutral phonemes inside; +3 when an end is a pause.
+  static int FallbackBucket(const ReferenceKey& key);
+  std::array<std::array<FallbackShape, kFallbackBuckets>, kNumLabialParams> fallback_{};
 };
 
 }  // namespace labial

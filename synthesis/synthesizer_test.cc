@@ -195,6 +195,29 @@ TEST_F(SynthesizerTest, UncompletableKeyFallsBackToStatisticsAndSaysWhere) {
   EXPECT_TRUE(found);
 }
 
+// A fallback takes the speaker's typical dynamics for its kind of transition: the medians of the
+// recorded references' rate and t0 (adjacent constraining phonemes here: the offset), not a
+// fixed rate.
+TEST_F(SynthesizerTest, FallbackTakesTheSpeakersTypicalDynamics) {
+  AddSigmoid(LabialParam::kLA, "a p", 16.0, 0.0, 90.0, 0.5, 0.010, 0.0);
+  AddSigmoid(LabialParam::kLA, "i p", 6.0, 0.0, 70.0, 0.5, 0.020, 0.0);
+  AddSigmoid(LabialParam::kLA, "u p", 5.0, 0.0, 110.0, 0.5, 0.030, 0.0);
+  AddSigmoid(LabialParam::kLA, "a t a", 16.0, 16.0, 20.0, 0.3, 0.0, 0.05);  // another kind
+  const Synthesizer synth(refset_, inventory_);
+  const ResolvedSigmoid r = synth.Resolve({LabialParam::kLA, {"p", "m"}});
+  ASSERT_EQ(r.source, SigmoidSource::kFallback);
+  EXPECT_DOUBLE_EQ(r.reference.c, 90.0);
+  EXPECT_DOUBLE_EQ(r.reference.t0.t0_offset_s, 0.020);
+  // A kind the set has no reference of: the options' rate.
+  const ResolvedSigmoid pause = synth.Resolve({LabialParam::kLA, {"m", "_"}});
+  ASSERT_EQ(pause.source, SigmoidSource::kFallback);
+  EXPECT_DOUBLE_EQ(pause.reference.c, SynthesisOptions().fallback_rate_per_s);
+  // A recorded pause transition is retrieved like any other.
+  AddSigmoid(LabialParam::kLA, "m _", 0.0, 5.0, 30.0, 0.5, 0.04, 0.0);
+  const Synthesizer with_pause(refset_, inventory_);
+  EXPECT_EQ(with_pause.Resolve({LabialParam::kLA, {"m", "_"}}).source, SigmoidSource::kRecorded);
+}
+
 TEST_F(SynthesizerTest, TemporalAdaptationKeepsTheRelativeCentre) {
   AddSigmoid(LabialParam::kPR, "i k y", -3.0, 3.0, 50.0, 0.25, 0.01, 0.06);
   const Synthesizer synth(refset_, inventory_);
