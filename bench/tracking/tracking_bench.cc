@@ -70,6 +70,7 @@ struct Config {
   // recordings benched (--recording, comma-separated), and the one being benched.
   std::vector<std::string> recordings = {"ffv1-yuv420p", "opencv-mjpg"};
   std::string recording;
+  bool keep_videos = false;  // --dir given: the videos stay there (the last recording's)
   std::filesystem::path dir;
 };
 
@@ -463,8 +464,10 @@ bool BenchRecording(const Config& config, const Scene& scene) {
       "RESULT|tracking CPU beyond decode, %s (ms per stereo frame)|%.2f ms|blob+triangulate "
       "%.2f ms|%.2fx|-|info\n",
       config.recording.c_str(), ours_ms, base_ms, ours_ms > 0 ? base_ms / ours_ms : 0.0);
-  std::filesystem::remove(left);
-  std::filesystem::remove(right);
+  if (!config.keep_videos) {
+    std::filesystem::remove(left);
+    std::filesystem::remove(right);
+  }
   return true;
 }
 
@@ -512,6 +515,7 @@ int main(int argc, char** argv) {
     }
   }
   const bool temporary = config.dir.empty();
+  config.keep_videos = !temporary;
   if (temporary) {
     config.dir = std::filesystem::temp_directory_path() /
                  ("labial_tracking_bench_" + std::to_string(std::random_device()()));
