@@ -24,6 +24,7 @@ set_source_files_properties(correspondence.cc triangulation.cc marker_tracker.cc
 
 labial_add_test(NAME tracking_tests
   SRCS
+    capture_pipeline_test.cc
     detection_test.cc
     gait9_test.cc
     marker_tracker_test.cc

@@ -111,6 +111,11 @@ std::string CaptureOptions::Fingerprint() const {
     << Num(t.gate_mm) << "," << Num(t.gate_growth_mm_per_frame) << "," << Num(t.max_gate_mm) << ","
     << t.max_extrapolation_frames << "," << Num(t.max_fill_gap_s) << "," << t.fill_context_frames
     << "," << Num(t.position_gain) << "," << Num(t.velocity_gain) << "\n";
+  const ReidentificationOptions& r = t.reidentification;
+  o << "reidentification=" << r.enabled << "," << Num(r.rigid_spread_mm) << "," << r.min_pair_frames
+    << "," << Num(r.min_tolerance_mm) << "," << Num(r.tolerance_factor) << "," << r.min_checks
+    << "," << Num(r.min_pass_share) << "," << r.min_partners << "," << r.min_tracklet_frames
+    << "\n";
   o << "head_motion=" << head_motion.iterations << "," << head_motion.min_rigid_markers << ","
     << remove_head_motion << "\n";
   o << "recording=" << Num(recording.rate_hz) << "," << recording.max_first_index << ","
