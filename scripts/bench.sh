@@ -32,7 +32,7 @@ for b in "${benches[@]}"; do
   if ((status != 0)); then
     echo "RESULT|$b|-|-|-|runs without error|MISSED (exit status $status)" >>"$results/$b.txt"
   fi
-  grep -v '^RESULT|' "$results/$b.txt" | tail -n 25
+  grep -v '^RESULT|' "$results/$b.txt" | tail -n 80
   echo "($(($(date +%s) - start)) s)"
 done
 
