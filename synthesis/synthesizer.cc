@@ -82,6 +82,7 @@ bool SynthesisOptions::Check() const {
   };
   if (!positive(rate_hz) || !positive(speech_rate) || !positive(hyperarticulation)) return false;
   if (!positive(fallback_rate_per_s) || !positive(knot_spacing_s)) return false;
+  if (!(junction_blend >= 0.0 && junction_blend <= 2.0)) return false;
   if (!(resistance_spread_percent >= 0.0) || !std::isfinite(resistance_spread_percent)) {
     return false;
   }
@@ -759,6 +760,28 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
       result.adaptation_final_cost += cost;
     }
 
+    // Junctions: around a phoneme node where one sigmoid hands over to the next, the two are
+    // cross-faded (smoothstep) over junction_blend x half the phoneme's duration on either side of
+    // its centre, at most half of either window, so that what the amplitude adaptation leaves of
+    // a jump becomes a movement within the phoneme instead of a step. Never at a pause (the
+    // phrases stay independent).
+    std::vector<double> blend(pieces.size(), 0.0);  // blend[i]: half-width at piece i's start
+    for (std::size_t i = 1; i < pieces.size(); ++i) {
+      const Phone& node = ph[nodes[i]];
+      if (node.pause || options_.junction_blend <= 0.0) continue;
+      blend[i] = std::min({options_.junction_blend * 0.5 * node.duration_s(),
+                           0.5 * (pieces[i - 1].t_max - pieces[i - 1].t_min),
+                           0.5 * (pieces[i].t_max - pieces[i].t_min)});
+      blend[i] = std::max(0.0, blend[i]);
+    }
+    auto piece_value = [&](std::size_t i, double t) {
+      return pieces[i].sig.Eval(t) + pieces[i].shift;
+    };
+    auto junction = [&](std::size_t i, double t) {  // between pieces i - 1 and i
+      const double x = std::clamp((t - (pieces[i].t_min - blend[i])) / (2.0 * blend[i]), 0.0, 1.0);
+      const double w = x * x * (3.0 - 2.0 * x);
+      return (1.0 - w) * piece_value(i - 1, t) + w * piece_value(i, t);
+    };
     // The concatenated curve at time t.
     const double single = nodes.empty() ? neutral : PhonemeValue(ph[nodes[0]].symbol, param);
     auto value = [&](double t) {
@@ -770,8 +793,12 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
       // The piece whose window [t_min, t_max) holds t.
       auto it = std::upper_bound(pieces.begin(), pieces.end(), t,
                                  [](double x, const Piece& p) { return x < p.t_min; });
-      const Piece& p = *(it - 1);
-      return p.sig.Eval(t) + p.shift;
+      const std::size_t k = static_cast<std::size_t>(it - pieces.begin()) - 1;
+      if (k >= 1 && blend[k] > 0.0 && t < pieces[k].t_min + blend[k]) return junction(k, t);
+      if (k + 1 < pieces.size() && blend[k + 1] > 0.0 && t >= pieces[k].t_max - blend[k + 1]) {
+        return junction(k + 1, t);
+      }
+      return piece_value(k, t);
     };
     // Knots on absolute multiples of h, two beyond each end of the grid (PCHIP's support).
     const long first_knot = static_cast<long>(std::floor(grid_start_s / h)) - 2;

@@ -101,6 +101,9 @@ struct SynthesisOptions {
   // rate and t0 from (medians over the parameter's references with the same number of neutral
   // phonemes inside, and the same pause ends).
   double fallback_rate_per_s = 40.0;
+  // Cross-fade at the junction of two sigmoids on a phoneme, as a fraction of half the phoneme's
+  // duration on either side of its centre (0: the sigmoids switch at the centre; in [0, 2]).
+  double junction_blend = 1.0;
   // Spline knot spacing, s (> 0): the concatenated sigmoids are sampled at this spacing and a
   // shape-preserving cubic (Fritsch-Carlson PCHIP) interpolates them, so the output never
   // overshoots (LA never goes below a closure) and every frame depends only on nearby knots.

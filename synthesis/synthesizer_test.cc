@@ -258,8 +258,10 @@ TEST_F(SynthesizerTest, AmplitudeAdaptationRemovesJunctionJumps) {
   AddSigmoid(LabialParam::kLA, "a p", 18.0, 3.0, 80.0, 0.0, 0.0, 0.0);
   AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
   const PhoneSequence seq = Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}});
-  const Synthesizer adapted(refset_, inventory_);
-  SynthesisOptions off;
+  SynthesisOptions hard;  // sigmoids switch at the centre: the adaptation alone at work
+  hard.junction_blend = 0.0;
+  const Synthesizer adapted(refset_, inventory_, hard);
+  SynthesisOptions off = hard;
   off.amplitude_adaptation = false;
   const Synthesizer ablation(refset_, inventory_, off);
   const SynthesisResult with = adapted.Synthesize(seq);
@@ -271,6 +273,37 @@ TEST_F(SynthesizerTest, AmplitudeAdaptationRemovesJunctionJumps) {
   const double t = 0.2 - 1.0 / 120.0;
   EXPECT_GT(At(without.tracks, LabialParam::kLA, t), 2.5);
   EXPECT_LT(At(with.tracks, LabialParam::kLA, t), 1.0);
+}
+
+// What the adaptation leaves of a jump at a junction is cross-faded across the phoneme: no step
+// between two frames, the value at the centre between the two sigmoids', and the phoneme's
+// outer parts as before.
+TEST_F(SynthesizerTest, JunctionBlendTurnsAJumpIntoAMovementWithinThePhoneme) {
+  AddSigmoid(LabialParam::kLA, "a p", 18.0, 3.0, 80.0, 0.0, 0.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
+  const PhoneSequence seq = Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}});
+  SynthesisOptions o;
+  o.amplitude_adaptation = false;
+  o.junction_blend = 0.0;
+  const SynthesisResult hard = Synthesizer(refset_, inventory_, o).Synthesize(seq);
+  o.junction_blend = 1.0;
+  const SynthesisResult soft = Synthesizer(refset_, inventory_, o).Synthesize(seq);
+  // The step between the two frames around the centre of /p/, where the sigmoids meet.
+  auto step = [&](const ParamTracks& tr) {
+    return std::abs(At(tr, LabialParam::kLA, 0.2) - At(tr, LabialParam::kLA, 0.2 - 1.0 / 120.0));
+  };
+  EXPECT_GT(step(hard.tracks), 2.0);
+  EXPECT_LT(step(soft.tracks), 0.5);
+  const double centre = At(soft.tracks, LabialParam::kLA, 0.2);
+  EXPECT_GT(centre, 0.0);
+  EXPECT_LT(centre, 3.2);
+  EXPECT_NEAR(At(soft.tracks, LabialParam::kLA, 0.05), At(hard.tracks, LabialParam::kLA, 0.05),
+              1e-9);
+  EXPECT_NEAR(At(soft.tracks, LabialParam::kLA, 0.35), At(hard.tracks, LabialParam::kLA, 0.35),
+              1e-9);
+  SynthesisOptions bad;
+  bad.junction_blend = -1.0;
+  EXPECT_FALSE(bad.Check());
 }
 
 TEST_F(SynthesizerTest, SpeechRateAndHyperarticulation) {
