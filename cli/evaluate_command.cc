@@ -33,6 +33,7 @@ struct EvaluateFlags {
   bool no_plots = false;
   bool paper_weights = false;
   bool context_vowel_targets = false;
+  bool no_refset_settings = false;
   double resistance_spread = SynthesisOptions().resistance_spread_percent;
   std::size_t baseline_frames = CohenMassaroOptions().max_frames;
   int baseline_iterations = CohenMassaroOptions().max_iterations;
@@ -53,6 +54,7 @@ void RunEvaluate(const EvaluateFlags& f) {
   if (f.paper_weights) options.synthesis.consonant_weights.a2 = 0.0;
   options.synthesis.resistance_spread_percent = f.resistance_spread;
   options.synthesis.vowel_targets_from_context = f.context_vowel_targets;
+  options.synthesis.use_reference_set_settings = !f.no_refset_settings;
   if (f.method == "bobyqa") options.synthesis.adaptation.algorithm = AmplitudeAlgorithm::kBobyqa;
   if (f.method == "newuoa") options.synthesis.adaptation.algorithm = AmplitudeAlgorithm::kNewuoa;
   if (f.method == "praxis") options.synthesis.adaptation.algorithm = AmplitudeAlgorithm::kPraxis;
@@ -143,6 +145,11 @@ void SetupEvaluate(CLI::App& app) {
   sub->add_flag("--context-vowel-targets", f->context_vowel_targets,
                 "Eq. 2 vowel targets: the vowel's mean over its training contexts instead of its "
                 "isolated-vowel mean (the paper)");
+  sub->add_flag("--no-refset-settings", f->no_refset_settings,
+                "Eq. 2 as configured here, ignoring the Eq. 2 settings (paradigmatic scale, "
+                "stiffness, vowel targets) that `labial train` chose by cross-validation and "
+                "stored in the reference set (which otherwise take precedence over "
+                "--context-vowel-targets)");
   sub->add_option("--resistance-spread", f->resistance_spread,
                   "Eq. 2 paradigmatic weights scaled by 1 / (1 + (sd / (this % of range))^2), sd "
                   "the phoneme's spread at its centre; 0: unscaled")
