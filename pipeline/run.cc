@@ -351,6 +351,24 @@ std::string TrainingFingerprint(const Manifest& trained, const RunOptions& optio
       fp.AddFileContent(item.annotation->file.path).Add("tier", item.annotation->tier);
   }
   for (const auto& [name, value] : options.training.ToMap()) fp.Add("option:" + name, value);
+  fp.Add("select_model", options.select_model ? "1" : "0");
+  if (options.select_model) {
+    const ModelSelectionOptions& m = options.selection;
+    const auto list = [](const auto& values) {
+      std::string out;
+      for (const auto v : values) out += fmt::format("{:.17g},", static_cast<double>(v));
+      return out;
+    };
+    fp.Add("selection:folds", std::to_string(m.folds))
+        .Add("selection:adopt", list(m.adopt_spread_percent))
+        .Add("selection:paradigmatic_scale", list(m.paradigmatic_scale))
+        .Add("selection:stiffness", list(m.stiffness))
+        .Add("selection:context_vowel_targets", list(m.context_vowel_targets));
+    // The candidates are scored by synthesising the held-out sentences with these options.
+    for (const auto& [name, value] : options.evaluation.synthesis.ToMap()) {
+      fp.Add("synthesis:" + name, value);
+    }
+  }
   return fp.Hex();
 }
 
@@ -370,12 +388,8 @@ std::string EvaluationFingerprint(const Manifest& trained, const RunOptions& opt
   fp.Add("baseline", e.run_baseline ? "1" : "0")
       .Add("ablation", e.run_ablation ? "1" : "0")
       .Add("plots", e.plots ? "1" : "0")
-      .Add("closure_tolerance_mm", e.closure_tolerance_mm)
-      .Add("adaptation", e.synthesis.amplitude_adaptation ? "1" : "0")
-      .Add("speech_rate", e.synthesis.speech_rate)
-      .Add("hyperarticulation", e.synthesis.hyperarticulation)
-      .Add("knot_spacing_s", e.synthesis.knot_spacing_s)
-      .Add("phrase_pause_s", e.synthesis.phrase_pause_s);
+      .Add("closure_tolerance_mm", e.closure_tolerance_mm);
+  for (const auto& [name, value] : e.synthesis.ToMap()) fp.Add("synthesis:" + name, value);
   return fp.Hex();
 }
 
@@ -546,6 +560,9 @@ std::string RunOptions::Problems() const {
   if (!capture.Check()) problems.push_back("capture options (CaptureOptions::Check)");
   if (!params.Check()) problems.push_back("parameter options (ItemParamsOptions::Check)");
   if (!training.Check()) problems.push_back("training options (TrainingOptions::Check)");
+  if (select_model && !selection.Check()) {
+    problems.push_back("model selection options (ModelSelectionOptions::Check)");
+  }
   if (!evaluation.Check()) problems.push_back("evaluation options (EvaluationOptions::Check)");
   std::string out;
   for (const std::string& problem : problems) out += (out.empty() ? "" : "; ") + problem;
@@ -711,8 +728,24 @@ RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress*
       items_options.train_split_only = true;
       const std::vector<TrainingItem> items =
           LoadTrainingItems(trained, inventory, items_options, progress);
-      const ReferenceSet set = TrainReferenceSet(
-          items, inventory, options.training, MetadataFor(manifest), progress, &summary.training);
+      const std::size_t sentences = NumSelectionSentences(items, options.training);
+      const bool select =
+          options.select_model && sentences >= static_cast<std::size_t>(options.selection.folds);
+      if (options.select_model && !select) {
+        Log().info(
+            "training: no model selection, {} training sentences for {} folds; the adopt "
+            "threshold and Eq. 2 weights stay as given",
+            sentences, options.selection.folds);
+      }
+      ModelSelectionSummary selection;
+      const ReferenceSet set =
+          select ? TrainWithModelSelection(items, inventory, options.training,
+                                           options.evaluation.synthesis, options.selection,
+                                           MetadataFor(manifest), progress, &summary.training,
+                                           &selection)
+                 : TrainReferenceSet(items, inventory, options.training, MetadataFor(manifest),
+                                     progress, &summary.training);
+      if (select) Log().info("{}", selection.BriefReport());
       WriteReferenceSet(summary.reference_set, set);
       WriteStamp(stamp_path, Stamp{fingerprint, {"speaker.h5"}, "{}"});
       summary.trained = true;

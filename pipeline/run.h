@@ -25,6 +25,7 @@
 #include "core/progress.h"
 #include "params/item_params.h"
 #include "synthesis/evaluation.h"
+#include "synthesis/model_selection.h"
 #include "tracking/capture_pipeline.h"
 #include "training/training.h"
 
@@ -50,6 +51,11 @@ struct RunOptions {
   CaptureOptions capture;
   ItemParamsOptions params;
   TrainingOptions training;
+  // Choose the adopt thresholds and Eq. 2 settings by cross-validation over the training
+  // sentences, as `labial train` does; a corpus with fewer training sentences than folds is
+  // trained with the options as given (and the log says so).
+  bool select_model = true;
+  ModelSelectionOptions selection;
   EvaluationOptions evaluation;
 
   bool Check() const;

@@ -8,6 +8,7 @@
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/error.h"
 #include "synthesis/pchip.h"
@@ -97,6 +98,40 @@ bool SynthesisOptions::Check() const {
     if (!weights_ok(w)) return false;
   }
   return true;
+}
+
+std::map<std::string, std::string> SynthesisOptions::ToMap() const {
+  const auto d = [](double x) { return fmt::format("{}", x); };
+  const auto b = [](bool x) { return std::string(x ? "true" : "false"); };
+  const auto w = [&](const PhonemeWeights& p) { return d(p.a1) + "," + d(p.a2) + "," + d(p.a3); };
+  std::map<std::string, std::string> out = {
+      {"rate_hz", d(rate_hz)},
+      {"speech_rate", d(speech_rate)},
+      {"hyperarticulation", d(hyperarticulation)},
+      {"amplitude_adaptation", b(amplitude_adaptation)},
+      {"adaptation.algorithm", fmt::format("{}", static_cast<int>(adaptation.algorithm))},
+      {"adaptation.max_shift_mm", d(adaptation.max_shift_mm)},
+      {"adaptation.ridge", d(adaptation.ridge)},
+      {"adaptation.smoothing_mm", d(adaptation.smoothing_mm)},
+      {"adaptation.shift_tolerance_mm", d(adaptation.shift_tolerance_mm)},
+      {"adaptation.max_evaluations", fmt::format("{}", adaptation.max_evaluations)},
+      {"vowel_weights", w(vowel_weights)},
+      {"consonant_weights", w(consonant_weights)},
+      {"resistance_spread_percent", d(resistance_spread_percent)},
+      {"vowel_targets_from_context", b(vowel_targets_from_context)},
+      {"anchor_vowels", fmt::format("{}", fmt::join(anchor_vowels, " "))},
+      {"use_reference_set_settings", b(use_reference_set_settings)},
+      {"phrase_pause_s", d(phrase_pause_s)},
+      {"fallback_rate_per_s", d(fallback_rate_per_s)},
+      {"junction_blend", d(junction_blend)},
+      {"knot_spacing_s", d(knot_spacing_s)},
+  };
+  for (const LabialParam param : kAllLabialParams) {
+    out[std::string("rest_mm.") + LabialParamName(param)] = d(rest_mm[static_cast<int>(param)]);
+  }
+  for (const auto& [symbol, weights] : phoneme_weights)
+    out["phoneme_weights." + symbol] = w(weights);
+  return out;
 }
 
 std::string SynthesisResult::BriefReport() const {

@@ -109,6 +109,9 @@ struct SynthesisOptions {
   // overshoots (LA never goes below a closure) and every frame depends only on nearby knots.
   double knot_spacing_s = 0.01;
   bool Check() const;
+  // Every option as "name" -> value text (exact doubles): what a result's stamp records, so that
+  // a change to any of them is seen.
+  std::map<std::string, std::string> ToMap() const;
 };
 
 // How a transition's sigmoid was obtained.

@@ -1,6 +1,8 @@
 #include "synthesis/synthesizer.h"
 
 #include <cmath>
+#include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -346,6 +348,54 @@ TEST_F(SynthesizerTest, PausesAreHandledAndBadInputNamesThePhone) {
     EXPECT_NE(std::string(e.what()).find("'Q'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(synth.Synthesize(Phones({{"_", 0.1}})), DataError);
+}
+
+}  // namespace
+}  // namespace labial
+
+namespace labial {
+namespace {
+
+// Results are stamped with SynthesisOptions::ToMap(): a change to any option must show in it.
+TEST(SynthesisOptions, ToMapChangesWithEachOption) {
+  const std::map<std::string, std::string> reference = SynthesisOptions().ToMap();
+  const std::vector<std::pair<std::string, std::function<void(SynthesisOptions&)>>> changes = {
+      {"rate_hz", [](SynthesisOptions& o) { o.rate_hz = 100; }},
+      {"speech_rate", [](SynthesisOptions& o) { o.speech_rate = 1.5; }},
+      {"hyperarticulation", [](SynthesisOptions& o) { o.hyperarticulation = 1.2; }},
+      {"amplitude_adaptation", [](SynthesisOptions& o) { o.amplitude_adaptation = false; }},
+      {"adaptation.algorithm",
+       [](SynthesisOptions& o) { o.adaptation.algorithm = AmplitudeAlgorithm::kBobyqa; }},
+      {"adaptation.max_shift_mm", [](SynthesisOptions& o) { o.adaptation.max_shift_mm = 5; }},
+      {"adaptation.ridge", [](SynthesisOptions& o) { o.adaptation.ridge = 0.3; }},
+      {"adaptation.smoothing_mm", [](SynthesisOptions& o) { o.adaptation.smoothing_mm = 0.1; }},
+      {"adaptation.shift_tolerance_mm",
+       [](SynthesisOptions& o) { o.adaptation.shift_tolerance_mm = 1e-3; }},
+      {"adaptation.max_evaluations", [](SynthesisOptions& o) { o.adaptation.max_evaluations = 9; }},
+      {"vowel_weights", [](SynthesisOptions& o) { o.vowel_weights.a2 = 0.1; }},
+      {"consonant_weights", [](SynthesisOptions& o) { o.consonant_weights.a3 = 0.1; }},
+      {"phoneme_weights",
+       [](SynthesisOptions& o) {
+         o.phoneme_weights["p"] = {1, 3, 3};
+       }},
+      {"resistance_spread_percent", [](SynthesisOptions& o) { o.resistance_spread_percent = 5; }},
+      {"vowel_targets_from_context",
+       [](SynthesisOptions& o) { o.vowel_targets_from_context = true; }},
+      {"anchor_vowels", [](SynthesisOptions& o) { o.anchor_vowels.push_back("e"); }},
+      {"use_reference_set_settings",
+       [](SynthesisOptions& o) { o.use_reference_set_settings = false; }},
+      {"phrase_pause_s", [](SynthesisOptions& o) { o.phrase_pause_s = 0.2; }},
+      {"rest_mm", [](SynthesisOptions& o) { o.rest_mm[2] = 1.0; }},
+      {"fallback_rate_per_s", [](SynthesisOptions& o) { o.fallback_rate_per_s = 30; }},
+      {"junction_blend", [](SynthesisOptions& o) { o.junction_blend = 0.5; }},
+      {"knot_spacing_s", [](SynthesisOptions& o) { o.knot_spacing_s = 0.02; }},
+  };
+  for (const auto& [name, change] : changes) {
+    SynthesisOptions options;
+    change(options);
+    ASSERT_TRUE(options.Check()) << name;
+    EXPECT_NE(options.ToMap(), reference) << name;
+  }
 }
 
 }  // namespace
