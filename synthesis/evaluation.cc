@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/html.h"
 #include "core/log.h"
 #ifdef LABIAL_HAVE_PLOT
 #include "plot/plot.h"
@@ -95,52 +96,6 @@ std::string Cell(double x, const char* format) {
   return std::isfinite(x) ? fmt::format(fmt::runtime(format), x) : std::string("-");
 }
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '&':
-        out += "&amp;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
-std::string Base64(const std::string& bytes) {
-  static const char* const kAlphabet =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
-    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) |
-                       (static_cast<unsigned char>(bytes[i + 1]) << 8) |
-                       static_cast<unsigned char>(bytes[i + 2]);
-    for (int k = 3; k >= 0; --k) out += kAlphabet[(v >> (6 * k)) & 63];
-  }
-  if (i < bytes.size()) {
-    unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
-    if (i + 1 < bytes.size()) v |= static_cast<unsigned char>(bytes[i + 1]) << 8;
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
-    out += '=';
-  }
-  return out;
-}
-
 // One model's row of the comparison: name, overall and per-parameter figures, closures.
 struct ModelRow {
   std::string name;
@@ -167,7 +122,7 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
       "margin:0.5em 0} td,th{border:1px solid #999;padding:2px 6px;text-align:right} "
       "td:first-child,th:first-child{text-align:left} img{max-width:100%}</style></head><body>\n"
       "<h1>labial evaluation</h1>\n<p>" +
-      Escape(s.BriefReport()) +
+      EscapeHtml(s.BriefReport()) +
       "</p>\n<h2>Models side by side</h2>\n<table><tr><th>model</th>"
       "<th>overall RMSE %</th><th>overall r</th>";
   for (LabialParam p : kAllLabialParams) {
@@ -175,7 +130,7 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
   }
   h += "<th>bilabials within tolerance</th></tr>\n";
   for (const ModelRow& row : Rows(s)) {
-    h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td>", Escape(row.name),
+    h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td>", EscapeHtml(row.name),
                      Cell(row.scores->rmse_percent, "{:.2f}"), Cell(row.scores->r, "{:.3f}"));
     for (int p = 0; p < kNumLabialParams; ++p) {
       h += fmt::format("<td>{}</td><td>{}</td>", Cell(row.scores->params[p].rmse_percent, "{:.2f}"),
@@ -192,7 +147,7 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
       "measured tracks are within tolerance at {:.1f} % ({}/{}) of the bilabials.</p>\n",
       s.closure_labial.closure_value_mm, 100.0 * s.closure_measured.fraction(),
       s.closure_measured.within, s.closure_measured.bilabials);
-  if (s.has_baseline) h += "<p>" + Escape(s.baseline_fit.BriefReport()) + "</p>\n";
+  if (s.has_baseline) h += "<p>" + EscapeHtml(s.baseline_fit.BriefReport()) + "</p>\n";
   h += "<h2>Items</h2>\n<table><tr><th>item</th><th>duration s</th><th>labial RMSE %</th>"
        "<th>labial r</th>";
   if (s.has_baseline) h += "<th>baseline RMSE %</th><th>baseline r</th>";
@@ -201,7 +156,7 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
   for (const ItemEvaluation& it : s.items) {
     h +=
         fmt::format("<tr><td><a href=\"#{0}\">{0}</a></td><td>{1:.2f}</td><td>{2}</td><td>{3}</td>",
-                    Escape(it.id), it.duration_s, Cell(it.labial.rmse_percent, "{:.2f}"),
+                    EscapeHtml(it.id), it.duration_s, Cell(it.labial.rmse_percent, "{:.2f}"),
                     Cell(it.labial.r, "{:.3f}"));
     if (s.has_baseline) {
       h += fmt::format("<td>{}</td><td>{}</td>", Cell(it.baseline.rmse_percent, "{:.2f}"),
@@ -219,7 +174,7 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
     h += fmt::format(
         "<h3 id=\"{0}\">{0}</h3>\n<img alt=\"{0}: predicted against measured\" "
         "src=\"data:image/png;base64,{1}\">\n",
-        Escape(it.id), Base64(ReadFile(out_dir / it.plot)));
+        EscapeHtml(it.id), Base64(ReadFile(out_dir / it.plot)));
   }
   return h + "</body></html>\n";
 }
