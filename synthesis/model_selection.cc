@@ -1,9 +1,13 @@
 #include "synthesis/model_selection.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -40,7 +44,7 @@ void AddItem(const Synthesizer& synthesizer, const TrainingItem& item, Pool* poo
 }  // namespace
 
 bool ModelSelectionOptions::Check() const {
-  if (folds < 2) return false;
+  if (folds < 2 || threads < 0) return false;
   for (const std::vector<double>* v : {&adopt_spread_percent, &paradigmatic_scale, &stiffness}) {
     for (double a : *v) {
       if (!(a >= 0.0) || !std::isfinite(a)) return false;
@@ -171,7 +175,16 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   std::vector<std::vector<Pool>> pools(adopts.size(), std::vector<Pool>(num_settings + 1));
   ReportStart(progress, "cross-validation",
               adopts.size() * static_cast<std::size_t>(options.folds));
-  for (int fold = 0; fold < options.folds; ++fold) {
+  // One job per (fold, adopt candidate): train on the other folds, synthesise the held-out
+  // sentences with every setting. Jobs run in parallel, each into its own pools, summed in job
+  // order afterwards: the figures do not depend on the number of threads.
+  const std::size_t num_jobs = adopts.size() * static_cast<std::size_t>(options.folds);
+  std::vector<std::vector<Pool>> job_pools(num_jobs, std::vector<Pool>(num_settings + 1));
+  std::vector<std::exception_ptr> job_errors(num_jobs);  // rethrown in job order
+  std::mutex progress_mutex;
+  const auto run_job = [&](std::size_t job) {
+    const int fold = static_cast<int>(job / adopts.size());
+    const std::size_t a = job % adopts.size();
     std::vector<TrainingItem> train;
     std::vector<const TrainingItem*> held_out;
     for (std::size_t k = 0; k < items.size(); ++k) {
@@ -181,35 +194,63 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
         train.push_back(*items[k]);
       }
     }
-    for (std::size_t a = 0; a < adopts.size(); ++a) {
-      TrainingOptions o = training;
-      o.train_split_only = false;  // the fold's items, whatever their split
-      o.release_spread_percent = release;
-      o.adopt_spread_percent = adopts[a];
-      o.param_adopt_spread_percent.fill(kNaN);
-      const ReferenceSet set = TrainReferenceSet(train, inventory, o, metadata, nullptr, nullptr);
-      for (std::size_t s = 0; s <= num_settings; ++s) {
-        SynthesisOptions so = synthesis;
-        so.use_reference_set_settings = false;
-        if (s < num_settings) {
-          const Setting& st = settings_tried[s];
-          so.vowel_weights.a2 *= st.scale;
-          so.vowel_weights.a3 *= st.scale;
-          so.consonant_weights.a2 *= st.scale;
-          so.consonant_weights.a3 *= st.scale;
-          for (auto& [symbol, w] : so.phoneme_weights) w.a2 *= st.scale, w.a3 *= st.scale;
-          so.adaptation.ridge = st.stiffness;
-          so.vowel_targets_from_context = st.context;
-        } else {
-          so.amplitude_adaptation = false;
-        }
-        for (const TrainingItem* item : held_out) {
-          so.rate_hz = item->params.rate_hz;
-          const Synthesizer on_rate(set, inventory, so);
-          AddItem(on_rate, *item, &pools[a][s]);
-        }
+    TrainingOptions o = training;
+    o.train_split_only = false;  // the fold's items, whatever their split
+    o.release_spread_percent = release;
+    o.adopt_spread_percent = adopts[a];
+    o.param_adopt_spread_percent.fill(kNaN);
+    const ReferenceSet set = TrainReferenceSet(train, inventory, o, metadata, nullptr, nullptr);
+    for (std::size_t s = 0; s <= num_settings; ++s) {
+      SynthesisOptions so = synthesis;
+      so.use_reference_set_settings = false;
+      if (s < num_settings) {
+        const Setting& st = settings_tried[s];
+        so.vowel_weights.a2 *= st.scale;
+        so.vowel_weights.a3 *= st.scale;
+        so.consonant_weights.a2 *= st.scale;
+        so.consonant_weights.a3 *= st.scale;
+        for (auto& [symbol, w] : so.phoneme_weights) w.a2 *= st.scale, w.a3 *= st.scale;
+        so.adaptation.ridge = st.stiffness;
+        so.vowel_targets_from_context = st.context;
+      } else {
+        so.amplitude_adaptation = false;
       }
-      ReportAdvance(progress);
+      for (const TrainingItem* item : held_out) {
+        so.rate_hz = item->params.rate_hz;
+        const Synthesizer on_rate(set, inventory, so);
+        AddItem(on_rate, *item, &job_pools[job][s]);
+      }
+    }
+    const std::lock_guard<std::mutex> lock(progress_mutex);
+    ReportAdvance(progress);
+  };
+  std::atomic<std::size_t> next_job{0};
+  const auto worker = [&] {
+    for (std::size_t job = next_job++; job < num_jobs; job = next_job++) {
+      try {
+        run_job(job);
+      } catch (...) {
+        job_errors[job] = std::current_exception();
+      }
+    }
+  };
+  const unsigned threads = std::min<std::size_t>(
+      num_jobs, options.threads > 0 ? static_cast<std::size_t>(options.threads)
+                                    : std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& error : job_errors) {
+    if (error) std::rethrow_exception(error);
+  }
+  for (std::size_t job = 0; job < num_jobs; ++job) {
+    const std::size_t a = job % adopts.size();
+    for (std::size_t s = 0; s <= num_settings; ++s) {
+      for (int p = 0; p < kNumLabialParams; ++p) {
+        pools[a][s].sse[p] += job_pools[job][s].sse[p];
+        pools[a][s].n[p] += job_pools[job][s].n[p];
+      }
     }
   }
   ReportFinish(progress);

@@ -43,6 +43,9 @@ struct ModelSelectionOptions {
   std::vector<double> paradigmatic_scale = {0.5, 1.0};
   std::vector<double> stiffness = {0.01, 0.3, 1.0, 3.0};
   std::vector<bool> context_vowel_targets = {false, true};
+  // Threads for the folds' trainings and syntheses (0: one per core); the result is the same for
+  // any number.
+  int threads = 0;
   bool Check() const;
 };
 

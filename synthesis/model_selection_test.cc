@@ -1,6 +1,7 @@
 #include "synthesis/model_selection.h"
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include <fmt/format.h>
@@ -93,6 +94,40 @@ TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
   double moved = 0.0;
   for (const TransitionProvenance& t : free.transitions) moved += std::abs(t.shift_mm);
   EXPECT_GT(moved, 0.0);
+}
+
+// The folds run in parallel, each into its own sums: one thread or three give the very same
+// held-out figures, bit for bit.
+TEST(ModelSelection, ResultDoesNotDependOnTheNumberOfThreads) {
+  const Inventory inventory = Inventory::Load("fr");
+  testing::SyntheticSpeaker speaker(inventory);
+  std::mt19937 rng(7);
+  const std::vector<TrainingItem> items = speaker.Corpus(9, 0, &rng);
+  ModelSelectionOptions options;
+  options.folds = 3;
+  options.adopt_spread_percent = {5.0, 15.0};
+  options.paradigmatic_scale = {1.0};
+  options.stiffness = {0.01, 1.0};
+  options.context_vowel_targets = {false};
+  std::vector<ModelSelectionSummary> summaries(2);
+  for (int k = 0; k < 2; ++k) {
+    options.threads = k == 0 ? 1 : 3;
+    TrainWithModelSelection(items, inventory, TrainingOptions(), SynthesisOptions(), options,
+                            Meta(), nullptr, nullptr, &summaries[k]);
+  }
+  ASSERT_EQ(summaries[0].candidates.size(), summaries[1].candidates.size());
+  int finite = 0;
+  for (std::size_t c = 0; c < summaries[0].candidates.size(); ++c) {
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      const double one = summaries[0].candidates[c].rmse_percent[p];
+      finite += std::isfinite(one) ? 1 : 0;
+      EXPECT_EQ(std::memcmp(&one, &summaries[1].candidates[c].rmse_percent[p], sizeof one), 0)
+          << summaries[0].candidates[c].Name() << " "
+          << LabialParamName(static_cast<LabialParam>(p));
+    }
+  }
+  EXPECT_GT(finite, 0);
+  EXPECT_EQ(summaries[0].chosen, summaries[1].chosen);
 }
 
 TEST(ModelSelection, TooFewSentencesForTheFoldsIsADataError) {
