@@ -25,6 +25,17 @@ TEST(ModelSelectionOptions, RejectsOneFoldAndNegativeCandidates) {
   EXPECT_FALSE(o.Check());
 }
 
+// 3 folds, 2 adopt thresholds x 2 scales x 2 stiffnesses: small enough for a unit test.
+ModelSelectionOptions SmallGrid() {
+  ModelSelectionOptions options;
+  options.folds = 3;
+  options.adopt_spread_percent = {5.0, 15.0};
+  options.paradigmatic_scale = {0.5, 1.0};
+  options.stiffness = {0.01, 1.0};
+  options.context_vowel_targets = {false};
+  return options;
+}
+
 ReferenceSetMetadata Meta() {
   ReferenceSetMetadata m;
   m.speaker = "synthetic";
@@ -40,12 +51,7 @@ TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
   testing::SyntheticSpeaker speaker(inventory);
   std::mt19937 rng(5);
   std::vector<TrainingItem> items = speaker.Corpus(12, 3, &rng);
-  ModelSelectionOptions options;
-  options.folds = 3;
-  options.adopt_spread_percent = {5.0, 15.0};
-  options.paradigmatic_scale = {0.5, 1.0};
-  options.stiffness = {0.01, 1.0};
-  options.context_vowel_targets = {false};
+  ModelSelectionOptions options = SmallGrid();
   ModelSelectionSummary summary;
   TrainingSummary training_summary;
   const ReferenceSet set =
@@ -103,12 +109,7 @@ TEST(ModelSelection, ResultDoesNotDependOnTheNumberOfThreads) {
   testing::SyntheticSpeaker speaker(inventory);
   std::mt19937 rng(7);
   const std::vector<TrainingItem> items = speaker.Corpus(9, 0, &rng);
-  ModelSelectionOptions options;
-  options.folds = 3;
-  options.adopt_spread_percent = {5.0, 15.0};
-  options.paradigmatic_scale = {1.0};
-  options.stiffness = {0.01, 1.0};
-  options.context_vowel_targets = {false};
+  ModelSelectionOptions options = SmallGrid();
   std::vector<ModelSelectionSummary> summaries(2);
   for (int k = 0; k < 2; ++k) {
     options.threads = k == 0 ? 1 : 3;
