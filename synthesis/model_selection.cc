@@ -181,10 +181,13 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   const std::size_t num_jobs = adopts.size() * static_cast<std::size_t>(options.folds);
   std::vector<std::vector<Pool>> job_pools(num_jobs, std::vector<Pool>(num_settings + 1));
   std::vector<std::exception_ptr> job_errors(num_jobs);  // rethrown in job order
+  // A fold's trainings under the adopt candidates share most transitions: each is fitted once.
+  // Jobs are numbered adopt-major, so that the threads start on different folds.
+  std::vector<SigmoidFitCache> fit_caches(static_cast<std::size_t>(options.folds));
   std::mutex progress_mutex;
   const auto run_job = [&](std::size_t job) {
-    const int fold = static_cast<int>(job / adopts.size());
-    const std::size_t a = job % adopts.size();
+    const int fold = static_cast<int>(job % static_cast<std::size_t>(options.folds));
+    const std::size_t a = job / static_cast<std::size_t>(options.folds);
     std::vector<TrainingItem> train;
     std::vector<const TrainingItem*> held_out;
     for (std::size_t k = 0; k < items.size(); ++k) {
@@ -199,7 +202,8 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
     o.release_spread_percent = release;
     o.adopt_spread_percent = adopts[a];
     o.param_adopt_spread_percent.fill(kNaN);
-    const ReferenceSet set = TrainReferenceSet(train, inventory, o, metadata, nullptr, nullptr);
+    const ReferenceSet set = TrainReferenceSet(train, inventory, o, metadata, nullptr, nullptr,
+                                               &fit_caches[static_cast<std::size_t>(fold)]);
     for (std::size_t s = 0; s <= num_settings; ++s) {
       SynthesisOptions so = synthesis;
       so.use_reference_set_settings = false;
@@ -245,7 +249,7 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
     if (error) std::rethrow_exception(error);
   }
   for (std::size_t job = 0; job < num_jobs; ++job) {
-    const std::size_t a = job % adopts.size();
+    const std::size_t a = job / static_cast<std::size_t>(options.folds);
     for (std::size_t s = 0; s <= num_settings; ++s) {
       for (int p = 0; p < kNumLabialParams; ++p) {
         pools[a][s].sse[p] += job_pools[job][s].sse[p];

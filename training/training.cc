@@ -284,10 +284,40 @@ std::vector<std::pair<std::size_t, std::size_t>> RelevantTransitions(
   return out;
 }
 
+std::optional<SigmoidFit> SigmoidFitCache::Find(const Key& key) const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = fits_.find(key);
+  if (it == fits_.end()) return std::nullopt;
+  ++hits_;
+  return it->second;
+}
+
+void SigmoidFitCache::Put(const Key& key, const SigmoidFit& fit) {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  fits_.emplace(key, fit);
+}
+
+std::size_t SigmoidFitCache::hits() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return hits_;
+}
+
+std::size_t SigmoidFitCache::size() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return fits_.size();
+}
+
 ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
                                const Inventory& inventory, const TrainingOptions& options,
                                const ReferenceSetMetadata& metadata, Progress* progress,
                                TrainingSummary* summary_out) {
+  return TrainReferenceSet(all_items, inventory, options, metadata, progress, summary_out, nullptr);
+}
+
+ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
+                               const Inventory& inventory, const TrainingOptions& options,
+                               const ReferenceSetMetadata& metadata, Progress* progress,
+                               TrainingSummary* summary_out, SigmoidFitCache* cache) {
   const auto started = std::chrono::steady_clock::now();
   if (!options.Check())
     throw UsageError("training options are out of range (TrainingOptions::Check)");
@@ -574,8 +604,17 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
         if (length < options.min_transition_s) {
           job.fit.reason = fmt::format("transition of {:.1f} ms, shorter than {:.1f} ms",
                                        1e3 * length, 1e3 * options.min_transition_s);
-        } else {
+        } else if (cache == nullptr) {
           job.fit = FitSigmoid(job.samples, span, options.fit);
+        } else {
+          const SigmoidFitCache::Key key{job.record.item_id, Index(job.record.key.param),
+                                         job.record.window_begin_s, job.record.window_end_s, span};
+          if (std::optional<SigmoidFit> kept = cache->Find(key)) {
+            job.fit = *std::move(kept);
+          } else {
+            job.fit = FitSigmoid(job.samples, span, options.fit);
+            cache->Put(key, job.fit);
+          }
         }
         ReportAdvance(progress);
       }

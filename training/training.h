@@ -27,6 +27,8 @@
 #include <cstddef>
 #include <limits>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -150,6 +152,38 @@ struct TrainingSummary {
 ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& items, const Inventory& inventory,
                                const TrainingOptions& options, const ReferenceSetMetadata& metadata,
                                Progress* progress, TrainingSummary* summary);
+
+// Sigmoid fits kept between trainings of the same items under other options (the adopt
+// candidates of a cross-validation): a fit depends only on the item, the parameter, the
+// transition's window, the parameter's range and the fit options, so a training that meets the
+// same transition takes the kept fit, the very one it would compute. Thread-safe. A cache serves
+// one set of items and one FitOptions: make a new one otherwise.
+class SigmoidFitCache {
+ public:
+  struct Key {
+    std::string item_id;
+    int param = 0;
+    double window_begin_s = 0.0, window_end_s = 0.0;
+    double range_mm = 0.0;
+    auto operator<=>(const Key&) const = default;
+  };
+  // The kept fit, or null (then the caller fits and Put()s).
+  std::optional<SigmoidFit> Find(const Key& key) const;
+  void Put(const Key& key, const SigmoidFit& fit);
+  std::size_t hits() const;
+  std::size_t size() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<Key, SigmoidFit> fits_;
+  mutable std::size_t hits_ = 0;
+};
+
+// The same, taking and keeping fits in `cache` (null: none).
+ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& items, const Inventory& inventory,
+                               const TrainingOptions& options, const ReferenceSetMetadata& metadata,
+                               Progress* progress, TrainingSummary* summary,
+                               SigmoidFitCache* cache);
 
 // The relevant transitions of one phone sequence for one parameter under a constraint table:
 // pairs of indices (first, last) into phones.phones, consecutive constraining phonemes in a chain

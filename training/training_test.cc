@@ -262,6 +262,47 @@ TEST(TrainReferenceSet, RecoversGeneratingSigmoids) {
   EXPECT_EQ(set.metadata.training_options.at("fit.loss"), "huber");
 }
 
+// Trainings of the same items under other adopt thresholds share their fits through a
+// SigmoidFitCache, and give the very reference set they give without it.
+TEST(TrainReferenceSet, FitCacheGivesTheSameSetAndServesTheNextTraining) {
+  const std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 17);
+  SigmoidFitCache cache;
+  for (const double adopt : {5.0, 10.0}) {
+    TrainingOptions options;
+    options.release_spread_percent = 10.0;
+    options.adopt_spread_percent = adopt;
+    const std::size_t kept_before = cache.size();
+    TrainingSummary plain_summary, cached_summary;
+    const ReferenceSet plain =
+        TrainReferenceSet(items, TestInventory(), options, Meta(), nullptr, &plain_summary);
+    const ReferenceSet cached = TrainReferenceSet(items, TestInventory(), options, Meta(), nullptr,
+                                                  &cached_summary, &cache);
+    ASSERT_EQ(plain.sigmoids.size(), cached.sigmoids.size());
+    for (auto ia = plain.sigmoids.begin(), ib = cached.sigmoids.begin(); ia != plain.sigmoids.end();
+         ++ia, ++ib) {
+      const ReferenceSigmoid& a = ia->second;
+      const ReferenceSigmoid& b = ib->second;
+      EXPECT_EQ(ia->first, ib->first);
+      EXPECT_EQ(a.vi, b.vi);
+      EXPECT_EQ(a.vf, b.vf);
+      EXPECT_EQ(a.c, b.c);
+      EXPECT_EQ(a.rms_percent, b.rms_percent);
+    }
+    ASSERT_EQ(plain_summary.transitions.size(), cached_summary.transitions.size());
+    for (std::size_t k = 0; k < plain_summary.transitions.size(); ++k) {
+      EXPECT_EQ(plain_summary.transitions[k].reason, cached_summary.transitions[k].reason);
+    }
+    if (adopt == 5.0) {
+      EXPECT_EQ(cache.hits(), 0u);
+      EXPECT_GT(cache.size(), 0u);
+    } else {
+      // The second threshold meets the first one's transitions again: only new ones are fitted.
+      EXPECT_GT(cache.hits(), 0u);
+      EXPECT_LT(cache.size() - kept_before, cached_summary.transitions.size());
+    }
+  }
+}
+
 TEST(TrainReferenceSet, RefinesThePriorWithTheSpeakersData) {
   const std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 23);
   const ReferenceSet set =

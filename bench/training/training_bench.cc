@@ -33,6 +33,7 @@
 #include "core/log.h"
 #include "core/phonetics/inventory.h"
 #include "simulator/simulate.h"
+#include "synthesis/model_selection.h"
 #include "training/sigmoid_fit.h"
 #include "training/training.h"
 #include "training/training_items.h"
@@ -151,6 +152,16 @@ int main(int argc, char** argv) {
   const labial::ReferenceSet set = labial::TrainReferenceSet(
       items, inventory, options, labial::MetadataFor(manifest), nullptr, &summary_mt);
   const double trainn_wall = trainn_timer.Wall();
+  // 2b. As `labial train` trains: the adopt thresholds and Eq. 2 settings chosen by 4-fold
+  // cross-validation over the training sentences, then the final training.
+  labial::TrainingSummary summary_selected;
+  labial::ModelSelectionSummary selection;
+  const Timer select_timer;
+  labial::TrainWithModelSelection(items, inventory, options, labial::SynthesisOptions(),
+                                  labial::ModelSelectionOptions(), labial::MetadataFor(manifest),
+                                  nullptr, &summary_selected, &selection);
+  const double select_wall = select_timer.Wall();
+  const double select_cpu = select_timer.Cpu();
 
   // 3. The same transitions' samples, fitted by FitSigmoid alone and by scipy's curve_fit.
   std::vector<labial::TransitionSamples> samples;
@@ -225,9 +236,12 @@ int main(int argc, char** argv) {
               load_cpu);
   std::printf("%-44s %10.3f %10.3f\n", "train reference set, 1 thread", train1_wall, train1_cpu);
   std::printf("%-44s %10.3f %10s\n", "train reference set, all threads", trainn_wall, "-");
-  const double total = load_wall + trainn_wall;
+  std::printf("%-44s %10.3f %10.3f   %zu candidates, %d folds\n",
+              "train with model selection, all threads", select_wall, select_cpu,
+              selection.candidates.size(), selection.folds);
+  const double total = load_wall + select_wall;
   std::printf("%-44s %10.3f %10s   goal < 10 s: %s (%.2f of the goal)\n",
-              "load + train (all threads)", total, "-", total < 10.0 ? "met" : "MISSED",
+              "load + train as labial train does", total, "-", total < 10.0 ? "met" : "MISSED",
               total / 10.0);
   std::printf("\nsigmoid fits of the same %zu transition windows (CPU s, one thread):\n",
               samples.size());
@@ -258,7 +272,8 @@ int main(int argc, char** argv) {
   }
   // The lines scripts/bench.sh gathers: name | labial | baseline | ratio | goal | status.
   std::printf(
-      "RESULT|training on the paper corpus, load + train (wall s)|%.2f s|goal 10 s|%.2f of "
+      "RESULT|training on the paper corpus, load + model selection + train (wall s)|%.2f s|goal "
+      "10 s|%.2f of "
       "the goal|< 10 s|%s\n",
       total, total / 10.0, total < 10.0 ? "met" : "MISSED");
   if (rc == 0 && scipy_err.size() == samples.size()) {
