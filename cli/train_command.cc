@@ -160,20 +160,22 @@ void SetupTrain(CLI::App& app) {
     if (!selection_options.Check()) throw UsageError("--folds: at least 2");
     // Cross-validation needs a training sentence per fold at least: a smaller corpus is trained
     // as it is (and says so).
-    const std::size_t sentences = NumSelectionSentences(items, options);
-    const bool select = !f->no_select && sentences >= static_cast<std::size_t>(f->folds);
-    if (!f->no_select && !select) {
-      std::printf(
-          "No model selection: %zu training sentences for %d folds; the adopt threshold and Eq. 2 "
-          "weights stay as given\n",
-          sentences, f->folds);
+    ReferenceSet set;
+    bool select = false;
+    if (f->no_select) {
+      set =
+          TrainReferenceSet(items, inventory, options, MetadataFor(manifest), bar.get(), &summary);
+    } else {
+      select = TrainSelectingModelWhenPossible(items, inventory, options, SynthesisOptions(),
+                                               selection_options, MetadataFor(manifest), bar.get(),
+                                               &set, &summary, &selection);
+      if (!select) {
+        std::printf(
+            "No model selection: fewer training sentences than the %d folds; the adopt threshold "
+            "and Eq. 2 weights stay as given\n",
+            f->folds);
+      }
     }
-    const ReferenceSet set =
-        !select ? TrainReferenceSet(items, inventory, options, MetadataFor(manifest), bar.get(),
-                                    &summary)
-                : TrainWithModelSelection(items, inventory, options, SynthesisOptions(),
-                                          selection_options, MetadataFor(manifest), bar.get(),
-                                          &summary, &selection);
     WriteReferenceSet(f->out, set);
     if (!f->transitions.empty()) WriteTransitionsCsv(f->transitions, summary);
     if (select) std::printf("%s", selection.BriefReport().c_str());

@@ -728,24 +728,17 @@ RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress*
       items_options.train_split_only = true;
       const std::vector<TrainingItem> items =
           LoadTrainingItems(trained, inventory, items_options, progress);
-      const std::size_t sentences = NumSelectionSentences(items, options.training);
-      const bool select =
-          options.select_model && sentences >= static_cast<std::size_t>(options.selection.folds);
-      if (options.select_model && !select) {
-        Log().info(
-            "training: no model selection, {} training sentences for {} folds; the adopt "
-            "threshold and Eq. 2 weights stay as given",
-            sentences, options.selection.folds);
+      // The selection logs its choice (TrainWithModelSelection).
+      ReferenceSet set;
+      if (options.select_model) {
+        ModelSelectionSummary selection;
+        TrainSelectingModelWhenPossible(
+            items, inventory, options.training, options.evaluation.synthesis, options.selection,
+            MetadataFor(manifest), progress, &set, &summary.training, &selection);
+      } else {
+        set = TrainReferenceSet(items, inventory, options.training, MetadataFor(manifest), progress,
+                                &summary.training);
       }
-      ModelSelectionSummary selection;
-      const ReferenceSet set =
-          select ? TrainWithModelSelection(items, inventory, options.training,
-                                           options.evaluation.synthesis, options.selection,
-                                           MetadataFor(manifest), progress, &summary.training,
-                                           &selection)
-                 : TrainReferenceSet(items, inventory, options.training, MetadataFor(manifest),
-                                     progress, &summary.training);
-      if (select) Log().info("{}", selection.BriefReport());
       WriteReferenceSet(summary.reference_set, set);
       WriteStamp(stamp_path, Stamp{fingerprint, {"speaker.h5"}, "{}"});
       summary.trained = true;

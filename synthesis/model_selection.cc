@@ -319,4 +319,25 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   return set;
 }
 
+bool TrainSelectingModelWhenPossible(const std::vector<TrainingItem>& items,
+                                     const Inventory& inventory, const TrainingOptions& training,
+                                     const SynthesisOptions& synthesis,
+                                     const ModelSelectionOptions& options,
+                                     const ReferenceSetMetadata& metadata, Progress* progress,
+                                     ReferenceSet* set, TrainingSummary* training_summary,
+                                     ModelSelectionSummary* summary) {
+  const std::size_t sentences = NumSelectionSentences(items, training);
+  if (sentences < static_cast<std::size_t>(options.folds)) {
+    Log().info(
+        "training: no model selection, {} training sentences for {} folds; the adopt threshold "
+        "and Eq. 2 weights stay as given",
+        sentences, options.folds);
+    *set = TrainReferenceSet(items, inventory, training, metadata, progress, training_summary);
+    return false;
+  }
+  *set = TrainWithModelSelection(items, inventory, training, synthesis, options, metadata, progress,
+                                 training_summary, summary);
+  return true;
+}
+
 }  // namespace labial

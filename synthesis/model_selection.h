@@ -88,6 +88,17 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& items,
                                      TrainingSummary* training_summary,
                                      ModelSelectionSummary* summary);
 
+// What `labial train` and `labial run` do: TrainWithModelSelection when the items hold at least
+// `options.folds` training sentences, else (too few to hold out, said in the log) TrainReferenceSet
+// with the training options as given. Returns whether the selection ran (*summary is filled then).
+bool TrainSelectingModelWhenPossible(const std::vector<TrainingItem>& items,
+                                     const Inventory& inventory, const TrainingOptions& training,
+                                     const SynthesisOptions& synthesis,
+                                     const ModelSelectionOptions& options,
+                                     const ReferenceSetMetadata& metadata, Progress* progress,
+                                     ReferenceSet* set, TrainingSummary* training_summary,
+                                     ModelSelectionSummary* summary);
+
 }  // namespace labial
 
 #endif  // LABIAL_SYNTHESIS_MODEL_SELECTION_H_
