@@ -7,11 +7,17 @@
 
 #include <fmt/format.h>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <cpuid.h>
+#define LABIAL_FFV1_BIT_INSTRUCTIONS 1
+#endif
+
 // Section numbers below are RFC 9043's.
 namespace labial::capture {
 namespace {
 
 constexpr int kContextSize = 32;      // range coder states per context (4.1.1.5)
+constexpr int kWideTable = 512;       // QuantSet::wide's stride
 constexpr int kMaxQuantTables = 8;    // quant_table_set_count's limit
 constexpr int kMaxContexts = 32768;   // contexts of one quantisation table set
 constexpr int kMaxOverreadBytes = 2;  // range coder bytes past the slice it may ask for
@@ -161,71 +167,43 @@ class RangeDecoder {
   int overread_ = 0;
 };
 
-// MSB-first bit reader for the Golomb-Rice part of a slice: a 64-bit window refilled 8 bytes at a
-// time; past the end it reads zeros and counts them, and the caller checks once per line that no
-// more bits were used than the slice has.
+// MSB-first bit reader for the Golomb-Rice part of a slice: the bit position alone, each peek an
+// unaligned 8-byte load there (two registers where a refilled window takes three). It reads a
+// copy of the slice's bits followed by zeros (RicePadding), enough of them for the bits one line
+// can take at most, with no bounds check; past the end it reads those zeros, and the caller
+// checks once per line that no more bits were used than the slice has.
 class BitReader {
  public:
-  void Init(const std::uint8_t* begin, const std::uint8_t* end) {
-    begin_ = pos_ = begin;
-    end_ = end;
-    limit_ = end - begin >= 8 ? end - 8 : begin - 1;
-    cache_ = 0;
-    count_ = 0;
-    past_end_ = 0;
-    Refill();
+  // [begin, begin + size) followed by at least RicePadding's zeros.
+  void Init(const std::uint8_t* begin, std::size_t size) {
+    begin_ = begin;
+    position_ = 0;
+    size_bits_ = 8 * size;
   }
-  // At least 56 bits in the window afterwards.
-  inline void Refill() {
-    if (pos_ <= limit_) [[likely]] {
-      std::uint64_t v;
-      std::memcpy(&v, pos_, 8);
-      v = __builtin_bswap64(v);
-      cache_ |= v >> count_;
-      pos_ += (63 - count_) >> 3;
-      count_ |= 56;
-    } else {
-      RefillSlow();
-    }
+  // The bits from the position on; at least 57 of them are the stream's.
+  inline std::uint64_t Peek() const {
+    std::uint64_t v;
+    std::memcpy(&v, begin_ + (position_ >> 3), 8);
+    return __builtin_bswap64(v) << (position_ & 7);
   }
-  inline std::uint64_t window() const { return cache_; }
-  inline void Skip(int n) {
-    cache_ <<= n;
-    count_ -= n;
-  }
-  // n in 0..32.
-  inline std::uint32_t Take(int n) {
-    const auto v = static_cast<std::uint32_t>((cache_ >> 1) >> (63 - n));
-    Skip(n);
-    return v;
-  }
-  bool overrun() const {
-    const std::ptrdiff_t used_bits = (pos_ - begin_ + past_end_) * 8 - count_;
-    return used_bits > (end_ - begin_) * 8;
-  }
+  inline void Skip(int n) { position_ += static_cast<unsigned>(n); }
+  bool overrun() const { return position_ > size_bits_; }
 
  private:
-  [[gnu::noinline]] void RefillSlow() {
-    while (count_ <= 56) {
-      std::uint64_t byte = 0;
-      if (pos_ < end_) {
-        byte = *pos_++;
-      } else {
-        ++past_end_;
-      }
-      cache_ |= byte << (56 - count_);
-      count_ += 8;
-    }
-  }
-
-  const std::uint8_t* pos_ = nullptr;
-  const std::uint8_t* limit_ = nullptr;  // the last position 8 bytes can be read from
-  std::uint64_t cache_ = 0;
-  int count_ = 0;
   const std::uint8_t* begin_ = nullptr;
-  const std::uint8_t* end_ = nullptr;
-  std::ptrdiff_t past_end_ = 0;
+  std::size_t position_ = 0, size_bits_ = 0;
 };
+
+// The top n bits of `window` (n in 0..32).
+inline std::uint32_t TopBits(std::uint64_t window, int n) {
+  return static_cast<std::uint32_t>((window >> 1) >> (63 - n));
+}
+
+// The zeros after a slice's bits in the copy BitReader reads, for lines of w samples: a line
+// begins at most 8 bytes past the end (else the line before was an overrun), and takes at most
+// w sample codes of at most 11 + 1 + 16 bits (k <= 16 as error_sum < 2^16) and w + 1 run codes
+// of at most 1 + 24 bits, under 7 bytes a sample; a refill reads 8 bytes.
+std::size_t RicePadding(int w) { return 8 * static_cast<std::size_t>(w) + 64; }
 
 // 3.8.2.4: a Golomb-Rice context's adaptive state, with its parameter k kept up to date by the
 // adaptation (k depends on count and error_sum only), off the next symbol's critical path.
@@ -233,35 +211,36 @@ struct VlcState {
   std::int16_t drift = 0;
   std::uint16_t error_sum = 4;
   std::int16_t bias = 0;
-  // count (1..128) | k << 8, k the smallest with count << k >= error_sum. No 8-bit fields:
-  // stores through char types may alias anything, and the decoder's state would be reloaded
-  // from memory after each.
-  std::uint16_t count_k = 1 | 2 << 8;
+  // (32 - k) | count << 8 (count 1..128), k the smallest with count << k >= error_sum: its low
+  // 6 bits are the shift ReadRiceCode takes, and the mask costs nothing (x86's 64-bit shifts
+  // count modulo 64). No 8-bit fields: stores through char types may alias anything, and the
+  // decoder's state would be reloaded from memory after each.
+  std::uint16_t shift_count = (32 - 2) | 1 << 8;
+  int count() const { return shift_count >> 8; }
 };
 
 inline int FloorLog2(std::uint32_t v) { return 31 - __builtin_clz(v | 1); }
 
-// 3.8.2: one Golomb-Rice coded sample difference (8 bits), the state adapted.
-inline int ReadVlcSymbol(BitReader& br, VlcState& s) {
-  const int k = s.count_k >> 8;
-  const int count = s.count_k & 0xFF;
-  br.Refill();
-  const std::uint64_t w = br.window();
+// 3.8.2: the Golomb-Rice code of one sample difference by state s's k: its value folded to
+// unsigned (the sign in the lowest bit), an escape taken as the value it codes. The unary
+// prefix (zeros) and the bits after it come from the reader before k is known: the code's value
+// zeros << k | (the next k bits) is then one shift by 32 - k of zeros << 32 | the next 32 bits.
+inline std::uint32_t ReadRiceCode(BitReader& br, const VlcState& s) {
+  const std::uint64_t w = br.Peek();
   const int zeros = w == 0 ? 64 : __builtin_clzll(w);
-  std::uint32_t u;
-  if (zeros < 12) [[likely]] {
-    br.Skip(zeros + 1);
-    u = (static_cast<std::uint32_t>(zeros) << k) | br.Take(k);
-  } else {  // escape: 12 zeros, then the value minus 11 in 8 bits
-    br.Skip(12);
-    u = br.Take(8) + 11;
+  if (zeros < 12) [[likely]] {  // at most 12 + 16 bits
+    const std::uint64_t both = (static_cast<std::uint64_t>(zeros) << 32) | (w << (zeros + 1)) >> 32;
+    br.Skip(zeros + 33 - (s.shift_count & 0xFF));
+    return static_cast<std::uint32_t>(both >> (s.shift_count & 63));
   }
-  int v = static_cast<int>(u >> 1) ^ -static_cast<int>(u & 1);
-  v ^= (2 * s.drift + count) >> 31;
-  const int out = static_cast<std::int8_t>(v + s.bias);
-  // Adaptation (3.8.2.4), branch-free where the data decides.
+  br.Skip(12 + 8);  // escape: 12 zeros, then the value minus 11 in 8 bits
+  return TopBits(w << 12, 8) + 11;
+}
+
+// 3.8.2.4: the state adapted to the difference v (before the bias is added).
+inline void Adapt(VlcState& s, int v) {
   int drift = s.drift + v;
-  int c = count;
+  int c = s.count();
   std::uint32_t es = static_cast<std::uint16_t>(s.error_sum + std::abs(v));
   if (c == 128) {
     c >>= 1;
@@ -269,6 +248,7 @@ inline int ReadVlcSymbol(BitReader& br, VlcState& s) {
     es >>= 1;
   }
   ++c;
+  // Branch-free where the data decides.
   const bool down = drift <= -c, up = drift > 0;
   const int bias = s.bias + (up ? 1 : 0) - (down ? 1 : 0);
   s.bias = static_cast<std::int16_t>(std::clamp(bias, -128, 127));
@@ -278,7 +258,33 @@ inline int ReadVlcSymbol(BitReader& br, VlcState& s) {
   s.error_sum = static_cast<std::uint16_t>(es);
   int nk = std::max(0, FloorLog2(es) - FloorLog2(static_cast<std::uint32_t>(c)));
   nk += (static_cast<std::uint32_t>(c) << nk) < es;
-  s.count_k = static_cast<std::uint16_t>(c | nk << 8);
+  s.shift_count = static_cast<std::uint16_t>((32 - nk) | c << 8);
+}
+
+// 3.8.2: the sample whose difference from the prediction `predicted` is coded next, in a
+// context of sign `sign` (0 or -1) and state `s`, the state adapted (8 bits, 0..255).
+// The difference d = int8(v + bias), v the code's value with the sign the drift gives it, is
+// added as +d or -d; modulo 256 the -d is ~v + 1 - bias, so the value's sign flip, the state's
+// and the context's fold into one exclusive or, and the bias into the prediction: the chain from
+// the code to the sample is a few operations.
+inline int ReadRiceSample(BitReader& br, VlcState& s, int sign, int predicted) {
+  const int drift_sign = (2 * s.drift + s.count()) >> 31;
+  const int base = predicted + ((s.bias ^ sign) - sign) - sign;
+  const std::uint32_t u = ReadRiceCode(br, s);
+  const int magnitude = static_cast<int>(u >> 1);
+  const int odd = static_cast<int>(u & 1);
+  const int sample = (base + (magnitude ^ (-odd ^ drift_sign ^ sign))) & 0xFF;
+  Adapt(s, magnitude ^ -odd ^ drift_sign);
+  return sample;
+}
+
+// 3.8.2: one Golomb-Rice coded sample difference (8 bits), the state adapted.
+inline int ReadVlcSymbol(BitReader& br, VlcState& s) {
+  const int drift_sign = (2 * s.drift + s.count()) >> 31;
+  const std::uint32_t u = ReadRiceCode(br, s);
+  const int v = (static_cast<int>(u >> 1) ^ -static_cast<int>(u & 1)) ^ drift_sign;
+  const int out = static_cast<std::int8_t>(v + s.bias);
+  Adapt(s, v);
   return out;
 }
 
@@ -291,15 +297,16 @@ inline int Predict(int left, int top, int top_left) {
   return Median(left, top, left + top - top_left);
 }
 
-// The context of a sample from its neighbours, by a set's five tables laid out one after
-// the other (QuantSet::q); the two samples two away take part only in five-input sets.
+// The context of a sample from its neighbours (8-bit samples), by a set's five tables in their
+// unmasked layout (QuantSet::wide, each table's middle given); the two samples two away take
+// part only in five-input sets.
 template <bool kFive>
 [[gnu::always_inline]] inline int Context(const std::int16_t* q, int left, int top_left, int top,
                                           int top_right, int left_left, int top_top) {
-  int context = q[(left - top_left) & 0xFF] + q[256 + ((top_left - top) & 0xFF)] +
-                q[512 + ((top - top_right) & 0xFF)];
+  int context =
+      q[left - top_left] + q[kWideTable + top_left - top] + q[2 * kWideTable + top - top_right];
   if constexpr (kFive) {
-    context += q[768 + ((left_left - left) & 0xFF)] + q[1024 + ((top_top - top) & 0xFF)];
+    context += q[3 * kWideTable + left_left - left] + q[4 * kWideTable + top_top - top];
   }
   return context;
 }
@@ -308,6 +315,10 @@ template <bool kFive>
 // initial range coder states.
 struct QuantSet {
   std::array<std::array<std::int16_t, 256>, 5> q{};
+  // The five tables again, each over 2 x 256 entries (wide[t * kWideTable + 256 + d] = q[t][d &
+  // 0xFF]), so that the difference d of two 8-bit samples indexes it as it is, with no mask:
+  // the decoding loops' chain from one sample to the next is shorter by the mask.
+  std::array<std::int16_t, 5 * kWideTable> wide{};
   int context_count = 0;
   bool five_inputs = false;                  // tables 3 and 4 (the samples two away) take part
   std::vector<std::uint8_t> initial_states;  // context_count x kContextSize
@@ -328,11 +339,13 @@ constexpr int kLeftPad = 2;
 // through `map` when given); `rows_scratch`: scratch. Returns the line where the data ran out, or
 // -1.
 template <bool kFive>
-int DecodeRiceSlice(BitReader br, const QuantSet& qs, VlcState* const vlc, int w, int h,
-                    std::vector<std::uint16_t>* rows_scratch, std::uint8_t* out,
-                    std::ptrdiff_t stride, const std::uint8_t* map) {
+[[gnu::always_inline]] inline int DecodeRiceSlice(BitReader br, const QuantSet& qs,
+                                                  VlcState* const vlc, int w, int h,
+                                                  std::vector<std::uint16_t>* rows_scratch,
+                                                  std::uint8_t* out, std::ptrdiff_t stride,
+                                                  const std::uint8_t* map) {
   // Everything in locals (registers): 16-bit sample stores alias none of it.
-  const std::int16_t* const q = qs.q[0].data();
+  const std::int16_t* const q = qs.wide.data() + 256;
   const std::size_t row_size = static_cast<std::size_t>(w) + kLeftPad + 8;
   rows_scratch->assign(3 * row_size, 0);
   std::uint16_t* const rows = rows_scratch->data();
@@ -346,69 +359,77 @@ int DecodeRiceSlice(BitReader br, const QuantSet& qs, VlcState* const vlc, int w
     cur[-1] = prev[0];
     cur[-2] = 0;
     prev[w] = prev[w - 1];
+    // The loops walk the line above: `p` at the sample above the one decoded, which is
+    // p[to_cur] (one pointer moving, not an index into three rows and its bound).
+    std::uint16_t* p = prev;
+    std::uint16_t* const end = prev + w;
+    const std::ptrdiff_t to_cur = cur - prev, to_prev2 = prev2 - prev;
     int left = cur[-1], top_left = prev[-1], left_left = 0;
-    int x = 0;
-    while (x < w) {
-      const int t = prev[x];
-      const int context = Context<kFive>(q, left, top_left, t, prev[x + 1], left_left, prev2[x]);
+    while (p != end) {
+      const int t = p[0];
+      const int context = Context<kFive>(q, left, top_left, t, p[1], left_left, p[to_prev2]);
       if (context != 0) [[likely]] {
         const int sign = context >> 31;
-        const int diff = ReadVlcSymbol(br, vlc[(context ^ sign) - sign]);
-        const int sample = (Predict(left, t, top_left) + ((diff ^ sign) - sign)) & 0xFF;
-        cur[x] = static_cast<std::uint16_t>(sample);
+        const int sample =
+            ReadRiceSample(br, vlc[(context ^ sign) - sign], sign, Predict(left, t, top_left));
+        p[to_cur] = static_cast<std::uint16_t>(sample);
         left_left = left;
         left = sample;
         top_left = t;
-        ++x;
+        ++p;
         continue;
       }
       // Run mode (3.8.2.2): runs of samples equal to their prediction, each run length coded
       // with run_index's bits, until one ends with a coded difference.
       for (;;) {
-        br.Refill();
         const int bits = kLog2Run[static_cast<std::size_t>(run_index)];
-        int run;
-        const bool full = br.Take(1) != 0;
+        const std::uint64_t window = br.Peek();
+        const std::ptrdiff_t rest = end - p;
+        std::ptrdiff_t run;
+        const bool full = (window >> 63) != 0;
         if (full) {
-          run = 1 << bits;
-          if (x + run <= w && run_index < 40) ++run_index;
+          br.Skip(1);
+          run = std::ptrdiff_t{1} << bits;
+          if (run <= rest && run_index < 40) ++run_index;
         } else {
-          run = static_cast<int>(br.Take(bits));
+          br.Skip(1 + bits);
+          run = TopBits(window << 1, bits);
           if (run_index > 0) --run_index;
         }
-        int n = std::min(run, w - x);
+        std::ptrdiff_t n = std::min(run, rest);
         // Once left == top-left the prediction is the top sample.
         while (n > 0 && left != top_left) {
-          const int top = prev[x];
+          const int top = p[0];
           const int sample = Predict(left, top, top_left);
-          cur[x] = static_cast<std::uint16_t>(sample);
+          p[to_cur] = static_cast<std::uint16_t>(sample);
           left_left = left;
           left = sample;
           top_left = top;
-          ++x;
+          ++p;
           --n;
         }
         if (n > 0) {
-          std::memcpy(cur + x, prev + x, static_cast<std::size_t>(n) * sizeof(std::uint16_t));
-          x += n;
-          left = cur[x - 1];
-          left_left = cur[x - 2];
-          top_left = prev[x - 1];
+          // Most runs are short: copied 8 samples at a time into the row's padding, no call.
+          // The neighbours are taken from the row above, not reloaded from the stores.
+          for (std::ptrdiff_t i = 0; i < n; i += 8) std::memcpy(p + to_cur + i, p + i, 16);
+          left_left = n >= 2 ? p[n - 2] : left;
+          p += n;
+          left = top_left = p[-1];
         }
-        if (x == w) break;  // the run (and run mode) ends with the line
+        if (p == end) break;  // the run (and run mode) ends with the line
         if (full) continue;
         // The run ends at this sample: its difference, never 0, follows.
-        const int tt = prev[x];
-        const int c = Context<kFive>(q, left, top_left, tt, prev[x + 1], left_left, prev2[x]);
+        const int tt = p[0];
+        const int c = Context<kFive>(q, left, top_left, tt, p[1], left_left, p[to_prev2]);
         int diff = ReadVlcSymbol(br, vlc[c < 0 ? -c : c]);
         if (diff >= 0) ++diff;
         if (c < 0) diff = -diff;
         const int sample = (Predict(left, tt, top_left) + diff) & 0xFF;
-        cur[x] = static_cast<std::uint16_t>(sample);
+        p[to_cur] = static_cast<std::uint16_t>(sample);
         left_left = left;
         left = sample;
         top_left = tt;
-        ++x;
+        ++p;
         break;
       }
     }
@@ -421,6 +442,54 @@ int DecodeRiceSlice(BitReader br, const QuantSet& qs, VlcState* const vlc, int w
     }
   }
   return -1;
+}
+
+using RiceSliceDecoder = int (*)(BitReader, const QuantSet&, VlcState*, int, int,
+                                 std::vector<std::uint16_t>*, std::uint8_t*, std::ptrdiff_t,
+                                 const std::uint8_t*);
+
+template <bool kFive>
+int DecodeRiceSlicePortable(BitReader br, const QuantSet& qs, VlcState* vlc, int w, int h,
+                            std::vector<std::uint16_t>* rows, std::uint8_t* out,
+                            std::ptrdiff_t stride, const std::uint8_t* map) {
+  return DecodeRiceSlice<kFive>(br, qs, vlc, w, h, rows, out, stride, map);
+}
+
+#ifdef LABIAL_FFV1_BIT_INSTRUCTIONS
+// The same compiled for BMI1, BMI2 and LZCNT: on the chain from one code to the next, lzcnt
+// counts the leading zeros in one operation (bsr and its fix-up take more), and the variable
+// shifts need no count register.
+template <bool kFive>
+[[gnu::target("bmi,bmi2,lzcnt")]] int DecodeRiceSliceBitInstructions(
+    BitReader br, const QuantSet& qs, VlcState* vlc, int w, int h, std::vector<std::uint16_t>* rows,
+    std::uint8_t* out, std::ptrdiff_t stride, const std::uint8_t* map) {
+  return DecodeRiceSlice<kFive>(br, qs, vlc, w, h, rows, out, stride, map);
+}
+
+// Whether the processor has BMI1, BMI2 (CPUID leaf 7, EBX bits 3 and 8) and LZCNT (leaf
+// 0x80000001, ECX bit 5).
+bool HasBitInstructions() {
+  static const bool has = [] {
+    unsigned a = 0, b = 0, c = 0, d = 0;
+    if (__get_cpuid_count(7, 0, &a, &b, &c, &d) == 0) return false;
+    const bool bmi = ((b >> 3) & 1) != 0, bmi2 = ((b >> 8) & 1) != 0;
+    if (__get_cpuid(0x80000001, &a, &b, &c, &d) == 0) return false;
+    return bmi && bmi2 && ((c >> 5) & 1) != 0;
+  }();
+  return has;
+}
+#else
+bool HasBitInstructions() { return false; }
+#endif
+
+RiceSliceDecoder PickRiceSliceDecoder(bool five_inputs, bool bit_instructions) {
+#ifdef LABIAL_FFV1_BIT_INSTRUCTIONS
+  if (bit_instructions) {
+    return five_inputs ? DecodeRiceSliceBitInstructions<true>
+                       : DecodeRiceSliceBitInstructions<false>;
+  }
+#endif
+  return five_inputs ? DecodeRiceSlicePortable<true> : DecodeRiceSlicePortable<false>;
 }
 
 }  // namespace
@@ -444,6 +513,8 @@ struct Ffv1LumaDecoder::Impl {
                    std::size_t total_size, std::uint8_t* luma, std::ptrdiff_t stride,
                    std::string* error);
   std::vector<std::uint16_t> rice_rows;  // the Golomb-Rice path's rows (16-bit samples)
+  std::vector<std::uint8_t> rice_bits;   // a slice's Golomb-Rice bits, padded (BitReader)
+  bool bit_instructions = false;         // set_bit_instructions()
   template <bool kFive>
   bool DecodeRange(RangeDecoder& rc_in, const QuantSet& qs, std::uint8_t* states, int w, int h,
                    std::uint8_t* out, std::ptrdiff_t stride, std::string* error);
@@ -538,6 +609,9 @@ bool Ffv1LumaDecoder::Impl::ParseConfig(const std::uint8_t* data, std::size_t si
     }
     qs.context_count = static_cast<int>((product + 1) / 2);
     qs.five_inputs = qs.q[3][127] != 0 || qs.q[4][127] != 0;
+    for (std::size_t t = 0; t < 5; ++t) {
+      for (std::size_t i = 0; i < kWideTable; ++i) qs.wide[t * kWideTable + i] = qs.q[t][i & 0xFF];
+    }
     qs.initial_states.assign(static_cast<std::size_t>(qs.context_count) * kContextSize, 128);
   }
   std::vector<std::array<std::uint8_t, kContextSize>> delta_states(kContextSize);
@@ -570,7 +644,7 @@ bool Ffv1LumaDecoder::Impl::DecodeRange(RangeDecoder& rc_in, const QuantSet& qs,
   // Locals, not members: the sample stores (uint8_t) may alias any memory.
   std::uint8_t* const row_base = rows.data();
   RangeDecoder rc = rc_in;
-  const std::int16_t* const q = qs.q[0].data();
+  const std::int16_t* const q = qs.wide.data() + 256;
   for (int y = 0; y < h; ++y) {
     std::uint8_t* cur = row_base + static_cast<std::size_t>(y % 3) * row_size + kLeftPad;
     std::uint8_t* prev = row_base + static_cast<std::size_t>((y + 2) % 3) * row_size + kLeftPad;
@@ -710,13 +784,14 @@ bool Ffv1LumaDecoder::Impl::DecodeSlice(int index, const std::uint8_t* begin, st
       *error = "truncated slice header";
       return false;
     }
+    const std::size_t bits_size = static_cast<std::size_t>(begin + data_size - bits);
+    rice_bits.resize(bits_size + RicePadding(w));
+    std::memcpy(rice_bits.data(), bits, bits_size);
+    std::memset(rice_bits.data() + bits_size, 0, rice_bits.size() - bits_size);
     BitReader br;
-    br.Init(bits, begin + data_size);
-    const int failed_line = qs.five_inputs
-                                ? DecodeRiceSlice<true>(br, qs, sc.vlc.data(), w, h, &rice_rows,
-                                                        out, stride, output_map)
-                                : DecodeRiceSlice<false>(br, qs, sc.vlc.data(), w, h, &rice_rows,
-                                                         out, stride, output_map);
+    br.Init(rice_bits.data(), bits_size);
+    const int failed_line = PickRiceSliceDecoder(qs.five_inputs, bit_instructions)(
+        br, qs, sc.vlc.data(), w, h, &rice_rows, out, stride, output_map);
     if (failed_line >= 0) {
       *error = fmt::format("the slice's data ends before line {}", failed_line);
       return false;
@@ -741,6 +816,7 @@ std::unique_ptr<Ffv1LumaDecoder> Ffv1LumaDecoder::Create(const std::uint8_t* ext
   std::unique_ptr<Ffv1LumaDecoder> decoder(new Ffv1LumaDecoder());
   decoder->impl_->width = width;
   decoder->impl_->height = height;
+  decoder->impl_->bit_instructions = HasBitInstructions();
   if (!decoder->impl_->ParseConfig(extradata, size, &why)) {
     if (why_not != nullptr) *why_not = why;
     return nullptr;
@@ -761,6 +837,12 @@ void Ffv1LumaDecoder::set_output_map(const std::uint8_t* map) {
   std::copy(map, map + 256, impl_->map_storage.begin());
   impl_->output_map = impl_->map_storage.data();
 }
+
+void Ffv1LumaDecoder::set_bit_instructions(bool use) {
+  impl_->bit_instructions = use && HasBitInstructions();
+}
+
+bool Ffv1LumaDecoder::bit_instructions() const { return impl_->bit_instructions; }
 
 void Ffv1LumaDecoder::Reset() {
   impl_->contexts_valid = false;

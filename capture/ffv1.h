@@ -3,11 +3,12 @@
 
 // A native decoder of the LUMA plane of FFV1 version 3 video (RFC 9043, "FFV1 Video Coding Format
 // Versions 0, 1, and 3"), for marker tracking: the grey image is all it needs, and FFV1 decoding
-// is the tracking pipeline's bottleneck. Against libavcodec's single thread (tracking_bench's
-// "FFV1 grey decode" line, CPU per frame) it is clearly faster on range-coded video and on
-// Golomb-Rice YUV (chroma skipped, the limited-range stretch fused into the output), barely on
-// Golomb-Rice grey: there each sample's context, adaptive state and bit position depend on the
-// one before, in both decoders.
+// is the tracking pipeline's bottleneck. It takes less CPU than libavcodec's single thread
+// (tracking_bench's "FFV1 grey decode" line) on both codings: chroma is skipped, the
+// limited-range stretch fused into the output, and on Golomb-Rice, where each sample's context,
+// adaptive state and bit position depend on the one before, the chain from one sample to the next
+// is kept short (unmasked context tables, the code's value in one shift, a bounds-free bit reader
+// on a padded copy, x86-64's BMI/LZCNT instructions where the processor has them).
 //
 // Scope: version 3 (configuration record in the container's extradata, slices with their
 // trailers, slice CRCs), YCbCr colorspace (grey, chroma planes, transparency: all come after the
@@ -67,6 +68,11 @@ class Ffv1LumaDecoder {
   // Samples are written through this 256-entry table (e.g. a limited-range luma stretch), copied;
   // nullptr (the default): as decoded.
   void set_output_map(const std::uint8_t* map);
+  // Whether Golomb-Rice slices are decoded by code compiled for x86-64's BMI1, BMI2 and LZCNT
+  // instructions (a few per cent less time): by default where the processor has them. Both
+  // ways decode the same samples; false forces the portable code, true is ignored without them.
+  void set_bit_instructions(bool use);
+  bool bit_instructions() const;
   // Whether the last frame Decode() accepted was a key frame.
   bool key_frame() const;
   // Forgets the contexts (after a seek): the next frame must be a key frame.

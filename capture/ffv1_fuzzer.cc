@@ -12,8 +12,10 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 4) return 0;
-  // Header: frame width and height (1..64 each), the configuration record's size.
+  // Header: frame width and height (1..64 each; bit 7 of the first byte: the portable
+  // Golomb-Rice code, not the BMI/LZCNT one), the configuration record's size.
   const int width = 1 + data[0] % 64, height = 1 + data[1] % 64;
+  const bool portable = (data[0] & 0x80) != 0;
   const std::size_t record = std::min<std::size_t>(data[2] + 256 * (data[3] % 4), size - 4);
   data += 4;
   size -= 4;
@@ -27,6 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (why.empty()) std::abort();  // an unsupported configuration says why
     return 0;
   }
+  if (portable) decoder->set_bit_instructions(false);
   std::vector<std::uint8_t> luma(static_cast<std::size_t>(width) * height);
   std::size_t at = record;
   // Packets: 2-byte little-endian lengths, then the bytes.

@@ -1,6 +1,8 @@
 #include "capture/ffv1.h"
 
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -218,6 +220,10 @@ TEST(Ffv1LumaDecoder, IsBitExactWithLibavcodecOverTheConfigurations) {
               std::string why;
               auto decoder = Native(e, &why);
               ASSERT_NE(decoder, nullptr) << why;
+              // The portable Golomb-Rice code too, where the default takes BMI/LZCNT's.
+              auto portable = Native(e);
+              portable->set_bit_instructions(false);
+              EXPECT_FALSE(portable->bit_instructions());
               EXPECT_EQ(decoder->config().coder, coder[0] == 'r' && coder[1] == 'i'  ? 0
                                                  : std::string(coder) == "range_def" ? 1
                                                                                      : 2);
@@ -232,6 +238,12 @@ TEST(Ffv1LumaDecoder, IsBitExactWithLibavcodecOverTheConfigurations) {
                 EXPECT_EQ(decoder->key_frame(), i % static_cast<std::size_t>(gop) == 0) << i;
                 ASSERT_EQ(cv::norm(luma, reference[i], cv::NORM_INF), 0) << "frame " << i;
                 ASSERT_EQ(cv::norm(luma, frames[i], cv::NORM_INF), 0) << "frame " << i;
+                cv::Mat portable_luma(size, CV_8UC1, cv::Scalar(0));
+                ASSERT_TRUE(
+                    portable->Decode(e.packets[i].data(), e.packets[i].size(), portable_luma.data,
+                                     static_cast<std::ptrdiff_t>(portable_luma.step[0]), &error))
+                    << "frame " << i << ": " << error;
+                ASSERT_EQ(cv::norm(portable_luma, reference[i], cv::NORM_INF), 0) << "frame " << i;
               }
               ++configurations;
             }
@@ -249,6 +261,94 @@ Encoded SmallEncoded(const EncodeOptions& options = EncodeOptions()) {
   Encoded e = Encode(Frames(3, cv::Size(64, 48)), options);
   EXPECT_TRUE(e.opened);
   return e;
+}
+
+// The fuzz target's input (capture/ffv1_fuzzer.cc): width - 1 and height - 1 in the low 6 bits
+// of the first two bytes (bit 7 of the first: the portable Golomb-Rice code), the configuration
+// record's size in two more, the record, then each packet after its 2-byte little-endian size.
+std::string FuzzInput(const Encoded& e, bool portable) {
+  std::string input;
+  input += static_cast<char>((e.width - 1) | (portable ? 0x80 : 0));
+  input += static_cast<char>(e.height - 1);
+  input += static_cast<char>(e.extradata.size() & 0xFF);
+  input += static_cast<char>(e.extradata.size() >> 8);
+  input.append(e.extradata.begin(), e.extradata.end());
+  for (const auto& p : e.packets) {
+    input += static_cast<char>(p.size() & 0xFF);
+    input += static_cast<char>(p.size() >> 8);
+    input.append(p.begin(), p.end());
+  }
+  return input;
+}
+
+// The fuzz target's seeds (capture/testdata/ffv1_fuzz/*.ffv1, which CI's fuzzing starts from):
+// libavcodec encodings of Content() over both coders, that decode whole both ways, so that the
+// fuzzer begins inside the slice decoders rather than the configuration parser.
+// LABIAL_WRITE_FFV1_SEEDS=1 writes them anew from this machine's libavcodec.
+TEST(Ffv1FuzzSeeds, DecodeWholeBothWays) {
+  const std::filesystem::path dir = testing::SourceDir() / "capture/testdata/ffv1_fuzz";
+  if (std::getenv("LABIAL_WRITE_FFV1_SEEDS") != nullptr) {
+    std::filesystem::create_directories(dir);
+    struct Seed {
+      const char* name;
+      AVPixelFormat format;
+      const char* coder;
+      int context, slices, gop;
+      bool portable, crc;  // without CRCs, mutated slices are decoded, not refused
+    };
+    for (const Seed& seed : {
+             Seed{"rice_gray", AV_PIX_FMT_GRAY8, "rice", 0, 4, 1, false, false},
+             Seed{"rice_yuv420p_context1_gop2_portable", AV_PIX_FMT_YUV420P, "rice", 1, 1, 2, true,
+                  false},
+             Seed{"range_def_gray_gop2", AV_PIX_FMT_GRAY8, "range_def", 0, 4, 2, false, false},
+             Seed{"range_tab_yuv420p_context1_crc", AV_PIX_FMT_YUV420P, "range_tab", 1, 1, 1, false,
+                  true},
+         }) {
+      EncodeOptions options;
+      options.format = seed.format;
+      options.coder = seed.coder;
+      options.context = seed.context;
+      options.slices = seed.slices;
+      options.gop = seed.gop;
+      options.slice_crc = seed.crc;
+      const Encoded e = Encode(Frames(3, cv::Size(32, 24)), options);
+      ASSERT_TRUE(e.opened) << seed.name;
+      WriteFileAtomically(dir / (std::string(seed.name) + ".ffv1"), FuzzInput(e, seed.portable));
+    }
+  }
+  int seeds = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".ffv1") continue;
+    SCOPED_TRACE(entry.path().string());
+    ++seeds;
+    const std::string input = ReadFile(entry.path());
+    ASSERT_GE(input.size(), 4u);
+    const auto* data = reinterpret_cast<const std::uint8_t*>(input.data());
+    const int width = 1 + data[0] % 64, height = 1 + data[1] % 64;
+    const std::size_t record = data[2] + 256u * (data[3] % 4);
+    ASSERT_LE(4 + record, input.size());
+    std::string why;
+    auto native = Ffv1LumaDecoder::Create(data + 4, record, width, height, &why);
+    auto portable = Ffv1LumaDecoder::Create(data + 4, record, width, height, &why);
+    ASSERT_NE(native, nullptr) << why;
+    ASSERT_NE(portable, nullptr) << why;
+    portable->set_bit_instructions(false);
+    int packets = 0;
+    for (std::size_t at = 4 + record; at + 2 <= input.size();) {
+      const std::size_t length = data[at] + 256u * data[at + 1];
+      at += 2;
+      ASSERT_LE(at + length, input.size());
+      cv::Mat a(height, width, CV_8UC1), b(height, width, CV_8UC1);
+      std::string error;
+      ASSERT_TRUE(native->Decode(data + at, length, a.data, width, &error)) << error;
+      ASSERT_TRUE(portable->Decode(data + at, length, b.data, width, &error)) << error;
+      EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0) << "packet " << packets;
+      at += length;
+      ++packets;
+    }
+    EXPECT_EQ(packets, 3);
+  }
+  EXPECT_EQ(seeds, 4);
 }
 
 TEST(Ffv1LumaDecoder, DamagedSliceIsAnError) {
