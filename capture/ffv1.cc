@@ -503,7 +503,6 @@ struct Ffv1LumaDecoder::Impl {
   std::vector<SliceContexts> contexts;
   bool contexts_valid = false;  // the previous frame was decoded: a non-key frame may follow
   bool key_frame = false;
-  std::vector<std::uint8_t> rows;
   std::array<std::uint8_t, 256> map_storage{};
   const std::uint8_t* output_map = nullptr;  // map_storage, or none
   std::vector<std::uint8_t> covered;
@@ -512,7 +511,7 @@ struct Ffv1LumaDecoder::Impl {
   bool DecodeSlice(int index, const std::uint8_t* begin, std::size_t data_size,
                    std::size_t total_size, std::uint8_t* luma, std::ptrdiff_t stride,
                    std::string* error);
-  std::vector<std::uint16_t> rice_rows;  // the Golomb-Rice path's rows (16-bit samples)
+  std::vector<std::uint16_t> rice_rows;  // a slice's three rows (16-bit samples)
   std::vector<std::uint8_t> rice_bits;   // a slice's Golomb-Rice bits, padded (BitReader)
   bool bit_instructions = false;         // set_bit_instructions()
   template <bool kFive>
@@ -640,28 +639,34 @@ bool Ffv1LumaDecoder::Impl::DecodeRange(RangeDecoder& rc_in, const QuantSet& qs,
                                         std::uint8_t* states, int w, int h, std::uint8_t* out,
                                         std::ptrdiff_t stride, std::string* error) {
   const std::size_t row_size = static_cast<std::size_t>(w) + kLeftPad + 8;
-  rows.assign(3 * row_size, 0);
-  // Locals, not members: the sample stores (uint8_t) may alias any memory.
-  std::uint8_t* const row_base = rows.data();
+  rice_rows.assign(3 * row_size, 0);
+  // Locals, not members, and 16-bit rows: 8-bit stores may alias any memory, and the decoder's
+  // state would be reloaded after each sample.
+  std::uint16_t* const row_base = rice_rows.data();
   RangeDecoder rc = rc_in;
   const std::int16_t* const q = qs.wide.data() + 256;
   for (int y = 0; y < h; ++y) {
-    std::uint8_t* cur = row_base + static_cast<std::size_t>(y % 3) * row_size + kLeftPad;
-    std::uint8_t* prev = row_base + static_cast<std::size_t>((y + 2) % 3) * row_size + kLeftPad;
-    const std::uint8_t* prev2 =
+    std::uint16_t* const cur = row_base + static_cast<std::size_t>(y % 3) * row_size + kLeftPad;
+    std::uint16_t* const prev =
+        row_base + static_cast<std::size_t>((y + 2) % 3) * row_size + kLeftPad;
+    const std::uint16_t* const prev2 =
         row_base + static_cast<std::size_t>((y + 1) % 3) * row_size + kLeftPad;
     cur[-1] = prev[0];
     cur[-2] = 0;
     prev[w] = prev[w - 1];
-    // The left and top-left samples travel in registers (the left one is the last decoded).
+    // The left and top-left samples travel in registers (the left one is the last decoded); `p`
+    // walks the line above, the sample decoded is p[to_cur].
+    std::uint16_t* p = prev;
+    std::uint16_t* const end = prev + w;
+    const std::ptrdiff_t to_cur = cur - prev, to_prev2 = prev2 - prev;
     int left = cur[-1], top_left = prev[-1], left_left = 0;
-    for (int x = 0; x < w; ++x) {
-      const int t = prev[x];
-      const int context = Context<kFive>(q, left, top_left, t, prev[x + 1], left_left, prev2[x]);
+    for (; p != end; ++p) {
+      const int t = p[0];
+      const int context = Context<kFive>(q, left, top_left, t, p[1], left_left, p[to_prev2]);
       const int sign = context >> 31;
       const int diff = rc.Symbol(states + ((context ^ sign) - sign) * kContextSize, true);
       const int sample = (Predict(left, t, top_left) + ((diff ^ sign) - sign)) & 0xFF;
-      cur[x] = static_cast<std::uint8_t>(sample);
+      p[to_cur] = static_cast<std::uint16_t>(sample);
       left_left = left;
       left = sample;
       top_left = t;
@@ -670,11 +675,11 @@ bool Ffv1LumaDecoder::Impl::DecodeRange(RangeDecoder& rc_in, const QuantSet& qs,
       *error = fmt::format("the slice's data ends before line {}", y);
       return false;
     }
+    std::uint8_t* const o = out + y * stride;
     if (output_map != nullptr) {
-      std::uint8_t* const o = out + y * stride;
       for (int i = 0; i < w; ++i) o[i] = output_map[cur[i]];
     } else {
-      std::memcpy(out + y * stride, cur, static_cast<std::size_t>(w));
+      for (int i = 0; i < w; ++i) o[i] = static_cast<std::uint8_t>(cur[i]);
     }
   }
   return true;
