@@ -300,13 +300,13 @@ inline int Predict(int left, int top, int top_left) {
 // The context of a sample from its neighbours (8-bit samples), by a set's five tables in their
 // unmasked layout (QuantSet::wide, each table's middle given); the two samples two away take
 // part only in five-input sets.
-template <bool kFive>
-[[gnu::always_inline]] inline int Context(const std::int16_t* q, int left, int top_left, int top,
+template <bool kFive, typename Sum = int>
+[[gnu::always_inline]] inline Sum Context(const std::int16_t* q, int left, int top_left, int top,
                                           int top_right, int left_left, int top_top) {
-  int context =
-      q[left - top_left] + q[kWideTable + top_left - top] + q[2 * kWideTable + top - top_right];
+  Sum context = Sum{q[left - top_left]} + q[kWideTable + top_left - top] +
+                q[2 * kWideTable + top - top_right];
   if constexpr (kFive) {
-    context += q[3 * kWideTable + left_left - left] + q[4 * kWideTable + top_top - top];
+    context += Sum{q[3 * kWideTable + left_left - left]} + q[4 * kWideTable + top_top - top];
   }
   return context;
 }
@@ -367,11 +367,13 @@ template <bool kFive>
     int left = cur[-1], top_left = prev[-1], left_left = 0;
     while (p != end) {
       const int t = p[0];
-      const int context = Context<kFive>(q, left, top_left, t, p[1], left_left, p[to_prev2]);
+      // Summed at pointer width: the context indexes the states with no sign extension.
+      const std::ptrdiff_t context =
+          Context<kFive, std::ptrdiff_t>(q, left, top_left, t, p[1], left_left, p[to_prev2]);
       if (context != 0) [[likely]] {
-        const int sign = context >> 31;
-        const int sample =
-            ReadRiceSample(br, vlc[(context ^ sign) - sign], sign, Predict(left, t, top_left));
+        const std::ptrdiff_t sign = context >> 63;
+        const int sample = ReadRiceSample(br, vlc[(context ^ sign) - sign], static_cast<int>(sign),
+                                          Predict(left, t, top_left));
         p[to_cur] = static_cast<std::uint16_t>(sample);
         left_left = left;
         left = sample;
@@ -420,7 +422,8 @@ template <bool kFive>
         if (full) continue;
         // The run ends at this sample: its difference, never 0, follows.
         const int tt = p[0];
-        const int c = Context<kFive>(q, left, top_left, tt, p[1], left_left, p[to_prev2]);
+        const std::ptrdiff_t c =
+            Context<kFive, std::ptrdiff_t>(q, left, top_left, tt, p[1], left_left, p[to_prev2]);
         int diff = ReadVlcSymbol(br, vlc[c < 0 ? -c : c]);
         if (diff >= 0) ++diff;
         if (c < 0) diff = -diff;
@@ -662,6 +665,7 @@ bool Ffv1LumaDecoder::Impl::DecodeRange(RangeDecoder& rc_in, const QuantSet& qs,
     int left = cur[-1], top_left = prev[-1], left_left = 0;
     for (; p != end; ++p) {
       const int t = p[0];
+      // At int width here: GCC makes the range coder's loop slower at pointer width (measured).
       const int context = Context<kFive>(q, left, top_left, t, p[1], left_left, p[to_prev2]);
       const int sign = context >> 31;
       const int diff = rc.Symbol(states + ((context ^ sign) - sign) * kContextSize, true);
