@@ -141,7 +141,14 @@ class RangeDecoder {
   // 3.8.1.2: a scalar, its exponent, mantissa and sign each with their own states.
   inline int Symbol(std::uint8_t* state, bool is_signed) {
     if (Bit(state)) return 0;
-    int e = 0;
+    // Exponents 0 and 1 (the values 1 to 3, the commonest after 0) without the loops, whose
+    // exits the data decides: a few per cent less time on range-coded video.
+    if (!Bit(state + 1)) return is_signed && Bit(state + 11) ? -1 : 1;
+    if (!Bit(state + 2)) {
+      const int v = 2 + Bit(state + 22);
+      return is_signed && Bit(state + 12) ? -v : v;
+    }
+    int e = 2;
     while (Bit(state + 1 + std::min(e, 9))) {
       if (++e > 31) {
         overread_ = kMaxOverreadBytes + 1;  // not a valid symbol: reported as an overrun
