@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstring>
 #include <vector>
 
@@ -338,6 +339,26 @@ struct SliceContexts {
   std::vector<VlcState> vlc;
 };
 
+// A decoded line of 16-bit samples into the output, through `map` when given. The lookups (a
+// gather, which does not vectorise) go four to a 32-bit store, little-endian: one byte at a
+// time, this loop took about a twentieth of the Golomb-Rice decode.
+inline void OutputLine(const std::uint16_t* line, int w, const std::uint8_t* map,
+                       std::uint8_t* out) {
+  if (map == nullptr) {
+    for (int i = 0; i < w; ++i) out[i] = static_cast<std::uint8_t>(line[i]);
+    return;
+  }
+  int i = 0;
+  if constexpr (std::endian::native == std::endian::little) {
+    for (; i + 4 <= w; i += 4) {
+      const std::uint32_t four = map[line[i]] | map[line[i + 1]] << 8 | map[line[i + 2]] << 16 |
+                                 static_cast<std::uint32_t>(map[line[i + 3]]) << 24;
+      std::memcpy(out + i, &four, 4);
+    }
+  }
+  for (; i < w; ++i) out[i] = map[line[i]];
+}
+
 // Row buffers for one slice: three rows (current, previous, the one before) with 2 samples of
 // padding at the left and 1 at the right.
 constexpr int kLeftPad = 2;
@@ -444,12 +465,7 @@ template <bool kFive>
       }
     }
     if (br.overrun()) return y;
-    std::uint8_t* const o = out + y * stride;
-    if (map != nullptr) {
-      for (int i = 0; i < w; ++i) o[i] = map[cur[i]];
-    } else {
-      for (int i = 0; i < w; ++i) o[i] = static_cast<std::uint8_t>(cur[i]);
-    }
+    OutputLine(cur, w, map, out + y * stride);
   }
   return -1;
 }
@@ -686,12 +702,7 @@ bool Ffv1LumaDecoder::Impl::DecodeRange(RangeDecoder& rc_in, const QuantSet& qs,
       *error = fmt::format("the slice's data ends before line {}", y);
       return false;
     }
-    std::uint8_t* const o = out + y * stride;
-    if (output_map != nullptr) {
-      for (int i = 0; i < w; ++i) o[i] = output_map[cur[i]];
-    } else {
-      for (int i = 0; i < w; ++i) o[i] = static_cast<std::uint8_t>(cur[i]);
-    }
+    OutputLine(cur, w, output_map, out + y * stride);
   }
   return true;
 }

@@ -220,10 +220,14 @@ TEST(Ffv1LumaDecoder, IsBitExactWithLibavcodecOverTheConfigurations) {
               std::string why;
               auto decoder = Native(e, &why);
               ASSERT_NE(decoder, nullptr) << why;
-              // The portable Golomb-Rice code too, where the default takes BMI/LZCNT's.
+              // The portable Golomb-Rice code too, where the default takes BMI/LZCNT's, and
+              // with an output map (reversed levels).
               auto portable = Native(e);
               portable->set_bit_instructions(false);
               EXPECT_FALSE(portable->bit_instructions());
+              cv::Mat reversed(1, 256, CV_8UC1);
+              for (int v = 0; v < 256; ++v) reversed.at<std::uint8_t>(v) = 255 - v;
+              portable->set_output_map(reversed.ptr<std::uint8_t>());
               EXPECT_EQ(decoder->config().coder, coder[0] == 'r' && coder[1] == 'i'  ? 0
                                                  : std::string(coder) == "range_def" ? 1
                                                                                      : 2);
@@ -243,7 +247,10 @@ TEST(Ffv1LumaDecoder, IsBitExactWithLibavcodecOverTheConfigurations) {
                     portable->Decode(e.packets[i].data(), e.packets[i].size(), portable_luma.data,
                                      static_cast<std::ptrdiff_t>(portable_luma.step[0]), &error))
                     << "frame " << i << ": " << error;
-                ASSERT_EQ(cv::norm(portable_luma, reference[i], cv::NORM_INF), 0) << "frame " << i;
+                cv::Mat mapped_reference;
+                cv::LUT(reference[i], reversed, mapped_reference);
+                ASSERT_EQ(cv::norm(portable_luma, mapped_reference, cv::NORM_INF), 0)
+                    << "frame " << i;
               }
               ++configurations;
             }
