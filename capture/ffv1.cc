@@ -296,8 +296,15 @@ inline int ReadVlcSymbol(BitReader& br, VlcState& s) {
   return out;
 }
 
+// The median of three, by masks: which sample is the median changes from one sample to the next,
+// and the branch a compiler may make of the shared min and max would be mispredicted often.
 inline int Median(int a, int b, int c) {
-  return std::max(std::min(a, b), std::min(std::max(a, b), c));
+  const int d = a - b, d_neg = d >> 31;
+  const int lo = b + (d & d_neg), hi = a - (d & d_neg);  // min(a, b), max(a, b)
+  const int e = hi - c;
+  const int mid = c + (e & (e >> 31));  // min(hi, c)
+  const int f = lo - mid;
+  return mid + (f & ~(f >> 31));  // max(lo, mid)
 }
 
 // 3.3: the median predictor from left, top and top-left.
