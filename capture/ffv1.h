@@ -7,8 +7,9 @@
 // (tracking_bench's "FFV1 grey decode" line) on both codings: chroma is skipped, the
 // limited-range stretch fused into the output, and on Golomb-Rice, where each sample's context,
 // adaptive state and bit position depend on the one before, the chain from one sample to the next
-// is kept short (unmasked context tables, the code's value in one shift, a bounds-free bit reader
-// on a padded copy, x86-64's BMI/LZCNT instructions where the processor has them).
+// is kept short (unmasked context tables, the code's value in one shift, the median by masks, a
+// bounds-free bit reader on a padded copy, x86-64's BMI/LZCNT instructions where the processor
+// has them).
 //
 // Scope: version 3 (configuration record in the container's extradata, slices with their
 // trailers, slice CRCs), YCbCr colorspace (grey, chroma planes, transparency: all come after the
