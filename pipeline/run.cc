@@ -353,17 +353,7 @@ std::string TrainingFingerprint(const Manifest& trained, const RunOptions& optio
   for (const auto& [name, value] : options.training.ToMap()) fp.Add("option:" + name, value);
   fp.Add("select_model", options.select_model ? "1" : "0");
   if (options.select_model) {
-    const ModelSelectionOptions& m = options.selection;
-    const auto list = [](const auto& values) {
-      std::string out;
-      for (const auto v : values) out += fmt::format("{:.17g},", static_cast<double>(v));
-      return out;
-    };
-    fp.Add("selection:folds", std::to_string(m.folds))
-        .Add("selection:adopt", list(m.adopt_spread_percent))
-        .Add("selection:paradigmatic_scale", list(m.paradigmatic_scale))
-        .Add("selection:stiffness", list(m.stiffness))
-        .Add("selection:context_vowel_targets", list(m.context_vowel_targets));
+    for (const auto& [name, value] : options.selection.ToMap()) fp.Add("selection:" + name, value);
     // The candidates are scored by synthesising the held-out sentences with these options.
     for (const auto& [name, value] : options.evaluation.synthesis.ToMap()) {
       fp.Add("synthesis:" + name, value);

@@ -53,6 +53,19 @@ bool ModelSelectionOptions::Check() const {
   return true;
 }
 
+std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
+  const auto list = [](const auto& values) {
+    std::string out;
+    for (const auto v : values) out += fmt::format("{:.17g},", static_cast<double>(v));
+    return out;
+  };
+  return {{"folds", std::to_string(folds)},
+          {"adopt_spread_percent", list(adopt_spread_percent)},
+          {"paradigmatic_scale", list(paradigmatic_scale)},
+          {"stiffness", list(stiffness)},
+          {"context_vowel_targets", list(context_vowel_targets)}};
+}
+
 std::string SelectionCandidate::Name() const {
   return fmt::format("adopt {:g} %, paradigmatic scale {:g}, stiffness {:g}, {} vowel targets",
                      adopt_spread_percent, paradigmatic_scale, stiffness,

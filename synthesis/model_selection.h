@@ -18,6 +18,7 @@
 
 #include <array>
 #include <cstddef>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,9 @@ struct ModelSelectionOptions {
   // any number.
   int threads = 0;
   bool Check() const;
+  // Every option that can change the choice, one "name" -> "value" each (threads cannot): the
+  // selection's part of a training run's fingerprint.
+  std::map<std::string, std::string> ToMap() const;
 };
 
 // One candidate's cross-validated figures.

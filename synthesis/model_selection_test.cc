@@ -2,7 +2,12 @@
 
 #include <cmath>
 #include <cstring>
+#include <functional>
+#include <map>
 #include <random>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -46,6 +51,28 @@ ReferenceSetMetadata Meta() {
 // The selection sees the training split only: the test sentences' tracks may be anything (here:
 // garbage) without changing a single choice; each parameter takes its least held-out RMSE; the
 // final set carries the choices and synthesis applies them.
+// Training runs are fingerprinted with ToMap(): a change to any option that can change the
+// choice must show in it, the thread count must not.
+TEST(ModelSelectionOptions, ToMapChangesWithEachOptionButThreads) {
+  const std::map<std::string, std::string> reference = ModelSelectionOptions().ToMap();
+  const std::vector<std::pair<std::string, std::function<void(ModelSelectionOptions&)>>> changes = {
+      {"folds", [](ModelSelectionOptions& o) { o.folds = 3; }},
+      {"adopt_spread_percent", [](ModelSelectionOptions& o) { o.adopt_spread_percent[1] = 11; }},
+      {"paradigmatic_scale", [](ModelSelectionOptions& o) { o.paradigmatic_scale.pop_back(); }},
+      {"stiffness", [](ModelSelectionOptions& o) { o.stiffness[0] = 0.02; }},
+      {"context_vowel_targets", [](ModelSelectionOptions& o) { o.context_vowel_targets = {true}; }},
+  };
+  for (const auto& [name, change] : changes) {
+    ModelSelectionOptions options;
+    change(options);
+    ASSERT_TRUE(options.Check()) << name;
+    EXPECT_NE(options.ToMap(), reference) << name;
+  }
+  ModelSelectionOptions threads;
+  threads.threads = 7;
+  EXPECT_EQ(threads.ToMap(), reference);
+}
+
 TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
   const Inventory inventory = Inventory::Load("fr");
   testing::SyntheticSpeaker speaker(inventory);
