@@ -256,7 +256,8 @@ inline void Adapt(VlcState& s, int v) {
     es >>= 1;
   }
   ++c;
-  // Branch-free where the data decides.
+  // Selects, which GCC makes branches: faster here than masks (measured), which lengthen the
+  // chain through the state when a context repeats.
   const bool down = drift <= -c, up = drift > 0;
   const int bias = s.bias + (up ? 1 : 0) - (down ? 1 : 0);
   s.bias = static_cast<std::int16_t>(std::clamp(bias, -128, 127));
@@ -329,9 +330,8 @@ template <bool kFive, typename Sum = int>
 // A quantisation table set (4.9): five 256-entry tables, the contexts they give and their
 // initial range coder states.
 struct QuantSet {
-  std::array<std::array<std::int16_t, 256>, 5> q{};
-  // The five tables again, each over 2 x 256 entries (wide[t * kWideTable + 256 + d] = q[t][d &
-  // 0xFF]), so that the difference d of two 8-bit samples indexes it as it is, with no mask:
+  // The five tables, each over 2 x 256 entries (wide[t * kWideTable + 256 + d] = table t's entry
+  // d & 0xFF), so that the difference d of two 8-bit samples indexes it as it is, with no mask:
   // the decoding loops' chain from one sample to the next is shorter by the mask.
   std::array<std::int16_t, 5 * kWideTable> wide{};
   int context_count = 0;
@@ -366,40 +366,65 @@ inline void OutputLine(const std::uint16_t* line, int w, const std::uint8_t* map
   for (; i < w; ++i) out[i] = map[line[i]];
 }
 
-// Row buffers for one slice: three rows (current, previous, the one before) with 2 samples of
-// padding at the left and 1 at the right.
-constexpr int kLeftPad = 2;
+// A slice's three lines of 16-bit samples (the one decoded, the one above, the one above that)
+// in a ring, each with 2 samples of padding at the left and 8 at the right (the run copies write
+// into them). 16-bit: 8-bit sample stores may alias any memory, and the decoder's state would be
+// reloaded after each. Both decoding loops walk the line above with one pointer `p`, the sample
+// decoded being p[to_cur] (one pointer moving, not an index into three lines and its bound).
+class SliceLines {
+ public:
+  SliceLines(std::vector<std::uint16_t>* storage, int w)
+      : w_(w), line_size_(static_cast<std::size_t>(w) + kLeftPad + 8) {
+    storage->assign(3 * line_size_, 0);
+    base_ = storage->data();
+  }
+  struct Line {
+    std::uint16_t* cur;    // the line decoded
+    std::uint16_t* above;  // the line above, p's start; p's end is above + w
+    std::ptrdiff_t to_cur, to_above2;
+    int left, top_left;  // the first sample's neighbours
+  };
+  // Line y, its borders (3.1) set: left of it the sample above, right of the line above that
+  // line's last sample.
+  [[gnu::always_inline]] Line Begin(int y) const {
+    std::uint16_t* const cur = At(y % 3);
+    std::uint16_t* const above = At((y + 2) % 3);
+    const std::uint16_t* const above2 = At((y + 1) % 3);
+    cur[-1] = above[0];
+    cur[-2] = 0;
+    above[w_] = above[w_ - 1];
+    return {cur, above, cur - above, above2 - above, cur[-1], above[-1]};
+  }
+
+ private:
+  static constexpr int kLeftPad = 2;
+  std::uint16_t* At(int i) const {
+    return base_ + static_cast<std::size_t>(i) * line_size_ + kLeftPad;
+  }
+  int w_;
+  std::size_t line_size_;
+  std::uint16_t* base_ = nullptr;
+};
 
 // One slice's Golomb-Rice coded luma, w x h samples from `br`, into `out` (rows `stride` apart,
-// through `map` when given); `rows_scratch`: scratch. Returns the line where the data ran out, or
-// -1.
+// through `map` when given); `lines_storage`: SliceLines's. Returns the line where the data ran
+// out, or -1.
 template <bool kFive>
 [[gnu::always_inline]] inline int DecodeRiceSlice(BitReader br, const QuantSet& qs,
                                                   VlcState* const vlc, int w, int h,
-                                                  std::vector<std::uint16_t>* rows_scratch,
+                                                  std::vector<std::uint16_t>* lines_storage,
                                                   std::uint8_t* out, std::ptrdiff_t stride,
                                                   const std::uint8_t* map) {
   // Everything in locals (registers): 16-bit sample stores alias none of it.
   const std::int16_t* const q = qs.wide.data() + 256;
-  const std::size_t row_size = static_cast<std::size_t>(w) + kLeftPad + 8;
-  rows_scratch->assign(3 * row_size, 0);
-  std::uint16_t* const rows = rows_scratch->data();
+  const SliceLines lines(lines_storage, w);
   int run_index = 0;
   for (int y = 0; y < h; ++y) {
-    std::uint16_t* const cur = rows + static_cast<std::size_t>(y % 3) * row_size + kLeftPad;
-    std::uint16_t* const prev = rows + static_cast<std::size_t>((y + 2) % 3) * row_size + kLeftPad;
-    const std::uint16_t* const prev2 =
-        rows + static_cast<std::size_t>((y + 1) % 3) * row_size + kLeftPad;
-    // Borders (3.1): left of the line the sample above, right of the line above its last one.
-    cur[-1] = prev[0];
-    cur[-2] = 0;
-    prev[w] = prev[w - 1];
-    // The loops walk the line above: `p` at the sample above the one decoded, which is
-    // p[to_cur] (one pointer moving, not an index into three rows and its bound).
-    std::uint16_t* p = prev;
-    std::uint16_t* const end = prev + w;
-    const std::ptrdiff_t to_cur = cur - prev, to_prev2 = prev2 - prev;
-    int left = cur[-1], top_left = prev[-1], left_left = 0;
+    const SliceLines::Line line = lines.Begin(y);
+    std::uint16_t* p = line.above;
+    std::uint16_t* const end = p + w;
+    const std::ptrdiff_t to_cur = line.to_cur, to_prev2 = line.to_above2;
+    int left = line.left, top_left = line.top_left, left_left = 0;
     while (p != end) {
       const int t = p[0];
       // Summed at pointer width: the context indexes the states with no sign extension.
@@ -472,7 +497,7 @@ template <bool kFive>
       }
     }
     if (br.overrun()) return y;
-    OutputLine(cur, w, map, out + y * stride);
+    OutputLine(line.cur, w, map, out + y * stride);
   }
   return -1;
 }
@@ -544,9 +569,9 @@ struct Ffv1LumaDecoder::Impl {
   bool DecodeSlice(int index, const std::uint8_t* begin, std::size_t data_size,
                    std::size_t total_size, std::uint8_t* luma, std::ptrdiff_t stride,
                    std::string* error);
-  std::vector<std::uint16_t> rice_rows;  // a slice's three rows (16-bit samples)
-  std::vector<std::uint8_t> rice_bits;   // a slice's Golomb-Rice bits, padded (BitReader)
-  bool bit_instructions = false;         // set_bit_instructions()
+  std::vector<std::uint16_t> line_storage;  // SliceLines's
+  std::vector<std::uint8_t> rice_bits;      // a slice's Golomb-Rice bits, padded (BitReader)
+  bool bit_instructions = false;            // set_bit_instructions()
   template <bool kFive>
   bool DecodeRange(RangeDecoder& rc_in, const QuantSet& qs, std::uint8_t* states, int w, int h,
                    std::uint8_t* out, std::ptrdiff_t stride, std::string* error);
@@ -631,18 +656,20 @@ bool Ffv1LumaDecoder::Impl::ParseConfig(const std::uint8_t* data, std::size_t si
   }
   quant.assign(static_cast<std::size_t>(c.quant_table_count), QuantSet());
   for (QuantSet& qs : quant) {
+    std::array<std::array<std::int16_t, 256>, 5> tables{};
     long long product = 1;
     for (int i = 0; i < 5; ++i) {
       const int levels =
-          ReadQuantTable(rc, qs.q[static_cast<std::size_t>(i)], static_cast<int>(product));
+          ReadQuantTable(rc, tables[static_cast<std::size_t>(i)], static_cast<int>(product));
       if (levels <= 0) return fail("invalid FFV1 quantisation table");
       product *= levels;
       if (product > 2 * kMaxContexts) return fail("FFV1 quantisation with too many contexts");
     }
     qs.context_count = static_cast<int>((product + 1) / 2);
-    qs.five_inputs = qs.q[3][127] != 0 || qs.q[4][127] != 0;
+    qs.five_inputs = tables[3][127] != 0 || tables[4][127] != 0;
     for (std::size_t t = 0; t < 5; ++t) {
-      for (std::size_t i = 0; i < kWideTable; ++i) qs.wide[t * kWideTable + i] = qs.q[t][i & 0xFF];
+      for (std::size_t i = 0; i < kWideTable; ++i)
+        qs.wide[t * kWideTable + i] = tables[t][i & 0xFF];
     }
     qs.initial_states.assign(static_cast<std::size_t>(qs.context_count) * kContextSize, 128);
   }
@@ -671,28 +698,17 @@ template <bool kFive>
 bool Ffv1LumaDecoder::Impl::DecodeRange(RangeDecoder& rc_in, const QuantSet& qs,
                                         std::uint8_t* states, int w, int h, std::uint8_t* out,
                                         std::ptrdiff_t stride, std::string* error) {
-  const std::size_t row_size = static_cast<std::size_t>(w) + kLeftPad + 8;
-  rice_rows.assign(3 * row_size, 0);
-  // Locals, not members, and 16-bit rows: 8-bit stores may alias any memory, and the decoder's
-  // state would be reloaded after each sample.
-  std::uint16_t* const row_base = rice_rows.data();
+  const SliceLines lines(&line_storage, w);
+  // Locals, not members: the decoder's state stays in registers.
   RangeDecoder rc = rc_in;
   const std::int16_t* const q = qs.wide.data() + 256;
   for (int y = 0; y < h; ++y) {
-    std::uint16_t* const cur = row_base + static_cast<std::size_t>(y % 3) * row_size + kLeftPad;
-    std::uint16_t* const prev =
-        row_base + static_cast<std::size_t>((y + 2) % 3) * row_size + kLeftPad;
-    const std::uint16_t* const prev2 =
-        row_base + static_cast<std::size_t>((y + 1) % 3) * row_size + kLeftPad;
-    cur[-1] = prev[0];
-    cur[-2] = 0;
-    prev[w] = prev[w - 1];
-    // The left and top-left samples travel in registers (the left one is the last decoded); `p`
-    // walks the line above, the sample decoded is p[to_cur].
-    std::uint16_t* p = prev;
-    std::uint16_t* const end = prev + w;
-    const std::ptrdiff_t to_cur = cur - prev, to_prev2 = prev2 - prev;
-    int left = cur[-1], top_left = prev[-1], left_left = 0;
+    const SliceLines::Line line = lines.Begin(y);
+    std::uint16_t* p = line.above;
+    std::uint16_t* const end = p + w;
+    const std::ptrdiff_t to_cur = line.to_cur, to_prev2 = line.to_above2;
+    // The left and top-left samples travel in registers (the left one is the last decoded).
+    int left = line.left, top_left = line.top_left, left_left = 0;
     for (; p != end; ++p) {
       const int t = p[0];
       // At int width here: GCC makes the range coder's loop slower at pointer width (measured).
@@ -709,7 +725,7 @@ bool Ffv1LumaDecoder::Impl::DecodeRange(RangeDecoder& rc_in, const QuantSet& qs,
       *error = fmt::format("the slice's data ends before line {}", y);
       return false;
     }
-    OutputLine(cur, w, output_map, out + y * stride);
+    OutputLine(line.cur, w, output_map, out + y * stride);
   }
   return true;
 }
@@ -825,7 +841,7 @@ bool Ffv1LumaDecoder::Impl::DecodeSlice(int index, const std::uint8_t* begin, st
     BitReader br;
     br.Init(rice_bits.data(), bits_size);
     const int failed_line = PickRiceSliceDecoder(qs.five_inputs, bit_instructions)(
-        br, qs, sc.vlc.data(), w, h, &rice_rows, out, stride, output_map);
+        br, qs, sc.vlc.data(), w, h, &line_storage, out, stride, output_map);
     if (failed_line >= 0) {
       *error = fmt::format("the slice's data ends before line {}", failed_line);
       return false;
