@@ -558,9 +558,9 @@ SynthesisResult Synthesizer::Synthesize(const PhoneSequence& phones) const {
   return SynthesizeOnGrid(phones, start, frames);
 }
 
-SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double grid_start_s,
-                                              std::size_t num_frames) const {
-  const std::vector<Phone>& raw = input.phones;
+// The input phones checked: finite, sorted, non-overlapping intervals of inventory symbols, at
+// least one phoneme.
+void Synthesizer::CheckPhones(const std::vector<Phone>& raw) const {
   if (raw.empty()) throw DataError("synthesis: the phone sequence is empty");
   bool any_phoneme = false;
   for (std::size_t k = 0; k < raw.size(); ++k) {
@@ -583,14 +583,15 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
     }
   }
   if (!any_phoneme) throw DataError("synthesis: the phone sequence holds only pauses");
+}
 
-  // Speech rate: times scaled about the first phone's start.
+// The phones on the output clock: times scaled by the speech rate about the first phone's start,
+// and grid time outside the phones as silence (merged with a pause at either end).
+Synthesizer::Timeline Synthesizer::MakeTimeline(const PhoneSequence& input, double grid_start_s,
+                                                double grid_end_s) const {
+  const std::vector<Phone>& raw = input.phones;
   const double origin = raw.front().start_s;
   const double rate = options_.speech_rate;
-  std::vector<Phone> ph;
-  ph.reserve(raw.size() + 2);
-  const double grid_end_s = grid_start_s + static_cast<double>(num_frames - 1) / options_.rate_hz;
-  // Grid time outside the phones is silence (merged with a pause at either end).
   auto silence = [](double from, double to) {
     Phone p;
     p.pause = true;
@@ -599,19 +600,21 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
     p.end_s = to;
     return p;
   };
+  Timeline timeline;
+  std::vector<Phone>& ph = timeline.phones;
+  ph.reserve(raw.size() + 2);
   for (const Phone& r : raw) {
     Phone p = r;
     p.start_s = origin + (p.start_s - origin) / rate;
     p.end_s = origin + (p.end_s - origin) / rate;
     ph.push_back(p);
   }
-  std::size_t lead = 0;  // silence phones inserted before the input's first phone
   if (grid_start_s < ph.front().start_s - 1e-9) {
     if (ph.front().pause) {
       ph.front().start_s = grid_start_s;
     } else {
       ph.insert(ph.begin(), silence(grid_start_s, ph.front().start_s));
-      lead = 1;
+      timeline.lead = 1;
     }
   }
   if (grid_end_s > ph.back().end_s + 1e-9) {
@@ -621,231 +624,291 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
       ph.push_back(silence(ph.back().end_s, grid_end_s));
     }
   }
-  // Index of an input phone from an index into ph (the inserted silences map to their neighbour).
-  auto input_index = [&](std::size_t k) {
-    return std::min(raw.size() - 1, k >= lead ? k - lead : 0);
+  timeline.num_input = raw.size();
+  return timeline;
+}
+
+std::size_t Synthesizer::Timeline::InputIndex(std::size_t k) const {
+  return std::min(num_input - 1, k >= lead ? k - lead : 0);
+}
+
+double Synthesizer::Hyper(LabialParam param, double v) const {
+  const double factor = options_.hyperarticulation;
+  if (factor == 1.0) return v;
+  const ParamRange& range = refset_.ranges[static_cast<int>(param)];
+  const double neutral = NeutralValue(param);
+  const double w = neutral + factor * (v - neutral);
+  return std::clamp(w, std::min(range.min_mm, v), std::max(range.max_mm, v));
+}
+
+std::vector<std::size_t> Synthesizer::TransitionNodes(const std::vector<Phone>& ph,
+                                                      LabialParam param) const {
+  std::vector<std::size_t> nodes;
+  for (std::size_t k = 0; k < ph.size(); ++k) {
+    if (Constrains(ph[k], param)) nodes.push_back(k);
+  }
+  std::size_t num_phoneme_nodes = 0;
+  for (std::size_t k : nodes) num_phoneme_nodes += ph[k].pause ? 0 : 1;
+  if (num_phoneme_nodes == 0) {
+    // Nothing constrains the parameter here: every phoneme from its statistics.
+    nodes.clear();
+    for (std::size_t k = 0; k < ph.size(); ++k) {
+      if (!ph[k].pause || ph[k].duration_s() >= options_.phrase_pause_s) nodes.push_back(k);
+    }
+  }
+  return nodes;
+}
+
+// Eq. 2's node of one phone: its weights (a1 junction, a2 start, a3 end) and reference value. A
+// phrase-boundary pause decouples the phrases (a1 = 0) and pulls to the rest posture; a vowel's
+// target is its isolated-vowel mean (or its mean in context), a consonant's its trained mean.
+AmplitudeNode Synthesizer::MakeAmplitudeNode(const Phone& p, LabialParam param, double paradigmatic,
+                                             bool context_targets) const {
+  AmplitudeNode node;
+  const int pi = static_cast<int>(param);
+  if (p.pause) {
+    node.a1 = 0.0;
+    node.a2 = node.a3 = options_.consonant_weights.a3;
+    node.target = RestValue(param);
+    node.has_target = true;
+  } else {
+    const bool vowel = IsVowel(p.symbol);
+    PhonemeWeights w = vowel ? options_.vowel_weights : options_.consonant_weights;
+    auto it = options_.phoneme_weights.find(p.symbol);
+    if (it != options_.phoneme_weights.end()) w = it->second;
+    node.a1 = w.a1;
+    node.a2 = w.a2;
+    node.a3 = w.a3;
+    if (options_.resistance_spread_percent > 0.0) {
+      const PhonemeStats* st = refset_.FindStats(p.symbol, param);
+      const double scale = 0.01 * options_.resistance_spread_percent * refset_.ranges[pi].span_mm();
+      if (st != nullptr && st->all.count >= 2 && Finite(st->all.centre_sd_mm) && scale > 0.0) {
+        const double z = st->all.centre_sd_mm / scale;
+        const double resistance = 1.0 / (1.0 + z * z);
+        node.a2 *= resistance;
+        node.a3 *= resistance;
+      }
+    }
+    const VowelReference* v = vowel ? refset_.FindVowel(p.symbol) : nullptr;
+    const PhonemeStats* in_context =
+        vowel && context_targets ? refset_.FindStats(p.symbol, param) : nullptr;
+    if (in_context != nullptr && in_context->all.count > 0 &&
+        Finite(in_context->all.centre_mean_mm)) {
+      node.target = Hyper(param, in_context->all.centre_mean_mm);
+      node.has_target = true;
+    } else if (v != nullptr && Finite(v->mean_mm[pi])) {
+      node.target = Hyper(param, v->mean_mm[pi]);
+      node.has_target = true;
+    } else {
+      const PhonemeStats* s = refset_.FindStats(p.symbol, param);
+      if (s != nullptr && s->all.count > 0 && Finite(s->all.centre_mean_mm)) {
+        node.target = Hyper(param, s->all.centre_mean_mm);
+        node.has_target = true;
+      }
+    }
+  }
+  node.a2 *= paradigmatic;
+  node.a3 *= paradigmatic;
+  return node;
+}
+
+// The transition from node a to node b: its key, its resolved sigmoid placed in the sentence
+// (temporal adaptation, hyperarticulation) over the window from a's centre to b's, Eq. 2's view of
+// it, and its provenance.
+Synthesizer::Piece Synthesizer::MakePiece(const Timeline& timeline, std::size_t a, std::size_t b,
+                                          LabialParam param, SynthesisResult* result) const {
+  const std::vector<Phone>& ph = timeline.phones;
+  // A node's time: a phoneme's centre; a phrase-boundary pause's anchor (training's rule, so that
+  // the learnt windows match).
+  auto centre = [&](std::size_t k) {
+    return ph[k].pause ? PauseAnchor(ph, k, pause_reach_s_) : 0.5 * (ph[k].start_s + ph[k].end_s);
   };
-  PhoneSequence scaled{input.language, ph};
+  ReferenceKey key;
+  key.param = param;
+  key.phonemes.push_back(ph[a].pause ? std::string(kPauseSymbol) : ph[a].symbol);
+  for (std::size_t k = a + 1; k < b; ++k) {
+    if (!ph[k].pause) key.phonemes.push_back(ph[k].symbol);
+  }
+  key.phonemes.push_back(ph[b].pause ? std::string(kPauseSymbol) : ph[b].symbol);
+  ResolvedSigmoid resolved = Resolve(key);
+  ReferenceSigmoid& ref = resolved.reference;
+  ref.vi = Hyper(param, ref.vi);
+  ref.vf = Hyper(param, ref.vf);
+  Piece piece;
+  piece.sig = ref.ToSigmoid(ph[a].end_s, ph[b].start_s);
+  piece.t_min = centre(a);
+  piece.t_max = centre(b);
+  // Eq. 2's initial and final values: at the window's ends; at a pause, the sigmoid's own start or
+  // end value (the rest it moves from or to), which does not depend on how long the pause is or
+  // on what follows it (incremental synthesis).
+  piece.start_value = ph[a].pause ? piece.sig.vi : piece.sig.Eval(piece.t_min);
+  piece.end_value = ph[b].pause ? piece.sig.vf : piece.sig.Eval(piece.t_max);
+
+  TransitionProvenance prov;
+  prov.param = param;
+  prov.first_phone = timeline.InputIndex(a);
+  prov.last_phone = timeline.InputIndex(b);
+  prov.key = key.ToString();
+  prov.source = resolved.source;
+  prov.detail = resolved.detail;
+  prov.t_min_s = piece.t_min;
+  prov.t_max_s = piece.t_max;
+  prov.sigmoid = piece.sig;
+  result->source_counts[resolved.source] += 1;
+  if (resolved.source == SigmoidSource::kFallback && !ph[a].pause && !ph[b].pause) {
+    result->fallbacks.push_back(fmt::format(
+        "{} phones {}-{} ({:.3f}-{:.3f} s): {}", LabialParamName(param), prov.first_phone,
+        prov.last_phone, ph[a].start_s, ph[b].end_s, resolved.detail));
+  }
+  result->transitions.push_back(std::move(prov));
+  return piece;
+}
+
+namespace {
+
+// The concatenated curve of one parameter: piece i rules [t_min, t_max) of its window; before
+// the first and after the last the value is held. Around a phoneme node where one sigmoid hands
+// over to the next, the two are cross-faded (smoothstep) over `blend[i]` on either side of the
+// node, so that what the amplitude adaptation leaves of a jump becomes a movement within the
+// phoneme instead of a step.
+template <typename PieceT>
+class ConcatenatedCurve {
+ public:
+  ConcatenatedCurve(const std::vector<PieceT>& pieces, std::vector<double> blend, double single)
+      : pieces_(pieces), blend_(std::move(blend)), single_(single) {}
+
+  double operator()(double t) const {
+    if (pieces_.empty()) return single_;
+    if (t <= pieces_.front().t_min) return Value(0, pieces_.front().t_min);
+    if (t >= pieces_.back().t_max) return Value(pieces_.size() - 1, pieces_.back().t_max);
+    // The piece whose window [t_min, t_max) holds t.
+    auto it = std::upper_bound(pieces_.begin(), pieces_.end(), t,
+                               [](double x, const PieceT& p) { return x < p.t_min; });
+    const std::size_t k = static_cast<std::size_t>(it - pieces_.begin()) - 1;
+    if (k >= 1 && blend_[k] > 0.0 && t < pieces_[k].t_min + blend_[k]) return Junction(k, t);
+    if (k + 1 < pieces_.size() && blend_[k + 1] > 0.0 && t >= pieces_[k].t_max - blend_[k + 1]) {
+      return Junction(k + 1, t);
+    }
+    return Value(k, t);
+  }
+
+ private:
+  double Value(std::size_t i, double t) const { return pieces_[i].sig.Eval(t) + pieces_[i].shift; }
+  // Between pieces i - 1 and i.
+  double Junction(std::size_t i, double t) const {
+    const double x = std::clamp((t - (pieces_[i].t_min - blend_[i])) / (2.0 * blend_[i]), 0.0, 1.0);
+    const double w = x * x * (3.0 - 2.0 * x);
+    return (1.0 - w) * Value(i - 1, t) + w * Value(i, t);
+  }
+
+  const std::vector<PieceT>& pieces_;
+  std::vector<double> blend_;
+  double single_;
+};
+
+}  // namespace
+
+// The cross-fade half-widths at the junctions: junction_blend x half the phoneme's duration, at
+// most half of either window; never at a pause (the phrases stay independent).
+std::vector<double> Synthesizer::JunctionBlends(const std::vector<Piece>& pieces,
+                                                const std::vector<Phone>& ph,
+                                                const std::vector<std::size_t>& nodes) const {
+  std::vector<double> blend(pieces.size(), 0.0);  // blend[i]: half-width at piece i's start
+  for (std::size_t i = 1; i < pieces.size(); ++i) {
+    const Phone& node = ph[nodes[i]];
+    if (node.pause || options_.junction_blend <= 0.0) continue;
+    blend[i] = std::min({options_.junction_blend * 0.5 * node.duration_s(),
+                         0.5 * (pieces[i - 1].t_max - pieces[i - 1].t_min),
+                         0.5 * (pieces[i].t_max - pieces[i].t_min)});
+    blend[i] = std::max(0.0, blend[i]);
+  }
+  return blend;
+}
+
+// One parameter: its transitions (steps 2-4), the amplitude adaptation (step 5), the concatenated
+// curve sampled at the knots and interpolated on the grid (step 6).
+void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline, double grid_start_s,
+                                  std::size_t num_frames, SynthesisResult* result) const {
+  const int pi = static_cast<int>(param);
+  const std::vector<Phone>& ph = timeline.phones;
+  const std::vector<std::size_t> nodes = TransitionNodes(ph, param);
+
+  const SynthesisSettings& chosen = refset_.synthesis;
+  const bool settings = options_.use_reference_set_settings;
+  const double paradigmatic = settings ? chosen.paradigmatic_scale[pi] : 1.0;
+  AmplitudeAdaptationOptions adaptation = options_.adaptation;
+  if (settings && !std::isnan(chosen.stiffness[pi])) adaptation.ridge = chosen.stiffness[pi];
+  const bool context_targets = settings && chosen.context_vowel_targets[pi] >= 0
+                                   ? chosen.context_vowel_targets[pi] == 1
+                                   : options_.vowel_targets_from_context;
+  AmplitudeProblem problem;
+  for (std::size_t k : nodes) {
+    problem.nodes.push_back(MakeAmplitudeNode(ph[k], param, paradigmatic, context_targets));
+  }
+  std::vector<Piece> pieces;
+  for (std::size_t n = 0; n + 1 < nodes.size(); ++n) {
+    pieces.push_back(MakePiece(timeline, nodes[n], nodes[n + 1], param, result));
+    problem.sigmoids.push_back({pieces.back().start_value, pieces.back().end_value,
+                                static_cast<int>(n), static_cast<int>(n + 1)});
+  }
+
+  const std::size_t first_transition = result->transitions.size() - pieces.size();
+  if (options_.amplitude_adaptation && !pieces.empty()) {
+    const AmplitudeAdaptationSummary s = AdaptAmplitudes(problem, adaptation);
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      pieces[i].shift = s.shifts[i];
+      result->transitions[first_transition + i].shift_mm = s.shifts[i];
+    }
+    result->adaptation_initial_cost += s.initial_cost;
+    result->adaptation_final_cost += s.final_cost;
+  } else if (!pieces.empty()) {
+    const double cost =
+        AmplitudeCost(problem, std::vector<double>(pieces.size(), 0.0), adaptation.ridge);
+    result->adaptation_initial_cost += cost;
+    result->adaptation_final_cost += cost;
+  }
+
+  const double single =
+      Hyper(param, nodes.empty() ? NeutralValue(param) : PhonemeValue(ph[nodes[0]].symbol, param));
+  const ConcatenatedCurve<Piece> curve(pieces, JunctionBlends(pieces, ph, nodes), single);
+  // Knots on absolute multiples of h, two beyond each end of the grid (PCHIP's support).
+  const double h = options_.knot_spacing_s;
+  const double grid_end = grid_start_s + static_cast<double>(num_frames - 1) / options_.rate_hz;
+  const long first_knot = static_cast<long>(std::floor(grid_start_s / h)) - 2;
+  const long last_knot = static_cast<long>(std::ceil(grid_end / h)) + 2;
+  std::vector<double> knot_values;
+  knot_values.reserve(static_cast<std::size_t>(last_knot - first_knot + 1));
+  for (long m = first_knot; m <= last_knot; ++m) knot_values.push_back(curve(m * h));
+  const UniformPchip spline(static_cast<double>(first_knot) * h, h, std::move(knot_values));
+  for (std::size_t f = 0; f < num_frames; ++f) {
+    result->tracks.values(static_cast<Eigen::Index>(f), pi) =
+        spline.Evaluate(grid_start_s + static_cast<double>(f) / options_.rate_hz);
+  }
+}
+
+SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double grid_start_s,
+                                              std::size_t num_frames) const {
+  CheckPhones(input.phones);
+  const double grid_end_s = grid_start_s + static_cast<double>(num_frames - 1) / options_.rate_hz;
+  const Timeline timeline = MakeTimeline(input, grid_start_s, grid_end_s);
 
   SynthesisResult result;
-  result.units = Segment(scaled);
+  result.units = Segment(PhoneSequence{input.language, timeline.phones});
   for (SynthesisUnit& u : result.units) {
-    u.first_phone = input_index(u.first_phone);
-    u.last_phone = input_index(u.last_phone);
+    u.first_phone = timeline.InputIndex(u.first_phone);
+    u.last_phone = timeline.InputIndex(u.last_phone);
   }
   ParamTracks& tracks = result.tracks;
   tracks.rate_hz = options_.rate_hz;
   tracks.start_s = grid_start_s;
   tracks.values =
       Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(num_frames), kNumLabialParams, kNaN);
-  const double grid_end = grid_start_s + static_cast<double>(num_frames - 1) / options_.rate_hz;
-  const double h = options_.knot_spacing_s;
-  const double h_factor = options_.hyperarticulation;
-
   for (LabialParam param : kAllLabialParams) {
-    const int pi = static_cast<int>(param);
-    const ParamRange& range = refset_.ranges[pi];
-    if (!range.available) {
-      tracks.available[pi] = false;
+    if (!refset_.ranges[static_cast<int>(param)].available) {
+      tracks.available[static_cast<int>(param)] = false;
       continue;
     }
-    std::vector<std::size_t> nodes;
-    for (std::size_t k = 0; k < ph.size(); ++k) {
-      if (Constrains(ph[k], param)) nodes.push_back(k);
-    }
-    std::size_t num_phoneme_nodes = 0;
-    for (std::size_t k : nodes) num_phoneme_nodes += ph[k].pause ? 0 : 1;
-    if (num_phoneme_nodes == 0) {
-      // Nothing constrains the parameter here: every phoneme from its statistics.
-      nodes.clear();
-      for (std::size_t k = 0; k < ph.size(); ++k) {
-        if (!ph[k].pause || ph[k].duration_s() >= options_.phrase_pause_s) nodes.push_back(k);
-      }
-    }
-    const double neutral = NeutralValue(param);
-    const double lo = range.min_mm, hi = range.max_mm;
-    auto hyper = [&](double v) {
-      if (h_factor == 1.0) return v;
-      const double w = neutral + h_factor * (v - neutral);
-      return std::clamp(w, std::min(lo, v), std::max(hi, v));
-    };
-    // A node's time: a phoneme's centre; a phrase-boundary pause's anchor (training's rule, so
-    // that the learnt windows match).
-    auto centre = [&](std::size_t k) {
-      return ph[k].pause ? PauseAnchor(ph, k, pause_reach_s_) : 0.5 * (ph[k].start_s + ph[k].end_s);
-    };
-
-    struct Piece {
-      Sigmoid sig;
-      double t_min, t_max, shift = 0.0;
-    };
-    std::vector<Piece> pieces;
-    AmplitudeProblem problem;
-    const SynthesisSettings& chosen = refset_.synthesis;
-    const bool settings = options_.use_reference_set_settings;
-    const double paradigmatic = settings ? chosen.paradigmatic_scale[pi] : 1.0;
-    AmplitudeAdaptationOptions adaptation = options_.adaptation;
-    if (settings && !std::isnan(chosen.stiffness[pi])) adaptation.ridge = chosen.stiffness[pi];
-    const bool context_targets = settings && chosen.context_vowel_targets[pi] >= 0
-                                     ? chosen.context_vowel_targets[pi] == 1
-                                     : options_.vowel_targets_from_context;
-    for (std::size_t n = 0; n < nodes.size(); ++n) {
-      const Phone& p = ph[nodes[n]];
-      AmplitudeNode node;
-      if (p.pause) {
-        node.a1 = 0.0;  // phrase boundary: decouples the phrases
-        node.a2 = node.a3 = options_.consonant_weights.a3;
-        node.target = RestValue(param);
-        node.has_target = true;
-      } else {
-        const bool vowel = IsVowel(p.symbol);
-        PhonemeWeights w = vowel ? options_.vowel_weights : options_.consonant_weights;
-        auto it = options_.phoneme_weights.find(p.symbol);
-        if (it != options_.phoneme_weights.end()) w = it->second;
-        node.a1 = w.a1;
-        node.a2 = w.a2;
-        node.a3 = w.a3;
-        if (options_.resistance_spread_percent > 0.0) {
-          const PhonemeStats* st = refset_.FindStats(p.symbol, param);
-          const double scale = 0.01 * options_.resistance_spread_percent * range.span_mm();
-          if (st != nullptr && st->all.count >= 2 && Finite(st->all.centre_sd_mm) && scale > 0.0) {
-            const double z = st->all.centre_sd_mm / scale;
-            const double resistance = 1.0 / (1.0 + z * z);
-            node.a2 *= resistance;
-            node.a3 *= resistance;
-          }
-        }
-        const VowelReference* v = vowel ? refset_.FindVowel(p.symbol) : nullptr;
-        const PhonemeStats* in_context =
-            vowel && context_targets ? refset_.FindStats(p.symbol, param) : nullptr;
-        if (in_context != nullptr && in_context->all.count > 0 &&
-            Finite(in_context->all.centre_mean_mm)) {
-          node.target = hyper(in_context->all.centre_mean_mm);
-          node.has_target = true;
-        } else if (v != nullptr && Finite(v->mean_mm[pi])) {
-          node.target = hyper(v->mean_mm[pi]);
-          node.has_target = true;
-        } else {
-          const PhonemeStats* s = refset_.FindStats(p.symbol, param);
-          if (s != nullptr && s->all.count > 0 && Finite(s->all.centre_mean_mm)) {
-            node.target = hyper(s->all.centre_mean_mm);
-            node.has_target = true;
-          }
-        }
-      }
-      node.a2 *= paradigmatic;
-      node.a3 *= paradigmatic;
-      problem.nodes.push_back(node);
-    }
-    for (std::size_t n = 0; n + 1 < nodes.size(); ++n) {
-      const std::size_t a = nodes[n], b = nodes[n + 1];
-      ReferenceKey key;
-      key.param = param;
-      key.phonemes.push_back(ph[a].pause ? std::string(kPauseSymbol) : ph[a].symbol);
-      for (std::size_t k = a + 1; k < b; ++k) {
-        if (!ph[k].pause) key.phonemes.push_back(ph[k].symbol);
-      }
-      key.phonemes.push_back(ph[b].pause ? std::string(kPauseSymbol) : ph[b].symbol);
-      ResolvedSigmoid resolved = Resolve(key);
-      ReferenceSigmoid& ref = resolved.reference;
-      ref.vi = hyper(ref.vi);
-      ref.vf = hyper(ref.vf);
-      Piece piece;
-      piece.sig = ref.ToSigmoid(ph[a].end_s, ph[b].start_s);
-      piece.t_min = centre(a);
-      piece.t_max = centre(b);
-      pieces.push_back(piece);
-      // Eq. 2's initial and final values: at the window's ends; at a pause, the sigmoid's own
-      // start or end value (the rest it moves from or to), which does not depend on how long the
-      // pause is or on what follows it (incremental synthesis).
-      problem.sigmoids.push_back({ph[a].pause ? piece.sig.vi : piece.sig.Eval(piece.t_min),
-                                  ph[b].pause ? piece.sig.vf : piece.sig.Eval(piece.t_max),
-                                  static_cast<int>(n), static_cast<int>(n + 1)});
-      TransitionProvenance prov;
-      prov.param = param;
-      prov.first_phone = input_index(a);
-      prov.last_phone = input_index(b);
-      prov.key = key.ToString();
-      prov.source = resolved.source;
-      prov.detail = resolved.detail;
-      prov.t_min_s = piece.t_min;
-      prov.t_max_s = piece.t_max;
-      prov.sigmoid = piece.sig;
-      result.source_counts[resolved.source] += 1;
-      if (resolved.source == SigmoidSource::kFallback && !ph[a].pause && !ph[b].pause) {
-        result.fallbacks.push_back(fmt::format(
-            "{} phones {}-{} ({:.3f}-{:.3f} s): {}", LabialParamName(param), input_index(a),
-            input_index(b), ph[a].start_s, ph[b].end_s, resolved.detail));
-      }
-      result.transitions.push_back(std::move(prov));
-    }
-    const std::size_t first_transition = result.transitions.size() - pieces.size();
-    if (options_.amplitude_adaptation && !pieces.empty()) {
-      const AmplitudeAdaptationSummary s = AdaptAmplitudes(problem, adaptation);
-      for (std::size_t i = 0; i < pieces.size(); ++i) {
-        pieces[i].shift = s.shifts[i];
-        result.transitions[first_transition + i].shift_mm = s.shifts[i];
-      }
-      result.adaptation_initial_cost += s.initial_cost;
-      result.adaptation_final_cost += s.final_cost;
-    } else if (!pieces.empty()) {
-      const double cost =
-          AmplitudeCost(problem, std::vector<double>(pieces.size(), 0.0), adaptation.ridge);
-      result.adaptation_initial_cost += cost;
-      result.adaptation_final_cost += cost;
-    }
-
-    // Junctions: around a phoneme node where one sigmoid hands over to the next, the two are
-    // cross-faded (smoothstep) over junction_blend x half the phoneme's duration on either side of
-    // its centre, at most half of either window, so that what the amplitude adaptation leaves of
-    // a jump becomes a movement within the phoneme instead of a step. Never at a pause (the
-    // phrases stay independent).
-    std::vector<double> blend(pieces.size(), 0.0);  // blend[i]: half-width at piece i's start
-    for (std::size_t i = 1; i < pieces.size(); ++i) {
-      const Phone& node = ph[nodes[i]];
-      if (node.pause || options_.junction_blend <= 0.0) continue;
-      blend[i] = std::min({options_.junction_blend * 0.5 * node.duration_s(),
-                           0.5 * (pieces[i - 1].t_max - pieces[i - 1].t_min),
-                           0.5 * (pieces[i].t_max - pieces[i].t_min)});
-      blend[i] = std::max(0.0, blend[i]);
-    }
-    auto piece_value = [&](std::size_t i, double t) {
-      return pieces[i].sig.Eval(t) + pieces[i].shift;
-    };
-    auto junction = [&](std::size_t i, double t) {  // between pieces i - 1 and i
-      const double x = std::clamp((t - (pieces[i].t_min - blend[i])) / (2.0 * blend[i]), 0.0, 1.0);
-      const double w = x * x * (3.0 - 2.0 * x);
-      return (1.0 - w) * piece_value(i - 1, t) + w * piece_value(i, t);
-    };
-    // The concatenated curve at time t.
-    const double single = nodes.empty() ? neutral : PhonemeValue(ph[nodes[0]].symbol, param);
-    auto value = [&](double t) {
-      if (pieces.empty()) return hyper(single);
-      if (t <= pieces.front().t_min)
-        return pieces.front().sig.Eval(pieces.front().t_min) + pieces.front().shift;
-      if (t >= pieces.back().t_max)
-        return pieces.back().sig.Eval(pieces.back().t_max) + pieces.back().shift;
-      // The piece whose window [t_min, t_max) holds t.
-      auto it = std::upper_bound(pieces.begin(), pieces.end(), t,
-                                 [](double x, const Piece& p) { return x < p.t_min; });
-      const std::size_t k = static_cast<std::size_t>(it - pieces.begin()) - 1;
-      if (k >= 1 && blend[k] > 0.0 && t < pieces[k].t_min + blend[k]) return junction(k, t);
-      if (k + 1 < pieces.size() && blend[k + 1] > 0.0 && t >= pieces[k].t_max - blend[k + 1]) {
-        return junction(k + 1, t);
-      }
-      return piece_value(k, t);
-    };
-    // Knots on absolute multiples of h, two beyond each end of the grid (PCHIP's support).
-    const long first_knot = static_cast<long>(std::floor(grid_start_s / h)) - 2;
-    const long last_knot = static_cast<long>(std::ceil(grid_end / h)) + 2;
-    std::vector<double> knot_values;
-    knot_values.reserve(static_cast<std::size_t>(last_knot - first_knot + 1));
-    for (long m = first_knot; m <= last_knot; ++m) knot_values.push_back(value(m * h));
-    const UniformPchip spline(static_cast<double>(first_knot) * h, h, std::move(knot_values));
-    for (std::size_t f = 0; f < num_frames; ++f) {
-      tracks.values(static_cast<Eigen::Index>(f), pi) =
-          spline.Evaluate(grid_start_s + static_cast<double>(f) / options_.rate_hz);
-    }
+    SynthesizeParam(param, timeline, grid_start_s, num_frames, &result);
   }
   return result;
 }

@@ -217,6 +217,41 @@ class Synthesizer {
   std::vector<SynthesisUnit> Segment(const PhoneSequence& phones) const;
 
  private:
+  // The phones on the output clock (speech rate applied, silence added where the grid reaches
+  // beyond them); `lead` silence phones stand before the input's first phone.
+  struct Timeline {
+    std::vector<Phone> phones;
+    std::size_t lead = 0;
+    std::size_t num_input = 0;
+    // Index of an input phone from an index into `phones` (added silences map to a neighbour).
+    std::size_t InputIndex(std::size_t k) const;
+  };
+  // One transition's sigmoid as placed in the sentence, ruling [t_min, t_max), with its values
+  // at the window's ends as Eq. 2 sees them and its amplitude shift.
+  struct Piece {
+    Sigmoid sig;
+    double t_min = 0.0, t_max = 0.0;
+    double start_value = 0.0, end_value = 0.0;
+    double shift = 0.0;
+  };
+  // The steps of SynthesizeOnGrid, in order.
+  void CheckPhones(const std::vector<Phone>& phones) const;
+  Timeline MakeTimeline(const PhoneSequence& input, double grid_start_s, double grid_end_s) const;
+  void SynthesizeParam(LabialParam param, const Timeline& timeline, double grid_start_s,
+                       std::size_t num_frames, SynthesisResult* result) const;
+  std::vector<std::size_t> TransitionNodes(const std::vector<Phone>& phones,
+                                           LabialParam param) const;
+  AmplitudeNode MakeAmplitudeNode(const Phone& phone, LabialParam param, double paradigmatic,
+                                  bool context_targets) const;
+  Piece MakePiece(const Timeline& timeline, std::size_t a, std::size_t b, LabialParam param,
+                  SynthesisResult* result) const;
+  std::vector<double> JunctionBlends(const std::vector<Piece>& pieces,
+                                     const std::vector<Phone>& phones,
+                                     const std::vector<std::size_t>& nodes) const;
+  // A value moved away from the parameter's neutral value by the hyperarticulation factor, within
+  // the speaker's range.
+  double Hyper(LabialParam param, double value_mm) const;
+
   bool IsVowel(const std::string& symbol) const;
   bool Constrains(const Phone& phone, LabialParam param) const;
   bool Lookup(const ReferenceKey& key, ReferenceSigmoid* out) const;
