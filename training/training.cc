@@ -307,24 +307,15 @@ std::size_t SigmoidFitCache::size() const {
   return fits_.size();
 }
 
-ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
-                               const Inventory& inventory, const TrainingOptions& options,
-                               const ReferenceSetMetadata& metadata, Progress* progress,
-                               TrainingSummary* summary_out) {
-  return TrainReferenceSet(all_items, inventory, options, metadata, progress, summary_out, nullptr);
-}
+namespace {
 
-ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
-                               const Inventory& inventory, const TrainingOptions& options,
-                               const ReferenceSetMetadata& metadata, Progress* progress,
-                               TrainingSummary* summary_out, SigmoidFitCache* cache) {
-  const auto started = std::chrono::steady_clock::now();
-  if (!options.Check())
-    throw UsageError("training options are out of range (TrainingOptions::Check)");
-  TrainingSummary summary;
-  summary.items_given = all_items.size();
-
-  // Items, checked.
+// The items to train on (the train split unless told otherwise), checked: tracks of frames x 4 at a
+// positive rate, phones of the inventory that do not end before they start.
+std::vector<const TrainingItem*> CheckedItems(const std::vector<TrainingItem>& all_items,
+                                              const Inventory& inventory,
+                                              const TrainingOptions& options,
+                                              TrainingSummary* summary_out) {
+  TrainingSummary& summary = *summary_out;
   std::vector<const TrainingItem*> items;
   for (const TrainingItem& item : all_items) {
     if (options.train_split_only && item.split != Split::kTrain) continue;
@@ -368,13 +359,13 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
     throw DataError(options.train_split_only ? "no item of split 'train' to train on"
                                              : "no item to train on");
   }
+  return items;
+}
 
-  ReferenceSet set;
-  set.metadata = metadata;
-  set.metadata.format_version = ReferenceSet::kFormatVersion;
-  set.metadata.training_options = options.ToMap();
-
-  // 1. Ranges.
+// 1. The range of each parameter over the training samples: the "% of range" denominators.
+std::array<ParamRange, kNumLabialParams> MeasureRanges(
+    const std::vector<const TrainingItem*>& items, const TrainingOptions& options) {
+  std::array<ParamRange, kNumLabialParams> ranges;
   for (LabialParam p : kAllLabialParams) {
     const int c = Index(p);
     std::vector<double> values;
@@ -385,14 +376,20 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
         if (std::isfinite(v)) values.push_back(v);
       }
     }
-    ParamRange& r = set.ranges[c];
+    ParamRange& r = ranges[c];
     if (values.empty()) continue;
     r.min_mm = Percentile(values, options.range_low_percentile);
     r.max_mm = Percentile(values, options.range_high_percentile);
     r.available = r.span_mm() > 0.0;
   }
+  return ranges;
+}
 
-  // 2. Per-phoneme statistics and isolated vowels.
+// 2. Per-phoneme statistics (overall and by context, the rest posture as the pause symbol's) and
+// the isolated-vowel references, into `set` (whose ranges are known).
+void MeasurePhonemes(const std::vector<const TrainingItem*>& items, const Inventory& inventory,
+                     const TrainingOptions& options, ReferenceSet* set_out) {
+  ReferenceSet& set = *set_out;
   std::map<std::pair<int, std::string>, Accumulator> overall;
   std::map<std::pair<int, std::string>, std::map<std::string, Accumulator>> by_context;
   std::map<std::string, std::vector<std::pair<std::string, std::array<double, 4>>>> vowel_samples;
@@ -481,10 +478,14 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
     for (const auto& r : recs) v.source_items.push_back(r.first);
     set.vowels[phoneme] = std::move(v);
   }
+}
 
-  // 3. Constraint table: the prior, refined by the data.
-  set.constraints = PriorConstraintTable(inventory);
-  for (ConstraintEntry& e : set.constraints.entries) {
+// 3. The constraint table: the inventory's prior, refined by the speaker's spreads (the rule at
+// the top of training.h).
+ConstraintTable RefineConstraints(const ReferenceSet& set, const Inventory& inventory,
+                                  const TrainingOptions& options) {
+  ConstraintTable table = PriorConstraintTable(inventory);
+  for (ConstraintEntry& e : table.entries) {
     const int c = Index(e.param);
     if (!set.ranges[c].available) {
       e.reason = "prior; parameter not available in the recordings";
@@ -519,37 +520,46 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
                              options.AdoptSpreadPercent(e.param));
     }
   }
-  // ST on PR.
-  {
-    StOnPrDependency& d = set.constraints.st_on_pr;
-    const int pr = Index(LabialParam::kPR), st = Index(LabialParam::kST);
-    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
-    std::size_t n = 0;
-    for (const TrainingItem* item : items) {
-      if (!item->params.available[pr] || !item->params.available[st]) continue;
-      for (Eigen::Index f = 0; f < item->params.values.rows(); ++f) {
-        const double x = item->params.values(f, pr), y = item->params.values(f, st);
-        if (!std::isfinite(x) || !std::isfinite(y)) continue;
-        sx += x, sy += y, sxx += x * x, syy += y * y, sxy += x * y, ++n;
-      }
-    }
-    d.num_samples = n;
-    if (n >= 3) {
-      const double nn = static_cast<double>(n);
-      const double vx = sxx - sx * sx / nn, vy = syy - sy * sy / nn, cxy = sxy - sx * sy / nn;
-      if (vx > 0 && vy > 0) {
-        d.slope = cxy / vx;
-        d.intercept_mm = (sy - d.slope * sx) / nn;
-        d.correlation = cxy / std::sqrt(vx * vy);
-      }
-    }
-    d.used = options.use_st_on_pr && set.ranges[st].available && set.ranges[pr].available &&
-             d.num_samples >= 3 && d.correlation <= options.st_on_pr_max_correlation;
-    Log().info("ST on PR: slope {:.3f} mm/mm, r = {:.3f} over {} samples: {}", d.slope,
-               d.correlation, n, d.used ? "used" : "not used");
-  }
+  return table;
+}
 
-  // 4. Relevant transitions.
+// The interdependency of stretching on protrusion: ST = intercept + slope PR over the samples
+// where both are available, used when the correlation is negative enough.
+StOnPrDependency FitStOnPr(const std::vector<const TrainingItem*>& items,
+                           const std::array<ParamRange, kNumLabialParams>& ranges,
+                           const TrainingOptions& options) {
+  StOnPrDependency d;
+  const int pr = Index(LabialParam::kPR), st = Index(LabialParam::kST);
+  double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  std::size_t n = 0;
+  for (const TrainingItem* item : items) {
+    if (!item->params.available[pr] || !item->params.available[st]) continue;
+    for (Eigen::Index f = 0; f < item->params.values.rows(); ++f) {
+      const double x = item->params.values(f, pr), y = item->params.values(f, st);
+      if (!std::isfinite(x) || !std::isfinite(y)) continue;
+      sx += x, sy += y, sxx += x * x, syy += y * y, sxy += x * y, ++n;
+    }
+  }
+  d.num_samples = n;
+  if (n >= 3) {
+    const double nn = static_cast<double>(n);
+    const double vx = sxx - sx * sx / nn, vy = syy - sy * sy / nn, cxy = sxy - sx * sy / nn;
+    if (vx > 0 && vy > 0) {
+      d.slope = cxy / vx;
+      d.intercept_mm = (sy - d.slope * sx) / nn;
+      d.correlation = cxy / std::sqrt(vx * vy);
+    }
+  }
+  d.used = options.use_st_on_pr && ranges[st].available && ranges[pr].available &&
+           d.num_samples >= 3 && d.correlation <= options.st_on_pr_max_correlation;
+  Log().info("ST on PR: slope {:.3f} mm/mm, r = {:.3f} over {} samples: {}", d.slope, d.correlation,
+             n, d.used ? "used" : "not used");
+  return d;
+}
+
+// 4. The relevant transitions of every item and parameter, with the samples of their windows.
+std::vector<FitJob> CollectTransitions(const std::vector<const TrainingItem*>& items,
+                                       const ReferenceSet& set, const TrainingOptions& options) {
   std::vector<FitJob> jobs;
   for (std::size_t k = 0; k < items.size(); ++k) {
     const TrainingItem& item = *items[k];
@@ -591,8 +601,13 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
       }
     }
   }
+  return jobs;
+}
 
-  // 5. Fits, in parallel.
+// 5. A sigmoid fitted to each transition, in parallel (taken from `cache` when it holds the fit).
+void FitTransitions(std::vector<FitJob>* jobs_io, const ReferenceSet& set,
+                    const TrainingOptions& options, SigmoidFitCache* cache, Progress* progress) {
+  std::vector<FitJob>& jobs = *jobs_io;
   ReportStart(progress, "fitting sigmoids", jobs.size());
   {
     std::atomic<std::size_t> next{0};
@@ -632,12 +647,17 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
     }
   }
   ReportFinish(progress);
+}
 
-  // Merge by key; the summary.
+// The accepted fits of each key merged into its reference sigmoid; the transitions and fit errors
+// into the summary.
+void MergeByKey(std::vector<FitJob>* jobs, ReferenceSet* set_out, TrainingSummary* summary_out) {
+  ReferenceSet& set = *set_out;
+  TrainingSummary& summary = *summary_out;
   std::map<ReferenceKey, std::vector<KeyedFit>> by_key;
   for (LabialParam p : kAllLabialParams)
     summary.params[Index(p)].available = set.ranges[Index(p)].available;
-  for (FitJob& job : jobs) {
+  for (FitJob& job : *jobs) {
     ParamTrainingSummary& ps = summary.params[Index(job.record.key.param)];
     ps.transitions_found++;
     job.record.accepted = job.fit.accepted;
@@ -671,6 +691,41 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
   for (ParamTrainingSummary& ps : summary.params) {
     std::sort(ps.fit_errors_percent.begin(), ps.fit_errors_percent.end());
   }
+}
+
+}  // namespace
+
+ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
+                               const Inventory& inventory, const TrainingOptions& options,
+                               const ReferenceSetMetadata& metadata, Progress* progress,
+                               TrainingSummary* summary_out) {
+  return TrainReferenceSet(all_items, inventory, options, metadata, progress, summary_out, nullptr);
+}
+
+ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
+                               const Inventory& inventory, const TrainingOptions& options,
+                               const ReferenceSetMetadata& metadata, Progress* progress,
+                               TrainingSummary* summary_out, SigmoidFitCache* cache) {
+  const auto started = std::chrono::steady_clock::now();
+  if (!options.Check())
+    throw UsageError("training options are out of range (TrainingOptions::Check)");
+  TrainingSummary summary;
+  summary.items_given = all_items.size();
+  const std::vector<const TrainingItem*> items =
+      CheckedItems(all_items, inventory, options, &summary);
+
+  ReferenceSet set;
+  set.metadata = metadata;
+  set.metadata.format_version = ReferenceSet::kFormatVersion;
+  set.metadata.training_options = options.ToMap();
+  set.ranges = MeasureRanges(items, options);
+  MeasurePhonemes(items, inventory, options, &set);
+  set.constraints = RefineConstraints(set, inventory, options);
+  set.constraints.st_on_pr = FitStOnPr(items, set.ranges, options);
+  std::vector<FitJob> jobs = CollectTransitions(items, set, options);
+  FitTransitions(&jobs, set, options, cache, progress);
+  MergeByKey(&jobs, &set, &summary);
+
   summary.time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   if (summary_out != nullptr) *summary_out = std::move(summary);
