@@ -43,6 +43,10 @@ add_subdirectory(pipeline)
 # Above them all.
 add_subdirectory(cli)
 add_subdirectory(corpus_manifest)
+# The Python module (pybind11), beside the command line (not in the libFuzzer build).
+if(NOT LABIAL_FUZZ)
+  add_subdirectory(python)
+endif()
 if(LABIAL_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

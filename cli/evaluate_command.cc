@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/io/manifest.h"
 #include "core/phonetics/inventory.h"
+#include "pipeline/corpus_jobs.h"
 #include "synthesis/evaluation.h"
 #include "training/reference_set.h"
 #include "training/training_items.h"
@@ -65,32 +66,17 @@ void RunEvaluate(const EvaluateFlags& f) {
   }
   const ReferenceSet refset = ReadReferenceSet(f.refset);
   const Manifest manifest = LoadManifest(f.manifest);
-  const Inventory inventory = Inventory::Load(manifest.speaker.language);
-  TrainingItemsOptions item_options;
-  item_options.params_file = f.params;
-  item_options.symbol_map_file = f.map;
-  item_options.train_split_only = false;
-  item_options.item_params.smooth = !f.no_smooth;
-  item_options.item_params.ema_sensor_set = f.sensor_set;
-  item_options.use_recorded_params = f.recorded_params;
-  // The items evaluated and the training split (the baseline's training data, and the speaker's
-  // rest posture at pauses when the reference set has no pause statistics).
-  Manifest used = manifest;
-  used.items.clear();
-  for (const ManifestItem& item : manifest.items) {
-    if (item.split == split || item.split == Split::kTrain) used.items.push_back(item);
-  }
+  pipeline::EvaluateJobOptions job;
+  job.split = split;
+  job.evaluation = options;
+  job.items.params_file = f.params;
+  job.items.symbol_map_file = f.map;
+  job.items.item_params.smooth = !f.no_smooth;
+  job.items.item_params.ema_sensor_set = f.sensor_set;
+  job.items.use_recorded_params = f.recorded_params;
   std::unique_ptr<Progress> bar = MakeProgressBar();
-  std::vector<TrainingItem> train, test;
-  for (TrainingItem& item : LoadTrainingItems(used, inventory, item_options, bar.get())) {
-    if (item.split == Split::kTrain) train.push_back(item);
-    if (item.split == split) test.push_back(std::move(item));
-  }
-  if (test.empty()) {
-    throw DataError(f.manifest, "items", "no item of split " + f.split + " to evaluate on");
-  }
   const EvaluationSummary summary =
-      Evaluate(refset, inventory, train, test, options, f.out, bar.get());
+      pipeline::EvaluateOnManifest(refset, manifest, job, f.out, bar.get());
   std::printf("%s\n\n%s\n", summary.BriefReport().c_str(), summary.Table().c_str());
   if (summary.has_baseline) std::printf("%s\n", summary.baseline_fit.BriefReport().c_str());
   std::printf("wrote %s (summary.json, table.md, index.html%s)\n", f.out.c_str(),

@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "core/io/manifest.h"
 #include "core/phonetics/inventory.h"
+#include "pipeline/corpus_jobs.h"
 #include "synthesis/model_selection.h"
 #include "training/reference_set.h"
 #include "training/training.h"
@@ -44,27 +45,6 @@ struct TrainFlags {
   bool adopt_given = false;
   int folds = ModelSelectionOptions().folds;
 };
-
-std::string CsvField(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
-void WriteTransitionsCsv(const std::filesystem::path& path, const TrainingSummary& summary) {
-  std::string out =
-      "item,param,key,window_begin_s,window_end_s,end_of_first_s,onset_of_last_s,accepted,flat,"
-      "rms_percent,reason\n";
-  for (const TransitionRecord& r : summary.transitions) {
-    out +=
-        fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{},{},{:.4f},{}\n", CsvField(r.item_id),
-                    LabialParamName(r.key.param), CsvField(r.key.PhonemeString()), r.window_begin_s,
-                    r.window_end_s, r.end_of_first_s, r.onset_of_last_s, r.accepted ? 1 : 0,
-                    r.flat ? 1 : 0, r.rms_percent, CsvField(r.reason));
-  }
-  WriteFileAtomically(path, out);
-}
 
 void SetupTrain(CLI::App& app) {
   auto f = std::make_shared<TrainFlags>();
@@ -146,38 +126,31 @@ void SetupTrain(CLI::App& app) {
     item_options.item_params.ema_sensor_set = f->sensor_set;
     item_options.use_recorded_params = f->recorded_params;
 
-    const Manifest manifest = LoadManifest(f->manifest);
-    const Inventory inventory = Inventory::Load(manifest.speaker.language);
-    std::unique_ptr<Progress> bar = MakeProgressBar();
-    const std::vector<TrainingItem> items =
-        LoadTrainingItems(manifest, inventory, item_options, bar.get());
-    TrainingSummary summary;
-    ModelSelectionSummary selection;
-    ModelSelectionOptions selection_options;
-    selection_options.folds = f->folds;
+    pipeline::TrainJobOptions job;
+    job.training = options;
+    job.items = item_options;
+    job.select_model = !f->no_select;
+    job.selection.folds = f->folds;
     // An adopt threshold given on the command line is kept; the selection still weighs Eq. 2.
-    if (f->adopt_given) selection_options.adopt_spread_percent.clear();
-    if (!selection_options.Check()) throw UsageError("--folds: at least 2");
+    if (f->adopt_given) job.selection.adopt_spread_percent.clear();
+    if (!job.selection.Check()) throw UsageError("--folds: at least 2");
+    job.transitions_csv = f->transitions;
+    const Manifest manifest = LoadManifest(f->manifest);
+    std::unique_ptr<Progress> bar = MakeProgressBar();
     // Cross-validation needs a training sentence per fold at least: a smaller corpus is trained
     // as it is (and says so).
-    ReferenceSet set;
-    bool select = false;
-    if (f->no_select) {
-      set =
-          TrainReferenceSet(items, inventory, options, MetadataFor(manifest), bar.get(), &summary);
-    } else {
-      select = TrainSelectingModelWhenPossible(items, inventory, options, SynthesisOptions(),
-                                               selection_options, MetadataFor(manifest), bar.get(),
-                                               &set, &summary, &selection);
-      if (!select) {
-        std::printf(
-            "No model selection: fewer training sentences than the %d folds; the adopt threshold "
-            "and Eq. 2 weights stay as given\n",
-            f->folds);
-      }
+    const pipeline::TrainJobResult result =
+        pipeline::TrainOnManifest(manifest, job, f->out, bar.get());
+    const ReferenceSet& set = result.set;
+    const TrainingSummary& summary = result.training;
+    const ModelSelectionSummary& selection = result.selection;
+    const bool select = result.selected;
+    if (job.select_model && !select) {
+      std::printf(
+          "No model selection: fewer training sentences than the %d folds; the adopt threshold "
+          "and Eq. 2 weights stay as given\n",
+          f->folds);
     }
-    WriteReferenceSet(f->out, set);
-    if (!f->transitions.empty()) WriteTransitionsCsv(f->transitions, summary);
     if (select) std::printf("%s", selection.BriefReport().c_str());
     std::printf("%s", summary.BriefReport().c_str());
     std::printf("Wrote %s: %zu reference sigmoids, %zu phoneme statistics, %zu vowels\n",

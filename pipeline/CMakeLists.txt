@@ -4,6 +4,7 @@ labial_add_library(NAME labial_pipeline
     lip_animation.h lip_animation.cc
     report.h report.cc
     run.h run.cc
+    corpus_jobs.h corpus_jobs.cc
     run_report.h run_report.cc
     stamp.h stamp.cc
   PUBLIC_LINK_LIBS labial_core labial_tracking labial_params labial_training labial_synthesis

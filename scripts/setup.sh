@@ -36,3 +36,6 @@ cmake --preset "$preset" -DLABIAL_WERROR="${LABIAL_WERROR:-OFF}"
 cmake --build --preset "$preset" -j "$jobs"
 cmake --install "build/$preset" --prefix /usr/local
 echo "setup.sh: installed $(command -v labial) ($(labial --version))"
+# The Python module, for Debian's python3 (from outside the source tree, so that the installed one
+# is what imports).
+(cd / && /usr/bin/python3 -c 'import labial; print("setup.sh: installed Python module", labial.__file__)')
