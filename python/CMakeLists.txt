@@ -13,7 +13,7 @@ if(NOT Python_FOUND OR NOT pybind11_FOUND)
   return()
 endif()
 
-pybind11_add_module(labial_python MODULE
+pybind11_add_module(labial_python MODULE NO_EXTRAS
   module.cc
   bindings.h
   arrays.h
@@ -25,11 +25,18 @@ pybind11_add_module(labial_python MODULE
   numerics_bindings.cc
   tracks_bindings.cc
   jobs_bindings.cc)
+# NO_EXTRAS: no link-time optimisation (a long serial link for nothing: the work is in the static
+# libraries); the symbols stay hidden all the same.
 set_target_properties(labial_python PROPERTIES
   OUTPUT_NAME labial
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 target_link_libraries(labial_python PRIVATE labial_pipeline labial_synthesis labial_training
   labial_core)
+# The static libraries' symbols stay inside the module: calls between them bind locally, as in the
+# executables, instead of through the PLT (interposable exported symbols).
+target_link_options(labial_python PRIVATE -Wl,--exclude-libs,ALL -Wl,-Bsymbolic)
 labial_set_warnings(labial_python)
 # The type stubs beside the module, for editors.
 configure_file(labial.pyi "${CMAKE_CURRENT_BINARY_DIR}/labial.pyi" COPYONLY)
