@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import labial
-from test_synthesis import ticks_during
+from test_synthesis import runs_beside
 
 
 def same_tables(a, b):
@@ -50,7 +50,7 @@ def test_train_options_and_errors(corpus, tmp_path):
 
 def test_train_releases_the_gil(corpus, tmp_path):
     manifest, out = corpus / "manifest.yaml", tmp_path / "s.h5"
-    assert ticks_during(lambda: labial.train(manifest, out)) > 100
+    assert runs_beside(lambda: labial.train(manifest, out))
 
 
 def test_evaluate_equals_the_command(cli, corpus, refset_path, tmp_path):

@@ -2,6 +2,7 @@
 
 import csv
 import io
+import logging
 import threading
 import time
 
@@ -138,25 +139,32 @@ def test_unknown_phone_names_its_place(refset_path):
         synthesizer.synthesize([(0.0, 0.1, "a"), (0.1, "late", "p")])
 
 
-def ticks_during(call):
-    """How often the main thread ran Python code while `call` ran in another thread (from its
-    first to its last C++ instruction, 5 ms margins off): near 0 when the call holds the GIL."""
-    window = {}
+def runs_beside(call):
+    """Whether Python code in this thread kept running while `call` ran in another one: the
+    longest pause between two steps of a loop here, against the call's duration. A call that
+    holds the GIL stops the loop for all of its duration; one that releases it, for no longer
+    than a switch of threads."""
+    # Silenced: a message forwarded to logging runs Python code, where the GIL changes hands.
+    logger = logging.getLogger("labial")
+    level = logger.level
+    logger.setLevel(logging.CRITICAL + 1)
+    duration = {}
 
     def work():
-        window["start"] = time.perf_counter()
+        start = time.perf_counter()
         call()
-        window["end"] = time.perf_counter()
+        duration["s"] = time.perf_counter() - start
 
     thread = threading.Thread(target=work)
-    stamps = []
+    longest, last = 0.0, time.perf_counter()
     thread.start()
     while thread.is_alive():
-        stamps.append(time.perf_counter())
+        now = time.perf_counter()
+        longest, last = max(longest, now - last), now
     thread.join()
-    start, end = window["start"] + 0.005, window["end"] - 0.005
-    assert end > start, "the call was too short to tell"
-    return sum(start <= t <= end for t in stamps)
+    logger.setLevel(level)
+    assert duration["s"] > 0.2, "the call was too short to tell"
+    return longest < 0.3 * duration["s"]
 
 
 def test_synthesize_releases_the_gil(refset_path, corpus):
@@ -165,4 +173,7 @@ def test_synthesize_releases_the_gil(refset_path, corpus):
     span = sentence[-1][1]
     # One long call: the sentence 40 times over.
     phones = [(a + k * span, b + k * span, p) for k in range(40) for a, b, p in sentence]
-    assert ticks_during(lambda: synthesizer.synthesize(phones)) > 100
+    assert runs_beside(lambda: synthesizer.synthesize(phones))
+    # And the check tells: sorting a long list holds the GIL all along.
+    numbers = [float((k * 7919) % 1000003) for k in range(2_000_000)]
+    assert not runs_beside(lambda: sorted(numbers))
