@@ -66,6 +66,8 @@ PYBIND11_MODULE(labial, m) {
       "labial: lip and jaw trajectories from timed phonemes and a speaker's reference set "
       "(Robert, Laprie & Bonneau 2007), the library behind the `labial` command line.";
   m.attr("__version__") = labial::Version();
+  // numpy at import, not inside the first call that returns an array (a tenth of a second).
+  py::module_::import("numpy");
   PointAtInstalledData();
   BindErrors(m);
   InstallLoggingBridge(m);

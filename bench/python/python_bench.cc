@@ -1,11 +1,12 @@
 // A Python loop synthesising 1,000 sentences through the `labial` module (synthesis_loop.py)
-// against the same loop in C++ here: the same reference set, the same sentences, each loop
-// timed in CPU seconds of its own process, the two alternating for several rounds (the machine
-// is shared: medians). Each side runs the loop twice and times the second pass: the first pass
-// in a fresh Python process also pays for page faults, heap growth and lazy symbol binding
-// (printed as "cold"). Prints both, their ratio and the goal: Python at most 1.2x C++.
+// against the same loop in C++ (this program with --loop): the same reference set and sentences
+// read from the same files, each loop in a fresh process of its own and timed in CPU seconds, the
+// two alternating for several rounds (the machine is shared: medians). Each side runs the loop
+// twice: the second pass is the goal's figure; the first ("cold") includes what a fresh process
+// pays once. Prints both, their ratio and the goal: Python at most 1.2x C++.
 //
 //   python_bench [--sentences N] [--rounds R]
+//   python_bench --loop REFSET SENTENCES      (the C++ side alone, as the Python script)
 //
 // The speaker is the synthetic one of the synthesis tests (synthesis/testing), trained on 40
 // sentences; the sentences are seeded random CV syllable strings between pauses, 0.5 to 3 s.
@@ -17,6 +18,7 @@
 #include <cstring>
 #include <filesystem>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -92,10 +94,41 @@ LoopResult CppLoop(const Synthesizer& synthesizer, const std::vector<PhoneSequen
   return r;
 }
 
-LoopResult PythonLoop(const std::filesystem::path& refset, const std::filesystem::path& sentences) {
-  const std::string command = fmt::format("PYTHONPATH='{}' '{}' '{}' '{}' '{}'",
-                                          LABIAL_PYTHON_MODULE_DIR, LABIAL_PYTHON_EXECUTABLE,
-                                          LABIAL_PYTHON_LOOP, refset.string(), sentences.string());
+// The sentences file back (SentencesText's format).
+std::vector<PhoneSequence> ReadSentences(const std::filesystem::path& path) {
+  std::vector<PhoneSequence> out(1);
+  FILE* f = std::fopen(path.c_str(), "r");
+  if (f == nullptr) throw std::runtime_error("cannot read " + path.string());
+  char line[256];
+  while (std::fgets(line, sizeof line, f) != nullptr) {
+    Phone p;
+    char symbol[64];
+    if (std::sscanf(line, "%lf %lf %63s", &p.start_s, &p.end_s, symbol) != 3) {
+      if (!out.back().phones.empty()) out.emplace_back();
+      continue;
+    }
+    p.symbol = symbol;
+    p.pause = p.symbol == "_";
+    out.back().language = "fr";
+    out.back().phones.push_back(p);
+  }
+  std::fclose(f);
+  if (out.back().phones.empty()) out.pop_back();
+  return out;
+}
+
+// The C++ side in a process of its own, as the Python side: the files read, two passes.
+int RunCppLoop(const std::filesystem::path& refset_path, const std::filesystem::path& sentences) {
+  const ReferenceSet refset = ReadReferenceSet(refset_path);
+  const Inventory inventory = Inventory::Load("fr");
+  const Synthesizer synthesizer(refset, inventory);
+  const LoopResult r = CppLoop(synthesizer, ReadSentences(sentences));
+  std::printf("cpu_s %.6f frames %zu checksum %.17g cold_cpu_s %.6f\n", r.cpu_s, r.frames,
+              r.checksum, r.cold_cpu_s);
+  return 0;
+}
+
+LoopResult ChildLoop(const std::string& command) {
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) throw std::runtime_error("cannot run " + command);
   char line[512] = {};
@@ -105,8 +138,19 @@ LoopResult PythonLoop(const std::filesystem::path& refset, const std::filesystem
     parsed |= std::sscanf(line, "cpu_s %lf frames %zu checksum %lf cold_cpu_s %lf", &r.cpu_s,
                           &r.frames, &r.checksum, &r.cold_cpu_s) == 4;
   }
-  if (pclose(pipe) != 0 || !parsed) throw std::runtime_error("the Python loop failed: " + command);
+  if (pclose(pipe) != 0 || !parsed) throw std::runtime_error("the loop failed: " + command);
   return r;
+}
+
+LoopResult PythonLoop(const std::filesystem::path& refset, const std::filesystem::path& sentences) {
+  return ChildLoop(fmt::format("PYTHONPATH='{}' '{}' '{}' '{}' '{}'", LABIAL_PYTHON_MODULE_DIR,
+                               LABIAL_PYTHON_EXECUTABLE, LABIAL_PYTHON_LOOP, refset.string(),
+                               sentences.string()));
+}
+
+LoopResult CppChildLoop(const char* self, const std::filesystem::path& refset,
+                        const std::filesystem::path& sentences) {
+  return ChildLoop(fmt::format("'{}' --loop '{}' '{}'", self, refset.string(), sentences.string()));
 }
 
 double Median(std::vector<double> v) {
@@ -118,6 +162,14 @@ double Median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 4 && std::strcmp(argv[1], "--loop") == 0) {
+    try {
+      return RunCppLoop(argv[2], argv[3]);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "python_bench --loop: %s\n", e.what());
+      return 1;
+    }
+  }
   int count = 1000, rounds = 5;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--sentences") == 0) count = std::atoi(argv[i + 1]);
@@ -134,9 +186,6 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(dir);
     WriteReferenceSet(dir / "speaker.h5", refset);
     WriteFileAtomically(dir / "sentences.txt", SentencesText(sentences));
-    // Both loops read the set from the same file.
-    const ReferenceSet from_file = ReadReferenceSet(dir / "speaker.h5");
-    const Synthesizer synthesizer(from_file, inventory);
 
     double speech_s = 0.0;
     for (const PhoneSequence& s : sentences) speech_s += s.phones.back().end_s;
@@ -144,16 +193,16 @@ int main(int argc, char** argv) {
                 count, speech_s, rounds);
     std::printf("%-6s %12s %12s %8s   %s\n", "round", "C++ CPU s", "Python CPU s", "ratio",
                 "first passes: C++, Python");
-    std::vector<double> cpp, py, py_cold;
+    std::vector<double> cpp, py, cpp_cold, py_cold;
     for (int round = 0; round < rounds; ++round) {
       // Alternate which side goes first.
       LoopResult a, b;
       if (round % 2 == 0) {
-        a = CppLoop(synthesizer, sentences);
+        a = CppChildLoop(argv[0], dir / "speaker.h5", dir / "sentences.txt");
         b = PythonLoop(dir / "speaker.h5", dir / "sentences.txt");
       } else {
         b = PythonLoop(dir / "speaker.h5", dir / "sentences.txt");
-        a = CppLoop(synthesizer, sentences);
+        a = CppChildLoop(argv[0], dir / "speaker.h5", dir / "sentences.txt");
       }
       if (a.frames != b.frames || std::abs(a.checksum - b.checksum) > 1e-9 * std::abs(a.checksum)) {
         std::fprintf(stderr,
@@ -163,6 +212,7 @@ int main(int argc, char** argv) {
       }
       cpp.push_back(a.cpu_s);
       py.push_back(b.cpu_s);
+      cpp_cold.push_back(a.cold_cpu_s);
       py_cold.push_back(b.cold_cpu_s);
       std::printf("%-6d %12.4f %12.4f %8.3f   %.4f, %.4f\n", round + 1, a.cpu_s, b.cpu_s,
                   b.cpu_s / a.cpu_s, a.cold_cpu_s, b.cold_cpu_s);
@@ -170,8 +220,8 @@ int main(int argc, char** argv) {
     std::filesystem::remove_all(dir);
     const double c = Median(cpp), p = Median(py), ratio = p / c;
     const bool met = ratio <= 1.2;
-    std::printf("first pass of a fresh Python process (median): %.4f s, %.3fx the C++ loop\n",
-                Median(py_cold), Median(py_cold) / c);
+    std::printf("first passes (median): C++ %.4f s, Python %.4f s, ratio %.3f\n", Median(cpp_cold),
+                Median(py_cold), Median(py_cold) / Median(cpp_cold));
     std::printf(
         "median: C++ %.4f s, Python %.4f s (%.1f us per sentence against %.1f), ratio %.3f: goal "
         "<= 1.2 %s\n",

@@ -5,9 +5,8 @@ and print the loop's CPU time. Run by python_bench (its C++ twin), which compare
 
 SENTENCES: "start end phone" lines, a blank line between sentences (times exact, %.17g).
 Prints "cpu_s <seconds> frames <n> checksum <sum of LA over every frame> cold_cpu_s <seconds>":
-the loop is run twice, and timed the second time; the first pass in a fresh process also pays
-for page faults, heap growth and lazy symbol binding (its time is cold_cpu_s). The C++ twin
-times a second pass too.
+the loop is run twice: the second pass is the goal's figure, the first (cold_cpu_s) includes
+whatever a fresh process pays once. The C++ twin (python_bench --loop) does the same.
 """
 
 import sys
