@@ -36,6 +36,7 @@ add_subdirectory(tracking)
 add_subdirectory(params)
 add_subdirectory(training)
 add_subdirectory(synthesis)
+add_subdirectory(faces)     # exports for talking-head tools (ARKit, MPEG-4 FAP, Rhubarb, glTF)
 # Beside the stages: uses only core and the file formats.
 add_subdirectory(simulator)
 # The main job, joining the stages.
