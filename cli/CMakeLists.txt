@@ -28,6 +28,7 @@ target_link_libraries(labial PRIVATE labial_training)
 target_sources(labial PRIVATE evaluate_command.cc)
 target_sources(labial PRIVATE synth_command.cc)
 target_link_libraries(labial PRIVATE labial_synthesis)
+target_link_libraries(labial PRIVATE labial_faces)  # synth --format
 if(TARGET labial_plot)
   target_link_libraries(labial PRIVATE labial_plot)
   set_property(SOURCE synth_command.cc APPEND PROPERTY COMPILE_DEFINITIONS LABIAL_HAVE_PLOT=1)

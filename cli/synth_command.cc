@@ -1,6 +1,8 @@
 // labial synth --refset speaker.h5 (--in FILE | --text "..." [--lang fr]) --out traj.csv|traj.h5
 //   [--rate 120] [--plot traj.png] [--provenance prov.csv]: lip and jaw trajectories of a timed
-//   phoneme sequence from a speaker's reference set (synthesis/synthesizer.h).
+//   phoneme sequence from a speaker's reference set (synthesis/synthesizer.h); with
+//   --format arkit|fap|rhubarb|gltf [--face-map M.yaml] [--manifest MANIFEST] the export for a
+//   talking-head tool instead (faces/export.h).
 // (labial evaluate is in evaluate_command.cc.)
 #include <cstdio>
 #include <filesystem>
@@ -13,8 +15,10 @@
 #include "cli/command.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/io/manifest.h"
 #include "core/phonetics/inventory.h"
 #include "core/phonetics/phonemize.h"
+#include "faces/export.h"
 #include "synthesis/synthesizer.h"
 #include "synthesis/trajectory_io.h"
 #include "training/reference_set.h"
@@ -63,9 +67,85 @@ SynthesisOptions ToOptions(const SynthesisFlags& f) {
   return options;
 }
 
+// ---- Face exports (faces/): --format arkit|fap|rhubarb|gltf, --face-map, --manifest ----------
+
+struct FaceExportFlags {
+  std::string format;    // empty: the trajectories themselves (.csv or .h5)
+  std::string map;       // a user mapping merged on the built-in data/faces/<format>.yaml
+  std::string manifest;  // the corpus manifest whose markers.template gives the FAP units
+};
+
+void AddFaceExportFlags(CLI::App* sub, FaceExportFlags* f) {
+  sub->add_option("--format", f->format,
+                  "Write --out for a talking-head tool instead of the trajectories: arkit (Live "
+                  "Link Face CSV), fap (MPEG-4 FAP 2.1), rhubarb (.json or .tsv mouth cues), gltf "
+                  "(.glb mesh with morph targets)")
+      ->check(CLI::IsMember({"arkit", "fap", "rhubarb", "gltf"}));
+  sub->add_option("--face-map", f->map,
+                  "Mapping overriding entries of the format's data/faces/<format>.yaml")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--manifest", f->manifest,
+                  "Corpus manifest whose markers.template gives the speaker's FAP units (fap)")
+      ->check(CLI::ExistingFile);
+}
+
+// Checks --out against --format before any work.
+void CheckFaceExportFlags(const FaceExportFlags& f, const std::string& out) {
+  if (f.format.empty()) {
+    if (!f.map.empty() || !f.manifest.empty()) {
+      throw UsageError("--face-map and --manifest go with --format");
+    }
+    return;
+  }
+  faces::FaceFormat format;
+  faces::ParseFaceFormat(f.format, &format);
+  faces::CheckFaceExportPath(out, format);
+}
+
+// Writes --out in --format when it is given (returns false otherwise: the caller writes the
+// trajectories). `phones` are on the trajectories' clock.
+bool WriteFaceExportIfAsked(const FaceExportFlags& f, const std::string& out,
+                            const ParamTracks& tracks, const PhoneSequence& phones,
+                            const ReferenceSet& refset, const Inventory& inventory,
+                            const std::string& name) {
+  if (f.format.empty()) return false;
+  faces::FaceExportOptions options;
+  faces::ParseFaceFormat(f.format, &options.format);
+  options.map_file = f.map;
+  options.name = name;
+  if (!f.manifest.empty()) {
+    ManifestLoadOptions load;
+    load.check_files = load.check_sha256 = load.check_annotations = false;
+    const Manifest manifest = LoadManifest(f.manifest, load);
+    options.template_markers = manifest.markers.template_markers;
+    options.template_source = f.manifest;
+    if (options.template_markers.empty()) {
+      throw DataError(f.manifest, "markers", "no markers.template to take the FAP units from");
+    }
+  }
+  const faces::FaceExportSummary summary =
+      faces::WriteFaceExport(out, tracks, phones, refset, inventory, options);
+  std::printf("%s\n", summary.BriefReport().c_str());
+  return true;
+}
+
+// The phones on the output clock (speech rate applied from the first phone's start).
+PhoneSequence OnOutputClock(PhoneSequence phones, double speech_rate) {
+  if (phones.phones.empty()) return phones;
+  const double origin = phones.phones.front().start_s;
+  for (Phone& p : phones.phones) {
+    p.start_s = origin + (p.start_s - origin) / speech_rate;
+    p.end_s = origin + (p.end_s - origin) / speech_rate;
+  }
+  return phones;
+}
+
+// ---- end of face exports ---------------------------------------------------------------------
+
 struct SynthFlags {
   std::string refset, in, text, lang, tier, map, out, plot, provenance;
   SynthesisFlags synthesis;
+  FaceExportFlags face_export;
 };
 
 void SetupSynth(CLI::App& app) {
@@ -84,14 +164,18 @@ void SetupSynth(CLI::App& app) {
   sub->add_option("--tier", f->tier, "Annotation tier (default: the first interval tier)");
   sub->add_option("--map", f->map, "User symbol map overriding the built-in ones")
       ->check(CLI::ExistingFile);
-  sub->add_option("--out", f->out, "Trajectories to write: .csv (time_s,LA,PR,ST,JA) or .h5")
+  sub->add_option("--out", f->out,
+                  "Trajectories to write: .csv (time_s,LA,PR,ST,JA) or .h5; with --format, the "
+                  "export")
       ->required();
   sub->add_option("--plot", f->plot, "Also plot the trajectories with the phones (PNG)");
   sub->add_option("--provenance", f->provenance,
                   "Write each transition's source (recorded, completed, fallback) to this CSV");
   AddSynthesisFlags(sub, &f->synthesis);
+  AddFaceExportFlags(sub, &f->face_export);
   DeferOn(sub, [f] {
     if (f->in.empty() == f->text.empty()) throw UsageError("give one of --in FILE or --text TEXT");
+    CheckFaceExportFlags(f->face_export, f->out);
     const SynthesisOptions options = ToOptions(f->synthesis);
     const ReferenceSet refset = ReadReferenceSet(f->refset);
     std::string lang = f->lang;
@@ -107,8 +191,12 @@ void SetupSynth(CLI::App& app) {
     }
     const Synthesizer synthesizer(refset, inventory, options);
     const SynthesisResult result = synthesizer.Synthesize(phones);
-    WriteTrajectory(f->out, result.tracks,
-                    f->in.empty() ? "text" : std::filesystem::path(f->in).stem().string());
+    const std::string name = f->in.empty() ? "text" : std::filesystem::path(f->in).stem().string();
+    if (!WriteFaceExportIfAsked(f->face_export, f->out, result.tracks,
+                                OnOutputClock(phones, options.speech_rate), refset, inventory,
+                                name)) {
+      WriteTrajectory(f->out, result.tracks, name);
+    }
     if (!f->provenance.empty()) WriteFileAtomically(f->provenance, ProvenanceCsv(result));
     if (!f->plot.empty()) {
 #ifdef LABIAL_HAVE_PLOT

@@ -46,15 +46,16 @@ std::vector<Eigen::Vector3d> LipMeshGeometry(const GltfMap& map, const SpeakerVa
     const double x_outer = c * (half_width + 2.0) + c * 0.5 * st;
     const double y_outer = y_inner + (upper ? 1.0 : -1.0) * lip * shape;
     v[n + i] = {x_outer, y_outer, SurfaceZ(c * (half_width + 2.0)) - 1.5 + 0.75 * forward * pr};
-    // Skin ring: philtrum above (still), chin below (with the jaw, and slightly back).
-    const double x_skin = c * (half_width + 8.0) + c * 0.2 * st;
-    double y_skin = 0.0, z_skin = SurfaceZ(c * (half_width + 8.0)) - 4.0;
+    // Skin ring, an ellipse around the lips: philtrum above (still), chin below (with the jaw,
+    // and slightly back), narrower towards the chin.
+    const double a = std::abs(s);
+    const double x_skin = c * (half_width + 10.0) * (upper ? 1.0 : 1.0 - 0.3 * a) + c * 0.2 * st;
+    double y_skin = 0.0, z_skin = SurfaceZ(c * (half_width + 10.0)) - 4.0;
     if (upper) {
-      y_skin = map.upper_lip_height_mm + 6.0 * shape;
+      y_skin = (map.upper_lip_height_mm + 8.0) * a;
     } else {
-      y_skin = -(map.lower_lip_height_mm + map.chin_height_mm * (0.3 + 0.7 * shape)) -
-               ja * (0.6 + 0.4 * shape);
-      z_skin -= 0.25 * ja * shape;
+      y_skin = -(map.lower_lip_height_mm + map.chin_height_mm) * a - ja * (0.5 + 0.5 * a);
+      z_skin -= 0.25 * ja * a + 6.0 * a;
     }
     v[2 * n + i] = {x_skin, y_skin, z_skin};
   }

@@ -53,6 +53,7 @@ TEST_F(SynthFormatCommand, WritesEveryFormatThatItsReaderParses) {
   EXPECT_EQ(testing::ReadGlb(dir_ / "lips.glb").target_names.size(), 4u);
   // FAP units from a manifest's marker template.
   WriteFileAtomically(dir_ / "manifest.yaml",
+                      "labial_manifest: 1\n"
                       "speaker: {id: s1, language: fr}\n"
                       "markers:\n"
                       "  template:\n"

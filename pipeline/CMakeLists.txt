@@ -7,7 +7,7 @@ labial_add_library(NAME labial_pipeline
     run_report.h run_report.cc
     stamp.h stamp.cc
   PUBLIC_LINK_LIBS labial_core labial_tracking labial_params labial_training labial_synthesis
-  PRIVATE_LINK_LIBS labial_plot nlohmann_json::nlohmann_json labial::opencv)
+  PRIVATE_LINK_LIBS labial_plot labial_faces nlohmann_json::nlohmann_json labial::opencv)
 
 labial_add_test(NAME pipeline_tests
   SRCS

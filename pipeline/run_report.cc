@@ -13,6 +13,9 @@
 #include "core/error.h"
 #include "core/io/track_file.h"
 #include "core/log.h"
+#include "faces/export.h"
+#include "faces/lip_mesh.h"
+#include "faces/mesh_stills.h"
 #include "pipeline/lip_animation.h"
 #include "pipeline/report.h"
 #include "pipeline/stamp.h"
@@ -210,6 +213,64 @@ void EvaluationSection(const Manifest& manifest, const RunOptions& options, cons
   }
 }
 
+// The glTF export (faces/) of the first test sentence the evaluation kept: the .glb beside the
+// report and stills of its mesh at the sentence's key poses. A failure is logged, never fatal.
+void FaceExportSection(const Manifest& manifest, const RunOptions& options, const fs::path& figures,
+                       Report* report) {
+  const fs::path predicted = options.out_dir / "evaluation" / "trajectories.h5";
+  const fs::path refset_file = options.out_dir / "speaker.h5";
+  if (!fs::exists(predicted) || !fs::exists(refset_file)) return;
+  try {
+    TrackFileReader reader(predicted);
+    for (const ManifestItem& item : manifest.items) {
+      if (item.split != Split::kTest || !reader.HasParams(item.id)) continue;
+      const ParamTracks tracks = reader.ReadParams(item.id);
+      if (tracks.num_frames() == 0) continue;
+      const ReferenceSet refset = ReadReferenceSet(refset_file);
+      const Inventory inventory =
+          Inventory::Load(manifest.speaker.language.empty() ? "fr" : manifest.speaker.language);
+      faces::FaceExportOptions export_options;
+      export_options.format = faces::FaceFormat::kGltf;
+      export_options.name = item.id;
+      const std::string glb = "lips_" + item.id + ".glb";
+      faces::WriteFaceExport(figures / glb, tracks, {}, refset, inventory, export_options);
+      // Key poses: the closest closure, the widest opening, the most protruded, the most stretched.
+      const faces::LipMesh mesh = faces::BuildLipMesh(
+          faces::LoadGltfMap(), faces::SpeakerValuesFromReferenceSet(refset, inventory));
+      std::vector<faces::MeshPose> poses;
+      const auto add = [&](LabialParam param, bool lowest, const char* what) {
+        const Eigen::VectorXd column = tracks.Column(param);
+        Eigen::Index frame = 0;
+        if (lowest) {
+          column.minCoeff(&frame);
+        } else {
+          column.maxCoeff(&frame);
+        }
+        const Eigen::VectorXd row = tracks.values.row(frame).transpose();
+        poses.push_back(
+            {fmt::format("{} (t = {:.2f} s)", what, tracks.time(frame)), mesh.Weights(row.data())});
+      };
+      add(LabialParam::kLA, true, "closure");
+      add(LabialParam::kLA, false, "widest opening");
+      add(LabialParam::kPR, false, "most protruded");
+      add(LabialParam::kST, false, "most stretched");
+      const fs::path stills = figures / ("lips_" + item.id + "_stills.png");
+      faces::WriteMeshStills(stills, mesh, poses);
+      report->Heading("Talking-head export");
+      report->Paragraph(fmt::format(
+          "{}: report/figures/{} is the predicted trajectory as binary glTF 2.0, a lip-and-jaw "
+          "mesh "
+          "with morph targets LA, PR, ST and JA and their weights animated at {:g} Hz ({} keys; "
+          "labial synth --format gltf writes the same for any sentence, data/faces/README.md).",
+          item.id, glb, tracks.rate_hz, tracks.num_frames()));
+      report->Image(stills, item.id + ": the glTF mesh at key poses, front above, profile below");
+      return;
+    }
+  } catch (const DataError& e) {
+    Log().warn("report: the glTF export was not written: {}", e.what());
+  }
+}
+
 }  // namespace
 
 namespace {
@@ -228,6 +289,7 @@ fs::path WriteRunReportOrThrow(const Manifest& manifest, const RunOptions& optio
   ParamsSection(manifest, options, summary, figures.path(), &report);
   SigmoidsSection(summary, figures.path(), &report);
   EvaluationSection(manifest, options, figures.path(), &report);
+  FaceExportSection(manifest, options, figures.path(), &report);
   const fs::path path = options.out_dir / "report" / "index.html";
   report.Write(path);
   figures.Commit();
