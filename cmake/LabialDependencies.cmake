@@ -42,3 +42,7 @@ endif()
 # FFmpeg (Debian libavcodec-dev libavformat-dev libavutil-dev libswscale-dev): capture/video.cc
 # decodes recordings straight to the grey plane, with frame and slice threads.
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libswscale)
+
+# libsndfile (Debian libsndfile1-dev): core/phonetics/speech_audio.cc writes espeak-ng's speech
+# as WAV.
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)

@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "pipeline/audio_mux.h"
 
 namespace labial::pipeline {
 namespace {
@@ -137,9 +138,13 @@ bool LipAnimationOptions::Check() const {
 }
 
 void WriteLipAnimation(const std::filesystem::path& path, const std::vector<AnimatedTrack>& tracks,
-                       const std::vector<TimedLabel>& phones, const LipAnimationOptions& options) {
+                       const std::vector<TimedLabel>& phones, const LipAnimationOptions& options,
+                       const SpeechAudio* audio) {
   if (tracks.empty()) throw UsageError("lip animation: no tracks to draw");
   if (!options.Check()) throw UsageError("lip animation: invalid options");
+  if (audio != nullptr && path.extension() != ".webm" && path.extension() != ".mkv") {
+    throw UsageError(fmt::format("{}: a lip animation with sound is .webm or .mkv", path.string()));
+  }
   double start = -1e300;
   double end = 1e300;
   for (const auto& track : tracks) {
@@ -197,6 +202,14 @@ void WriteLipAnimation(const std::filesystem::path& path, const std::vector<Anim
       writer.write(canvas);
     }
     writer.release();
+  }
+  if (audio != nullptr) {
+    // The sound track: the video stream copied, the audio encoded beside it.
+    const std::filesystem::path with_audio =
+        out.temp_path().string() + ".audio" + path.extension().string();
+    RemoveOnExit remove_muxed{with_audio};
+    MuxAudio(temp, *audio, -start, with_audio, path);
+    std::filesystem::rename(with_audio, temp);
   }
   std::error_code ec;
   std::filesystem::rename(temp, out.temp_path(), ec);

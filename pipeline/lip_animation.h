@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/phonetics/speech_audio.h"
 #include "core/tracks.h"
 
 namespace labial::pipeline {
@@ -35,11 +36,15 @@ struct TimedLabel {
 };
 
 // Writes a WebM (VP8) video of the tracks' common time span, atomically. Parameters that a track
-// lacks (unavailable or gap) are drawn at their neutral value. Throws DataError naming the file
-// when the video cannot be written, UsageError for no tracks or bad options.
+// lacks (unavailable or gap) are drawn at their neutral value. With `audio` (not owned; sample 0
+// at time 0 of the tracks' clock, e.g. espeak-ng's speech of the phones), the video carries it as
+// a Vorbis sound track in sync with the lips (pipeline/audio_mux.h; .webm or .mkv). Throws
+// DataError naming the file when the video cannot be written, UsageError for no tracks or bad
+// options.
 void WriteLipAnimation(const std::filesystem::path& path, const std::vector<AnimatedTrack>& tracks,
                        const std::vector<TimedLabel>& phones,
-                       const LipAnimationOptions& options = LipAnimationOptions());
+                       const LipAnimationOptions& options = LipAnimationOptions(),
+                       const SpeechAudio* audio = nullptr);
 
 }  // namespace labial::pipeline
 

@@ -6,10 +6,14 @@ target_sources(labial_core PRIVATE
   symbol_map.h symbol_map.cc
   phonemize.h phonemize.cc)
 target_link_libraries(labial_core PRIVATE yaml-cpp labial::espeak_ng)
+# Speech audio: espeak-ng's samples with their phones, WAV through libsndfile.
+target_sources(labial_core PRIVATE speech_audio.h speech_audio.cc)
+target_link_libraries(labial_core PRIVATE PkgConfig::SNDFILE)
 
 labial_add_test(NAME phonetics_tests
   SRCS
     inventory_test.cc
     symbol_map_test.cc
     phonemize_test.cc
+    speech_audio_test.cc
   LINK_LIBS labial_core nlohmann_json::nlohmann_json)

@@ -28,13 +28,17 @@ struct RawEvent {
 struct Collected {
   std::vector<RawEvent> events;
   long total_samples = 0;
+  std::vector<std::int16_t>* audio = nullptr;  // the samples too, when asked
 };
 
-int SynthCallback(short* /*wav*/, int num_samples, espeak_EVENT* events) {
+int SynthCallback(short* wav, int num_samples, espeak_EVENT* events) {
   if (events == nullptr) return 0;
   auto* collected = static_cast<Collected*>(events->user_data);
   if (collected == nullptr) return 0;
   if (num_samples > 0) collected->total_samples += num_samples;
+  if (num_samples > 0 && wav != nullptr && collected->audio != nullptr) {
+    collected->audio->insert(collected->audio->end(), wav, wav + num_samples);
+  }
   for (espeak_EVENT* e = events; e->type != espeakEVENT_LIST_TERMINATED; ++e) {
     if (e->type == espeakEVENT_WORD) {
       RawEvent raw;
@@ -228,6 +232,8 @@ PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
   const std::string voice = options.voice.empty() ? options.language : options.voice;
 
   Collected collected;
+  std::vector<std::int16_t> audio;
+  if (options.keep_audio) collected.audio = &audio;
   int sample_rate = 0;
   {
     std::lock_guard lock(EspeakMutex());
@@ -400,6 +406,8 @@ PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
     summary->num_lexicon_words = lexicon_words;
     summary->espeak_mnemonics = std::move(mnemonics);
     summary->duration_s = static_cast<double>(total) / rate;
+    summary->audio = std::move(audio);
+    summary->sample_rate = sample_rate;
   }
   Log().debug("phonemize: {} words, {} phonemes, {} from the lexicon", group_tokens.size(),
               sequence.num_phonemes(), lexicon_words);

@@ -17,6 +17,7 @@
 //
 // libespeak-ng keeps global state: calls are serialised with a mutex.
 
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -61,6 +62,9 @@ struct PhonemizeOptions {
   bool keep_pauses = true;
   // Pauses shorter than this are dropped (espeak-ng reports zero-length pause markers), s.
   double min_pause_s = 1e-3;
+  // Keep espeak-ng's audio of the synthesis in PhonemizeSummary::audio (core/phonetics/
+  // speech_audio.h speaks text with its lips this way: one synthesis, its own phone timings).
+  bool keep_audio = false;
 
   bool Check() const;
 };
@@ -71,6 +75,10 @@ struct PhonemizeSummary {
   std::size_t num_lexicon_words = 0;          // words taken from the lexicon
   std::vector<std::string> espeak_mnemonics;  // every espeak-ng phoneme, in order (for checks)
   double duration_s = 0.0;
+  // With PhonemizeOptions::keep_audio: espeak-ng's mono 16-bit samples, sample 0 at time 0 of
+  // the phones, at `sample_rate` Hz.
+  std::vector<std::int16_t> audio;
+  int sample_rate = 0;
 };
 
 // Phonemizes `text` (UTF-8). `lexicon` may be null. The phones' times increase and cover
