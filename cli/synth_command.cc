@@ -15,6 +15,8 @@
 #include "core/error.h"
 #include "core/phonetics/inventory.h"
 #include "core/phonetics/phonemize.h"
+#include "core/phonetics/speech_audio.h"
+#include "pipeline/lip_animation.h"
 #include "synthesis/synthesizer.h"
 #include "synthesis/trajectory_io.h"
 #include "training/reference_set.h"
@@ -63,6 +65,65 @@ SynthesisOptions ToOptions(const SynthesisFlags& f) {
   return options;
 }
 
+// Speech with the lips (--audio, --video): espeak-ng speaks the text, its own phoneme events time
+// the phones, the WAV and the lip animation's sound track are that same audio.
+struct SpeechFlags {
+  std::string audio, video;
+};
+
+void AddSpeechFlags(CLI::App* sub, SpeechFlags* f) {
+  sub->add_option("--audio", f->audio,
+                  "With --text: write espeak-ng's speech of the text as WAV, in sync with the "
+                  "trajectories (the phone times are espeak-ng's for this audio)")
+      ->needs(sub->get_option("--text"));
+  sub->add_option("--video", f->video,
+                  "Write a lip animation of the trajectories (.webm or .mkv; with --text it "
+                  "carries the speech)")
+      ->check(
+          [](const std::string& v) {
+            const std::string ext = std::filesystem::path(v).extension().string();
+            return ext == ".webm" || ext == ".mkv" ? std::string()
+                                                   : "expected a .webm or .mkv file: " + v;
+          },
+          "FILE.webm|FILE.mkv");
+}
+
+// The phones of --text: espeak-ng's, with its audio in *audio when a sound is wanted.
+PhoneSequence PhonesOfText(const std::string& text, const Inventory& inventory,
+                           const std::string& lang, const SpeechFlags& f,
+                           const SynthesisOptions& options, SpeechAudio* audio) {
+  PhonemizeOptions po;
+  po.language = lang;
+  if (f.audio.empty() && f.video.empty()) return Phonemize(text, inventory, po);
+  if (options.speech_rate != 1.0) {
+    throw UsageError("--audio/--video with --text: espeak-ng sets the pace; drop --speech-rate");
+  }
+  SpokenText spoken = Speak(text, inventory, po);
+  *audio = std::move(spoken.audio);
+  return std::move(spoken.phones);
+}
+
+void WriteSpeechOutputs(const SpeechFlags& f, const PhoneSequence& phones,
+                        const SynthesisResult& result, const SynthesisOptions& options,
+                        const SpeechAudio& audio) {
+  if (!f.audio.empty()) {
+    WriteWav(f.audio, audio);
+    std::printf("wrote %s (%.3f s at %d Hz)\n", f.audio.c_str(), audio.duration_s(),
+                audio.sample_rate);
+  }
+  if (f.video.empty()) return;
+  std::vector<pipeline::TimedLabel> labels;
+  const double origin = phones.phones.front().start_s;
+  for (const Phone& p : phones.phones) {
+    labels.push_back({origin + (p.start_s - origin) / options.speech_rate,
+                      origin + (p.end_s - origin) / options.speech_rate,
+                      p.pause ? std::string() : p.symbol});
+  }
+  pipeline::WriteLipAnimation(f.video, {{"synthesised", result.tracks}}, labels, {},
+                              audio.samples.empty() ? nullptr : &audio);
+  std::printf("wrote %s%s\n", f.video.c_str(), audio.samples.empty() ? "" : " (with the speech)");
+}
+
 struct SynthFlags {
   std::string refset, in, text, lang, tier, map, out, plot, provenance;
   SynthesisFlags synthesis;
@@ -90,7 +151,9 @@ void SetupSynth(CLI::App& app) {
   sub->add_option("--provenance", f->provenance,
                   "Write each transition's source (recorded, completed, fallback) to this CSV");
   AddSynthesisFlags(sub, &f->synthesis);
-  DeferOn(sub, [f] {
+  auto speech = std::make_shared<SpeechFlags>();
+  AddSpeechFlags(sub, speech.get());
+  DeferOn(sub, [f, speech] {
     if (f->in.empty() == f->text.empty()) throw UsageError("give one of --in FILE or --text TEXT");
     const SynthesisOptions options = ToOptions(f->synthesis);
     const ReferenceSet refset = ReadReferenceSet(f->refset);
@@ -98,18 +161,18 @@ void SetupSynth(CLI::App& app) {
     if (lang.empty()) lang = refset.metadata.language.empty() ? "fr" : refset.metadata.language;
     const Inventory inventory = Inventory::Load(lang);
     PhoneSequence phones;
+    SpeechAudio audio;  // espeak-ng's speech, with --text and --audio or --video
     if (!f->in.empty()) {
       phones = ReadPhonesFile(f->in, inventory, f->tier, f->map);
     } else {
-      PhonemizeOptions po;
-      po.language = lang;
-      phones = Phonemize(f->text, inventory, po);
+      phones = PhonesOfText(f->text, inventory, lang, *speech, options, &audio);
     }
     const Synthesizer synthesizer(refset, inventory, options);
     const SynthesisResult result = synthesizer.Synthesize(phones);
     WriteTrajectory(f->out, result.tracks,
                     f->in.empty() ? "text" : std::filesystem::path(f->in).stem().string());
     if (!f->provenance.empty()) WriteFileAtomically(f->provenance, ProvenanceCsv(result));
+    WriteSpeechOutputs(*speech, phones, result, options, audio);
     if (!f->plot.empty()) {
 #ifdef LABIAL_HAVE_PLOT
       std::vector<plot::PhoneMark> marks;

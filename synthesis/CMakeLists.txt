@@ -25,6 +25,7 @@ labial_add_test(NAME synthesis_tests
     cohen_massaro_test.cc
     synthesizer_test.cc
     incremental_test.cc
+    speech_sync_test.cc
     sppas_test.cc
     evaluation_test.cc
     model_selection_test.cc
