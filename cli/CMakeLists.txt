@@ -27,6 +27,7 @@ target_link_libraries(labial PRIVATE labial_training)
 # synthesis: synth, evaluate
 target_sources(labial PRIVATE evaluate_command.cc)
 target_sources(labial PRIVATE synth_command.cc)
+target_sources(labial PRIVATE live_command.cc)
 target_link_libraries(labial PRIVATE labial_synthesis)
 if(TARGET labial_plot)
   target_link_libraries(labial PRIVATE labial_plot)

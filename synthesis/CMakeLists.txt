@@ -7,6 +7,7 @@ labial_add_library(NAME labial_synthesis
     pchip.h pchip.cc
     synthesizer.h synthesizer.cc
     incremental.h incremental.cc
+    live_stream.h live_stream.cc
     trajectory_io.h trajectory_io.cc
     metrics.h metrics.cc
     cohen_massaro.h cohen_massaro.cc
@@ -25,6 +26,7 @@ labial_add_test(NAME synthesis_tests
     cohen_massaro_test.cc
     synthesizer_test.cc
     incremental_test.cc
+    live_stream_test.cc
     speech_sync_test.cc
     sppas_test.cc
     evaluation_test.cc
@@ -40,3 +42,10 @@ labial_add_test(NAME synthesis_command_tests
   SRCS
     evaluate_command_test.cc
   LINK_LIBS labial_core nlohmann_json::nlohmann_json)
+
+# `labial synth --audio/--video` and `labial live` run as a user runs them (skipped when the
+# labial program is not built); libavformat reads the video back.
+labial_add_test(NAME speech_live_command_tests
+  SRCS
+    speech_live_command_test.cc
+  LINK_LIBS labial_core nlohmann_json::nlohmann_json PkgConfig::FFMPEG)

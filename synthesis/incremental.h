@@ -29,6 +29,9 @@ namespace labial {
 class IncrementalSynthesizer {
  public:
   IncrementalSynthesizer(const Synthesizer& synthesizer, std::string language);
+  // With the synthesizer's inventory (NOT owned, must outlive this object), Update synthesises
+  // only the phrases that still matter.
+  IncrementalSynthesizer(const Synthesizer& synthesizer, const Inventory& inventory);
 
   // Appends a phone. Throws DataError when it starts before the previous phone ends, or after
   // Finish().
@@ -43,15 +46,41 @@ class IncrementalSynthesizer {
 
   // Frames at times below this are final (equal to the offline synthesis of any continuation).
   double FinalUntil() const;
+
+  // For a live stream that writes every frame as soon as the phones known reach it, and writes it
+  // again once it is final (labial live): one synthesis of the phones known, from the last phrase
+  // that still matters (the frames after a phrase-boundary pause do not depend on the phones
+  // before it, so the phrases before it are replaced by one pause: the work per call stays that
+  // of a phrase or two, however long the stream). `final_frames`: the
+  // frames that became final since the last call, from grid index `first_final` (some of them
+  // were provisional before); `provisional`: the frames after them up to the known phones' end not
+  // returned before, from grid index `first_provisional`. Grid index k is at time
+  // phones().phones.front().start_s + k / rate. Use either EmitUntil or Update on one object.
+  struct LiveUpdate {
+    ParamTracks final_frames;
+    std::size_t first_final = 0;
+    ParamTracks provisional;
+    std::size_t first_provisional = 0;
+  };
+  LiveUpdate Update();
   // Time of the last emitted frame (-infinity before the first).
   double emitted_until() const { return emitted_until_; }
   const PhoneSequence& phones() const { return phones_; }
 
  private:
+  // The phones that give the frames at times >= t exactly as the whole sequence does, with the
+  // phrases that end before t replaced by one pause from the first phone's start; false when the
+  // whole sequence is needed.
+  bool Tail(double t, PhoneSequence* tail) const;
+  bool Constrains(const Phone& phone, LabialParam param) const;
+
   const Synthesizer& synthesizer_;
+  const Inventory* inventory_ = nullptr;
   PhoneSequence phones_;
   bool finished_ = false;
   std::size_t next_frame_ = 0;
+  std::size_t final_next_ = 0;        // Update: first frame not yet returned as final
+  std::size_t provisional_next_ = 0;  // Update: first frame not yet returned at all
   double emitted_until_;
 };
 
