@@ -6,9 +6,10 @@ labial_add_library(NAME labial_params
     ema_import.h ema_import.cc
     ema_sensor_sets.h ema_sensor_sets.cc
     item_params.h item_params.cc
+    mocap_tracks.h mocap_tracks.cc
     smooth_csv.h smooth_csv.cc
   PUBLIC_LINK_LIBS labial_core
-  PRIVATE_LINK_LIBS labial_tracking PkgConfig::MATIO yaml-cpp nlohmann_json::nlohmann_json)
+  PRIVATE_LINK_LIBS labial_tracking labial_capture PkgConfig::MATIO yaml-cpp nlohmann_json::nlohmann_json)
 
 labial_add_test(NAME params_tests
   SRCS
@@ -27,3 +28,9 @@ labial_add_test(NAME params_command_tests
   SRCS
     params_command_test.cc
   LINK_LIBS labial_core labial::opencv)
+
+# Items recorded as C3D, TRC and TDF (3D, or 2D triangulated) through LoadItemParams.
+labial_add_test(NAME params_mocap_tests
+  SRCS
+    mocap_tracks_test.cc
+  LINK_LIBS labial_params labial_capture)

@@ -10,6 +10,7 @@
 #include "core/log.h"
 #include "params/ema_import.h"
 #include "params/ema_sensor_sets.h"
+#include "params/mocap_tracks.h"
 #include "tracking/head_motion.h"
 
 namespace labial {
@@ -151,11 +152,20 @@ ItemParams LoadItemParams(const Manifest& manifest, const ManifestItem& item,
       }
       break;
     }
-    default:
-      throw DataError(file, place,
-                      fmt::format("{} tracks: convert them to a labial track file (.h5) with "
-                                  "`labial import` first",
-                                  TracksFormatName(item.tracks.format)));
+    case TracksFormat::kC3d:
+    case TracksFormat::kTrc:
+    case TracksFormat::kTdf: {
+      MocapTracks mocap = ReadMocapTracks(file, item.tracks.format, manifest.markers);
+      Log().debug("item {}: {} from {} ({} frames at {} Hz, {} markers)", item.id, mocap.source,
+                  file.string(), mocap.tracks.num_frames(), mocap.tracks.rate_hz,
+                  mocap.tracks.num_markers());
+      for (const std::string& note : mocap.notes) {
+        Log().info("item {}: {}: {}", item.id, file.string(), note);
+      }
+      out = ParamsFromMarkers(mocap.tracks, manifest.markers, options);
+      out.source_format = TracksFormatName(item.tracks.format);
+      break;
+    }
   }
   out.item_id = item.id;
   return out;

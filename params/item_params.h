@@ -2,7 +2,8 @@
 #define LABIAL_PARAMS_ITEM_PARAMS_H_
 
 // The parameter stage for one manifest item whose recording is a tracks file: read the tracks
-// (our .h5 track file, a Haskins .mat, an EMU .json bundle), compute LA, PR, ST, JA from the marker
+// (our .h5 track file, C3D, TRC, BTS TDF (params/mocap_tracks.h), a Haskins .mat, an EMU .json
+// bundle), compute LA, PR, ST, JA from the marker
 // map or the EMA sensor set, and smooth them with the GCV smoothing spline. Training and the main
 // job call LoadItemParams; `labial params` and `labial import ema` are thin layers over it.
 
@@ -32,7 +33,7 @@ struct ItemParamsOptions {
 
 struct ItemParams {
   std::string item_id;
-  std::string source_format;  // "h5", "mat", "json"
+  std::string source_format;  // "h5", "c3d", "trc", "tdf", "mat", "json"
   MarkerTracks markers;       // the tracks the parameters came from (EMA: the sensors)
   ParamTracks raw;            // before smoothing
   ParamTracks params;         // smoothed (== raw when options.smooth is false)
@@ -61,7 +62,8 @@ ItemParams ParamsFromMarkers(const MarkerTracks& markers, const MarkerSetup& mar
                              const ItemParamsOptions& options);
 
 // The item's recording must be a tracks file (.h5: markers of item `tracks.item` or the item's id,
-// or, without markers, its params; .mat / .json: EMA). For EMA the manifest's marker map is used
+// or, without markers, its params; .c3d / .trc / .tdf: motion capture, ReadMocapTracks; .mat /
+// .json: EMA). For EMA the manifest's marker map is used
 // when every marker it names is a sensor of the recording, else the EMA sensor set. Throws
 // DataError naming the file and the item; UsageError for a stereo item (run `labial capture`
 // first) and for options failing Check().
