@@ -1,7 +1,9 @@
 // labial smooth IN.csv OUT.csv [--lam X]: GCV (or given-lam) smoothing splines over CSV channels.
 // labial import ema FILE --out tracks.h5: an EMA recording (Haskins .mat, EMU .json) into our
 //   track file (sensors as markers, and the smoothed parameters), phones to an annotation file.
-// labial params TRACKS --out params.h5|.csv [--manifest M] [--plot params.png]: LA, PR, ST, JA.
+// labial params [TRACKS] --out params.h5|.csv [--manifest M] [--plot params.png]: LA, PR, ST, JA
+//   of a track file, a mocap file (C3D, TRC, TDF), an EMA recording, or every item of a manifest,
+//   each read as `labial run` reads it (LoadItemParams).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -232,18 +234,76 @@ struct ParamsFlags {
   SmoothingFlags smoothing;
 };
 
+// Every tracks item of the manifest (or only --item), as the main job reads it.
+std::vector<ItemParams> ManifestItemsParams(const Manifest& manifest, const std::string& only,
+                                            const ItemParamsOptions& options) {
+  std::vector<ItemParams> items;
+  for (const ManifestItem& item : manifest.items) {
+    if (!only.empty() && item.id != only) continue;
+    if (item.recording_kind != RecordingKind::kTracks && only.empty()) continue;  // stereo
+    items.push_back(LoadItemParams(manifest, item, options));
+  }
+  if (items.empty()) {
+    throw DataError(manifest.path, "",
+                    only.empty() ? "no item recorded as tracks (stereo items: `labial capture`)"
+                                 : "no item " + only);
+  }
+  return items;
+}
+
+// The items of one tracks file: every item with markers of a track file, or the one recording of
+// a mocap file or EMA recording (its id --item or the file's stem).
+std::vector<ItemParams> FileParams(const ParamsFlags& f, const std::optional<Manifest>& manifest,
+                                   const ItemParamsOptions& options) {
+  TracksFormat format;
+  if (!TracksFormatFromPath(f.tracks, &format)) {
+    throw UsageError(f.tracks +
+                     ": unknown tracks format (expected .h5, .hdf5, .c3d, .trc, .tdf, "
+                     ".mat or .json)");
+  }
+  std::vector<ItemParams> items;
+  if (format == TracksFormat::kEmaMat || format == TracksFormat::kEmuJson) {
+    items.push_back(ParamsFromEma(f.tracks, options));
+    if (!f.item.empty()) items.back().item_id = f.item;
+    return items;
+  }
+  if (!manifest) throw UsageError("marker tracks need --manifest (its marker map)");
+  ManifestItem item;
+  item.recording_kind = RecordingKind::kTracks;
+  item.tracks.file.path = f.tracks;
+  item.tracks.format = format;
+  if (format != TracksFormat::kLabialHdf5) {
+    item.id = f.item.empty() ? std::filesystem::path(f.tracks).stem().string() : f.item;
+    items.push_back(LoadItemParams(*manifest, item, options));
+    return items;
+  }
+  const TrackFileReader reader(f.tracks);
+  std::vector<std::string> ids = reader.ItemIds();
+  if (!f.item.empty()) {
+    if (!reader.HasItem(f.item)) throw DataError(f.tracks, "", "no item " + f.item);
+    ids = {f.item};
+  }
+  for (const std::string& id : ids) {
+    if (!reader.HasMarkers(id)) continue;
+    item.id = id;
+    items.push_back(LoadItemParams(*manifest, item, options));
+  }
+  if (items.empty()) throw DataError(f.tracks, "", "no item with marker tracks");
+  return items;
+}
+
 void SetupParams(CLI::App& app) {
   auto f = std::make_shared<ParamsFlags>();
   CLI::App* sub = app.add_subcommand(
       "params",
       "LA, PR, ST, JA (mm) from marker tracks with the manifest's marker map, or from an EMA "
       "recording with its sensor set, smoothed with GCV splines");
-  sub->add_option("TRACKS", f->tracks, "Track file (.h5) or EMA recording (.mat, .json)")
-      ->required()
+  sub->add_option("TRACKS", f->tracks,
+                  "Track file (.h5), mocap file (.c3d, .trc, .tdf) or EMA recording (.mat, "
+                  ".json); without it, every item of --manifest recorded as tracks")
       ->check(CLI::ExistingFile);
-  sub->add_option(
-         "--manifest", f->manifest,
-         "Corpus manifest: its marker map (required for .h5 marker tracks) and annotations")
+  sub->add_option("--manifest", f->manifest,
+                  "Corpus manifest: its marker map (required for marker tracks) and annotations")
       ->check(CLI::ExistingFile);
   sub->add_option("--out", f->out, "Output: .h5 (all items) or .csv (one item)")->required();
   sub->add_option("--item", f->item, "Only this item");
@@ -251,7 +311,6 @@ void SetupParams(CLI::App& app) {
   AddSmoothingFlags(sub, &f->smoothing);
   DeferOn(sub, [f] {
     const ItemParamsOptions options = ToOptions(f->smoothing);
-    const std::string ext = Lower(std::filesystem::path(f->tracks).extension().string());
     const std::string out_ext = Lower(std::filesystem::path(f->out).extension().string());
     if (out_ext != ".h5" && out_ext != ".hdf5" && out_ext != ".csv") {
       throw UsageError("--out must end in .h5, .hdf5 or .csv");
@@ -262,26 +321,12 @@ void SetupParams(CLI::App& app) {
       lo.check_sha256 = false;
       manifest = LoadManifest(f->manifest, lo);
     }
-    std::vector<ItemParams> items;
-    if (ext == ".mat" || ext == ".json") {
-      items.push_back(ParamsFromEma(f->tracks, options));
-      if (!f->item.empty()) items.back().item_id = f->item;
-    } else {
-      if (!manifest) throw UsageError("marker tracks need --manifest (its marker map)");
-      TrackFileReader reader(f->tracks);
-      std::vector<std::string> ids = reader.ItemIds();
-      if (!f->item.empty()) {
-        if (!reader.HasItem(f->item)) throw DataError(f->tracks, "", "no item " + f->item);
-        ids = {f->item};
-      }
-      for (const std::string& id : ids) {
-        if (!reader.HasMarkers(id)) continue;
-        items.push_back(ParamsFromMarkers(reader.ReadMarkers(id), manifest->markers, options));
-        items.back().item_id = id;
-        items.back().source_format = "h5";
-      }
-      if (items.empty()) throw DataError(f->tracks, "", "no item with marker tracks");
+    if (f->tracks.empty() && !manifest) {
+      throw UsageError("give TRACKS, or --manifest to compute the parameters of its items");
     }
+    std::vector<ItemParams> items = f->tracks.empty()
+                                        ? ManifestItemsParams(*manifest, f->item, options)
+                                        : FileParams(*f, manifest, options);
     // Phones from the manifest's annotation when the recording carries none.
     if (manifest) {
       for (ItemParams& ip : items) {
