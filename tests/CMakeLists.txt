@@ -12,8 +12,15 @@ labial_add_test(NAME report_browser_tests
     end_to_end.h end_to_end.cc
     report_browser_test.cc
   LINK_LIBS labial_core)
+# Corpora in every tracks format the manifest accepts, and shards run through GNU parallel.
+labial_add_test(NAME corpus_tests
+  SRCS
+    end_to_end.h end_to_end.cc
+    corpus_formats_test.cc
+    parallel_shards_test.cc
+  LINK_LIBS labial_core labial_training nlohmann_json::nlohmann_json)
 # They run the program: building them builds it.
-foreach(test robustness_tests report_browser_tests)
+foreach(test robustness_tests report_browser_tests corpus_tests)
   if(TARGET ${test})
     add_dependencies(${test} labial)
   endif()
