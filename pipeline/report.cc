@@ -1,11 +1,24 @@
 #include "pipeline/report.h"
 
+#include <regex>
+
 #include <fmt/format.h>
 
 #include "core/atomic_file.h"
 #include "core/html.h"
 
 namespace labial::pipeline {
+
+namespace {
+
+// A figure ("0.579", "-1.2 .. 8.9", "21.69 %", "0.6 s", "-"): right-aligned in tables, text left.
+bool IsFigure(const std::string& cell) {
+  static const std::regex figure(
+      R"(-|[-+]?[0-9][0-9.,]*( \.\. [-+]?[0-9][0-9.,]*)?( ?(%|s|mm|px|1/s))?)");
+  return std::regex_match(cell, figure);
+}
+
+}  // namespace
 
 Report::Report(std::string title) : title_(std::move(title)) {}
 
@@ -32,7 +45,10 @@ void Report::Table(const std::vector<std::string>& header,
   body_ += "</tr>\n";
   for (const auto& row : rows) {
     body_ += "<tr>";
-    for (const auto& cell : row) body_ += fmt::format("<td>{}</td>", EscapeHtml(cell));
+    for (const auto& cell : row) {
+      body_ += IsFigure(cell) ? "<td class=\"n\">" : "<td>";
+      body_ += EscapeHtml(cell) + "</td>";
+    }
     body_ += "</tr>\n";
   }
   body_ += "</table>\n";
@@ -58,8 +74,9 @@ std::string Report::Html() const {
       "<style>\nbody {{ font-family: sans-serif; max-width: 1250px; margin: 2em auto; color: #222; "
       "}}\n"
       "table {{ border-collapse: collapse; margin: 1em 0; }}\n"
-      "th, td {{ border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: right; }}\n"
-      "th {{ background: #eee; }} td:first-child, th:first-child {{ text-align: left; }}\n"
+      "th, td {{ border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: left; }}\n"
+      "th {{ background: #eee; }} td.n {{ text-align: right; font-variant-numeric: tabular-nums; "
+      "}}\n"
       "img, video {{ max-width: 100%; }} figure {{ margin: 1em 0; }}\n"
       "figcaption {{ color: #555; font-size: 0.9em; }}\n"
       "pre {{ background: #f6f6f6; padding: 0.6em; overflow-x: auto; }}\n</style>\n</head>\n"

@@ -21,8 +21,19 @@ TEST(Report, EscapesTextAndEmbedsImages) {
   const std::string html = report.Html();
   EXPECT_NE(html.find("<title>a &lt;b&gt; &amp; c</title>"), std::string::npos);
   EXPECT_NE(html.find("data:image/png;base64," + Base64("PNGDATA")), std::string::npos);
-  EXPECT_NE(html.find("<td>LA</td><td>0.9</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td>LA</td><td class=\"n\">0.9</td>"), std::string::npos);
   EXPECT_THROW(report.Image(dir / "missing.png", "x"), DataError);
+}
+
+TEST(Report, FiguresAreRightAlignedAndTextLeft) {
+  Report report("t");
+  report.Table({"a", "b", "c", "d", "e", "f"},
+               {{"ingested", "21.69 %", "-1.2 .. 8.9", "0.6 s", "-", "RMSE 21.69 % of range"}});
+  EXPECT_NE(report.Html().find("<td>ingested</td><td class=\"n\">21.69 %</td>"
+                               "<td class=\"n\">-1.2 .. 8.9</td><td class=\"n\">0.6 s</td>"
+                               "<td class=\"n\">-</td><td>RMSE 21.69 % of range</td>"),
+            std::string::npos)
+      << report.Html();
 }
 
 ParamTracks Sweep(double rate, int frames) {

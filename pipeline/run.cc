@@ -535,6 +535,138 @@ void RemoveStaleTemporaries(const fs::path& out_dir) {
   }
 }
 
+// This shard's items (all of them without shards); mine[i]: item i of the manifest is.
+Manifest ShardItems(const Manifest& manifest, const RunOptions& options, std::vector<bool>* mine) {
+  Manifest shard = manifest;
+  shard.items.clear();
+  mine->assign(manifest.items.size(), false);
+  for (std::size_t i = 0; i < manifest.items.size(); ++i) {
+    (*mine)[i] = ShardOfItem(manifest.items[i].id, options.shard_count) == options.shard_index;
+    if ((*mine)[i]) shard.items.push_back(manifest.items[i]);
+  }
+  return shard;
+}
+
+// Stereo items: capture and tracking (resumable by its own fingerprints). Returns why each stereo
+// item's capture failed; a rig that cannot be calibrated fails them all, and the items recorded
+// as tracks still go on.
+std::map<std::string, std::string> CaptureStage(const Manifest& shard, const RunOptions& options,
+                                                Progress* progress, RunSummary* summary) {
+  CaptureRunOptions capture_options;
+  capture_options.capture = options.capture;
+  capture_options.threads = options.threads;
+  capture_options.force = options.force;
+  std::map<std::string, std::string> capture_errors = CheckStereoRecordings(shard, options);
+  Manifest capturable = shard;
+  capturable.items.clear();
+  for (const ManifestItem& item : shard.items) {
+    if (!capture_errors.count(item.id)) capturable.items.push_back(item);
+  }
+  try {
+    summary->capture =
+        RunCapture(capturable, options.out_dir / "capture", capture_options, progress);
+    for (const ItemCaptureSummary& item : summary->capture.items) {
+      if (item.failed) capture_errors[item.item_id] = item.error;
+    }
+  } catch (const DataError& e) {
+    Log().error("capture: {}", e.what());
+    for (const ManifestItem& item : capturable.items) {
+      if (item.recording_kind == RecordingKind::kStereo) {
+        capture_errors[item.id] = std::string("calibration: ") + e.what();
+      }
+    }
+  }
+  return capture_errors;
+}
+
+// Every item of this shard: its parameters, in parallel, into summary->items (manifest order;
+// the other shards' items marked so). Throws DataError when the output folder cannot take the
+// results: training on the items that happened to fit would be a different job.
+void IngestStage(const Manifest& manifest, const std::vector<bool>& mine,
+                 const std::map<std::string, std::string>& capture_errors,
+                 const RunOptions& options, Progress* progress, RunSummary* summary) {
+  IngestContext context;
+  context.inventory = Inventory::Load(manifest.speaker.language);
+  context.map = SymbolMap::AllBuiltin(manifest.speaker.language);
+  summary->items.resize(manifest.items.size());
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < manifest.items.size(); ++i) {
+    summary->items[i].id = manifest.items[i].id;
+    if (mine[i]) {
+      todo.push_back(i);
+    } else {
+      summary->items[i].status = ItemStatus::kOtherShard;
+    }
+  }
+  ReportStart(progress, "parameters", todo.size());
+  std::vector<std::optional<DataError>> output_failures(manifest.items.size());
+  std::atomic<bool> output_failed{false};
+  ParallelFor(todo.size(), options.threads, [&](std::size_t k) {
+    const std::size_t i = todo[k];
+    ItemOutcome& outcome = summary->items[i];
+    if (output_failed) {  // the job stops below
+      outcome.status = ItemStatus::kFailed;
+      outcome.error = "not attempted: the output folder cannot take the results";
+      return;
+    }
+    const auto error = capture_errors.find(manifest.items[i].id);
+    outcome = IngestItem(manifest, manifest.items[i], options, context,
+                         error == capture_errors.end() ? std::string() : error->second,
+                         &output_failures[i]);
+    if (output_failures[i]) output_failed = true;
+    if (outcome.status == ItemStatus::kFailed) Log().error("{}", outcome.error);
+    ReportAdvance(progress);
+  });
+  ReportFinish(progress);
+  for (const auto& failure : output_failures) {
+    if (failure) {
+      throw DataError(failure->file(), failure->place(),
+                      failure->message() +
+                          "; the output folder cannot take the results: every result written so "
+                          "far is complete, rerun to resume once it can");
+    }
+  }
+}
+
+// Trains the reference set on the ingested train items into DIR/speaker.h5 (unless its stamp is
+// current) and returns the training's fingerprint.
+std::string TrainStage(const Manifest& manifest, const Manifest& trained, const RunOptions& options,
+                       Progress* progress, RunSummary* summary) {
+  summary->reference_set = options.out_dir / "speaker.h5";
+  const fs::path stamp_path = options.out_dir / "speaker.stamp.json";
+  const std::string fingerprint = TrainingFingerprint(trained, options);
+  if (!options.force && StampIsCurrent(stamp_path, fingerprint)) {
+    summary->training_reused = true;
+    return fingerprint;
+  }
+  const Inventory inventory = Inventory::Load(manifest.speaker.language);
+  TrainingItemsOptions items_options;
+  items_options.params_file = options.out_dir / "params.h5";
+  items_options.item_params = options.params;
+  items_options.train_split_only = true;
+  const std::vector<TrainingItem> items =
+      LoadTrainingItems(trained, inventory, items_options, progress);
+  // The selection logs its choice (TrainWithModelSelection).
+  ReferenceSet set;
+  if (options.select_model) {
+    ModelSelectionSummary selection;
+    TrainSelectingModelWhenPossible(
+        items, inventory, options.training, options.evaluation.synthesis, options.selection,
+        MetadataFor(manifest), progress, &set, &summary->training, &selection);
+  } else {
+    set = TrainReferenceSet(items, inventory, options.training, MetadataFor(manifest), progress,
+                            &summary->training);
+  }
+  // Once, for the set kept (every candidate and fold of the selection logs its own at debug).
+  const StOnPrDependency& d = set.constraints.st_on_pr;
+  Log().info("ST on PR: slope {:.3f} mm/mm, r = {:.3f} over {} samples: {}", d.slope, d.correlation,
+             d.num_samples, d.used ? "used" : "not used");
+  WriteReferenceSet(summary->reference_set, set);
+  WriteStamp(stamp_path, Stamp{fingerprint, {"speaker.h5"}, "{}"});
+  summary->trained = true;
+  return fingerprint;
+}
+
 }  // namespace
 
 std::string RunOptions::Problems() const {
@@ -603,96 +735,19 @@ RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress*
   if (ec) throw DataError(options.out_dir, "", "cannot create the output folder: " + ec.message());
   RemoveStaleTemporaries(options.out_dir);
 
-  // This shard's items.
-  Manifest shard = manifest;
-  shard.items.clear();
-  std::vector<bool> mine(manifest.items.size());
-  for (std::size_t i = 0; i < manifest.items.size(); ++i) {
-    mine[i] = ShardOfItem(manifest.items[i].id, options.shard_count) == options.shard_index;
-    if (mine[i]) shard.items.push_back(manifest.items[i]);
-  }
+  std::vector<bool> mine;
+  const Manifest shard = ShardItems(manifest, options, &mine);
+  const std::map<std::string, std::string> capture_errors =
+      CaptureStage(shard, options, progress, &summary);
+  auto stage_start = std::chrono::steady_clock::now();
+  IngestStage(manifest, mine, capture_errors, options, progress, &summary);
+  summary.ingest_s = SecondsSince(stage_start);
 
-  // Stereo items: capture and tracking (resumable by its own fingerprints).
-  CaptureRunOptions capture_options;
-  capture_options.capture = options.capture;
-  capture_options.threads = options.threads;
-  capture_options.force = options.force;
-  // Why each stereo item's capture failed; a rig that cannot be calibrated fails them all, and
-  // the items recorded as tracks still go on.
-  std::map<std::string, std::string> capture_errors = CheckStereoRecordings(shard, options);
-  Manifest capturable = shard;
-  capturable.items.clear();
-  for (const ManifestItem& item : shard.items) {
-    if (!capture_errors.count(item.id)) capturable.items.push_back(item);
-  }
-  try {
-    summary.capture =
-        RunCapture(capturable, options.out_dir / "capture", capture_options, progress);
-    for (const ItemCaptureSummary& item : summary.capture.items) {
-      if (item.failed) capture_errors[item.item_id] = item.error;
-    }
-  } catch (const DataError& e) {
-    Log().error("capture: {}", e.what());
-    for (const ManifestItem& item : capturable.items) {
-      if (item.recording_kind == RecordingKind::kStereo) {
-        capture_errors[item.id] = std::string("calibration: ") + e.what();
-      }
-    }
-  }
-  IngestContext context;
-  context.inventory = Inventory::Load(manifest.speaker.language);
-  context.map = SymbolMap::AllBuiltin(manifest.speaker.language);
-
-  // Every item: parameters.
-  summary.items.resize(manifest.items.size());
-  std::vector<std::size_t> todo;
-  for (std::size_t i = 0; i < manifest.items.size(); ++i) {
-    summary.items[i].id = manifest.items[i].id;
-    if (mine[i]) {
-      todo.push_back(i);
-    } else {
-      summary.items[i].status = ItemStatus::kOtherShard;
-    }
-  }
-  ReportStart(progress, "parameters", todo.size());
-  std::vector<std::optional<DataError>> output_failures(manifest.items.size());
-  std::atomic<bool> output_failed{false};
-  ParallelFor(todo.size(), options.threads, [&](std::size_t k) {
-    const std::size_t i = todo[k];
-    if (output_failed) {  // the job stops below
-      summary.items[i].status = ItemStatus::kFailed;
-      summary.items[i].error = "not attempted: the output folder cannot take the results";
-      return;
-    }
-    const auto error = capture_errors.find(manifest.items[i].id);
-    summary.items[i] = IngestItem(manifest, manifest.items[i], options, context,
-                                  error == capture_errors.end() ? std::string() : error->second,
-                                  &output_failures[i]);
-    if (output_failures[i]) output_failed = true;
-    if (summary.items[i].status == ItemStatus::kFailed) {
-      Log().error("{}", summary.items[i].error);
-    }
-    ReportAdvance(progress);
-  });
-  ReportFinish(progress);
-  // An output folder that cannot take the results (full, read-only) stops the job: training on the
-  // items that happened to fit would be a different job.
-  for (const auto& failure : output_failures) {
-    if (failure) {
-      throw DataError(failure->file(), failure->place(),
-                      failure->message() +
-                          "; the output folder cannot take the results: every result written so "
-                          "far is complete, rerun to resume once it can");
-    }
-  }
-
-  const std::size_t ingested =
-      summary.Count(ItemStatus::kDone) + summary.Count(ItemStatus::kReused);
   if (options.shard_count > 1) {
     summary.seconds = SecondsSince(start);
     return summary;  // training needs every item: `labial merge`, then a final run
   }
-  if (ingested == 0) {
+  if (summary.Count(ItemStatus::kDone) + summary.Count(ItemStatus::kReused) == 0) {
     std::string failures;
     for (const ItemOutcome& item : summary.items) {
       if (item.status == ItemStatus::kFailed) failures += "\n  " + item.id + ": " + item.error;
@@ -704,43 +759,20 @@ RunSummary RunJob(const Manifest& manifest, const RunOptions& options, Progress*
   const Manifest trained = IngestedItems(manifest, summary.items);
   std::string training_fingerprint;
   if (options.train) {
-    summary.reference_set = options.out_dir / "speaker.h5";
-    const fs::path stamp_path = options.out_dir / "speaker.stamp.json";
-    training_fingerprint = TrainingFingerprint(trained, options);
-    const std::string& fingerprint = training_fingerprint;
-    if (!options.force && StampIsCurrent(stamp_path, fingerprint)) {
-      summary.training_reused = true;
-    } else {
-      const Inventory inventory = Inventory::Load(manifest.speaker.language);
-      TrainingItemsOptions items_options;
-      items_options.params_file = options.out_dir / "params.h5";
-      items_options.item_params = options.params;
-      items_options.train_split_only = true;
-      const std::vector<TrainingItem> items =
-          LoadTrainingItems(trained, inventory, items_options, progress);
-      // The selection logs its choice (TrainWithModelSelection).
-      ReferenceSet set;
-      if (options.select_model) {
-        ModelSelectionSummary selection;
-        TrainSelectingModelWhenPossible(
-            items, inventory, options.training, options.evaluation.synthesis, options.selection,
-            MetadataFor(manifest), progress, &set, &summary.training, &selection);
-      } else {
-        set = TrainReferenceSet(items, inventory, options.training, MetadataFor(manifest), progress,
-                                &summary.training);
-      }
-      WriteReferenceSet(summary.reference_set, set);
-      WriteStamp(stamp_path, Stamp{fingerprint, {"speaker.h5"}, "{}"});
-      summary.trained = true;
-    }
+    stage_start = std::chrono::steady_clock::now();
+    training_fingerprint = TrainStage(manifest, trained, options, progress, &summary);
+    summary.training_s = SecondsSince(stage_start);
   }
   const bool has_test =
       std::any_of(trained.items.begin(), trained.items.end(),
                   [](const ManifestItem& item) { return item.split == Split::kTest; });
   if (options.train && options.evaluate && has_test) {
+    stage_start = std::chrono::steady_clock::now();
     EvaluateStage(trained, options, EvaluationFingerprint(trained, options, training_fingerprint),
                   progress, &summary);
+    summary.evaluation_s = SecondsSince(stage_start);
   }
+  summary.seconds = SecondsSince(start);  // what the report states
   if (options.report) summary.report = WriteRunReport(manifest, options, summary);
   summary.seconds = SecondsSince(start);
   return summary;

@@ -89,6 +89,10 @@ struct RunSummary {
   double overall_r = 0.0;
   std::filesystem::path reference_set;
   std::filesystem::path report;
+  // Wall time of the stages (reused stages cost their check), and of the job up to the report.
+  double ingest_s = 0.0;  // parameters of every item (the capture has its own, capture.seconds)
+  double training_s = 0.0;
+  double evaluation_s = 0.0;
   double seconds = 0.0;
 
   std::size_t Count(ItemStatus status) const;

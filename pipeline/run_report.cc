@@ -45,6 +45,109 @@ std::string Fixed(double value, int digits) {
   return std::isfinite(value) ? fmt::format("{:.{}f}", value, digits) : "-";
 }
 
+std::string Seconds(double seconds) { return fmt::format("{:.1f} s", seconds); }
+
+const char* StatusName(ItemStatus status) {
+  switch (status) {
+    case ItemStatus::kDone:
+      return "ingested";
+    case ItemStatus::kReused:
+      return "up to date";
+    case ItemStatus::kFailed:
+      return "failed";
+    case ItemStatus::kOtherShard:
+      return "other shard";
+  }
+  return "?";
+}
+
+// What each stage did and what it cost, then the items that failed or carry a warning.
+void SummarySection(const RunSummary& summary, Report* report) {
+  report->Heading("Run summary");
+  std::vector<std::vector<std::string>> stages;
+  if (!summary.capture.items.empty()) {
+    stages.push_back(
+        {"capture",
+         fmt::format("{} captured, {} up to date, {} failed", summary.capture.processed,
+                     summary.capture.skipped, summary.capture.failed),
+         Seconds(summary.capture.seconds)});
+  }
+  std::string ingest =
+      fmt::format("{} ingested, {} up to date, {} failed", summary.Count(ItemStatus::kDone),
+                  summary.Count(ItemStatus::kReused), summary.Count(ItemStatus::kFailed));
+  if (summary.Count(ItemStatus::kOtherShard) > 0) {
+    ingest += fmt::format(", {} in other shards", summary.Count(ItemStatus::kOtherShard));
+  }
+  stages.push_back({"parameters", ingest, Seconds(summary.ingest_s)});
+  if (summary.trained || summary.training_reused) {
+    stages.push_back({"training",
+                      summary.training_reused
+                          ? "reference set up to date, reused"
+                          : fmt::format("{} items, {} phonemes", summary.training.items_used,
+                                        summary.training.phonemes),
+                      Seconds(summary.training_s)});
+  }
+  if (summary.evaluated) {
+    stages.push_back(
+        {"evaluation",
+         fmt::format("RMSE {:.2f} % of range, r {:.3f}{}", summary.overall_rmse_percent,
+                     summary.overall_r, summary.evaluation_reused ? " (up to date, reused)" : ""),
+         Seconds(summary.evaluation_s)});
+  }
+  stages.push_back({"total before this report", "", Seconds(summary.seconds)});
+  report->Table({"stage", "result", "time"}, stages);
+
+  std::vector<std::vector<std::string>> problems;
+  for (const ItemOutcome& item : summary.items) {
+    if (item.status == ItemStatus::kFailed) {
+      problems.push_back({item.id, StatusName(item.status), item.error});
+    }
+    for (const std::string& warning : item.warnings) {
+      problems.push_back({item.id, std::string(StatusName(item.status)) + ", warning", warning});
+    }
+  }
+  if (!problems.empty()) {
+    report->Subheading("Items that failed or carry a warning");
+    report->Table({"item", "status", "problem"}, problems);
+  }
+}
+
+// The training summary (TrainingSummary): per parameter, the transitions met and fitted and the
+// fit errors; the ST-on-PR dependency of the set.
+void TrainingTable(const RunSummary& summary, const ReferenceSet& set, Report* report) {
+  if (summary.trained) {
+    const TrainingSummary& t = summary.training;
+    report->Paragraph(
+        fmt::format("Trained on {} of {} items ({} isolated vowels, {} phonemes) in {:.2f} s.",
+                    t.items_used, t.items_given, t.vowel_items, t.phonemes, t.time_s));
+    std::vector<std::vector<std::string>> rows;
+    for (const LabialParam param : kAllLabialParams) {
+      const ParamTrainingSummary& p = t.params[static_cast<int>(param)];
+      if (!p.available) {
+        rows.push_back({LabialParamName(param), "not available in the recordings", "", "", "", "",
+                        "", "", "", ""});
+        continue;
+      }
+      std::string reasons;
+      for (const auto& [reason, n] : t.RejectionReasons(param)) {
+        reasons += fmt::format("{}{} {}", reasons.empty() ? "" : "; ", n, reason);
+      }
+      rows.push_back({LabialParamName(param), std::to_string(p.transitions_found),
+                      std::to_string(p.transitions_fitted), std::to_string(p.transitions_flat),
+                      std::to_string(p.transitions_rejected), std::to_string(p.references),
+                      Fixed(p.FitErrorPercentile(50), 2), Fixed(p.FitErrorPercentile(90), 2),
+                      Fixed(p.FitErrorPercentile(100), 2), reasons});
+    }
+    report->Table({"parameter", "transitions", "fitted", "flat", "rejected", "references",
+                   "fit error median %", "p90 %", "max %", "rejected because"},
+                  rows);
+  }
+  const StOnPrDependency& d = set.constraints.st_on_pr;
+  report->Paragraph(fmt::format("ST on PR: slope {:.3f} mm/mm, r = {:.3f} over {} samples: {}.",
+                                d.slope, d.correlation, d.num_samples,
+                                d.used ? "used" : "not used"));
+}
+
 void CalibrationSection(const RunOptions& options, Report* report) {
   const fs::path file = options.out_dir / "capture" / "calibration.yml";
   if (!fs::exists(file)) return;
@@ -91,8 +194,9 @@ void ParamsSection(const Manifest& manifest, const RunOptions& options, const Ru
 void SigmoidsSection(const RunSummary& summary, const fs::path& figures, Report* report) {
   if (summary.reference_set.empty() || !fs::exists(summary.reference_set)) return;
   const ReferenceSet set = ReadReferenceSet(summary.reference_set);
-  report->Heading("Learnt sigmoids");
-  if (summary.trained) report->Preformatted(summary.training.BriefReport());
+  report->Heading("Training");
+  TrainingTable(summary, set, report);
+  report->Subheading("Learnt sigmoids");
   std::vector<std::vector<std::string>> rows;
   plot::Figure figure;
   figure.title = "Reference sigmoids, centred on t0";
@@ -143,6 +247,29 @@ void SigmoidsSection(const RunSummary& summary, const fs::path& figures, Report*
   }
 }
 
+// One row per model of summary.json's "comparison": overall, per parameter, closures.
+template <typename Figure>
+std::vector<std::vector<std::string>> ComparisonRows(const nlohmann::json& comparison,
+                                                     const Figure& figure) {
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& model : comparison) {
+    std::vector<std::string> row = {model.value("model", "?"),
+                                    Fixed(figure(model, "rmse_percent"), 2),
+                                    Fixed(figure(model, "r"), 3)};
+    for (const LabialParam param : kAllLabialParams) {
+      const char* name = LabialParamName(param);
+      const bool has = model.contains("parameters") && model["parameters"].contains(name);
+      const nlohmann::json node = has ? model["parameters"][name] : nlohmann::json::object();
+      row.push_back(Fixed(figure(node, "rmse_percent"), 2));
+      row.push_back(Fixed(figure(node, "r"), 3));
+    }
+    const double closed = figure(model, "bilabials_within_tolerance");
+    row.push_back(std::isfinite(closed) ? fmt::format("{:.0f} %", 100 * closed) : "-");
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
 void EvaluationSection(const Manifest& manifest, const RunOptions& options, const fs::path& figures,
                        Report* report) {
   const fs::path dir = options.out_dir / "evaluation";
@@ -164,20 +291,30 @@ void EvaluationSection(const Manifest& manifest, const RunOptions& options, cons
                     Fixed(figure(json["overall"], "r"), 3)});
   }
   if (json.contains("parameters")) {
-    for (const auto& [name, node] : json["parameters"].items()) {
+    for (const LabialParam param : kAllLabialParams) {
+      const char* name = LabialParamName(param);
+      if (!json["parameters"].contains(name)) continue;
+      const nlohmann::json& node = json["parameters"][name];
       rows.push_back({name, Fixed(figure(node, "rmse_percent"), 2), Fixed(figure(node, "r"), 3)});
     }
   }
   rows.push_back({"paper (Robert et al. 2007)", "11.66", "0.67"});
   report->Table({"", "RMSE % of range", "r"}, rows);
+  if (json.contains("bilabial_closure") && json["bilabial_closure"].contains("labial")) {
+    const nlohmann::json& closure = json["bilabial_closure"];
+    const auto count = [](const nlohmann::json& c) {
+      return fmt::format("{} of {}", c.value("within", 0), c.value("bilabials", 0));
+    };
+    report->Paragraph(fmt::format(
+        "Bilabial closures reached (LA within {} mm of the closure value): {} predicted{}.",
+        closure.value("tolerance_mm", 0.0), count(closure["labial"]),
+        closure.contains("measured") ? ", " + count(closure["measured"]) + " measured" : ""));
+  }
   if (json.contains("comparison") && json["comparison"].is_array()) {
-    std::vector<std::vector<std::string>> comparison;
-    for (const auto& model : json["comparison"]) {
-      comparison.push_back({model.value("model", "?"), Fixed(figure(model, "rmse_percent"), 2),
-                            Fixed(figure(model, "r"), 3)});
-    }
     report->Subheading("Against the baseline and the ablation");
-    report->Table({"model", "RMSE % of range", "r"}, comparison);
+    report->Table({"model", "RMSE % of range", "r", "LA RMSE %", "LA r", "PR RMSE %", "PR r",
+                   "ST RMSE %", "ST r", "JA RMSE %", "JA r", "bilabials closed"},
+                  ComparisonRows(json["comparison"], figure));
   }
   // The evaluation's plots, one per sentence, in name order.
   std::vector<fs::path> plots;
@@ -219,7 +356,7 @@ fs::path WriteRunReportOrThrow(const Manifest& manifest, const RunOptions& optio
   Report report(fmt::format("{}: labial run", manifest.speaker.id));
   report.Paragraph(fmt::format("Manifest {} ({} items, language {}).", manifest.path.string(),
                                manifest.items.size(), manifest.speaker.language));
-  report.Preformatted(summary.BriefReport());
+  SummarySection(summary, &report);
   // The figures go to a staging folder that replaces DIR/report/figures once the page is written:
   // a failure (a full disk) leaves the previous report and its figures as they were.
   StagingDir figures(options.out_dir / "report" / "figures");

@@ -1,5 +1,6 @@
 // The main job's report (DIR/report/index.html) rendered in headless Chromium: every image loads
-// (naturalWidth > 0) and the lip animation's video decodes (its first frame is available).
+// (naturalWidth > 0), the lip animation's video decodes (its first frame is available), and the
+// summaries are HTML tables stating the job's real time.
 #include <regex>
 #include <string>
 
@@ -30,8 +31,24 @@ window.addEventListener('load', function () {
   var control = document.getElementById('labial-control');
   var videos = Array.prototype.slice.call(document.getElementsByTagName('video'));
   var states = [];
+  // The tables (by their first header cell), Markdown or text summaries left in <pre>, and the
+  // run's time as the summary table states it.
+  var tables = Array.prototype.slice.call(document.getElementsByTagName('table'));
+  var heads = tables.map(function (t) { return t.rows[0].cells[0].textContent || 'blank'; });
+  var markdown = Array.prototype.filter.call(document.getElementsByTagName('pre'), function (p) {
+    return p.textContent.indexOf('|---') >= 0 || p.textContent.indexOf('Training:') >= 0 ||
+        p.textContent.indexOf('time:') >= 0;
+  }).length;
+  var total = 'none';
+  tables.forEach(function (t) {
+    Array.prototype.forEach.call(t.rows, function (r) {
+      if (r.cells[0].textContent === 'total before this report') total = r.cells[2].textContent;
+    });
+  });
   function report() {
     document.getElementById('labial-check').textContent =
+        'tables=' + heads.join(',').replace(/ /g, '_') + ' markdown=' + markdown +
+        ' total=' + total.replace(/ /g, '_') + ' ' +
         'images=' + images.length + ' broken=' + broken.length +
         ' control_broken=' + (control.naturalWidth === 0) +
         ' videos=' + videos.length + ' ' + states.join(' ') + ' done';
@@ -105,6 +122,12 @@ TEST(ReportInBrowser, EveryImageLoadsAndTheVideoDecodes) {
   // The parameter plots, the sigmoids and the evaluation's plot of the test sentence at least.
   EXPECT_GE(std::stoi(images[1].str()), 5);
   EXPECT_THAT(result, HasSubstr(" videos=1 "));
+  // The run summary, the training summary and the evaluation are HTML tables, none pasted text.
+  EXPECT_THAT(result, HasSubstr(" markdown=0 "));
+  EXPECT_TRUE(std::regex_search(result, std::regex("tables=stage,.*parameter,.*model")));
+  std::smatch total;
+  ASSERT_TRUE(std::regex_search(result, total, std::regex(" total=([0-9.]+)_s ")));
+  EXPECT_GT(std::stod(total[1].str()), 0.0);  // the job's real time, not "0.0 s"
   EXPECT_TRUE(std::regex_search(result, std::regex("video=[1-9][0-9]*x[1-9][0-9]*")));
 }
 
