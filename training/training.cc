@@ -545,8 +545,8 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
     }
     d.used = options.use_st_on_pr && set.ranges[st].available && set.ranges[pr].available &&
              d.num_samples >= 3 && d.correlation <= options.st_on_pr_max_correlation;
-    Log().info("ST on PR: slope {:.3f} mm/mm, r = {:.3f} over {} samples: {}", d.slope,
-               d.correlation, n, d.used ? "used" : "not used");
+    Log().debug("ST on PR: slope {:.3f} mm/mm, r = {:.3f} over {} samples: {}", d.slope,
+                d.correlation, n, d.used ? "used" : "not used");
   }
 
   // 4. Relevant transitions.
