@@ -18,6 +18,7 @@ labial_add_test(NAME corpus_tests
     end_to_end.h end_to_end.cc
     corpus_formats_test.cc
     parallel_shards_test.cc
+    run_log_test.cc
   LINK_LIBS labial_core labial_training nlohmann_json::nlohmann_json)
 # They run the program: building them builds it.
 foreach(test robustness_tests report_browser_tests corpus_tests)
