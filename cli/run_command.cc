@@ -134,6 +134,8 @@ void SetupDemo(CLI::App& app) {
   demo->add_flag("--no-render", flags->no_render,
                  "Simulate tracks only, no images (skips calibration and capture)");
   AddRunFlags(demo, &flags->run);
+  // The demo shows labial against the Cohen & Massaro baseline.
+  flags->run.baseline = true;
   DeferOn(demo, [flags] {
     const std::filesystem::path out = flags->out;
     sim::SimulateOptions sim_options;

@@ -65,6 +65,19 @@ std::vector<std::string> SymbolList(const YAML::Node& node, const std::vector<st
   return out;
 }
 
+void CheckSymbols(const std::vector<std::string>& symbols, const Inventory& inventory,
+                  const std::string& file, const std::string& what) {
+  for (const auto& sym : symbols) {
+    if (inventory.Find(sym) == nullptr) {
+      throw DataError(file, "", fmt::format("{}: '{}' is not in the inventory", what, sym));
+    }
+  }
+}
+
+void AddSentences(const YAML::Node& p, const std::string& preset,
+                  const std::filesystem::path& sentences_file, const Inventory& inventory,
+                  std::vector<CorpusItemSpec>* items);
+
 }  // namespace
 
 std::vector<std::string> CorpusPresets(const std::filesystem::path& logatoms_file) {
@@ -148,19 +161,53 @@ std::vector<CorpusItemSpec> DesignCorpus(const Inventory& inventory, const std::
     std::vector<std::string> symbols = SplitSpaces(s);
     if (symbols.size() < 4)
       throw DataError(file, "", fmt::format("vccv item '{}': expected V C C [C] V", s));
-    for (const auto& sym : symbols) {
-      if (inventory.Find(sym) == nullptr) {
-        throw DataError(file, "",
-                        fmt::format("vccv item '{}': '{}' is not in the inventory", s, sym));
-      }
-    }
+    CheckSymbols(symbols, inventory, file, "vccv item '" + s + "'");
     add("vccv", ItemCategory::kVccv, symbols);
   }
+  // Explicit logatoms, named by their shape.
+  for (const auto& n : p["logatoms"]) {
+    const std::string s = n.as<std::string>();
+    std::vector<std::string> symbols = SplitSpaces(s);
+    if (symbols.size() < 2) {
+      throw DataError(file, Line(n), fmt::format("logatom '{}': expected 2 or more symbols", s));
+    }
+    CheckSymbols(symbols, inventory, file, "logatom '" + s + "'");
+    const bool cv = symbols.size() == 2 && !inventory.Get(symbols[0]).is_vowel();
+    const ItemCategory category = cv                    ? ItemCategory::kCv
+                                  : symbols.size() <= 3 ? ItemCategory::kVcv
+                                                        : ItemCategory::kVccv;
+    add(cv ? "cv" : symbols.size() <= 3 ? "vcv" : "vccv", category, symbols);
+  }
 
-  // Sentences.
+  AddSentences(p, preset, sentences_file, inventory, &items);
+  if (p["edge_silence_s"]) {
+    const double silence = p["edge_silence_s"].as<double>();
+    if (!(silence >= 0.1 && silence <= 2.0)) {
+      throw DataError(file, Line(p["edge_silence_s"]), "edge_silence_s: expected 0.1 to 2 s");
+    }
+    for (CorpusItemSpec& item : items) item.edge_silence_s = silence;
+  }
+  // Ids must be unique (two symbol strings could spell the same id).
+  std::vector<std::string> ids;
+  for (const auto& it : items) ids.push_back(it.id);
+  std::sort(ids.begin(), ids.end());
+  const auto dup = std::adjacent_find(ids.begin(), ids.end());
+  if (dup != ids.end()) throw DataError(file, "", "two items have the id " + *dup);
+  return items;
+}
+
+namespace {
+
+// The sentences of a preset: the first train_sentences and test_sentences of the file (in file
+// order), or those that `sentences` lists by id.
+void AddSentences(const YAML::Node& p, const std::string& preset,
+                  const std::filesystem::path& sentences_file, const Inventory& inventory,
+                  std::vector<CorpusItemSpec>* items) {
   const int want_train = p["train_sentences"] ? p["train_sentences"].as<int>() : 0;
   const int want_test = p["test_sentences"] ? p["test_sentences"].as<int>() : 0;
-  if (want_train > 0 || want_test > 0) {
+  std::vector<std::string> listed;
+  for (const auto& n : p["sentences"]) listed.push_back(n.as<std::string>());
+  if (want_train > 0 || want_test > 0 || !listed.empty()) {
     std::istringstream in(ReadFile(sentences_file));
     std::string line;
     std::size_t line_no = 0;
@@ -196,12 +243,16 @@ std::vector<CorpusItemSpec> DesignCorpus(const Inventory& inventory, const std::
                           fmt::format("'{}' is not in the {} inventory", t, inventory.language()));
         }
       }
-      if (item.split == Split::kTrain && n_train < want_train) {
+      const auto in_list = std::find(listed.begin(), listed.end(), item.id);
+      if (in_list != listed.end()) {
+        listed.erase(in_list);
+        items->push_back(std::move(item));
+      } else if (item.split == Split::kTrain && n_train < want_train) {
         ++n_train;
-        items.push_back(std::move(item));
+        items->push_back(std::move(item));
       } else if (item.split == Split::kTest && n_test < want_test) {
         ++n_test;
-        items.push_back(std::move(item));
+        items->push_back(std::move(item));
       }
     }
     if (n_train < want_train || n_test < want_test) {
@@ -210,15 +261,15 @@ std::vector<CorpusItemSpec> DesignCorpus(const Inventory& inventory, const std::
           fmt::format("preset {} wants {} train and {} test sentences, the file has {} and {}",
                       preset, want_train, want_test, n_train, n_test));
     }
+    if (!listed.empty()) {
+      throw DataError(sentences_file, "",
+                      fmt::format("preset {} lists sentence '{}', which the file lacks", preset,
+                                  listed.front()));
+    }
   }
-  // Ids must be unique (two symbol strings could spell the same id).
-  std::vector<std::string> ids;
-  for (const auto& it : items) ids.push_back(it.id);
-  std::sort(ids.begin(), ids.end());
-  const auto dup = std::adjacent_find(ids.begin(), ids.end());
-  if (dup != ids.end()) throw DataError(file, "", "two items have the id " + *dup);
-  return items;
 }
+
+}  // namespace
 
 std::vector<TimedPhone> TimeItem(const CorpusItemSpec& item, const Inventory& inventory,
                                  const Speaker& speaker, Rng* rng) {
@@ -229,7 +280,7 @@ std::vector<TimedPhone> TimeItem(const CorpusItemSpec& item, const Inventory& in
     out.push_back({symbol, t, t + dur, pause});
     t += dur;
   };
-  push("_", 0.3 + rng->Uniform(-0.05, 0.05), true);
+  push("_", item.edge_silence_s + rng->Uniform(-0.05, 0.05), true);
   // Index of the last vowel of each word and of the utterance.
   std::vector<int> word_last_vowel(item.tokens.size(), 0);
   int last_vowel = -1;
@@ -274,7 +325,7 @@ std::vector<TimedPhone> TimeItem(const CorpusItemSpec& item, const Inventory& in
     d = std::max(0.03, d * std::exp(speaker.duration_jitter * rng->Normal()) / rate);
     push(s, d, false);
   }
-  push("_", 0.3 + rng->Uniform(-0.05, 0.05), true);
+  push("_", item.edge_silence_s + rng->Uniform(-0.05, 0.05), true);
   return out;
 }
 

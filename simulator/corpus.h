@@ -21,11 +21,18 @@ struct CorpusItemSpec {
   // Canonical symbols of the inventory; "_" is a pause inside the utterance, "|" a word boundary.
   // The leading and trailing silences are not listed (the timing adds them).
   std::vector<std::string> tokens;
+  // Silence before and after the utterance (s, each jittered by +-50 ms): the preset's
+  // edge_silence_s.
+  double edge_silence_s = 0.3;
 };
 
 // The paper's corpus design for one preset, from the language's logatom and sentence files
-// (data/corpus/<language>_logatoms.yaml and <language>_sentences.tsv). Throws DataError naming
-// the file and line for a malformed file or a symbol the inventory lacks; UsageError for an
+// (data/corpus/<language>_logatoms.yaml and <language>_sentences.tsv). A preset gives the
+// systematic part (vowels, cv_consonants, vcv_consonants x vcv_pairs, vccv) and the sentences
+// (train_sentences and test_sentences: the first of each split in file order; or sentences: a
+// list of ids, each in its file's split), and may add explicit logatoms (logatoms: "V C V", "C V",
+// "V C C V", ...) and set edge_silence_s. Throws DataError naming the file and line for a
+// malformed file, a symbol the inventory lacks or an unknown sentence id; UsageError for an
 // unknown preset (listing those defined).
 std::vector<CorpusItemSpec> DesignCorpus(const Inventory& inventory, const std::string& preset,
                                          const std::filesystem::path& logatoms_file,
@@ -48,7 +55,8 @@ struct TimedPhone {
 // isolated vowels last 450 ms; in logatoms vowels x1.6, the final vowel x1.9, consonants x1.15;
 // in sentences the last vowel of each word x1.25 (French final accent; schwa excepted), the
 // last word's final vowel x1.7 and consonants after it x1.3, inner pauses 180 ms. Utterances
-// have 300 ms (+-50 ms) of silence before and after.
+// have item.edge_silence_s (300 ms unless the preset says otherwise; +-50 ms) of silence before and
+// after.
 std::vector<TimedPhone> TimeItem(const CorpusItemSpec& item, const Inventory& inventory,
                                  const Speaker& speaker, Rng* rng);
 

@@ -1,6 +1,9 @@
 #include "simulator/corpus.h"
 
+#include <algorithm>
 #include <map>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -74,6 +77,112 @@ TEST(Corpus, BadSentenceFileNamesTheLine) {
     FAIL();
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find("line 3: 'Q' is not in the fr inventory"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// The phone string of an item as training sees it: its silences, inner pauses, no word marks.
+std::vector<std::string> PhoneString(const CorpusItemSpec& item) {
+  std::vector<std::string> out = {"_"};
+  for (const std::string& t : item.tokens) {
+    if (t != "|") out.push_back(t);
+  }
+  out.push_back("_");
+  return out;
+}
+
+// Every relevant transition of `phones` (after the inventory's prior): per parameter, the string
+// from one phoneme that constrains it to the next, and from and to the pauses around them.
+std::vector<std::vector<std::string>> PriorTransitions(const std::vector<std::string>& phones,
+                                                       const Inventory& inventory) {
+  std::vector<std::vector<std::string>> out;
+  for (const LabialParam param : kAllLabialParams) {
+    int previous = -1;
+    for (int k = 0; k < static_cast<int>(phones.size()); ++k) {
+      const bool pause = phones[k] == "_";
+      if (!pause && !inventory.Get(phones[k]).Constrains(param)) continue;
+      if (previous >= 0 && !(pause && phones[previous] == "_")) {
+        out.emplace_back(phones.begin() + previous, phones.begin() + k + 1);
+      }
+      previous = k;
+    }
+  }
+  return out;
+}
+
+bool Contains(const std::vector<std::string>& phones, const std::vector<std::string>& part) {
+  return std::search(phones.begin(), phones.end(), part.begin(), part.end()) != phones.end();
+}
+
+TEST(Corpus, DemoPresetRecordsEveryTransitionItsTestSentenceNeeds) {
+  const Inventory fr = Inventory::Load("fr");
+  const auto items = Design("demo");
+  std::vector<const CorpusItemSpec*> train, test;
+  int train_sentences = 0, vowels = 0;
+  for (const auto& item : items) {
+    (item.split == Split::kTrain ? train : test).push_back(&item);
+    train_sentences += item.split == Split::kTrain && item.category == ItemCategory::kSentence;
+    vowels += item.category == ItemCategory::kVowel;
+    EXPECT_DOUBLE_EQ(item.edge_silence_s, 0.25);
+  }
+  ASSERT_EQ(test.size(), 1u);
+  EXPECT_EQ(test[0]->id, "s003");
+  EXPECT_GE(train_sentences, 4);  // the model selection's four folds
+  EXPECT_EQ(vowels, 4);           // the reference vowels a i u y
+  int transitions = 0;
+  for (const auto& key : PriorTransitions(PhoneString(*test[0]), fr)) {
+    ++transitions;
+    bool found = false;
+    for (const CorpusItemSpec* item : train) found |= Contains(PhoneString(*item), key);
+    std::string text;
+    for (const auto& s : key) text += s + " ";
+    EXPECT_TRUE(found) << "no training item holds " << text;
+  }
+  EXPECT_GT(transitions, 40);
+}
+
+TEST(Corpus, PresetLogatomsSentenceIdsAndEdgeSilence) {
+  const testing::TempDir dir;
+  const auto logatoms = dir.path() / "l.yaml";
+  WriteFileAtomically(logatoms,
+                      "language: fr\nreference_vowels: [a, i, u, y]\nvccv: []\npresets:\n"
+                      "  p:\n    vowels: [a]\n    cv_consonants: []\n    vcv_consonants: []\n"
+                      "    vccv: []\n    logatoms: [\"m o~\", \"o~ p E\", \"a p l a~\"]\n"
+                      "    sentences: [s003, s001]\n    edge_silence_s: 0.2\n"
+                      "  bad_id:\n    vowels: [a]\n    cv_consonants: []\n    vcv_consonants: []\n"
+                      "    sentences: [s999]\n"
+                      "  bad_symbol:\n    vowels: [a]\n    cv_consonants: []\n"
+                      "    vcv_consonants: []\n    logatoms: [\"a Q a\"]\n");
+  const Inventory fr = Inventory::Load("fr");
+  const auto items = DesignCorpus(fr, "p", logatoms, DataFile("corpus/fr_sentences.tsv"));
+  std::vector<std::string> ids;
+  for (const auto& item : items) ids.push_back(item.id);
+  EXPECT_EQ(ids, (std::vector<std::string>{"vowel_a", "cv_moN", "vcv_oNpE", "vccv_aplaN", "s001",
+                                           "s003"}));
+  EXPECT_EQ(items[1].category, ItemCategory::kCv);
+  EXPECT_EQ(items[2].category, ItemCategory::kVcv);
+  EXPECT_EQ(items[3].category, ItemCategory::kVccv);
+  EXPECT_EQ(items[4].split, Split::kTrain);
+  EXPECT_EQ(items[5].split, Split::kTest);
+  Speaker speaker;
+  Rng rng(3);
+  const auto phones = TimeItem(items[1], fr, speaker, &rng);
+  EXPECT_NEAR(phones.front().end_s, 0.2, 0.05 + 1e-12);
+  EXPECT_NEAR(phones.back().end_s - phones.back().start_s, 0.2, 0.05 + 1e-12);
+  try {
+    DesignCorpus(fr, "bad_id", logatoms, DataFile("corpus/fr_sentences.tsv"));
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("lists sentence 's999', which the file lacks"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    DesignCorpus(fr, "bad_symbol", logatoms, DataFile("corpus/fr_sentences.tsv"));
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("logatom 'a Q a': 'Q' is not in the inventory"),
               std::string::npos)
         << e.what();
   }

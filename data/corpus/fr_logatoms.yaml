@@ -79,8 +79,10 @@ vccv:
 # What each preset of `labial simulate` generates. vowels: "all" (every vowel of the inventory)
 # or a list; cv_consonants / vcv_consonants: "all" (every consonant, semivowels excluded) or a
 # list; vcv_pairs: "same" (V1 = V2) or "all" (every pair of reference vowels); vccv: "all" or a
-# list of the items above; sentences: how many train and test sentences of fr_sentences.tsv (in
-# file order).
+# list of the items above; train_sentences / test_sentences: how many train and test sentences of
+# fr_sentences.tsv (in file order), or sentences: a list of their ids; logatoms: further items
+# ("C V", "V C V", "V C C V", ...); edge_silence_s: the silence before and after each item
+# (default 0.3 s).
 presets:
   tiny:
     vowels: [a]
@@ -90,14 +92,25 @@ presets:
     vccv: ["i s t y"]
     train_sentences: 1
     test_sentences: 1
-  demo:                          # sized so that rendering stays under a minute on 2 cores
+  # The demo: the paper's systematic design reduced to what its test sentence needs. The test
+  # sentence is the file's first (s003, "Mon pere a plante un pommier dans le jardin.", 5
+  # bilabial closures). Every vowel-to-vowel window of it (V C* V across word boundaries, and the
+  # C V after its opening pause) is a logatom, so that every relevant transition of every
+  # parameter is recorded in isolation; the isolated reference vowels give Eq. 2 its targets;
+  # four training sentences, chosen greedily from the train split by the transitions of the test
+  # sentence they hold per second of speech, give the cross-validation its four folds and the
+  # transitions in running speech. Edge silences of 250 ms (>= rest_min_pause_s, so phrase
+  # boundaries still count) keep the recording, and its images, short.
+  demo:
     vowels: [a, i, u, y]
     cv_consonants: []
-    vcv_consonants: [p, t, S]
+    vcv_consonants: []
     vcv_pairs: same
-    vccv: ["i s t y", "a p l a"]
-    train_sentences: 2
-    test_sentences: 1
+    vccv: []
+    logatoms: ["m o~", "o~ p E", "E R a", "a p l a~", "a~ t e", "e 9~", "9~ p O", "O m j e",
+               "e d a~", "a~ l @", "@ Z a", "a R d e~"]
+    sentences: [s003, s074, s088, s094, s067]
+    edge_silence_s: 0.25
   paper:
     vowels: all
     cv_consonants: all
