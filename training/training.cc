@@ -552,8 +552,8 @@ StOnPrDependency FitStOnPr(const std::vector<const TrainingItem*>& items,
   }
   d.used = options.use_st_on_pr && ranges[st].available && ranges[pr].available &&
            d.num_samples >= 3 && d.correlation <= options.st_on_pr_max_correlation;
-  Log().info("ST on PR: slope {:.3f} mm/mm, r = {:.3f} over {} samples: {}", d.slope, d.correlation,
-             n, d.used ? "used" : "not used");
+  Log().debug("ST on PR: slope {:.3f} mm/mm, r = {:.3f} over {} samples: {}", d.slope,
+              d.correlation, n, d.used ? "used" : "not used");
   return d;
 }
 
