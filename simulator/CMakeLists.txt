@@ -5,6 +5,8 @@ labial_add_library(NAME labial_simulator
     random.h
     speaker.h speaker.cc
     articulation.h articulation.cc
+    ohman.h ohman.cc
+    gestural.h gestural.cc
     corpus.h corpus.cc
     face.h face.cc
     rig.h rig.cc
@@ -17,6 +19,7 @@ labial_add_library(NAME labial_simulator
 labial_add_test(NAME simulator_tests
   SRCS
     articulation_test.cc
+    speaker_models_test.cc
     speaker_test.cc
     corpus_test.cc
     render_test.cc

@@ -6,16 +6,16 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "simulator/gestural.h"
+#include "simulator/ohman.h"
 #include "simulator/random.h"
 
 namespace labial::sim {
 
 bool ArticulationOptions::Check() const { return rate_hz > 0 && substeps >= 1; }
 
-namespace {
+namespace internal {
 
-// Gesture onset for constraining segment k of a parameter whose previous constraining segment
-// is j (-1: none), by the speaker's strategy.
 double GestureOnset(const std::vector<ArticulatorySegment>& segs, int j, int k,
                     const Speaker& speaker) {
   const double on = segs[k].start_s;
@@ -37,8 +37,7 @@ double GestureOnset(const std::vector<ArticulatorySegment>& segs, int j, int k,
   return std::clamp(t, prev_centre, on);
 }
 
-// Exact step of x'' = -2 w x' - w^2 (x - target) over dt.
-void Step(double target, double w, double dt, double* x, double* v) {
+void DampedStep(double target, double w, double dt, double* x, double* v) {
   const double e0 = *x - target;
   const double a = *v + w * e0;
   const double decay = std::exp(-w * dt);
@@ -46,10 +45,7 @@ void Step(double target, double w, double dt, double* x, double* v) {
   *v = (*v - w * a * dt) * decay;
 }
 
-}  // namespace
-
-Articulation Articulate(const std::vector<ArticulatorySegment>& segs, const Speaker& speaker,
-                        const ArticulationOptions& options, std::uint64_t seed) {
+void CheckSegments(const std::vector<ArticulatorySegment>& segs) {
   if (segs.empty()) throw DataError("articulation: no segments");
   for (std::size_t i = 0; i < segs.size(); ++i) {
     if (!(segs[i].end_s > segs[i].start_s)) {
@@ -62,8 +58,38 @@ Articulation Articulate(const std::vector<ArticulatorySegment>& segs, const Spea
                       segs[i].symbol, segs[i].start_s, segs[i - 1].end_s));
     }
   }
-  Rng rng(seed);
-  Articulation out;
+}
+
+Eigen::Index FrameCount(const std::vector<ArticulatorySegment>& segs, double rate_hz) {
+  const double t0 = segs.front().start_s;
+  const double t1 = segs.back().end_s;
+  return static_cast<Eigen::Index>(std::floor((t1 - t0) * rate_hz + 1e-9)) + 1;
+}
+
+void ApplyCouplingAndContact(const Speaker& speaker, ParamTracks* params) {
+  constexpr int kLA = static_cast<int>(LabialParam::kLA);
+  constexpr int kPR = static_cast<int>(LabialParam::kPR);
+  constexpr int kST = static_cast<int>(LabialParam::kST);
+  for (Eigen::Index f = 0; f < params->values.rows(); ++f) {
+    auto row = params->values.row(f);
+    row(kST) -= speaker.st_per_pr * (row(kPR) - speaker.rest_mm[kPR]);
+    row(kLA) = std::max(speaker.closure_mm, row(kLA));
+  }
+}
+
+}  // namespace internal
+
+namespace {
+
+using internal::DampedStep;
+using internal::GestureOnset;
+
+// Per parameter, a gesture for each constraining phone, timed by the strategy, with the
+// token-to-token variability drawn from `rng`.
+std::array<std::vector<Gesture>, kNumLabialParams> TargetApproximationGestures(
+    const std::vector<ArticulatorySegment>& segs, const Speaker& speaker,
+    const ArticulationOptions& options, Rng* rng) {
+  std::array<std::vector<Gesture>, kNumLabialParams> gestures;
   std::vector<PhoneTargets> targets(segs.size());
   for (std::size_t i = 0; i < segs.size(); ++i) targets[i] = speaker.Targets(segs[i].phone);
 
@@ -90,20 +116,27 @@ Articulation Articulate(const std::vector<ArticulatorySegment>& segs, const Spea
             std::clamp(6.0 / std::max(reach, 1e-3), speaker.min_stiffness_per_s, t.stiffness_per_s);
       }
       if (options.variability && segs[k].phone.kind != PhoneClass::Kind::kSilence) {
-        g.target_mm += rng.Normal(0.0, speaker.target_sd_mm[p]);
-        g.onset_s += rng.Normal(0.0, speaker.onset_sd_s);
-        g.stiffness_per_s *= std::max(0.5, 1.0 + rng.Normal(0.0, speaker.stiffness_sd));
+        g.target_mm += rng->Normal(0.0, speaker.target_sd_mm[p]);
+        g.onset_s += rng->Normal(0.0, speaker.onset_sd_s);
+        g.stiffness_per_s *= std::max(0.5, 1.0 + rng->Normal(0.0, speaker.stiffness_sd));
       }
       g.onset_s = std::max(g.onset_s, prev_onset + 0.005);
       prev_onset = g.onset_s;
-      out.gestures[p].push_back(g);
+      gestures[p].push_back(g);
       prev = k;
     }
   }
+  return gestures;
+}
 
+Articulation ArticulateTargetApproximation(const std::vector<ArticulatorySegment>& segs,
+                                           const Speaker& speaker,
+                                           const ArticulationOptions& options, std::uint64_t seed) {
+  Rng rng(seed);
+  Articulation out;
+  out.gestures = TargetApproximationGestures(segs, speaker, options, &rng);
   const double t0 = segs.front().start_s;
-  const double t1 = segs.back().end_s;
-  const auto frames = static_cast<Eigen::Index>(std::floor((t1 - t0) * options.rate_hz + 1e-9)) + 1;
+  const Eigen::Index frames = internal::FrameCount(segs, options.rate_hz);
   out.params.rate_hz = options.rate_hz;
   out.params.start_s = t0;
   out.params.values.resize(frames, kNumLabialParams);
@@ -127,7 +160,7 @@ Articulation Articulate(const std::vector<ArticulatorySegment>& segs, const Spea
         }
         double h = std::min(dt, tf - t);
         if (next < gs.size() && gs[next].onset_s < t + h) h = std::max(gs[next].onset_s - t, 1e-9);
-        Step(target, w, h, &x, &v);
+        DampedStep(target, w, h, &x, &v);
         t += h;
       }
       while (next < gs.size() && gs[next].onset_s <= t + 1e-12) {
@@ -138,16 +171,24 @@ Articulation Articulate(const std::vector<ArticulatorySegment>& segs, const Spea
       out.params.values(f, p) = x;
     }
   }
-  // Interdependencies: stretching falls as protrusion rises; the lip gap is clipped at contact.
-  constexpr int kLA = static_cast<int>(LabialParam::kLA);
-  constexpr int kPR = static_cast<int>(LabialParam::kPR);
-  constexpr int kST = static_cast<int>(LabialParam::kST);
-  for (Eigen::Index f = 0; f < frames; ++f) {
-    auto row = out.params.values.row(f);
-    row(kST) -= speaker.st_per_pr * (row(kPR) - speaker.rest_mm[kPR]);
-    row(kLA) = std::max(speaker.closure_mm, row(kLA));
-  }
+  internal::ApplyCouplingAndContact(speaker, &out.params);
   return out;
+}
+
+}  // namespace
+
+Articulation Articulate(const std::vector<ArticulatorySegment>& segs, const Speaker& speaker,
+                        const ArticulationOptions& options, std::uint64_t seed) {
+  internal::CheckSegments(segs);
+  switch (speaker.model) {
+    case SpeakerModel::kTargetApproximation:
+      return ArticulateTargetApproximation(segs, speaker, options, seed);
+    case SpeakerModel::kOhman:
+      return ArticulateOhman(segs, speaker, options, seed);
+    case SpeakerModel::kGestural:
+      return ArticulateGestural(segs, speaker, options, seed);
+  }
+  throw DataError("articulation: unknown speaker model");
 }
 
 }  // namespace labial::sim

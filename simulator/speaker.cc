@@ -95,6 +95,30 @@ class Reader {
   std::string file_;
 };
 
+// The model-specific sections, `ohman:` and `gestural:` (times in ms in the file).
+void ReadModelSections(const Reader& r, Speaker* s) {
+  auto ms = [&](const std::string& a, const std::string& b, double* seconds) {
+    double v = *seconds * 1000;
+    r.Get(a, b, &v);
+    *seconds = v / 1000;
+  };
+  OhmanParams& o = s->ohman;
+  r.GetParams("ohman", "coarticulation", &o.coarticulation);
+  ms("ohman", "consonant_rise_ms", &o.consonant_rise_s);
+  ms("ohman", "consonant_fall_ms", &o.consonant_fall_s);
+  r.GetParams("ohman", "damping_per_s", &o.damping_per_s);
+  GesturalParams& g = s->gestural;
+  r.Get("gestural", "vowel_strength", &g.vowel_strength);
+  r.Get("gestural", "consonant_strength", &g.consonant_strength);
+  ms("gestural", "activation_ramp_ms", &g.activation_ramp_s);
+  ms("gestural", "release_ms", &g.release_s);
+  ms("gestural", "consonant_lead_ms", &g.consonant_lead_s);
+  r.Get("gestural", "neutral_stiffness_per_s", &g.neutral_stiffness_per_s);
+  r.Get("gestural", "jaw_lip_ratio", &g.jaw_lip_ratio);
+  r.Get("gestural", "jaw_weight", &g.jaw_weight);
+  r.Get("gestural", "contact_stiffness_per_s", &g.contact_stiffness_per_s);
+}
+
 }  // namespace
 
 PhoneClass PhoneClass::FromPhoneme(const Phoneme& ph) {
@@ -192,6 +216,47 @@ const char* StrategyName(Strategy strategy) {
       return "expansionist";
   }
   return "?";
+}
+
+bool ParseStrategy(const std::string& name, Strategy* strategy) {
+  for (Strategy s : {Strategy::kTimeLocked, Strategy::kLookAhead, Strategy::kExpansionist}) {
+    if (name == StrategyName(s)) {
+      *strategy = s;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* SpeakerModelName(SpeakerModel model) {
+  switch (model) {
+    case SpeakerModel::kTargetApproximation:
+      return "ta";
+    case SpeakerModel::kOhman:
+      return "ohman";
+    case SpeakerModel::kGestural:
+      return "gestural";
+  }
+  return "?";
+}
+
+bool ParseSpeakerModel(const std::string& name, SpeakerModel* model) {
+  for (SpeakerModel m :
+       {SpeakerModel::kTargetApproximation, SpeakerModel::kOhman, SpeakerModel::kGestural}) {
+    if (name == SpeakerModelName(m)) {
+      *model = m;
+      return true;
+    }
+  }
+  return false;
+}
+
+void Speaker::SetMarkerDistanceAtClosure(double distance_mm) {
+  const double shift = distance_mm - closure_mm;
+  closure_mm = distance_mm;
+  rest_mm[kLA] += shift;
+  for (double& la : vowel_la_mm) la += shift;
+  labiodental_la_mm += shift;
 }
 
 PhoneTargets Speaker::Targets(const PhoneClass& phone) const {
@@ -299,6 +364,31 @@ void Speaker::Validate(const std::string& file) const {
   if (mouth_width_mm < 20 || mouth_width_mm > 90) fail("face.mouth_width_mm must be in [20, 90]");
   if (face_scale < 0.5 || face_scale > 2) fail("face.scale must be in [0.5, 2]");
   if (head_rotation_deg < 0 || head_translation_mm < 0) fail("head motion must be >= 0");
+  if (rest_mm[kLA] < closure_mm) fail("rest.LA must be >= closure_mm");
+  for (double w : ohman.coarticulation) {
+    if (w < 0 || w > 1) fail("ohman.coarticulation: every w_c must be in [0, 1]");
+  }
+  if (ohman.consonant_rise_s <= 0 || ohman.consonant_rise_s > 0.3 || ohman.consonant_fall_s <= 0 ||
+      ohman.consonant_fall_s > 0.3) {
+    fail("ohman.consonant_rise_ms and consonant_fall_ms must be in (0, 300]");
+  }
+  for (double w : ohman.damping_per_s) {
+    if (w < 5 || w > 500) fail("ohman.damping_per_s must be in [5, 500]");
+  }
+  const GesturalParams& g = gestural;
+  if (g.vowel_strength <= 0 || g.consonant_strength <= 0)
+    fail("gestural: blending strengths must be positive");
+  if (g.activation_ramp_s <= 0 || g.activation_ramp_s > 0.2)
+    fail("gestural.activation_ramp_ms must be in (0, 200]");
+  if (g.release_s < 0 || g.release_s > 0.2) fail("gestural.release_ms must be in [0, 200]");
+  if (g.consonant_lead_s < 0 || g.consonant_lead_s > 0.3)
+    fail("gestural.consonant_lead_ms must be in [0, 300]");
+  if (g.neutral_stiffness_per_s <= 0) fail("gestural.neutral_stiffness_per_s must be positive");
+  if (g.jaw_lip_ratio < 0 || g.jaw_lip_ratio > 1.5)
+    fail("gestural.jaw_lip_ratio must be in [0, 1.5]");
+  if (g.jaw_weight <= 0) fail("gestural.jaw_weight must be positive");
+  if (g.contact_stiffness_per_s < 100 || g.contact_stiffness_per_s > 2000)
+    fail("gestural.contact_stiffness_per_s must be in [100, 2000]");
 }
 
 Speaker ParseSpeaker(const std::string& yaml_text, const std::string& file) {
@@ -314,15 +404,15 @@ Speaker ParseSpeaker(const std::string& yaml_text, const std::string& file) {
   const Reader r(root, file);
   r.GetString("speaker", "id", &s.id);
   r.GetString("speaker", "language", &s.language);
+  std::string model = SpeakerModelName(s.model);
+  r.GetString("model", "", &model);
+  if (!ParseSpeakerModel(model, &s.model)) {
+    throw DataError(file, r.Place("model", "", root["model"]),
+                    "unknown model '" + model + "' (ta, ohman, gestural)");
+  }
   std::string strategy = StrategyName(s.strategy);
   r.GetString("strategy", "", &strategy);
-  if (strategy == "time_locked") {
-    s.strategy = Strategy::kTimeLocked;
-  } else if (strategy == "look_ahead") {
-    s.strategy = Strategy::kLookAhead;
-  } else if (strategy == "expansionist") {
-    s.strategy = Strategy::kExpansionist;
-  } else {
+  if (!ParseStrategy(strategy, &s.strategy)) {
     throw DataError(file, r.Place("strategy", "", root["strategy"]),
                     "unknown strategy '" + strategy + "' (time_locked, look_ahead, expansionist)");
   }
@@ -369,6 +459,16 @@ Speaker ParseSpeaker(const std::string& yaml_text, const std::string& file) {
   r.Get("face", "scale", &s.face_scale);
   r.Get("face", "head_rotation_deg", &s.head_rotation_deg);
   r.Get("face", "head_translation_mm", &s.head_translation_mm);
+  ReadModelSections(r, &s);
+  double marker_distance = -1.0;
+  r.Get("lip_markers", "distance_at_closure_mm", &marker_distance);
+  if (root["lip_markers"] && root["lip_markers"]["distance_at_closure_mm"]) {
+    if (marker_distance < 0) {
+      throw DataError(file, r.Place("lip_markers", "distance_at_closure_mm", root["lip_markers"]),
+                      "expected a distance >= 0 mm");
+    }
+    s.SetMarkerDistanceAtClosure(marker_distance);
+  }
   s.Validate(file);
   return s;
 }

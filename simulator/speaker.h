@@ -59,6 +59,45 @@ enum class Strategy {
                   // interval but never shortened
 };
 const char* StrategyName(Strategy strategy);  // "time_locked", "look_ahead", "expansionist"
+// Parses a strategy name; false when unknown.
+bool ParseStrategy(const std::string& name, Strategy* strategy);
+
+// The articulatory model that turns a speaker's timed phones into trajectories (simulator/
+// README.md): structurally different speakers for the same targets, timing and face.
+enum class SpeakerModel {
+  kTargetApproximation,  // "ta": critically damped movements from one constraining phone's
+                         // target to the next (simulator/articulation.h)
+  kOhman,     // "ohman": Öhman's numerical model, consonant gestures superimposed on a vowel-to-
+              // vowel movement through a coarticulation function (simulator/ohman.h)
+  kGestural,  // "gestural": a gestural score in the manner of task dynamics, blended critically
+              // damped tract-variable gestures on a jaw/lips structure (simulator/gestural.h)
+};
+const char* SpeakerModelName(SpeakerModel model);  // "ta", "ohman", "gestural"
+bool ParseSpeakerModel(const std::string& name, SpeakerModel* model);
+
+// Öhman's model (Öhman 1966, 1967), per parameter: s = v + k(t) w_c (c - v), the vowel-to-vowel
+// movement v, the consonant target c, its time function k and its coarticulation function w_c;
+// the commanded s is then damped by a critically damped second-order system.
+struct OhmanParams {
+  // w_c for the parameters a consonant constrains (0 for those it leaves free).
+  std::array<double, kNumLabialParams> coarticulation = {1.0, 0.85, 0.8, 0.6};
+  double consonant_rise_s = 0.07;  // k(t) rises from 0 to 1 over this before the consonant
+  double consonant_fall_s = 0.06;  // and falls back to 0 over this after it
+  std::array<double, kNumLabialParams> damping_per_s = {60, 30, 32, 36};  // natural frequency
+};
+
+// The gestural-score speaker (Saltzman & Munhall 1989; Browman & Goldstein 1992).
+struct GesturalParams {
+  double vowel_strength = 1.0;      // blending strength of vowel gestures
+  double consonant_strength = 8.0;  // and of consonant constrictions (stronger)
+  double activation_ramp_s = 0.03;  // activation rises and falls linearly over this
+  double release_s = 0.03;          // a gesture stays active this long after its segment
+  double consonant_lead_s = 0.06;   // consonant gestures activate this long before the segment
+  double neutral_stiffness_per_s = 12.0;  // the neutral attractor (no active gesture)
+  double jaw_lip_ratio = 0.7;  // lip aperture opened per mm of jaw opening (lower lip on the jaw)
+  double jaw_weight = 3.0;     // articulator weight of the jaw against the lips' 1 (heavier)
+  double contact_stiffness_per_s = 400.0;  // lip tissue at contact: stops the virtual closure
+};
 
 // What one phone asks of one labial parameter.
 struct ParamTarget {
@@ -74,6 +113,10 @@ struct Speaker {
   std::string id = "spk";
   std::string language = "fr";
   std::string source;  // the YAML text it was loaded from (copied into the corpus)
+
+  SpeakerModel model = SpeakerModel::kTargetApproximation;
+  OhmanParams ohman;
+  GesturalParams gestural;
 
   Strategy strategy = Strategy::kLookAhead;
   double lead_s = 0.08;         // time-locked / expansionist minimum: onset before the segment
@@ -125,6 +168,10 @@ struct Speaker {
 
   // The targets of a phone of this class.
   PhoneTargets Targets(const PhoneClass& phone) const;
+  // Moves the LA scale so that the lip markers are `closure_mm` apart at lip contact (0: inner
+  // lip markers that meet; ~10: painted outer-lip markers), keeping every lip gap as it was:
+  // closure_mm, the rest LA, the vowels' LA and the labiodental LA all move by the difference.
+  void SetMarkerDistanceAtClosure(double closure_mm);
   // Throws DataError when a value is out of range (negative stiffness, ...).
   void Validate(const std::string& file) const;
 };
