@@ -11,6 +11,7 @@
 #include "core/data_dir.h"
 #include "core/error.h"
 #include "simulator/simulate.h"
+#include "simulator/speaker.h"
 
 namespace labial::cli {
 namespace {
@@ -18,6 +19,9 @@ namespace {
 struct SimulateFlags {
   std::string preset = "tiny";
   std::string speaker = "spk_lookahead.yaml";
+  std::string model;         // empty: the speaker file's
+  std::string strategy;      // empty: the speaker file's
+  double closure_mm = -1.0;  // < 0: the speaker file's
   std::uint64_t seed = 1;
   std::string out;
   bool no_render = false;
@@ -45,20 +49,52 @@ std::filesystem::path ResolveSpeaker(const std::string& name) {
                   "no such speaker file (nor in " + (DataDir() / "speakers").string() + ")");
 }
 
+void SetSpeakerOverrides(const SimulateFlags& flags, sim::SimulateOptions* options) {
+  if (!flags.model.empty()) {
+    sim::SpeakerModel model;
+    if (!sim::ParseSpeakerModel(flags.model, &model)) {
+      throw UsageError("--model " + flags.model + ": ta, ohman or gestural");
+    }
+    options->model = model;
+  }
+  if (!flags.strategy.empty()) {
+    sim::Strategy strategy;
+    if (!sim::ParseStrategy(flags.strategy, &strategy)) {
+      throw UsageError("--strategy " + flags.strategy + ": look_ahead, time_locked, expansionist");
+    }
+    options->strategy = strategy;
+  }
+  if (flags.closure_mm >= 0) options->marker_distance_at_closure_mm = flags.closure_mm;
+}
+
 void SetupSimulate(CLI::App& app) {
   auto flags = std::make_shared<SimulateFlags>();
   CLI::App* sub = app.add_subcommand(
       "simulate",
-      "Generate a simulated corpus: a synthetic speaker's articulation (target-approximation "
-      "dynamics), painted face markers, a calibrated stereo rig at 120 Hz, rendered images and "
+      "Generate a simulated corpus: a synthetic speaker's articulation (target approximation, "
+      "Öhman's numerical model or a task-dynamics gestural score), painted face markers, a "
+      "calibrated stereo rig at 120 Hz, rendered images and "
       "chessboard images, TextGrids, ground truth in HDF5 and the manifest");
   sub->add_option("--preset", flags->preset,
                   "tiny (unit tests), demo (the main job), paper (the full design)")
       ->capture_default_str();
   sub->add_option("--speaker", flags->speaker,
                   "Speaker YAML file, or the name of one in the data folder's speakers/ "
-                  "(spk_lookahead, spk_timelocked, spk_expansionist)")
+                  "(spk_lookahead, spk_timelocked, spk_expansionist, spk_ohman, spk_gestural)")
       ->capture_default_str();
+  sub->add_option("--model", flags->model,
+                  "Articulatory model, overriding the speaker file's `model`: ta (target "
+                  "approximation), ohman (Öhman's vowel-to-vowel movement with superimposed "
+                  "consonants), gestural (task-dynamics gestural score)")
+      ->check(CLI::IsMember({"ta", "ohman", "gestural"}));
+  sub->add_option("--strategy", flags->strategy,
+                  "Anticipation strategy, overriding the speaker file's `strategy`")
+      ->check(CLI::IsMember({"look_ahead", "time_locked", "expansionist"}));
+  sub->add_option("--closure-mm", flags->closure_mm,
+                  "Distance of the LA lip markers at lip contact, mm, overriding the speaker "
+                  "file's (0: inner lip markers that meet; ~10: painted outer-lip markers); every "
+                  "LA target moves with it, the lip gaps stay")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--seed", flags->seed, "Random seed: the same seed gives the same bytes")
       ->capture_default_str();
   sub->add_option("--out", flags->out, "Corpus folder to write")->required();
@@ -101,6 +137,7 @@ void SetupSimulate(CLI::App& app) {
     sim::SimulateOptions options;
     options.preset = flags->preset;
     options.speaker_file = ResolveSpeaker(flags->speaker);
+    SetSpeakerOverrides(*flags, &options);
     options.seed = flags->seed;
     options.out_dir = flags->out;
     options.render = !flags->no_render;

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "core/annotation/annotation.h"
 #include "core/atomic_file.h"
@@ -103,156 +104,193 @@ std::array<double, kNumLabialParams> ParamsAt(const ParamTracks& params, double 
   return v;
 }
 
-ItemResult SimulateItem(const CorpusItemSpec& item, Session* session) {
-  const SimulateOptions& o = *session->options;
-  const Speaker& speaker = session->speaker;
-  const FaceModel& face = *session->face;
-  const Rig& rig = session->rig;
-  Rng rng = Rng::ForPart(o.seed, item.id);
-  ItemResult result;
-
-  // Timing and articulation.
-  const std::vector<TimedPhone> phones = TimeItem(item, session->inventory, speaker, &rng);
+// The item's timing and articulation. The item's generator draws the timing, then the
+// articulation's seed (the head motion's seed and the occlusions follow from the same generator).
+struct ItemArticulation {
+  std::vector<TimedPhone> phones;
+  Articulation articulation;
+};
+ItemArticulation ArticulateItem(const CorpusItemSpec& item, const Session& session, Rng* rng) {
+  ItemArticulation out;
+  out.phones = TimeItem(item, session.inventory, session.speaker, rng);
   ArticulationOptions aopt;
-  aopt.rate_hz = rig.rate_hz;
-  const Articulation art =
-      Articulate(Segments(phones, session->inventory), speaker, aopt, rng.Next());
-  const ParamTracks& params = art.params;
+  aopt.rate_hz = session.rig.rate_hz;
+  out.articulation =
+      Articulate(Segments(out.phones, session.inventory), session.speaker, aopt, rng->Next());
+  return out;
+}
+
+// Markers per frame in the head and world frames, and the head pose.
+struct ItemMarkers {
+  MarkerTracks head, world;
+  Eigen::MatrixXd head_pose;  // frames x 12: R row-major, t
+  std::vector<Eigen::Isometry3d> head_iso;
+};
+ItemMarkers PlaceMarkers(const ParamTracks& params, const FaceModel& face, const Rig& rig,
+                         const HeadMotion& head_motion) {
   const std::size_t frames = params.num_frames();
   const std::size_t m = face.size();
-  result.frames = frames;
-  result.duration_s = phones.back().end_s;
-  const HeadMotion head_motion(speaker, rng.Next());
-
-  // Markers per frame, head and world frames.
-  MarkerTracks head, world;
+  ItemMarkers out;
+  MarkerTracks& head = out.head;
+  MarkerTracks& world = out.world;
   head.rate_hz = world.rate_hz = rig.rate_hz;
   head.frame = MarkerFrame::kHead;
   world.frame = MarkerFrame::kWorld;
   head.names = world.names = face.names();
   head.positions.resize(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(3 * m));
   world.positions.resizeLike(head.positions);
-  Eigen::MatrixXd head_pose(static_cast<Eigen::Index>(frames), 12);
-  std::vector<Eigen::Isometry3d> head_iso(frames);
+  out.head_pose.resize(static_cast<Eigen::Index>(frames), 12);
+  out.head_iso.resize(frames);
   for (std::size_t f = 0; f < frames; ++f) {
     const auto fi = static_cast<Eigen::Index>(f);
     const Eigen::Matrix3Xd pose = face.Pose(ParamsAt(params, params.time(f)));
     const Eigen::Isometry3d h = head_motion.At(params.time(f), rig.head_placement);
-    head_iso[f] = h;
+    out.head_iso[f] = h;
     for (std::size_t k = 0; k < m; ++k) {
       const auto ki = static_cast<Eigen::Index>(k);
       head.positions.block<1, 3>(fi, 3 * ki) = pose.col(ki).transpose();
       world.positions.block<1, 3>(fi, 3 * ki) = (h * pose.col(ki)).transpose();
     }
     for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) head_pose(fi, 3 * r + c) = h.linear()(r, c);
-      head_pose(fi, 9 + r) = h.translation()(r);
+      for (int c = 0; c < 3; ++c) out.head_pose(fi, 3 * r + c) = h.linear()(r, c);
+      out.head_pose(fi, 9 + r) = h.translation()(r);
     }
   }
+  return out;
+}
 
-  // Lip-corner occlusions: in one camera, for 50 to 250 ms.
-  struct Occlusion {
-    int camera;
-    std::size_t marker, first, last;
-  };
+// A lip corner hidden in one camera, for 50 to 250 ms.
+struct Occlusion {
+  int camera;
+  std::size_t marker, first, last;
+};
+std::vector<Occlusion> DrawOcclusions(std::size_t frames, const FaceModel& face, const Rig& rig,
+                                      double probability, Rng* rng) {
   std::vector<Occlusion> occlusions;
   for (const char* corner : {"LC", "RC"}) {
-    if (rng.Uniform() < o.corner_occlusion_probability && frames > 2) {
+    if (rng->Uniform() < probability && frames > 2) {
       Occlusion oc;
-      oc.camera = rng.Uniform() < 0.5 ? 0 : 1;
+      oc.camera = rng->Uniform() < 0.5 ? 0 : 1;
       oc.marker = static_cast<std::size_t>(face.Index(corner));
-      const auto len = static_cast<std::size_t>(std::ceil(rng.Uniform(0.05, 0.25) * rig.rate_hz));
-      oc.first = static_cast<std::size_t>(rng.Uniform() * static_cast<double>(frames));
+      const auto len = static_cast<std::size_t>(std::ceil(rng->Uniform(0.05, 0.25) * rig.rate_hz));
+      oc.first = static_cast<std::size_t>(rng->Uniform() * static_cast<double>(frames));
       oc.last = std::min(frames - 1, oc.first + len);
       occlusions.push_back(oc);
     }
   }
-  result.occlusions = occlusions.size();
+  return occlusions;
+}
 
-  // Visibility and true image positions per camera.
+// Per camera: true image positions (NaN when not visible), visibility, dropped frames.
+struct CameraTruth {
   std::array<Eigen::MatrixXd, 2> pixels, visible, dropped;
-  const Camera* cams[2] = {&rig.left, &rig.right};
+  std::size_t dropped_frames = 0;
+};
+CameraTruth ProjectMarkers(const CorpusItemSpec& item, const ItemMarkers& markers,
+                           const std::vector<Occlusion>& occlusions, const Session& session) {
+  const SimulateOptions& o = *session.options;
+  const FaceModel& face = *session.face;
+  const std::size_t frames = static_cast<std::size_t>(markers.world.positions.rows());
+  const std::size_t m = face.size();
+  CameraTruth out;
+  const Camera* cams[2] = {&session.rig.left, &session.rig.right};
   for (int c = 0; c < 2; ++c) {
-    pixels[c].setConstant(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(2 * m),
-                          kGap);
-    visible[c].setZero(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(m));
-    dropped[c].setZero(static_cast<Eigen::Index>(frames), 1);
+    out.pixels[c].setConstant(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(2 * m),
+                              kGap);
+    out.visible[c].setZero(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(m));
+    out.dropped[c].setZero(static_cast<Eigen::Index>(frames), 1);
     Rng drop_rng = Rng::ForPart(o.seed, item.id + "/drop/" + kCameras[c]);
     for (std::size_t f = 0; f < frames; ++f) {
       const auto fi = static_cast<Eigen::Index>(f);
       if (f > 0 && drop_rng.Uniform() < o.drop_frame_probability) {
-        dropped[c](fi, 0) = 1;
-        ++result.dropped;
+        out.dropped[c](fi, 0) = 1;
+        ++out.dropped_frames;
       }
       for (std::size_t k = 0; k < m; ++k) {
         const auto ki = static_cast<Eigen::Index>(k);
-        const Eigen::Vector3d p = world.positions.block<1, 3>(fi, 3 * ki).transpose();
-        const Eigen::Vector3d n = head_iso[f].linear() * face.markers()[k].normal;
+        const Eigen::Vector3d p = markers.world.positions.block<1, 3>(fi, 3 * ki).transpose();
+        const Eigen::Vector3d n = markers.head_iso[f].linear() * face.markers()[k].normal;
         Eigen::Vector2d px;
         bool vis = cams[c]->Project(p, &px) && px.x() >= 3 && px.y() >= 3 &&
                    px.x() <= cams[c]->width - 4 && px.y() <= cams[c]->height - 4 &&
-                   (session->renderers.empty() || session->renderers[c]->Facing(p, n));
+                   (session.renderers.empty() || session.renderers[c]->Facing(p, n));
         for (const Occlusion& oc : occlusions) {
           if (oc.camera == c && oc.marker == k && f >= oc.first && f <= oc.last) vis = false;
         }
         if (vis) {
-          visible[c](fi, ki) = 1;
-          pixels[c](fi, 2 * ki) = px.x();
-          pixels[c](fi, 2 * ki + 1) = px.y();
+          out.visible[c](fi, ki) = 1;
+          out.pixels[c](fi, 2 * ki) = px.x();
+          out.pixels[c](fi, 2 * ki + 1) = px.y();
         }
       }
     }
   }
+  return out;
+}
 
-  // Rendering.
-  if (o.render) {
-    const int samples = std::max(1, o.render_options.blur_samples);
-    for (int c = 0; c < 2; ++c) {
-      const fs::path dir = o.out_dir / "rec" / item.id / kCameras[c];
-      fs::create_directories(dir);
-      Rng noise_rng = Rng::ForPart(o.seed, item.id + "/noise/" + kCameras[c]);
-      cv::Mat previous;
-      for (std::size_t f = 0; f < frames; ++f) {
-        const auto fi = static_cast<Eigen::Index>(f);
-        cv::Mat image;
-        if (dropped[c](fi, 0) > 0 && !previous.empty()) {
-          image = previous;
-        } else {
-          std::vector<MarkerInstance> instances;
-          std::vector<Eigen::Matrix3Xd> poses(static_cast<std::size_t>(samples));
-          std::vector<Eigen::Isometry3d> heads(static_cast<std::size_t>(samples));
-          for (int s = 0; s < samples; ++s) {
-            const double dt = samples == 1
-                                  ? 0.0
-                                  : (static_cast<double>(s) / (samples - 1) - 0.5) * rig.exposure_s;
-            const double t = params.time(f) + dt;
-            poses[static_cast<std::size_t>(s)] = face.Pose(ParamsAt(params, t));
-            heads[static_cast<std::size_t>(s)] = head_motion.At(t, rig.head_placement);
-          }
-          for (std::size_t k = 0; k < m; ++k) {
-            if (visible[c](fi, static_cast<Eigen::Index>(k)) == 0) continue;
-            MarkerInstance inst;
-            for (int s = 0; s < samples; ++s) {
-              const auto& h = heads[static_cast<std::size_t>(s)];
-              inst.centres.push_back(
-                  h * poses[static_cast<std::size_t>(s)].col(static_cast<Eigen::Index>(k)));
-              inst.normals.push_back(h.linear() * face.markers()[k].normal);
-            }
-            instances.push_back(std::move(inst));
-          }
-          image = session->renderers[c]->RenderFrame(instances, &noise_rng, true);
-        }
-        const fs::path file = dir / fmt::format("{:05d}.png", f);
-        if (!cv::imwrite(file.string(), image, kPngParams)) {
-          throw DataError(file, "", "cannot write the image");
-        }
-        previous = image;
-        ++result.images;
+// One camera image of frame f: the visible markers at `samples` instants of the exposure.
+cv::Mat RenderFrame(const ParamTracks& params, const HeadMotion& head_motion,
+                    const CameraTruth& truth, int c, std::size_t f, const Session& session,
+                    Rng* noise_rng) {
+  const FaceModel& face = *session.face;
+  const Rig& rig = session.rig;
+  const int samples = std::max(1, session.options->render_options.blur_samples);
+  const auto fi = static_cast<Eigen::Index>(f);
+  std::vector<MarkerInstance> instances;
+  std::vector<Eigen::Matrix3Xd> poses(static_cast<std::size_t>(samples));
+  std::vector<Eigen::Isometry3d> heads(static_cast<std::size_t>(samples));
+  for (int s = 0; s < samples; ++s) {
+    const double dt =
+        samples == 1 ? 0.0 : (static_cast<double>(s) / (samples - 1) - 0.5) * rig.exposure_s;
+    const double t = params.time(f) + dt;
+    poses[static_cast<std::size_t>(s)] = face.Pose(ParamsAt(params, t));
+    heads[static_cast<std::size_t>(s)] = head_motion.At(t, rig.head_placement);
+  }
+  for (std::size_t k = 0; k < face.size(); ++k) {
+    if (truth.visible[c](fi, static_cast<Eigen::Index>(k)) == 0) continue;
+    MarkerInstance inst;
+    for (int s = 0; s < samples; ++s) {
+      const auto& h = heads[static_cast<std::size_t>(s)];
+      inst.centres.push_back(h *
+                             poses[static_cast<std::size_t>(s)].col(static_cast<Eigen::Index>(k)));
+      inst.normals.push_back(h.linear() * face.markers()[k].normal);
+    }
+    instances.push_back(std::move(inst));
+  }
+  return session.renderers[c]->RenderFrame(instances, noise_rng, true);
+}
+
+// The item's stereo image sequences (a dropped frame repeats the previous image); returns the
+// number of images written.
+std::size_t RenderItem(const CorpusItemSpec& item, const ParamTracks& params,
+                       const HeadMotion& head_motion, const CameraTruth& truth,
+                       const Session& session) {
+  const SimulateOptions& o = *session.options;
+  std::size_t images = 0;
+  for (int c = 0; c < 2; ++c) {
+    const fs::path dir = o.out_dir / "rec" / item.id / kCameras[c];
+    fs::create_directories(dir);
+    Rng noise_rng = Rng::ForPart(o.seed, item.id + "/noise/" + kCameras[c]);
+    cv::Mat previous;
+    for (std::size_t f = 0; f < params.num_frames(); ++f) {
+      const cv::Mat image =
+          truth.dropped[c](static_cast<Eigen::Index>(f), 0) > 0 && !previous.empty()
+              ? previous
+              : RenderFrame(params, head_motion, truth, c, f, session, &noise_rng);
+      const fs::path file = dir / fmt::format("{:05d}.png", f);
+      if (!cv::imwrite(file.string(), image, kPngParams)) {
+        throw DataError(file, "", "cannot write the image");
       }
+      previous = image;
+      ++images;
     }
   }
+  return images;
+}
 
-  // Annotation.
+// ann/<id>.TextGrid, tier "phones" (pauses empty); returns its path.
+fs::path WriteItemAnnotation(const CorpusItemSpec& item, const std::vector<TimedPhone>& phones,
+                             const fs::path& out_dir) {
   Annotation ann;
   ann.xmin = 0.0;
   ann.xmax = phones.back().end_s;
@@ -262,58 +300,79 @@ ItemResult SimulateItem(const CorpusItemSpec& item, Session* session) {
     tier.intervals.push_back({p.start_s, p.end_s, p.pause ? std::string() : p.symbol, {}, 0});
   }
   ann.tiers.push_back(tier);
-  const fs::path ann_path = o.out_dir / "ann" / (item.id + ".TextGrid");
+  const fs::path ann_path = out_dir / "ann" / (item.id + ".TextGrid");
   WriteAnnotation(ann, ann_path);
-  result.annotation_sha256 = Sha256OfFile(ann_path);
+  return ann_path;
+}
 
-  // Ground truth.
-  const fs::path truth_path = o.out_dir / "truth" / (item.id + ".h5");
-  {
-    std::lock_guard<std::mutex> lock(session->hdf5_mutex);
-    TrackFileWriter out(truth_path);
-    out.SetRootAttribute("speaker", speaker.id);
-    out.SetRootAttribute("generator", "labial simulate");
-    out.AddMarkers(item.id, world);
-    out.AddParams(item.id, params);
-    ExtraTrack extra;
-    extra.rate_hz = rig.rate_hz;
-    extra.unit = "mm";
-    for (const auto& name : head.names) {
-      for (const char* axis : {"x", "y", "z"}) extra.columns.push_back(name + "." + axis);
-    }
-    extra.values = head.positions;
-    out.AddExtra(item.id, "markers_head", extra);
-    ExtraTrack pose;
-    pose.rate_hz = rig.rate_hz;
-    pose.unit = "mm";
-    pose.columns = {"r00", "r01", "r02", "r10", "r11", "r12",
-                    "r20", "r21", "r22", "tx",  "ty",  "tz"};
-    pose.values = head_pose;
-    out.AddExtra(item.id, "head_pose", pose);
-    for (int c = 0; c < 2; ++c) {
-      ExtraTrack px;
-      px.rate_hz = rig.rate_hz;
-      px.unit = "px";
-      for (const auto& name : head.names) {
-        px.columns.push_back(name + ".u");
-        px.columns.push_back(name + ".v");
-      }
-      px.values = pixels[c];
-      out.AddExtra(item.id, std::string("pixels_") + kCameras[c], px);
-      ExtraTrack vis;
-      vis.rate_hz = rig.rate_hz;
-      vis.columns = head.names;
-      vis.values = visible[c];
-      out.AddExtra(item.id, std::string("visible_") + kCameras[c], vis);
-      ExtraTrack drop;
-      drop.rate_hz = rig.rate_hz;
-      drop.columns = {"dropped"};
-      drop.values = dropped[c];
-      out.AddExtra(item.id, std::string("dropped_") + kCameras[c], drop);
-    }
-    out.Commit();
+ExtraTrack Extra(double rate_hz, const std::string& unit, std::vector<std::string> columns,
+                 const Eigen::MatrixXd& values) {
+  ExtraTrack extra;
+  extra.rate_hz = rate_hz;
+  extra.unit = unit;
+  extra.columns = std::move(columns);
+  extra.values = values;
+  return extra;
+}
+
+// truth/<id>.h5: world markers, parameters, head-frame markers, head pose, per camera pixels,
+// visibility and dropped frames; returns its path.
+fs::path WriteItemTruth(const CorpusItemSpec& item, const ParamTracks& params,
+                        const ItemMarkers& markers, const CameraTruth& truth, Session* session) {
+  const double rate = session->rig.rate_hz;
+  const std::vector<std::string>& names = markers.head.names;
+  const fs::path truth_path = session->options->out_dir / "truth" / (item.id + ".h5");
+  std::lock_guard<std::mutex> lock(session->hdf5_mutex);
+  TrackFileWriter out(truth_path);
+  out.SetRootAttribute("speaker", session->speaker.id);
+  out.SetRootAttribute("generator", "labial simulate");
+  out.AddMarkers(item.id, markers.world);
+  out.AddParams(item.id, params);
+  std::vector<std::string> xyz, uv;
+  for (const auto& name : names) {
+    for (const char* axis : {"x", "y", "z"}) xyz.push_back(name + "." + axis);
+    uv.push_back(name + ".u");
+    uv.push_back(name + ".v");
   }
-  result.truth_sha256 = Sha256OfFile(truth_path);
+  out.AddExtra(item.id, "markers_head", Extra(rate, "mm", xyz, markers.head.positions));
+  out.AddExtra(
+      item.id, "head_pose",
+      Extra(rate, "mm",
+            {"r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "tx", "ty", "tz"},
+            markers.head_pose));
+  for (int c = 0; c < 2; ++c) {
+    out.AddExtra(item.id, std::string("pixels_") + kCameras[c],
+                 Extra(rate, "px", uv, truth.pixels[c]));
+    out.AddExtra(item.id, std::string("visible_") + kCameras[c],
+                 Extra(rate, "", names, truth.visible[c]));
+    out.AddExtra(item.id, std::string("dropped_") + kCameras[c],
+                 Extra(rate, "", {"dropped"}, truth.dropped[c]));
+  }
+  out.Commit();
+  return truth_path;
+}
+
+// One item: timing, articulation, markers, occlusions, projections, images, annotation and
+// ground truth, all from the item's own generators.
+ItemResult SimulateItem(const CorpusItemSpec& item, Session* session) {
+  const SimulateOptions& o = *session->options;
+  Rng rng = Rng::ForPart(o.seed, item.id);
+  const ItemArticulation art = ArticulateItem(item, *session, &rng);
+  const ParamTracks& params = art.articulation.params;
+  const HeadMotion head_motion(session->speaker, rng.Next());
+  const ItemMarkers markers = PlaceMarkers(params, *session->face, session->rig, head_motion);
+  const std::vector<Occlusion> occlusions = DrawOcclusions(
+      params.num_frames(), *session->face, session->rig, o.corner_occlusion_probability, &rng);
+  const CameraTruth truth = ProjectMarkers(item, markers, occlusions, *session);
+
+  ItemResult result;
+  result.frames = params.num_frames();
+  result.duration_s = art.phones.back().end_s;
+  result.occlusions = occlusions.size();
+  result.dropped = truth.dropped_frames;
+  if (o.render) result.images = RenderItem(item, params, head_motion, truth, *session);
+  result.annotation_sha256 = Sha256OfFile(WriteItemAnnotation(item, art.phones, o.out_dir));
+  result.truth_sha256 = Sha256OfFile(WriteItemTruth(item, params, markers, truth, session));
   return result;
 }
 
@@ -393,83 +452,96 @@ void ParallelFor(std::size_t n, int threads, Fn fn) {
   if (error) std::rethrow_exception(error);
 }
 
-}  // namespace
-
-SimulateSummary Simulate(const SimulateOptions& o, Progress* progress) {
-  if (!o.Check())
-    throw UsageError(
-        "simulate: invalid options (speaker file, output folder, rig or render settings)");
-  Session session;
-  session.options = &o;
-  session.speaker = LoadSpeaker(o.speaker_file);
-  session.inventory = Inventory::Load(session.speaker.language);
-  const std::string lang = session.speaker.language;
-  const fs::path logatoms =
-      o.logatoms_file.empty() ? DataFile("corpus/" + lang + "_logatoms.yaml") : o.logatoms_file;
-  const fs::path sentences =
-      o.sentences_file.empty() ? DataFile("corpus/" + lang + "_sentences.tsv") : o.sentences_file;
-  const std::vector<CorpusItemSpec> items =
-      DesignCorpus(session.inventory, o.preset, logatoms, sentences);
-  FaceModel face(session.speaker);
-  session.face = &face;
-  session.rig = MakeRig(o.rig);
-  const int threads = o.threads > 0
-                          ? o.threads
-                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-
-  fs::create_directories(o.out_dir / "ann");
-  fs::create_directories(o.out_dir / "truth");
-  Log().info("simulate: preset {}, speaker {} ({}), {} items, seed {}, {} threads{}", o.preset,
-             session.speaker.id, StrategyName(session.speaker.strategy), items.size(), o.seed,
-             threads, o.render ? "" : ", no rendering");
-
-  SimulateSummary summary;
-  std::vector<BoardPose> boards;
-  if (o.render) {
-    for (const Camera* cam : {&session.rig.left, &session.rig.right}) {
-      session.renderers.push_back(
-          std::make_unique<FaceRenderer>(*cam, session.rig.head_placement, o.render_options));
-    }
-    Rng board_rng = Rng::ForPart(o.seed, "calibration");
-    boards = MakeBoardPoses(session.rig, o.board, &board_rng);
-    if (static_cast<int>(boards.size()) < o.board.poses) {
-      throw UsageError(
-          fmt::format("only {} of {} chessboard poses fit in both cameras: use a smaller board",
-                      boards.size(), o.board.poses));
-    }
-    fs::create_directories(o.out_dir / "calib");
-    const ChessboardRenderer left_board(session.rig.left), right_board(session.rig.right);
-    const ChessboardRenderer* board_renderers[2] = {&left_board, &right_board};
-    ReportStart(progress, "calibration images", 2 * boards.size());
-    ParallelFor(2 * boards.size(), threads, [&](std::size_t i) {
-      const std::size_t pose = i / 2;
-      const int c = static_cast<int>(i % 2);
-      Rng rng = Rng::ForPart(o.seed, fmt::format("calibration/{}/{}", pose, kCameras[c]));
-      const cv::Mat image =
-          board_renderers[c]->Render(o.board, boards[pose], o.render_options.noise_sd, &rng);
-      const fs::path file = o.out_dir / "calib" / fmt::format("{}{:02d}.png", kCameras[c], pose);
-      if (!cv::imwrite(file.string(), image, kPngParams)) {
-        throw DataError(file, "", "cannot write the image");
-      }
-      ReportAdvance(progress);
-    });
-    ReportFinish(progress);
-    summary.images_written += 2 * boards.size();
-    summary.calibration_poses = boards.size();
+// The speaker file with the options' overrides; its source text becomes the YAML of the speaker
+// as used (the file unchanged when nothing is overridden).
+Speaker SessionSpeaker(const SimulateOptions& o) {
+  Speaker speaker = LoadSpeaker(o.speaker_file);
+  if (!o.model && !o.strategy && !o.marker_distance_at_closure_mm) return speaker;
+  YAML::Node root = YAML::Load(speaker.source);
+  if (o.model) {
+    speaker.model = *o.model;
+    root["model"] = SpeakerModelName(*o.model);
   }
+  if (o.strategy) {
+    speaker.strategy = *o.strategy;
+    root["strategy"] = StrategyName(*o.strategy);
+  }
+  if (o.marker_distance_at_closure_mm) {
+    speaker.SetMarkerDistanceAtClosure(*o.marker_distance_at_closure_mm);
+    root["lip_markers"]["distance_at_closure_mm"] = *o.marker_distance_at_closure_mm;
+  }
+  speaker.Validate(o.speaker_file.string() + " (with the command line's overrides)");
+  YAML::Emitter emitter;
+  emitter << root;
+  speaker.source = fmt::format(
+      "# {} as labial simulate used it: model {}, strategy {}, lip markers {} mm apart at "
+      "closure\n{}\n",
+      o.speaker_file.filename().string(), SpeakerModelName(speaker.model),
+      StrategyName(speaker.strategy), speaker.closure_mm, emitter.c_str());
+  return speaker;
+}
 
-  std::vector<ItemResult> results(items.size());
-  ReportStart(progress, "items", items.size());
-  ParallelFor(items.size(), threads, [&](std::size_t i) {
-    results[i] = SimulateItem(items[i], &session);
+// The chessboard poses and their images (calib/<cam>NN.png).
+std::vector<BoardPose> RenderCalibration(const Session& session, int threads, Progress* progress) {
+  const SimulateOptions& o = *session.options;
+  Rng board_rng = Rng::ForPart(o.seed, "calibration");
+  std::vector<BoardPose> boards = MakeBoardPoses(session.rig, o.board, &board_rng);
+  if (static_cast<int>(boards.size()) < o.board.poses) {
+    throw UsageError(
+        fmt::format("only {} of {} chessboard poses fit in both cameras: use a smaller board",
+                    boards.size(), o.board.poses));
+  }
+  fs::create_directories(o.out_dir / "calib");
+  const ChessboardRenderer left_board(session.rig.left), right_board(session.rig.right);
+  const ChessboardRenderer* board_renderers[2] = {&left_board, &right_board};
+  ReportStart(progress, "calibration images", 2 * boards.size());
+  ParallelFor(2 * boards.size(), threads, [&](std::size_t i) {
+    const std::size_t pose = i / 2;
+    const int c = static_cast<int>(i % 2);
+    Rng rng = Rng::ForPart(o.seed, fmt::format("calibration/{}/{}", pose, kCameras[c]));
+    const cv::Mat image =
+        board_renderers[c]->Render(o.board, boards[pose], o.render_options.noise_sd, &rng);
+    const fs::path file = o.out_dir / "calib" / fmt::format("{}{:02d}.png", kCameras[c], pose);
+    if (!cv::imwrite(file.string(), image, kPngParams)) {
+      throw DataError(file, "", "cannot write the image");
+    }
     ReportAdvance(progress);
   });
   ReportFinish(progress);
+  return boards;
+}
 
-  WriteRigTruth(o.out_dir / "truth" / "rig.h5", session, boards, o.board);
-  WriteFileAtomically(o.out_dir / "speaker.yaml", session.speaker.source);
+// The marker map: LA distance UL-LL (absolute), PR mean z of UL LL, ST distance LC-RC, JA -y of
+// the chin (deviations from the template).
+std::array<std::optional<ParamMapping>, kNumLabialParams> MarkerMap() {
+  const MarkerMapNames names;
+  ParamMapping la;
+  la.kind = MappingKind::kDistance;
+  la.markers = {names.upper_lip, names.lower_lip};
+  la.deviation = false;
+  ParamMapping pr;
+  pr.kind = MappingKind::kMeanOf;
+  pr.markers = {names.upper_lip, names.lower_lip};
+  pr.axis = 2;
+  pr.deviation = true;
+  ParamMapping st;
+  st.kind = MappingKind::kDistance;
+  st.markers = {names.left_corner, names.right_corner};
+  st.deviation = true;
+  ParamMapping ja;
+  ja.kind = MappingKind::kMeanOf;
+  ja.markers = {names.chin};
+  ja.axis = 1;
+  ja.axis_sign = -1;
+  ja.deviation = true;
+  return {la, pr, st, ja};
+}
 
-  // The manifest.
+// The corpus manifest: speaker, rig, marker template and map, detection, items.
+Manifest BuildManifest(const Session& session, const std::vector<CorpusItemSpec>& items,
+                       const std::vector<ItemResult>& results) {
+  const SimulateOptions& o = *session.options;
+  const FaceModel& face = *session.face;
   Manifest m;
   m.speaker.id = session.speaker.id;
   m.speaker.language = session.speaker.language;
@@ -491,27 +563,7 @@ SimulateSummary Simulate(const SimulateOptions& o, Progress* progress) {
         {face.markers()[k].name, tmpl.col(static_cast<Eigen::Index>(k))});
   }
   m.markers.rigid = face.rigid_names();
-  const MarkerMapNames names;
-  ParamMapping la;
-  la.kind = MappingKind::kDistance;
-  la.markers = {names.upper_lip, names.lower_lip};
-  la.deviation = false;
-  ParamMapping pr;
-  pr.kind = MappingKind::kMeanOf;
-  pr.markers = {names.upper_lip, names.lower_lip};
-  pr.axis = 2;
-  pr.deviation = true;
-  ParamMapping st;
-  st.kind = MappingKind::kDistance;
-  st.markers = {names.left_corner, names.right_corner};
-  st.deviation = true;
-  ParamMapping ja;
-  ja.kind = MappingKind::kMeanOf;
-  ja.markers = {names.chin};
-  ja.axis = 1;
-  ja.axis_sign = -1;
-  ja.deviation = true;
-  m.markers.params = {la, pr, st, ja};
+  m.markers.params = MarkerMap();
   const double px_per_mm = o.rig.focal_px / o.rig.distance_mm;
   m.detection.marker_size_px = o.render_options.marker_diameter_mm * px_per_mm;
   m.detection.contrast = 0.15;
@@ -540,16 +592,79 @@ SimulateSummary Simulate(const SimulateOptions& o, Progress* progress) {
     ann.tier = "phones";
     item.annotation = ann;
     m.items.push_back(std::move(item));
+  }
+  return m;
+}
 
-    summary.frames += results[i].frames;
-    summary.images_written += results[i].images;
-    summary.occlusions += results[i].occlusions;
-    summary.dropped_frames += results[i].dropped;
-    summary.speech_s += results[i].duration_s;
+}  // namespace
+
+SimulateSummary Simulate(const SimulateOptions& o, Progress* progress) {
+  if (!o.Check())
+    throw UsageError(
+        "simulate: invalid options (speaker file, output folder, rig or render settings)");
+  Session session;
+  session.options = &o;
+  session.speaker = SessionSpeaker(o);
+  session.inventory = Inventory::Load(session.speaker.language);
+  const std::string lang = session.speaker.language;
+  const fs::path logatoms =
+      o.logatoms_file.empty() ? DataFile("corpus/" + lang + "_logatoms.yaml") : o.logatoms_file;
+  const fs::path sentences =
+      o.sentences_file.empty() ? DataFile("corpus/" + lang + "_sentences.tsv") : o.sentences_file;
+  const std::vector<CorpusItemSpec> items =
+      DesignCorpus(session.inventory, o.preset, logatoms, sentences);
+  FaceModel face(session.speaker);
+  session.face = &face;
+  session.rig = MakeRig(o.rig);
+  const int threads = o.threads > 0
+                          ? o.threads
+                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+
+  fs::create_directories(o.out_dir / "ann");
+  fs::create_directories(o.out_dir / "truth");
+  Log().info("simulate: preset {}, speaker {} (model {}, {}), {} items, seed {}, {} threads{}",
+             o.preset, session.speaker.id, SpeakerModelName(session.speaker.model),
+             StrategyName(session.speaker.strategy), items.size(), o.seed, threads,
+             o.render ? "" : ", no rendering");
+  if (o.render && session.speaker.closure_mm < o.render_options.marker_diameter_mm) {
+    Log().warn(
+        "simulate: the lip markers are {} mm apart at closure, less than their {} mm diameter: "
+        "the rendered discs touch at closure",
+        session.speaker.closure_mm, o.render_options.marker_diameter_mm);
+  }
+
+  SimulateSummary summary;
+  std::vector<BoardPose> boards;
+  if (o.render) {
+    for (const Camera* cam : {&session.rig.left, &session.rig.right}) {
+      session.renderers.push_back(
+          std::make_unique<FaceRenderer>(*cam, session.rig.head_placement, o.render_options));
+    }
+    boards = RenderCalibration(session, threads, progress);
+    summary.images_written += 2 * boards.size();
+    summary.calibration_poses = boards.size();
+  }
+
+  std::vector<ItemResult> results(items.size());
+  ReportStart(progress, "items", items.size());
+  ParallelFor(items.size(), threads, [&](std::size_t i) {
+    results[i] = SimulateItem(items[i], &session);
+    ReportAdvance(progress);
+  });
+  ReportFinish(progress);
+
+  WriteRigTruth(o.out_dir / "truth" / "rig.h5", session, boards, o.board);
+  WriteFileAtomically(o.out_dir / "speaker.yaml", session.speaker.source);
+  for (const ItemResult& r : results) {
+    summary.frames += r.frames;
+    summary.images_written += r.images;
+    summary.occlusions += r.occlusions;
+    summary.dropped_frames += r.dropped;
+    summary.speech_s += r.duration_s;
   }
   summary.items = items.size();
   summary.manifest = o.out_dir / "manifest.yaml";
-  WriteManifest(summary.manifest, m);
+  WriteManifest(summary.manifest, BuildManifest(session, items, results));
   Log().info("simulate: {}", summary.BriefReport());
   return summary;
 }

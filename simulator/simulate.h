@@ -4,11 +4,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "core/progress.h"
 #include "simulator/render.h"
 #include "simulator/rig.h"
+#include "simulator/speaker.h"
 
 namespace labial::sim {
 
@@ -33,6 +35,12 @@ namespace labial::sim {
 struct SimulateOptions {
   std::string preset = "tiny";         // a preset of the logatom file: tiny, demo, paper
   std::filesystem::path speaker_file;  // required: a speaker YAML (data/speakers/)
+  // Overrides of the speaker file (unset: the file's): its articulatory model, its anticipation
+  // strategy, and the lip markers' distance at closure (Speaker::SetMarkerDistanceAtClosure).
+  // The corpus's speaker.yaml then records the speaker as used.
+  std::optional<SpeakerModel> model;
+  std::optional<Strategy> strategy;
+  std::optional<double> marker_distance_at_closure_mm;
   std::uint64_t seed = 1;
   std::filesystem::path out_dir;  // required; created; existing corpus files are replaced
   bool render = true;             // images and calibration images, or tracks only

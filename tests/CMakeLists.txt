@@ -12,8 +12,13 @@ labial_add_test(NAME report_browser_tests
     end_to_end.h end_to_end.cc
     report_browser_test.cc
   LINK_LIBS labial_core)
+labial_add_test(NAME simulate_cli_tests
+  SRCS
+    end_to_end.h end_to_end.cc
+    simulate_cli_test.cc
+  LINK_LIBS labial_core labial::opencv fmt::fmt)
 # They run the program: building them builds it.
-foreach(test robustness_tests report_browser_tests)
+foreach(test robustness_tests report_browser_tests simulate_cli_tests)
   if(TARGET ${test})
     add_dependencies(${test} labial)
   endif()
