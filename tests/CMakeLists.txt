@@ -20,8 +20,13 @@ labial_add_test(NAME corpus_tests
     parallel_shards_test.cc
     run_log_test.cc
   LINK_LIBS labial_core labial_training nlohmann_json::nlohmann_json)
+labial_add_test(NAME simulate_cli_tests
+  SRCS
+    end_to_end.h end_to_end.cc
+    simulate_cli_test.cc
+  LINK_LIBS labial_core labial::opencv fmt::fmt)
 # They run the program: building them builds it.
-foreach(test robustness_tests report_browser_tests corpus_tests)
+foreach(test robustness_tests report_browser_tests corpus_tests simulate_cli_tests)
   if(TARGET ${test})
     add_dependencies(${test} labial)
   endif()
