@@ -1,8 +1,9 @@
 // labial evaluate --refset speaker.h5 --manifest M [--split test] --out DIR: the reference set's
-//   predictions against the measured tracks of one split of the manifest, per item and overall,
-//   with the Cohen & Massaro baseline (fitted on the train split) and the ablation without
-//   amplitude adaptation (synthesis/evaluation.h). Writes DIR/summary.json, DIR/table.md, a plot
-//   per item (DIR/items/<id>.png) and a self-contained DIR/index.html; prints the table.
+//   predictions against the measured tracks of one split of the manifest, per item and overall:
+//   auto, the paper's model, the dominance model (Cohen & Massaro: the set's own, or fitted on the
+//   train split for older sets), the window model and the ablation without amplitude adaptation
+//   (synthesis/evaluation.h). Writes DIR/summary.json, DIR/table.md, DIR/table.csv, a plot per
+//   item (DIR/items/<id>.png) and a self-contained DIR/index.html; prints the table.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -30,6 +31,8 @@ struct EvaluateFlags {
   bool no_smooth = false;
   bool no_baseline = false;
   bool no_ablation = false;
+  bool no_window = false;
+  double closed_frame_mm = EvaluationOptions().closed_frame_mm;
   bool no_plots = false;
   bool paper_weights = false;
   bool context_vowel_targets = false;
@@ -46,6 +49,8 @@ void RunEvaluate(const EvaluateFlags& f) {
   EvaluationOptions options;
   options.run_baseline = !f.no_baseline;
   options.run_ablation = !f.no_ablation;
+  options.run_window = !f.no_window;
+  options.closed_frame_mm = f.closed_frame_mm;
   options.plots = !f.no_plots;
   options.closure_tolerance_mm = f.tolerance_mm;
   options.baseline.max_frames = f.baseline_frames;
@@ -60,7 +65,8 @@ void RunEvaluate(const EvaluateFlags& f) {
   if (f.method == "praxis") options.synthesis.adaptation.algorithm = AmplitudeAlgorithm::kPraxis;
   if (!options.Check()) {
     throw UsageError(
-        "evaluation options out of range (--tolerance > 0, --baseline-frames >= 1, "
+        "evaluation options out of range (--tolerance > 0, --closed-frame > 0, "
+        "--baseline-frames >= 1, "
         "--baseline-iterations >= 1, --resistance-spread >= 0)");
   }
   const ReferenceSet refset = ReadReferenceSet(f.refset);
@@ -92,8 +98,10 @@ void RunEvaluate(const EvaluateFlags& f) {
   const EvaluationSummary summary =
       Evaluate(refset, inventory, train, test, options, f.out, bar.get());
   std::printf("%s\n\n%s\n", summary.BriefReport().c_str(), summary.Table().c_str());
-  if (summary.has_baseline) std::printf("%s\n", summary.baseline_fit.BriefReport().c_str());
-  std::printf("wrote %s (summary.json, table.md, index.html%s)\n", f.out.c_str(),
+  if (summary.has_baseline && !summary.baseline_from_set) {
+    std::printf("%s\n", summary.baseline_fit.BriefReport().c_str());
+  }
+  std::printf("wrote %s (summary.json, table.md, table.csv, index.html%s)\n", f.out.c_str(),
               summary.items.empty() || summary.items.front().plot.empty() ? "" : ", items/*.png");
 }
 
@@ -102,8 +110,9 @@ void SetupEvaluate(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "evaluate",
       "Predicted against measured trajectories of a manifest's held-out items: RMSE % of range "
-      "and Pearson r per parameter, per item and overall, against the Cohen & Massaro baseline "
-      "and the ablation without amplitude adaptation");
+      "and Pearson r per parameter, per item and overall, closures and closed frames held, for "
+      "auto and each of the reference set's models (paper, dominance, window) and the ablation "
+      "without amplitude adaptation");
   sub->add_option("--refset", f->refset, "The speaker's reference set (HDF5, `labial train`)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -127,6 +136,11 @@ void SetupEvaluate(CLI::App& app) {
   sub->add_option("--map", f->map, "User symbol map overriding the built-in ones")
       ->check(CLI::ExistingFile);
   sub->add_flag("--no-baseline", f->no_baseline, "Skip the Cohen & Massaro baseline");
+  sub->add_flag("--no-window", f->no_window, "Skip the window model (auto still uses it)");
+  sub->add_option("--closed-frame", f->closed_frame_mm,
+                  "Closed frames held: a measured frame is closed when its LA is within this of "
+                  "the speaker's closure, mm (held: predicted within --tolerance)")
+      ->capture_default_str();
   sub->add_flag("--no-ablation", f->no_ablation, "Skip the ablation without amplitude adaptation");
   sub->add_flag("--no-plots", f->no_plots, "No plot per item (the HTML page has the tables only)");
   sub->add_option("--baseline-frames", f->baseline_frames,

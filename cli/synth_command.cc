@@ -2,6 +2,7 @@
 //   [--rate 120] [--plot traj.png] [--provenance prov.csv]: lip and jaw trajectories of a timed
 //   phoneme sequence from a speaker's reference set (synthesis/synthesizer.h).
 // (labial evaluate is in evaluate_command.cc.)
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -15,6 +16,7 @@
 #include "core/error.h"
 #include "core/phonetics/inventory.h"
 #include "core/phonetics/phonemize.h"
+#include "synthesis/model_choice.h"
 #include "synthesis/synthesizer.h"
 #include "synthesis/trajectory_io.h"
 #include "training/reference_set.h"
@@ -63,9 +65,56 @@ SynthesisOptions ToOptions(const SynthesisFlags& f) {
   return options;
 }
 
+// --- --model (h15w): which of the reference set's models synthesises. -----------------------
+
+struct ModelFlags {
+  std::string model = "auto";
+};
+
+void AddModelFlags(CLI::App* sub, ModelFlags* f) {
+  sub->add_option("--model", f->model,
+                  "Synthesis model: paper (reference sigmoids, Robert et al. 2007), dominance "
+                  "(Cohen & Massaro with resistance), window (sliding-window regression), or auto "
+                  "(per parameter the model of least cross-validated error in training; the "
+                  "paper's for sets without that choice). --hyper, --no-adaptation and "
+                  "--adaptation-method apply to the paper's model only")
+      ->check(CLI::IsMember({"paper", "dominance", "window", "auto"}))
+      ->capture_default_str();
+}
+
+// The tracks of `request`: the paper's synthesis as it is where it is used, the other models on
+// its grid (the phones' times scaled by the speech rate as the paper's model scales them).
+ParamTracks SynthesizeWithModel(const ModelFlags& f, const ReferenceSet& refset,
+                                const Inventory& inventory, const SynthesisOptions& options,
+                                const PhoneSequence& phones, const SynthesisResult& paper,
+                                std::string* description) {
+  ModelRequest request = ModelRequest::kAuto;
+  if (!ParseModelRequest(f.model, &request)) {
+    throw UsageError("--model " + f.model + ": paper, dominance, window or auto");
+  }
+  const ModelPredictor predictor(refset, inventory, options);
+  const std::array<SynthesisModel, kNumLabialParams> models = predictor.Resolve(request);
+  *description = ModelPredictor::Describe(models);
+  std::array<ParamTracks, kNumSynthesisModels> others;
+  std::array<const ParamTracks*, kNumSynthesisModels> tracks{};
+  tracks[static_cast<int>(SynthesisModel::kPaper)] = &paper.tracks;
+  const PhoneSequence scaled = ScalePhones(phones, options.speech_rate);
+  for (SynthesisModel m : models) {
+    const int mi = static_cast<int>(m);
+    if (tracks[mi] != nullptr) continue;
+    others[mi] = predictor.Predict(m, scaled, paper.tracks.start_s, paper.tracks.num_frames(),
+                                   paper.tracks.rate_hz);
+    tracks[mi] = &others[mi];
+  }
+  return ComposeTracks(models, tracks);
+}
+
+// --- end of --model ------------------------------------------------------------------------
+
 struct SynthFlags {
   std::string refset, in, text, lang, tier, map, out, plot, provenance;
   SynthesisFlags synthesis;
+  ModelFlags model;
 };
 
 void SetupSynth(CLI::App& app) {
@@ -90,6 +139,7 @@ void SetupSynth(CLI::App& app) {
   sub->add_option("--provenance", f->provenance,
                   "Write each transition's source (recorded, completed, fallback) to this CSV");
   AddSynthesisFlags(sub, &f->synthesis);
+  AddModelFlags(sub, &f->model);
   DeferOn(sub, [f] {
     if (f->in.empty() == f->text.empty()) throw UsageError("give one of --in FILE or --text TEXT");
     const SynthesisOptions options = ToOptions(f->synthesis);
@@ -106,7 +156,10 @@ void SetupSynth(CLI::App& app) {
       phones = Phonemize(f->text, inventory, po);
     }
     const Synthesizer synthesizer(refset, inventory, options);
-    const SynthesisResult result = synthesizer.Synthesize(phones);
+    SynthesisResult result = synthesizer.Synthesize(phones);
+    std::string models;
+    result.tracks =
+        SynthesizeWithModel(f->model, refset, inventory, options, phones, result, &models);
     WriteTrajectory(f->out, result.tracks,
                     f->in.empty() ? "text" : std::filesystem::path(f->in).stem().string());
     if (!f->provenance.empty()) WriteFileAtomically(f->provenance, ProvenanceCsv(result));
@@ -126,7 +179,7 @@ void SetupSynth(CLI::App& app) {
       throw UsageError("--plot: this build of labial has no plotting library");
 #endif
     }
-    std::printf("%s\n", result.BriefReport().c_str());
+    std::printf("%s\nmodels: %s\n", result.BriefReport().c_str(), models.c_str());
     std::printf("wrote %s (%zu phones, %.3f s)\n", f->out.c_str(), phones.phones.size(),
                 result.tracks.duration_s());
     if (!result.fallbacks.empty()) {

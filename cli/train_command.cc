@@ -41,6 +41,7 @@ struct TrainFlags {
   bool recorded_params = false;
   std::string sensor_set;
   bool no_select = false;
+  bool paper_only = false;
   bool adopt_given = false;
   int folds = ModelSelectionOptions().folds;
 };
@@ -64,6 +65,55 @@ void WriteTransitionsCsv(const std::filesystem::path& path, const TrainingSummar
                     r.flat ? 1 : 0, r.rms_percent, CsvField(r.reason));
   }
   WriteFileAtomically(path, out);
+}
+
+// "LA paper, PR window, ..." (or the paper's model everywhere when no choice was made).
+std::string AutoDescription(const ReferenceSet& set) {
+  if (!set.choice.decided) return "the paper's model for every parameter (no choice made)";
+  std::string out;
+  for (LabialParam p : kAllLabialParams) {
+    if (!out.empty()) out += ", ";
+    out += fmt::format("{} {}", LabialParamName(p),
+                       SynthesisModelName(set.choice.model[static_cast<int>(p)]));
+  }
+  return out;
+}
+
+// The set's three models, the choice of auto and the closure (`refset show`).
+void ShowModels(const ReferenceSet& set) {
+  std::printf("\nmodels:   paper (%zu sigmoids)", set.sigmoids.size());
+  if (set.dominance.fitted) {
+    std::printf(", dominance (%zu phonemes on LA)", set.dominance.phonemes[0].size());
+  }
+  if (set.window.fitted) {
+    std::printf(", window (%zu features per frame, step %.0f ms)", set.window.features.size(),
+                1000.0 * set.window.step_s);
+  }
+  std::printf("\n");
+  if (set.window.fitted) {
+    std::printf("window:  ");
+    for (LabialParam p : kAllLabialParams) {
+      const WindowParamModel& m = set.window.params[static_cast<int>(p)];
+      if (!m.fitted) continue;
+      std::printf(" %s K %d L %d lambda %g;", LabialParamName(p), m.context_steps, m.output_steps,
+                  m.ridge);
+    }
+    std::printf("\n         %s\n", set.window.method.c_str());
+  }
+  if (std::isfinite(set.closure.la_mm)) {
+    std::printf("closure:  LA %.2f mm (median lowest LA over %zu training bilabial segments)\n",
+                set.closure.la_mm, set.closure.segments);
+  }
+  std::printf("auto:     %s\n", AutoDescription(set).c_str());
+  if (!set.choice.decided) return;
+  std::printf("          %s\n  %-4s %-10s %9s %10s %8s  (cross-validated RMSE %% of range)\n",
+              set.choice.method.c_str(), "", "uses", "paper", "dominance", "window");
+  for (LabialParam p : kAllLabialParams) {
+    const int pi = static_cast<int>(p);
+    const auto& cv = set.choice.cv_rmse_percent[pi];
+    std::printf("  %-4s %-10s %9.2f %10.2f %8.2f\n", LabialParamName(p),
+                SynthesisModelName(set.choice.model[pi]), cv[0], cv[1], cv[2]);
+  }
 }
 
 void SetupTrain(CLI::App& app) {
@@ -118,6 +168,10 @@ void SetupTrain(CLI::App& app) {
                 "chosen on held-out folds of the training sentences)");
   sub->add_option("--folds", f->folds, "Folds of the training sentences for the selection")
       ->capture_default_str();
+  sub->add_flag("--paper-only", f->paper_only,
+                "Fit the paper's model only (default: also Cohen & Massaro's dominance model and "
+                "the sliding-window regression, and choose per parameter the model of least "
+                "cross-validated error for `--model auto`)");
   DeferOn(sub, [f, sub] {
     f->adopt_given = sub->count("--adopt") > 0;
     TrainingOptions options;
@@ -157,6 +211,7 @@ void SetupTrain(CLI::App& app) {
     selection_options.folds = f->folds;
     // An adopt threshold given on the command line is kept; the selection still weighs Eq. 2.
     if (f->adopt_given) selection_options.adopt_spread_percent.clear();
+    selection_options.other_models = !f->paper_only;
     if (!selection_options.Check()) throw UsageError("--folds: at least 2");
     // Cross-validation needs a training sentence per fold at least: a smaller corpus is trained
     // as it is (and says so).
@@ -165,6 +220,7 @@ void SetupTrain(CLI::App& app) {
     if (f->no_select) {
       set =
           TrainReferenceSet(items, inventory, options, MetadataFor(manifest), bar.get(), &summary);
+      FitOtherModels(items, inventory, options, selection_options, &set);
     } else {
       select = TrainSelectingModelWhenPossible(items, inventory, options, SynthesisOptions(),
                                                selection_options, MetadataFor(manifest), bar.get(),
@@ -182,6 +238,8 @@ void SetupTrain(CLI::App& app) {
     std::printf("%s", summary.BriefReport().c_str());
     std::printf("Wrote %s: %zu reference sigmoids, %zu phoneme statistics, %zu vowels\n",
                 f->out.c_str(), set.sigmoids.size(), set.phoneme_stats.size(), set.vowels.size());
+    std::printf("Models: paper%s%s; auto: %s\n", set.dominance.fitted ? ", dominance" : "",
+                set.window.fitted ? ", window" : "", AutoDescription(set).c_str());
     if (!f->transitions.empty()) {
       std::printf("Wrote %s (%zu transitions)\n", f->transitions.c_str(),
                   summary.transitions.size());
@@ -237,6 +295,7 @@ void ShowRefset(const RefsetShowFlags& f) {
                 v.mean_mm[2], v.mean_mm[3], v.count);
   }
   std::printf("\nphoneme statistics: %zu (phoneme, parameter) rows\n", set.phoneme_stats.size());
+  ShowModels(set);
   if (!f.param.empty()) {
     LabialParam p;
     if (!ParseLabialParam(f.param, &p))

@@ -210,6 +210,51 @@ void EvaluationSection(const Manifest& manifest, const RunOptions& options, cons
   }
 }
 
+// The three synthesis models side by side and which one each parameter uses (h15w): from the
+// evaluation's summary.json ("comparison", "auto").
+void ModelsSection(const RunOptions& options, Report* report) {
+  const fs::path file = options.out_dir / "evaluation" / "summary.json";
+  if (!fs::exists(file)) return;
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(ReadFile(file));
+  } catch (const nlohmann::json::exception& e) {
+    throw DataError(file, "", std::string("not valid JSON: ") + e.what());
+  }
+  if (!json.contains("auto") || !json.contains("comparison")) return;
+  const auto number = [](const nlohmann::json& node, const char* key) {
+    return node.contains(key) && node[key].is_number() ? node[key].get<double>() : std::nan("");
+  };
+  report->Subheading("Models side by side, and which one each parameter uses");
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& model : json["comparison"]) {
+    if (!model.contains("parameters")) continue;
+    std::vector<std::string> row = {model.value("model", "?"), Fixed(number(model, "rmse_percent"), 2),
+                                    Fixed(number(model, "r"), 3)};
+    for (const char* p : {"LA", "PR", "ST", "JA"}) {
+      row.push_back(Fixed(number(model["parameters"].value(p, nlohmann::json::object()),
+                                 "rmse_percent"),
+                          2));
+    }
+    row.push_back(Fixed(100.0 * number(model, "closed_frames_held"), 1));
+    rows.push_back(std::move(row));
+  }
+  report->Table({"model", "RMSE %", "r", "LA RMSE %", "PR RMSE %", "ST RMSE %", "JA RMSE %",
+                 "closed frames held %"},
+                rows);
+  std::vector<std::vector<std::string>> choice;
+  for (const char* param : {"LA", "PR", "ST", "JA"}) {
+    if (!json["auto"].contains(param)) continue;
+    const nlohmann::json& node = json["auto"][param];
+    const nlohmann::json cv = node.value("cv_rmse_percent", nlohmann::json::object());
+    choice.push_back({param, node.value("model", "?"), Fixed(number(cv, "paper"), 2),
+                      Fixed(number(cv, "dominance"), 2), Fixed(number(cv, "window"), 2)});
+  }
+  report->Table({"parameter", "auto uses", "paper CV RMSE %", "dominance CV RMSE %",
+                 "window CV RMSE %"},
+                choice);
+}
+
 }  // namespace
 
 namespace {
@@ -228,6 +273,7 @@ fs::path WriteRunReportOrThrow(const Manifest& manifest, const RunOptions& optio
   ParamsSection(manifest, options, summary, figures.path(), &report);
   SigmoidsSection(summary, figures.path(), &report);
   EvaluationSection(manifest, options, figures.path(), &report);
+  ModelsSection(options, &report);
   const fs::path path = options.out_dir / "report" / "index.html";
   report.Write(path);
   figures.Commit();

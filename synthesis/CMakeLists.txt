@@ -12,6 +12,8 @@ labial_add_library(NAME labial_synthesis
     cohen_massaro.h cohen_massaro.cc
     evaluation.h evaluation.cc
     model_selection.h model_selection.cc
+    window_model.h window_model.cc
+    model_choice.h model_choice.cc
   PUBLIC_LINK_LIBS labial_training labial_core
   PRIVATE_LINK_LIBS NLopt::nlopt Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json)
 if(TARGET labial_plot)
@@ -28,6 +30,7 @@ labial_add_test(NAME synthesis_tests
     sppas_test.cc
     evaluation_test.cc
     model_selection_test.cc
+    window_model_test.cc
     testing/synthetic_speaker.h testing/synthetic_speaker.cc
   LINK_LIBS labial_synthesis labial_training nlohmann_json::nlohmann_json fmt::fmt)
 if(TARGET synthesis_tests AND TARGET labial_plot)

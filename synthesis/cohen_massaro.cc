@@ -221,6 +221,42 @@ const CohenMassaroPhoneme* CohenMassaroModel::Find(LabialParam param,
   return it == m.end() ? nullptr : &it->second;
 }
 
+DominanceModelData CohenMassaroModel::ToData() const {
+  DominanceModelData d;
+  d.fitted = true;
+  d.exponent = options_.exponent;
+  d.window_s = options_.window_s;
+  d.available = available_;
+  d.default_target_mm = default_target_;
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    for (const auto& [symbol, ph] : phonemes_[p]) {
+      d.phonemes[p].push_back(DominancePhoneme{
+          symbol, ph.target, ph.log_alpha, ph.log_theta_anticipation, ph.log_theta_carryover,
+          ph.offset_s, ph.resistance_logit, resistant_[p].count(symbol) > 0});
+    }
+  }
+  return d;
+}
+
+CohenMassaroModel CohenMassaroModel::FromData(const DominanceModelData& d) {
+  if (!d.fitted)
+    throw DataError("", "/models/dominance", "the reference set has no dominance model");
+  CohenMassaroModel model;
+  model.options_.exponent = d.exponent;
+  model.options_.window_s = d.window_s;
+  model.available_ = d.available;
+  model.default_target_ = d.default_target_mm;
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    for (const DominancePhoneme& ph : d.phonemes[p]) {
+      model.phonemes_[p][ph.phoneme] =
+          CohenMassaroPhoneme{ph.target_mm,           ph.log_alpha, ph.log_theta_anticipation,
+                              ph.log_theta_carryover, ph.offset_s,  ph.resistance_logit};
+      if (ph.resistant) model.resistant_[p].insert(ph.phoneme);
+    }
+  }
+  return model;
+}
+
 bool CohenMassaroModel::IsResistant(LabialParam param, const std::string& phoneme) const {
   return resistant_[static_cast<int>(param)].count(phoneme) > 0;
 }

@@ -95,6 +95,12 @@ class CohenMassaroModel {
   ParamTracks Predict(const PhoneSequence& phones, double start_s, std::size_t num_frames,
                       double rate_hz) const;
 
+  // The fitted model as the reference set stores it (ReferenceSet::dominance), and back: the same
+  // predictions to the last bit.
+  DominanceModelData ToData() const;
+  // Throws DataError when `data` is not fitted.
+  static CohenMassaroModel FromData(const DominanceModelData& data);
+
   const CohenMassaroPhoneme* Find(LabialParam param, const std::string& phoneme) const;
   bool IsResistant(LabialParam param, const std::string& phoneme) const;
 

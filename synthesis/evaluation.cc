@@ -99,17 +99,48 @@ std::string Cell(double x, const char* format) {
 // One model's row of the comparison: name, overall and per-parameter figures, closures.
 struct ModelRow {
   std::string name;
+  std::string key;  // summary.json's name and the CSV's
   const ModelScores* scores = nullptr;
   const ClosureStats* closure = nullptr;
+  const ClosedFrames* held = nullptr;
 };
 
 std::vector<ModelRow> Rows(const EvaluationSummary& s) {
-  std::vector<ModelRow> rows = {{"labial", &s.labial, &s.closure_labial}};
+  std::vector<ModelRow> rows;
+  if (s.has_auto) {
+    rows.push_back({"auto (" + ModelPredictor::Describe(s.auto_models) + ")", "auto", &s.automatic,
+                    &s.closure_auto, &s.held_auto});
+  }
+  rows.push_back({"labial (paper)", "labial", &s.labial, &s.closure_labial, &s.held_labial});
   if (s.has_baseline) {
-    rows.push_back({"Cohen & Massaro + resistance (baseline)", &s.baseline, &s.closure_baseline});
+    rows.push_back({"Cohen & Massaro + resistance (dominance)", "baseline", &s.baseline,
+                    &s.closure_baseline, &s.held_baseline});
+  }
+  if (s.has_window) {
+    rows.push_back({"sliding-window ridge regression (window)", "window", &s.window,
+                    &s.closure_window, &s.held_window});
   }
   if (s.has_ablation) {
-    rows.push_back({"labial without amplitude adaptation", &s.ablation, &s.closure_ablation});
+    rows.push_back({"labial without amplitude adaptation", "ablation", &s.ablation,
+                    &s.closure_ablation, &s.held_ablation});
+  }
+  return rows;
+}
+
+std::string HeldCell(const ClosedFrames& h) {
+  return fmt::format("{:.1f} % ({}/{})", 100.0 * h.fraction(), h.held, h.closed);
+}
+
+// Which model auto uses for each parameter, and the training split's cross-validated figures.
+std::vector<std::vector<std::string>> ChoiceRows(const EvaluationSummary& s) {
+  std::vector<std::vector<std::string>> rows;
+  for (LabialParam p : kAllLabialParams) {
+    const int pi = static_cast<int>(p);
+    std::vector<std::string> row = {LabialParamName(p), SynthesisModelName(s.auto_models[pi])};
+    for (int m = 0; m < kNumSynthesisModels; ++m) {
+      row.push_back(Cell(s.choice.cv_rmse_percent[pi][m], "{:.2f}"));
+    }
+    rows.push_back(std::move(row));
   }
   return rows;
 }
@@ -128,7 +159,7 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
   for (LabialParam p : kAllLabialParams) {
     h += fmt::format("<th>{0} RMSE %</th><th>{0} r</th>", LabialParamName(p));
   }
-  h += "<th>bilabials within tolerance</th></tr>\n";
+  h += "<th>bilabials within tolerance</th><th>closed frames held</th></tr>\n";
   for (const ModelRow& row : Rows(s)) {
     h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td>", EscapeHtml(row.name),
                      Cell(row.scores->rmse_percent, "{:.2f}"), Cell(row.scores->r, "{:.3f}"));
@@ -136,21 +167,34 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
       h += fmt::format("<td>{}</td><td>{}</td>", Cell(row.scores->params[p].rmse_percent, "{:.2f}"),
                        Cell(row.scores->params[p].r, "{:.3f}"));
     }
-    h += fmt::format("<td>{:.1f} % ({}/{})</td></tr>\n", 100.0 * row.closure->fraction(),
-                     row.closure->within, row.closure->bilabials);
+    h += fmt::format("<td>{:.1f} % ({}/{})</td><td>{}</td></tr>\n", 100.0 * row.closure->fraction(),
+                     row.closure->within, row.closure->bilabials, HeldCell(*row.held));
   }
   h += "<tr><td>paper (Robert et al. 2007, 30 sentences)</td><td>11.66</td><td>0.67</td>";
   for (int p = 0; p < kNumLabialParams; ++p) h += "<td>-</td><td>-</td>";
-  h += "<td>-</td></tr>\n</table>\n";
+  h += "<td>-</td><td>-</td></tr>\n</table>\n";
+  h += "<h2>Which model each parameter uses (auto)</h2>\n<p>" + EscapeHtml(s.choice.method) +
+       "</p>\n<table><tr><th>parameter</th><th>auto uses</th><th>paper CV RMSE %</th>"
+       "<th>dominance CV RMSE %</th><th>window CV RMSE %</th></tr>\n";
+  for (const auto& row : ChoiceRows(s)) {
+    h += "<tr>";
+    for (const std::string& c : row) h += "<td>" + EscapeHtml(c) + "</td>";
+    h += "</tr>\n";
+  }
+  h += "</table>\n";
   h += fmt::format(
-      "<p>Closure value of the speaker (mean LA at the centre of the bilabials): {:.2f} mm; the "
-      "measured tracks are within tolerance at {:.1f} % ({}/{}) of the bilabials.</p>\n",
+      "<p>Closure value of the speaker: {:.2f} mm; the measured tracks are within tolerance at "
+      "{:.1f} % ({}/{}) of the bilabials. Closed frames held: of the measured frames within "
+      "{:g} mm of the closure, the share predicted within {:g} mm.</p>\n",
       s.closure_labial.closure_value_mm, 100.0 * s.closure_measured.fraction(),
-      s.closure_measured.within, s.closure_measured.bilabials);
+      s.closure_measured.within, s.closure_measured.bilabials, s.closed_frame_mm,
+      s.closure_tolerance_mm);
   if (s.has_baseline) h += "<p>" + EscapeHtml(s.baseline_fit.BriefReport()) + "</p>\n";
   h += "<h2>Items</h2>\n<table><tr><th>item</th><th>duration s</th><th>labial RMSE %</th>"
        "<th>labial r</th>";
   if (s.has_baseline) h += "<th>baseline RMSE %</th><th>baseline r</th>";
+  if (s.has_window) h += "<th>window RMSE %</th><th>window r</th>";
+  if (s.has_auto) h += "<th>auto RMSE %</th><th>auto r</th>";
   if (s.has_ablation) h += "<th>ablation RMSE %</th><th>ablation r</th>";
   h += "<th>fallback transitions</th></tr>\n";
   for (const ItemEvaluation& it : s.items) {
@@ -162,9 +206,12 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
       h += fmt::format("<td>{}</td><td>{}</td>", Cell(it.baseline.rmse_percent, "{:.2f}"),
                        Cell(it.baseline.r, "{:.3f}"));
     }
-    if (s.has_ablation) {
-      h += fmt::format("<td>{}</td><td>{}</td>", Cell(it.ablation.rmse_percent, "{:.2f}"),
-                       Cell(it.ablation.r, "{:.3f}"));
+    for (const auto& [has, scores] :
+         {std::pair{s.has_window, &it.window}, std::pair{s.has_auto, &it.automatic},
+          std::pair{s.has_ablation, &it.ablation}}) {
+      if (!has) continue;
+      h += fmt::format("<td>{}</td><td>{}</td>", Cell(scores->rmse_percent, "{:.2f}"),
+                       Cell(scores->r, "{:.3f}"));
     }
     h += fmt::format("<td>{}</td></tr>\n", it.fallbacks);
   }
@@ -182,43 +229,91 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
 }  // namespace
 
 bool EvaluationOptions::Check() const {
-  return synthesis.Check() && baseline.Check() && closure_tolerance_mm > 0.0;
+  return synthesis.Check() && baseline.Check() && closure_tolerance_mm > 0.0 &&
+         closed_frame_mm > 0.0;
 }
 
 std::string EvaluationSummary::Table() const {
   std::string t = "| model | overall RMSE % | overall r |";
   for (LabialParam p : kAllLabialParams)
     t += fmt::format(" {} RMSE % | {} r |", LabialParamName(p), LabialParamName(p));
-  t += " bilabials within 1 mm |\n|---|---|---|";
+  t += fmt::format(" bilabials within {:g} mm | closed frames held |\n|---|---|---|",
+                   closure_tolerance_mm);
   for (int p = 0; p < kNumLabialParams; ++p) t += "---|---|";
-  t += "---|\n";
-  auto row = [&](const std::string& name, const ModelScores& s, const ClosureStats* c) {
-    std::string line =
-        fmt::format("| {} | {} | {} |", name, Cell(s.rmse_percent, "{:.2f}"), Cell(s.r, "{:.3f}"));
+  t += "---|---|\n";
+  for (const ModelRow& r : Rows(*this)) {
+    const ModelScores& s = *r.scores;
+    t += fmt::format("| {} | {} | {} |", r.name, Cell(s.rmse_percent, "{:.2f}"),
+                     Cell(s.r, "{:.3f}"));
     for (int p = 0; p < kNumLabialParams; ++p) {
-      line += fmt::format(" {} | {} |", Cell(s.params[p].rmse_percent, "{:.2f}"),
-                          Cell(s.params[p].r, "{:.3f}"));
+      t += fmt::format(" {} | {} |", Cell(s.params[p].rmse_percent, "{:.2f}"),
+                       Cell(s.params[p].r, "{:.3f}"));
     }
-    line += c != nullptr
-                ? fmt::format(" {:.1f} % ({}/{}) |", 100.0 * c->fraction(), c->within, c->bilabials)
-                : std::string(" - |");
-    return line + "\n";
-  };
-  for (const ModelRow& r : Rows(*this)) t += row(r.name, *r.scores, r.closure);
+    t += fmt::format(" {:.1f} % ({}/{}) | {} |\n", 100.0 * r.closure->fraction(), r.closure->within,
+                     r.closure->bilabials, HeldCell(*r.held));
+  }
   t += "| paper (Robert et al. 2007, 30 sentences) | 11.66 | 0.67 |";
   for (int p = 0; p < kNumLabialParams; ++p) t += " - | - |";
-  t += " - |\n";
+  t += " - | - |\n";
+  if (has_auto) {
+    t += "\n| parameter | auto uses | paper CV RMSE % | dominance CV RMSE % | window CV RMSE % |\n"
+         "|---|---|---|---|---|\n";
+    for (const auto& row : ChoiceRows(*this)) {
+      t += "|";
+      for (const std::string& c : row) t += " " + c + " |";
+      t += "\n";
+    }
+    t += "\n" +
+         (choice.method.empty() ? std::string("no choice stored: auto is the paper's model")
+                                : choice.method) +
+         "\n";
+  }
+  return t;
+}
+
+std::string EvaluationSummary::Csv() const {
+  std::string t = "model,rmse_percent,r";
+  for (LabialParam p : kAllLabialParams) {
+    t += fmt::format(",{0}_rmse_percent,{0}_r", LabialParamName(p));
+  }
+  t += ",bilabials,bilabials_within,closed_frames,closed_frames_held,closed_frames_held_percent";
+  for (LabialParam p : kAllLabialParams) t += fmt::format(",{}_model", LabialParamName(p));
+  t += "\n";
+  const auto num = [](double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : ""; };
+  for (const ModelRow& r : Rows(*this)) {
+    t += r.key + "," + num(r.scores->rmse_percent) + "," + num(r.scores->r);
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      t += "," + num(r.scores->params[p].rmse_percent) + "," + num(r.scores->params[p].r);
+    }
+    t += fmt::format(",{},{},{},{},{}", r.closure->bilabials, r.closure->within, r.held->closed,
+                     r.held->held, num(100.0 * r.held->fraction()));
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      const char* m = r.key == "auto"       ? SynthesisModelName(auto_models[p])
+                      : r.key == "baseline" ? "dominance"
+                      : r.key == "window"   ? "window"
+                                            : "paper";
+      t += std::string(",") + m;
+    }
+    t += "\n";
+  }
   return t;
 }
 
 std::string EvaluationSummary::BriefReport() const {
   std::string s = fmt::format(
       "{} test items ({} train): labial RMSE {:.2f} % r {:.3f}; bilabial closures within tolerance "
-      "{:.1f} % ({}/{})",
+      "{:.1f} % ({}/{}); closed frames held {:.1f} %",
       test_items, train_items, labial.rmse_percent, labial.r, 100.0 * closure_labial.fraction(),
-      closure_labial.within, closure_labial.bilabials);
+      closure_labial.within, closure_labial.bilabials, 100.0 * held_labial.fraction());
+  if (has_auto) {
+    s += fmt::format("; auto ({}) RMSE {:.2f} % r {:.3f}", ModelPredictor::Describe(auto_models),
+                     automatic.rmse_percent, automatic.r);
+  }
   if (has_baseline) {
-    s += fmt::format("; baseline RMSE {:.2f} % r {:.3f}", baseline.rmse_percent, baseline.r);
+    s += fmt::format("; dominance RMSE {:.2f} % r {:.3f}", baseline.rmse_percent, baseline.r);
+  }
+  if (has_window) {
+    s += fmt::format("; window RMSE {:.2f} % r {:.3f}", window.rmse_percent, window.r);
   }
   if (has_ablation) {
     s += fmt::format("; ablation RMSE {:.2f} % r {:.3f}", ablation.rmse_percent, ablation.r);
@@ -230,6 +325,8 @@ std::string EvaluationSummary::Json() const {
   nlohmann::json j = ScoresJson(labial);
   j["models"]["labial"] = ScoresJson(labial);
   if (has_baseline) j["models"]["baseline_cohen_massaro"] = ScoresJson(baseline);
+  if (has_window) j["models"]["window"] = ScoresJson(window);
+  if (has_auto) j["models"]["auto"] = ScoresJson(automatic);
   if (has_ablation) j["models"]["ablation_no_amplitude_adaptation"] = ScoresJson(ablation);
   j["models"]["paper"] = {{"overall", {{"rmse_percent", 11.66}, {"r", 0.67}}}};
   // The side-by-side table for scripts (and the main job's report): one object per model.
@@ -237,9 +334,12 @@ std::string EvaluationSummary::Json() const {
   for (const ModelRow& r : Rows(*this)) {
     nlohmann::json m = ScoresJson(*r.scores);
     m["model"] = r.name;
+    m["key"] = r.key;
     m["rmse_percent"] = m["overall"]["rmse_percent"];
     m["r"] = m["overall"]["r"];
     m["bilabials_within_tolerance"] = r.closure->fraction();
+    m["closed_frames_held"] = r.held->fraction();
+    m["closed_frames"] = r.held->closed;
     j["comparison"].push_back(m);
   }
   j["comparison"].push_back(
@@ -254,7 +354,32 @@ std::string EvaluationSummary::Json() const {
                            {"measured", closure(closure_measured)},
                            {"tolerance_mm", closure_tolerance_mm}};
   if (has_baseline) j["bilabial_closure"]["baseline"] = closure(closure_baseline);
+  if (has_window) j["bilabial_closure"]["window"] = closure(closure_window);
+  if (has_auto) j["bilabial_closure"]["auto"] = closure(closure_auto);
   if (has_ablation) j["bilabial_closure"]["ablation"] = closure(closure_ablation);
+  auto held = [](const ClosedFrames& h) {
+    return nlohmann::json{{"closed", h.closed}, {"held", h.held}, {"fraction", h.fraction()}};
+  };
+  j["closed_frames_held"] = {{"labial", held(held_labial)},
+                             {"closed_frame_mm", closed_frame_mm},
+                             {"tolerance_mm", closure_tolerance_mm}};
+  if (has_baseline) j["closed_frames_held"]["baseline"] = held(held_baseline);
+  if (has_window) j["closed_frames_held"]["window"] = held(held_window);
+  if (has_auto) j["closed_frames_held"]["auto"] = held(held_auto);
+  if (has_ablation) j["closed_frames_held"]["ablation"] = held(held_ablation);
+  j["auto"] = nlohmann::json::object();
+  for (LabialParam p : kAllLabialParams) {
+    const int pi = static_cast<int>(p);
+    nlohmann::json cv;
+    for (SynthesisModel m : kAllSynthesisModels) {
+      const double x = choice.cv_rmse_percent[pi][static_cast<int>(m)];
+      cv[SynthesisModelName(m)] = std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
+    }
+    j["auto"][LabialParamName(p)] = {{"model", SynthesisModelName(auto_models[pi])},
+                                     {"cv_rmse_percent", cv}};
+  }
+  j["auto_decided"] = choice.decided;
+  j["baseline_from_reference_set"] = baseline_from_set;
   for (LabialParam p : kAllLabialParams) {
     const double r = rest_mm[static_cast<int>(p)];
     if (std::isfinite(r)) j["rest_posture_mm"][LabialParamName(p)] = r;
@@ -262,7 +387,7 @@ std::string EvaluationSummary::Json() const {
   j["train_items"] = train_items;
   j["test_items"] = test_items;
   j["time_s"] = time_s;
-  if (has_baseline) j["baseline_fit_time_s"] = baseline_fit.time_s;
+  if (has_baseline && !baseline_from_set) j["baseline_fit_time_s"] = baseline_fit.time_s;
   j["items"] = nlohmann::json::array();
   for (const ItemEvaluation& it : items) {
     nlohmann::json e = ScoresJson(it.labial);
@@ -270,6 +395,8 @@ std::string EvaluationSummary::Json() const {
     e["duration_s"] = it.duration_s;
     e["fallbacks"] = it.fallbacks;
     if (has_baseline) e["baseline"] = ScoresJson(it.baseline);
+    if (has_window) e["window"] = ScoresJson(it.window);
+    if (has_auto) e["auto"] = ScoresJson(it.automatic);
     if (has_ablation) e["ablation"] = ScoresJson(it.ablation);
     if (!it.plot.empty()) e["plot"] = it.plot;
     if (!it.tracks_csv.empty()) e["tracks_csv"] = it.tracks_csv;
@@ -277,6 +404,74 @@ std::string EvaluationSummary::Json() const {
   }
   return j.dump(2) + "\n";
 }
+
+namespace {
+
+// The speaker's closure value: the set's own (measured in training), else the mean LA at the
+// centre of the closure phonemes (older sets).
+double ClosureValue(const ReferenceSet& refset, const Inventory& inventory) {
+  if (std::isfinite(refset.closure.la_mm)) return refset.closure.la_mm;
+  double closure_sum = 0.0, closure_count = 0.0;
+  for (const PhonemeStats& s : refset.phoneme_stats) {
+    const Phoneme* ph = inventory.Find(s.phoneme);
+    if (s.param != LabialParam::kLA || ph == nullptr || s.all.count == 0) continue;
+    if (ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
+    closure_sum += s.all.centre_mean_mm * static_cast<double>(s.all.count);
+    closure_count += static_cast<double>(s.all.count);
+  }
+  return closure_count > 0 ? closure_sum / closure_count : refset.ranges[0].min_mm;
+}
+
+void CountHeld(const ParamTracks& predicted, const ParamTracks& measured, double closure,
+               double closed_mm, double tolerance_mm, ClosedFrames* held) {
+  if (!predicted.available[0] || !measured.available[0]) return;
+  for (Eigen::Index f = 0; f < measured.values.rows(); ++f) {
+    const double m = measured.values(f, 0);
+    if (!std::isfinite(m) || std::abs(m - closure) > closed_mm) continue;
+    ++held->closed;
+    const double y = predicted.values(f, 0);
+    if (std::isfinite(y) && std::abs(y - closure) <= tolerance_mm) ++held->held;
+  }
+}
+
+// One model of the comparison while the items are evaluated.
+struct Slot {
+  std::string name;  // the column prefix of items/<id>.csv
+  bool on = false;
+  ModelScores* summary_scores = nullptr;
+  ModelScores ItemEvaluation::*item_scores = nullptr;
+  ClosureStats* closure = nullptr;
+  ClosedFrames* held = nullptr;
+  Accumulators total;
+  ParamTracks tracks;  // the current item's prediction
+};
+
+// items/<id>.csv: every frame of every model beside the measured one, for scripts.
+std::string ItemCsv(const ParamTracks& measured, const std::vector<Slot>& slots) {
+  std::vector<std::pair<std::string, const ParamTracks*>> columns = {{"measured", &measured}};
+  for (const Slot& slot : slots) {
+    if (slot.on) columns.push_back({slot.name, &slot.tracks});
+  }
+  std::string csv = "time_s";
+  for (const auto& [name, tracks] : columns) {
+    for (LabialParam p : kAllLabialParams) csv += fmt::format(",{}_{}", name, LabialParamName(p));
+  }
+  csv += '\n';
+  for (std::size_t f = 0; f < measured.num_frames(); ++f) {
+    csv += fmt::format("{:.6f}", measured.time(f));
+    for (const auto& [name, tracks] : columns) {
+      for (int p = 0; p < kNumLabialParams; ++p) {
+        const double v =
+            tracks->available[p] ? tracks->values(static_cast<Eigen::Index>(f), p) : kNaN;
+        csv += std::isfinite(v) ? fmt::format(",{:.4f}", v) : std::string(",nan");
+      }
+    }
+    csv += '\n';
+  }
+  return csv;
+}
+
+}  // namespace
 
 EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventory,
                            const std::vector<TrainingItem>& train_items,
@@ -290,27 +485,18 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
   summary.train_items = train_items.size();
   summary.test_items = test_items.size();
   summary.has_ablation = options.run_ablation;
-  summary.has_baseline = options.run_baseline && !train_items.empty();
+  summary.baseline_from_set = refset.dominance.fitted;
+  summary.has_baseline = options.run_baseline && (refset.dominance.fitted || !train_items.empty());
+  summary.has_window = options.run_window && refset.window.fitted;
+  summary.has_auto = options.run_auto;
+  summary.choice = refset.choice;
+  summary.closed_frame_mm = options.closed_frame_mm;
 
-  // The speaker's closure value: mean LA at the centre of the closure phonemes.
-  double closure_sum = 0.0, closure_count = 0.0;
-  for (const PhonemeStats& s : refset.phoneme_stats) {
-    const Phoneme* ph = inventory.Find(s.phoneme);
-    if (s.param != LabialParam::kLA || ph == nullptr || s.all.count == 0) continue;
-    if (ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
-    closure_sum += s.all.centre_mean_mm * static_cast<double>(s.all.count);
-    closure_count += static_cast<double>(s.all.count);
-  }
-  const double closure = closure_count > 0 ? closure_sum / closure_count : refset.ranges[0].min_mm;
-  summary.closure_labial.closure_value_mm = summary.closure_ablation.closure_value_mm =
-      summary.closure_baseline.closure_value_mm = closure;
-
-  CohenMassaroModel baseline;
-  if (summary.has_baseline) {
-    ReportStart(progress, "fit baseline", 1);
-    baseline = CohenMassaroModel::Fit(train_items, refset, inventory, options.baseline,
-                                      &summary.baseline_fit);
-    ReportFinish(progress);
+  const double closure = ClosureValue(refset, inventory);
+  for (ClosureStats* c :
+       {&summary.closure_labial, &summary.closure_ablation, &summary.closure_baseline,
+        &summary.closure_window, &summary.closure_auto, &summary.closure_measured}) {
+    c->closure_value_mm = closure;
   }
   // The rest posture at phrase boundaries: the reference set's pause statistics, else measured on
   // the training items (the same split the reference set was trained on).
@@ -325,15 +511,71 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
   }
   SynthesisOptions ablation_options = synthesis_options;
   ablation_options.amplitude_adaptation = false;
-  summary.closure_measured.closure_value_mm = closure;
   summary.closure_tolerance_mm = options.closure_tolerance_mm;
+
+  const ModelPredictor predictor(refset, inventory, synthesis_options);
+  summary.auto_models = predictor.Resolve(ModelRequest::kAuto);
+  bool auto_needs_dominance = false, auto_needs_window = false;
+  for (SynthesisModel m : summary.auto_models) {
+    auto_needs_dominance = auto_needs_dominance || m == SynthesisModel::kDominance;
+    auto_needs_window = auto_needs_window || m == SynthesisModel::kWindow;
+  }
+  // An older set's dominance model is fitted here, on the training items.
+  CohenMassaroModel fitted_baseline;
+  if (summary.has_baseline && !summary.baseline_from_set) {
+    ReportStart(progress, "fit baseline", 1);
+    fitted_baseline = CohenMassaroModel::Fit(train_items, refset, inventory, options.baseline,
+                                             &summary.baseline_fit);
+    ReportFinish(progress);
+  }
 
   bool plots = options.plots && !out_dir.empty();
 #ifndef LABIAL_HAVE_PLOT
   plots = false;
 #endif
   if (!out_dir.empty()) std::filesystem::create_directories(out_dir / "items");
-  Accumulators total_labial, total_ablation, total_baseline;
+  enum { kLabial, kAblation, kBaseline, kWindow, kAuto };
+  std::vector<Slot> slots(5);
+  slots[kLabial] = {"labial",
+                    true,
+                    &summary.labial,
+                    &ItemEvaluation::labial,
+                    &summary.closure_labial,
+                    &summary.held_labial,
+                    {},
+                    {}};
+  slots[kAblation] = {"ablation",
+                      summary.has_ablation,
+                      &summary.ablation,
+                      &ItemEvaluation::ablation,
+                      &summary.closure_ablation,
+                      &summary.held_ablation,
+                      {},
+                      {}};
+  slots[kBaseline] = {"baseline",
+                      summary.has_baseline,
+                      &summary.baseline,
+                      &ItemEvaluation::baseline,
+                      &summary.closure_baseline,
+                      &summary.held_baseline,
+                      {},
+                      {}};
+  slots[kWindow] = {"window",
+                    summary.has_window,
+                    &summary.window,
+                    &ItemEvaluation::window,
+                    &summary.closure_window,
+                    &summary.held_window,
+                    {},
+                    {}};
+  slots[kAuto] = {"auto",
+                  summary.has_auto,
+                  &summary.automatic,
+                  &ItemEvaluation::automatic,
+                  &summary.closure_auto,
+                  &summary.held_auto,
+                  {},
+                  {}};
   ReportStart(progress, "evaluate", test_items.size());
   for (const TrainingItem& item : test_items) {
     const ParamTracks& measured = item.params;
@@ -343,77 +585,61 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
     if (measured.num_frames() == 0 || item.phones.phones.empty()) {
       throw DataError("", "item " + item.id, "no frames or no phones to evaluate");
     }
-    Accumulators a_labial, a_ablation, a_baseline;
     // Predictions on the measured grid at the measured rate.
+    const double t0 = measured.start_s, rate = measured.rate_hz;
+    const std::size_t n = measured.num_frames();
     SynthesisOptions on_rate = synthesis_options;
-    on_rate.rate_hz = measured.rate_hz;
+    on_rate.rate_hz = rate;
     const SynthesisResult r =
-        Synthesizer(refset, inventory, on_rate)
-            .SynthesizeOnGrid(item.phones, measured.start_s, measured.num_frames());
-    CountClosures(measured, item.phones, inventory, closure, options.closure_tolerance_mm,
-                  &summary.closure_measured);
+        Synthesizer(refset, inventory, on_rate).SynthesizeOnGrid(item.phones, t0, n);
     e.fallbacks = r.fallbacks.size();
-    Accumulate(r.tracks, measured, &total_labial, &a_labial);
-    CountClosures(r.tracks, item.phones, inventory, closure, options.closure_tolerance_mm,
-                  &summary.closure_labial);
-    e.labial = Scores(a_labial, refset);
-    ParamTracks ablated, base;
+    slots[kLabial].tracks = r.tracks;
     if (summary.has_ablation) {
       SynthesisOptions o = ablation_options;
-      o.rate_hz = measured.rate_hz;
-      ablated = Synthesizer(refset, inventory, o)
-                    .SynthesizeOnGrid(item.phones, measured.start_s, measured.num_frames())
-                    .tracks;
-      Accumulate(ablated, measured, &total_ablation, &a_ablation);
-      CountClosures(ablated, item.phones, inventory, closure, options.closure_tolerance_mm,
-                    &summary.closure_ablation);
-      e.ablation = Scores(a_ablation, refset);
+      o.rate_hz = rate;
+      slots[kAblation].tracks =
+          Synthesizer(refset, inventory, o).SynthesizeOnGrid(item.phones, t0, n).tracks;
     }
-    if (summary.has_baseline) {
-      base =
-          baseline.Predict(item.phones, measured.start_s, measured.num_frames(), measured.rate_hz);
-      Accumulate(base, measured, &total_baseline, &a_baseline);
-      CountClosures(base, item.phones, inventory, closure, options.closure_tolerance_mm,
-                    &summary.closure_baseline);
-      e.baseline = Scores(a_baseline, refset);
+    if (summary.has_baseline || auto_needs_dominance) {
+      slots[kBaseline].tracks =
+          summary.baseline_from_set
+              ? predictor.Predict(SynthesisModel::kDominance, item.phones, t0, n, rate)
+              : fitted_baseline.Predict(item.phones, t0, n, rate);
+    }
+    if (summary.has_window || auto_needs_window) {
+      slots[kWindow].tracks = predictor.Predict(SynthesisModel::kWindow, item.phones, t0, n, rate);
+    }
+    if (summary.has_auto) {
+      slots[kAuto].tracks =
+          ComposeTracks(summary.auto_models,
+                        {&slots[kLabial].tracks, &slots[kBaseline].tracks, &slots[kWindow].tracks});
+    }
+    CountClosures(measured, item.phones, inventory, closure, options.closure_tolerance_mm,
+                  &summary.closure_measured);
+    for (Slot& slot : slots) {
+      if (!slot.on) continue;
+      Accumulators a;
+      Accumulate(slot.tracks, measured, &slot.total, &a);
+      e.*slot.item_scores = Scores(a, refset);
+      CountClosures(slot.tracks, item.phones, inventory, closure, options.closure_tolerance_mm,
+                    slot.closure);
+      CountHeld(slot.tracks, measured, closure, options.closed_frame_mm,
+                options.closure_tolerance_mm, slot.held);
     }
     if (!out_dir.empty()) {
-      // Every frame of every model beside the measured one, for scripts (residuals by context).
-      std::string csv = "time_s";
-      const std::vector<std::pair<std::string, const ParamTracks*>> columns = {
-          {"measured", &measured},
-          {"labial", &r.tracks},
-          {"ablation", summary.has_ablation ? &ablated : nullptr},
-          {"baseline", summary.has_baseline ? &base : nullptr}};
-      for (const auto& [name, tracks] : columns) {
-        if (tracks == nullptr) continue;
-        for (LabialParam p : kAllLabialParams)
-          csv += fmt::format(",{}_{}", name, LabialParamName(p));
-      }
-      csv += '\n';
-      for (std::size_t f = 0; f < measured.num_frames(); ++f) {
-        csv += fmt::format("{:.6f}", measured.time(f));
-        for (const auto& [name, tracks] : columns) {
-          if (tracks == nullptr) continue;
-          for (int p = 0; p < kNumLabialParams; ++p) {
-            const double v =
-                tracks->available[p] ? tracks->values(static_cast<Eigen::Index>(f), p) : kNaN;
-            csv += std::isfinite(v) ? fmt::format(",{:.4f}", v) : std::string(",nan");
-          }
-        }
-        csv += '\n';
-      }
       e.tracks_csv = "items/" + item.id + ".csv";
-      WriteFileAtomically(out_dir / e.tracks_csv, csv);
+      WriteFileAtomically(out_dir / e.tracks_csv, ItemCsv(measured, slots));
     }
 #ifdef LABIAL_HAVE_PLOT
     if (plots) {
       std::vector<plot::NamedTrack> tracks;
-      tracks.push_back({"measured", measured.rate_hz, measured.start_s, measured.values, false});
-      tracks.push_back({"labial", measured.rate_hz, measured.start_s, r.tracks.values, true});
+      tracks.push_back({"measured", rate, t0, measured.values, false});
+      tracks.push_back({"labial", rate, t0, r.tracks.values, true});
       if (summary.has_baseline) {
-        tracks.push_back(
-            {"Cohen & Massaro", measured.rate_hz, measured.start_s, base.values, true});
+        tracks.push_back({"Cohen & Massaro", rate, t0, slots[kBaseline].tracks.values, true});
+      }
+      if (summary.has_window) {
+        tracks.push_back({"window", rate, t0, slots[kWindow].tracks.values, true});
       }
       std::vector<plot::PhoneMark> marks;
       for (const Phone& p : item.phones.phones) {
@@ -431,15 +657,16 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
     ReportAdvance(progress);
   }
   ReportFinish(progress);
-  summary.labial = Scores(total_labial, refset);
-  if (summary.has_ablation) summary.ablation = Scores(total_ablation, refset);
-  if (summary.has_baseline) summary.baseline = Scores(total_baseline, refset);
+  for (Slot& slot : slots) {
+    if (slot.on) *slot.summary_scores = Scores(slot.total, refset);
+  }
   summary.time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 
   if (!out_dir.empty()) {
     WriteFileAtomically(out_dir / "summary.json", summary.Json());
     WriteFileAtomically(out_dir / "table.md", summary.Table());
+    WriteFileAtomically(out_dir / "table.csv", summary.Csv());
     const std::string html = Html(summary, out_dir);
     WriteFileAtomically(out_dir / "index.html", html);
   }

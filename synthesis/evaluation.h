@@ -4,15 +4,20 @@
 // Evaluation of synthesis against measured tracks of held-out items (the paper's section 4):
 // per item and overall, per parameter, RMSE as % of the parameter's full range (the reference
 // set's range) and Pearson r, predicted vs measured, for
-//   - labial: the synthesizer as configured;
+//   - labial: the paper's model, the synthesizer as configured;
 //   - ablation: the same without amplitude adaptation (Eq. 2);
-//   - baseline: Cohen & Massaro's dominance functions with Cosi's resistance term, fitted with
-//     Ceres on the training items (synthesis/cohen_massaro.h).
+//   - baseline: the dominance model, Cohen & Massaro's dominance functions with Cosi's resistance
+//     term (synthesis/cohen_massaro.h): the set's own (fitted in training) when it holds one,
+//     else fitted with Ceres on the training items here (older sets);
+//   - window: the set's sliding-window regression (synthesis/window_model.h), when it holds one;
+//   - auto: per parameter the model the set chose in training (synthesis/model_choice.h).
 // Overall figures pool every frame of every item per parameter; "overall" is the mean of the
-// available parameters' pooled figures. Bilabial closures: the share of bilabial segments whose
-// minimum predicted LA lies within closure_tolerance_mm of the speaker's closure value (the
-// reference set's mean LA at the centre of /p b m/, i.e. of the phonemes whose prior target on LA
-// is a closure).
+// available parameters' pooled figures. The speaker's closure value is the set's (measured in
+// training, ReferenceSet::closure), for older sets the mean LA at the centre of the phonemes whose
+// prior target on LA is a closure (/p b m/). Bilabial closures: the share of bilabial segments
+// whose minimum predicted LA lies within closure_tolerance_mm of it. Closed frames held (the
+// salience measure): of the frames where the measured LA is within closed_frame_mm of it, the
+// share predicted within closure_tolerance_mm.
 
 #include <array>
 #include <cstddef>
@@ -24,6 +29,7 @@
 #include "core/progress.h"
 #include "synthesis/cohen_massaro.h"
 #include "synthesis/metrics.h"
+#include "synthesis/model_choice.h"
 #include "synthesis/synthesizer.h"
 #include "training/reference_set.h"
 #include "training/training.h"
@@ -37,6 +43,10 @@ struct EvaluationOptions {
   bool run_ablation = true;
   bool plots = true;  // a PNG per item and an HTML page (when built with plots)
   double closure_tolerance_mm = 1.0;
+  // A measured frame is closed when its LA is within this of the closure value, mm (> 0).
+  double closed_frame_mm = 0.5;
+  bool run_window = true;  // when the set holds a window model
+  bool run_auto = true;
   // The rest posture used at phrase boundaries when the reference set has no pause statistics,
   // measured on the training items (SynthesisOptions::rest_mm); NaN: not measured.
   std::array<double, kNumLabialParams> rest_mm = {
@@ -58,13 +68,21 @@ struct ClosureStats {
   double fraction() const { return bilabials ? static_cast<double>(within) / bilabials : 0.0; }
 };
 
+// The salience measure: measured frames at closure, and those predicted at closure too.
+struct ClosedFrames {
+  std::size_t closed = 0;  // measured LA within closed_frame_mm of the closure
+  std::size_t held = 0;    // of those, predicted within closure_tolerance_mm
+  double fraction() const { return closed ? static_cast<double>(held) / closed : 0.0; }
+};
+
 struct ItemEvaluation {
   std::string id;
   double duration_s = 0.0;
-  ModelScores labial, ablation, baseline;
+  ModelScores labial, ablation, baseline, window, automatic;
   std::string plot;  // file name in the output folder, empty without plots
   // items/<id>.csv in the output folder: time_s, then measured_LA .. JA, labial_*, ablation_*,
-  // baseline_* (the models run), mm, one row per measured frame; empty without an output folder.
+  // baseline_*, window_*, auto_* (the models run), mm, one row per measured frame; empty without
+  // an output folder.
   std::string tracks_csv;
   std::size_t fallbacks = 0;
 };
@@ -72,9 +90,18 @@ struct ItemEvaluation {
 struct EvaluationSummary {
   std::size_t train_items = 0;
   std::size_t test_items = 0;
-  ModelScores labial, ablation, baseline;
-  bool has_ablation = false, has_baseline = false;
-  ClosureStats closure_labial, closure_ablation, closure_baseline;
+  ModelScores labial, ablation, baseline, window, automatic;
+  bool has_ablation = false, has_baseline = false, has_window = false, has_auto = false;
+  // The baseline is the set's dominance model (fitted in training), else fitted here.
+  bool baseline_from_set = false;
+  // The model of each parameter under auto, and the set's cross-validated figures behind it.
+  std::array<SynthesisModel, kNumLabialParams> auto_models = {
+      SynthesisModel::kPaper, SynthesisModel::kPaper, SynthesisModel::kPaper,
+      SynthesisModel::kPaper};
+  ModelChoice choice;
+  ClosureStats closure_labial, closure_ablation, closure_baseline, closure_window, closure_auto;
+  ClosedFrames held_labial, held_ablation, held_baseline, held_window, held_auto;
+  double closed_frame_mm = 0.5;
   // The same count on the measured tracks (how often the speaker's own data is within tolerance).
   ClosureStats closure_measured;
   double closure_tolerance_mm = 1.0;
@@ -86,19 +113,22 @@ struct EvaluationSummary {
   std::vector<ItemEvaluation> items;
   CohenMassaroSummary baseline_fit;
   double time_s = 0.0;
-  // The side-by-side table (Markdown): labial, baseline, ablation, the paper's 11.66 % / 0.67.
+  // The side-by-side table (Markdown): auto, labial, baseline, window, ablation, the paper's
+  // 11.66 % / 0.67; then which model auto uses for each parameter and why.
   std::string Table() const;
+  // The same rows as CSV (table.csv): model, overall and per-parameter figures, closures.
+  std::string Csv() const;
   std::string BriefReport() const;
   // {"overall": {"rmse_percent", "r"}, "parameters": {"LA": {...}}, "items": [...], ...}
   std::string Json() const;
 };
 
 // Evaluates on `test_items` (measured tracks + phones); the baseline is fitted on `train_items`.
-// With a non-empty `out_dir`, writes summary.json, table.md, items/<id>.csv (every model's
-// frames beside the measured ones), (with plots) a PNG per item
-// (items/<id>.png: predicted against measured with phone labels, as the paper's Figure 5), and
-// index.html, a self-contained page (the tables, every plot embedded); every file atomically.
-// Throws DataError when no test item is given, UsageError for invalid options.
+// With a non-empty `out_dir`, writes summary.json, table.md, table.csv, items/<id>.csv (every
+// model's frames beside the measured ones), (with plots) a PNG per item (items/<id>.png: predicted
+// against measured with phone labels, as the paper's Figure 5), and index.html, a self-contained
+// page (the tables, every plot embedded); every file atomically. Throws DataError when no test item
+// is given, UsageError for invalid options.
 EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventory,
                            const std::vector<TrainingItem>& train_items,
                            const std::vector<TrainingItem>& test_items,

@@ -1,5 +1,6 @@
 #include "synthesis/evaluation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -8,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/testing/testing.h"
+#include "synthesis/model_selection.h"
 #include "synthesis/testing/synthetic_speaker.h"
 
 namespace labial {
@@ -60,9 +62,12 @@ TEST(Evaluation, SyntheticSpeakerHeldOutSentences) {
   EXPECT_NEAR(j["parameters"]["LA"]["r"].get<double>(), s.labial.params[0].r, 1e-9);
   ASSERT_EQ(j["items"].size(), 4u);
   EXPECT_EQ(j["items"][0]["id"], s.items[0].id);
-  ASSERT_EQ(j["comparison"].size(), 4u);  // labial, baseline, ablation, paper
-  EXPECT_NEAR(j["comparison"][1]["rmse_percent"].get<double>(), s.baseline.rmse_percent, 1e-9);
-  EXPECT_EQ(j["comparison"][3]["rmse_percent"].get<double>(), 11.66);
+  ASSERT_EQ(j["comparison"].size(), 5u);  // auto, labial, baseline, ablation, paper
+  EXPECT_NEAR(j["comparison"][2]["rmse_percent"].get<double>(), s.baseline.rmse_percent, 1e-9);
+  EXPECT_EQ(j["comparison"][4]["rmse_percent"].get<double>(), 11.66);
+  // A set without a choice: auto is the paper's model.
+  EXPECT_FALSE(s.baseline_from_set);
+  EXPECT_EQ(s.automatic.rmse_percent, s.labial.rmse_percent);
   const std::string html = ReadFile(dir / "index.html");
   EXPECT_NE(html.find("Cohen &amp; Massaro"), std::string::npos);
   EXPECT_NE(html.find("11.66"), std::string::npos);
@@ -80,6 +85,59 @@ TEST(Evaluation, SyntheticSpeakerHeldOutSentences) {
   EXPECT_EQ(embedded, s.items.size());
   EXPECT_EQ(html.find("src=\"items/"), std::string::npos);
 #endif
+}
+
+// A set holding the three models: each is evaluated side by side from the set (the dominance model
+// is not refitted), auto takes each parameter from its chosen model, and closed frames held are
+// counted per model, in the table, the CSV and the JSON.
+TEST(Evaluation, EveryStoredModelSideBySide) {
+  const Inventory inventory = Inventory::Load("fr");
+  testing::SyntheticSpeaker speaker(inventory);
+  std::mt19937 rng(29);
+  const std::vector<TrainingItem> items = speaker.Corpus(10, 3, &rng);
+  ReferenceSet refset = speaker.Train(items);
+  ModelSelectionOptions models;
+  models.dominance.max_frames = 2500;
+  FitOtherModels(items, inventory, TrainingOptions(), models, &refset);
+  ASSERT_TRUE(refset.dominance.fitted && refset.window.fitted);
+  ASSERT_TRUE(std::isfinite(refset.closure.la_mm));
+  refset.choice.decided = true;
+  refset.choice.model = {SynthesisModel::kWindow, SynthesisModel::kDominance,
+                         SynthesisModel::kPaper, SynthesisModel::kPaper};
+  std::vector<TrainingItem> train, test;
+  for (const TrainingItem& it : items) (it.split == Split::kTest ? test : train).push_back(it);
+  EvaluationOptions options;
+  options.plots = false;
+  testing::TempDir dir;
+  const EvaluationSummary s = Evaluate(refset, inventory, {}, test, options, dir.path());
+  std::printf("%s\n%s", s.BriefReport().c_str(), s.Table().c_str());
+  EXPECT_TRUE(s.baseline_from_set);
+  ASSERT_TRUE(s.has_baseline && s.has_window && s.has_auto);
+  EXPECT_EQ(s.baseline_fit.residuals[0], 0u);  // nothing fitted here
+  EXPECT_EQ(s.automatic.params[0].rmse_mm, s.window.params[0].rmse_mm);
+  EXPECT_EQ(s.automatic.params[1].rmse_mm, s.baseline.params[1].rmse_mm);
+  EXPECT_EQ(s.automatic.params[2].rmse_mm, s.labial.params[2].rmse_mm);
+  EXPECT_LT(s.window.rmse_percent, 15.0);  // middle candidates, no cross-validation
+  // This speaker closes its lips at 0 mm: the closed frames exist, the paper's model holds them.
+  EXPECT_NEAR(s.closure_labial.closure_value_mm, refset.closure.la_mm, 0.0);
+  EXPECT_GT(s.held_labial.closed, 10u);
+  EXPECT_EQ(s.held_labial.closed, s.held_window.closed);
+  EXPECT_GT(s.held_labial.fraction(), 0.8);
+  EXPECT_LE(s.held_window.held, s.held_window.closed);
+  const std::string csv = ReadFile(dir / "table.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 6);  // header + 5 models
+  EXPECT_NE(csv.find("closed_frames_held"), std::string::npos);
+  EXPECT_NE(csv.find("\nwindow,"), std::string::npos);
+  EXPECT_NE(csv.find(",window,dominance,paper,paper\n"), std::string::npos) << csv;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(dir / "summary.json"));
+  EXPECT_EQ(j["auto"]["LA"]["model"], "window");
+  EXPECT_EQ(j["closed_frames_held"]["window"]["closed"].get<std::size_t>(), s.held_window.closed);
+  EXPECT_NE(ReadFile(dir / "table.md").find("closed frames held"), std::string::npos);
+  EXPECT_NE(ReadFile(dir / "index.html").find("Which model each parameter uses"),
+            std::string::npos);
+  const std::string item_csv = ReadFile(dir / s.items[0].tracks_csv);
+  EXPECT_NE(item_csv.find("window_LA"), std::string::npos);
+  EXPECT_NE(item_csv.find("auto_JA"), std::string::npos);
 }
 
 }  // namespace

@@ -25,15 +25,11 @@ struct Pool {
   std::array<std::size_t, kNumLabialParams> n{};
 };
 
-void AddItem(const Synthesizer& synthesizer, const TrainingItem& item, Pool* pool) {
-  const ParamTracks& measured = item.params;
-  if (measured.num_frames() == 0 || item.phones.num_phonemes() == 0) return;
-  const SynthesisResult r =
-      synthesizer.SynthesizeOnGrid(item.phones, measured.start_s, measured.num_frames());
+void AddTracks(const ParamTracks& predicted, const ParamTracks& measured, Pool* pool) {
   for (int p = 0; p < kNumLabialParams; ++p) {
-    if (!measured.available[p] || !r.tracks.available[p]) continue;
+    if (!measured.available[p] || !predicted.available[p]) continue;
     for (Eigen::Index f = 0; f < measured.values.rows(); ++f) {
-      const double m = measured.values(f, p), y = r.tracks.values(f, p);
+      const double m = measured.values(f, p), y = predicted.values(f, p);
       if (!std::isfinite(m) || !std::isfinite(y)) continue;
       pool->sse[p] += (y - m) * (y - m);
       ++pool->n[p];
@@ -41,10 +37,19 @@ void AddItem(const Synthesizer& synthesizer, const TrainingItem& item, Pool* poo
   }
 }
 
+void AddItem(const Synthesizer& synthesizer, const TrainingItem& item, Pool* pool) {
+  const ParamTracks& measured = item.params;
+  if (measured.num_frames() == 0 || item.phones.num_phonemes() == 0) return;
+  AddTracks(
+      synthesizer.SynthesizeOnGrid(item.phones, measured.start_s, measured.num_frames()).tracks,
+      measured, pool);
+}
+
 }  // namespace
 
 bool ModelSelectionOptions::Check() const {
   if (folds < 2 || threads < 0) return false;
+  if (other_models && (!dominance.Check() || !window.Check())) return false;
   for (const std::vector<double>* v : {&adopt_spread_percent, &paradigmatic_scale, &stiffness}) {
     for (double a : *v) {
       if (!(a >= 0.0) || !std::isfinite(a)) return false;
@@ -59,11 +64,23 @@ std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
     for (const auto v : values) out += fmt::format("{:.17g},", static_cast<double>(v));
     return out;
   };
-  return {{"folds", std::to_string(folds)},
-          {"adopt_spread_percent", list(adopt_spread_percent)},
-          {"paradigmatic_scale", list(paradigmatic_scale)},
-          {"stiffness", list(stiffness)},
-          {"context_vowel_targets", list(context_vowel_targets)}};
+  std::map<std::string, std::string> out = {{"folds", std::to_string(folds)},
+                                            {"adopt_spread_percent", list(adopt_spread_percent)},
+                                            {"paradigmatic_scale", list(paradigmatic_scale)},
+                                            {"stiffness", list(stiffness)},
+                                            {"context_vowel_targets", list(context_vowel_targets)},
+                                            {"other_models", other_models ? "1" : "0"}};
+  if (!other_models) return out;
+  const auto d = [](double x) { return fmt::format("{:.17g}", x); };
+  out["dominance.exponent"] = d(dominance.exponent);
+  out["dominance.window_s"] = d(dominance.window_s);
+  out["dominance.frame_stride"] = std::to_string(dominance.frame_stride);
+  out["dominance.max_frames"] = std::to_string(dominance.max_frames);
+  out["dominance.max_iterations"] = std::to_string(dominance.max_iterations);
+  out["dominance.prior_weight"] = d(dominance.prior_weight);
+  out["dominance.resistance"] = dominance.resistance ? "1" : "0";
+  for (const auto& [k, v] : window.ToMap()) out["window." + k] = v;
+  return out;
 }
 
 std::string SelectionCandidate::Name() const {
@@ -93,7 +110,81 @@ std::string ModelSelectionSummary::BriefReport() const {
         "  {}: {}: held-out RMSE {:.2f} % (without amplitude adaptation {:.2f} %; by adopt:{})\n",
         LabialParamName(p), c.Name(), c.rmse_percent[pi], no_adaptation_rmse_percent[pi], by_adopt);
   }
+  if (choice.decided) {
+    out += "  auto, held-out RMSE % (paper / dominance / window):";
+    for (LabialParam p : kAllLabialParams) {
+      const auto& cv = choice.cv_rmse_percent[static_cast<int>(p)];
+      out +=
+          fmt::format(" {} {} ({:.2f} / {:.2f} / {:.2f});", LabialParamName(p),
+                      SynthesisModelName(choice.model[static_cast<int>(p)]), cv[0], cv[1], cv[2]);
+    }
+    out += "\n";
+  }
   return out;
+}
+
+ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
+                              const Inventory& inventory) {
+  std::vector<double> lowest;
+  for (const TrainingItem* item : items) {
+    const ParamTracks& tr = item->params;
+    if (!tr.available[0] || tr.num_frames() == 0) continue;
+    for (const Phone& p : item->phones.phones) {
+      const Phoneme* ph = p.pause ? nullptr : inventory.Find(p.symbol);
+      if (ph == nullptr || ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
+      double low = std::numeric_limits<double>::infinity();
+      for (std::size_t f = 0; f < tr.num_frames(); ++f) {
+        const double t = tr.time(f), v = tr.values(static_cast<Eigen::Index>(f), 0);
+        if (t >= p.start_s - 1e-9 && t <= p.end_s + 1e-9 && std::isfinite(v))
+          low = std::min(low, v);
+      }
+      if (std::isfinite(low)) lowest.push_back(low);
+    }
+  }
+  ClosureMeasure c;
+  c.segments = lowest.size();
+  if (lowest.empty()) return c;
+  std::sort(lowest.begin(), lowest.end());
+  const std::size_t n = lowest.size();
+  c.la_mm = n % 2 == 1 ? lowest[n / 2] : 0.5 * (lowest[n / 2 - 1] + lowest[n / 2]);
+  return c;
+}
+
+namespace {
+
+// The training items of `all` (the train split when training.train_split_only).
+std::vector<const TrainingItem*> TrainingItemsOf(const std::vector<TrainingItem>& all,
+                                                 const TrainingOptions& training) {
+  std::vector<const TrainingItem*> items;
+  for (const TrainingItem& item : all) {
+    if (training.train_split_only && item.split != Split::kTrain) continue;
+    items.push_back(&item);
+  }
+  return items;
+}
+
+std::vector<TrainingItem> Copies(const std::vector<const TrainingItem*>& items) {
+  std::vector<TrainingItem> out;
+  out.reserve(items.size());
+  for (const TrainingItem* item : items) out.push_back(*item);
+  return out;
+}
+
+}  // namespace
+
+void FitOtherModels(const std::vector<TrainingItem>& all_items, const Inventory& inventory,
+                    const TrainingOptions& training, const ModelSelectionOptions& options,
+                    ReferenceSet* set) {
+  const std::vector<const TrainingItem*> items = TrainingItemsOf(all_items, training);
+  set->closure = MeasureClosure(items, inventory);
+  set->choice = ModelChoice();
+  set->choice.method = "no cross-validation: auto is the paper's model";
+  if (!options.other_models) return;
+  set->dominance =
+      CohenMassaroModel::Fit(Copies(items), *set, inventory, options.dominance).ToData();
+  WindowModelOptions window = options.window;
+  window.threads = options.threads;
+  set->window = FitWindowModel(items, std::vector<int>(items.size(), -1), 0, inventory, window);
 }
 
 std::size_t NumSelectionSentences(const std::vector<TrainingItem>& items,
@@ -197,6 +288,8 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   // A fold's trainings under the adopt candidates share most transitions: each is fitted once.
   // Jobs are numbered adopt-major, so that the threads start on different folds.
   std::vector<SigmoidFitCache> fit_caches(static_cast<std::size_t>(options.folds));
+  // The dominance model's held-out errors per fold (fitted in the fold's first-adopt job).
+  std::vector<Pool> dominance_pools(static_cast<std::size_t>(options.folds));
   std::mutex progress_mutex;
   const auto run_job = [&](std::size_t job) {
     const int fold = static_cast<int>(job % static_cast<std::size_t>(options.folds));
@@ -236,6 +329,15 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
         so.rate_hz = item->params.rate_hz;
         const Synthesizer on_rate(set, inventory, so);
         AddItem(on_rate, *item, &job_pools[job][s]);
+      }
+    }
+    if (options.other_models && a == 0) {
+      CohenMassaroOptions co = options.dominance;
+      const CohenMassaroModel dominance = CohenMassaroModel::Fit(train, set, inventory, co);
+      for (const TrainingItem* item : held_out) {
+        const ParamTracks& m = item->params;
+        AddTracks(dominance.Predict(item->phones, m.start_s, m.num_frames(), m.rate_hz), m,
+                  &dominance_pools[static_cast<std::size_t>(fold)]);
       }
     }
     const std::lock_guard<std::mutex> lock(progress_mutex);
@@ -325,6 +427,47 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   ReferenceSet set =
       TrainReferenceSet(all_items, inventory, final_options, metadata, progress, training_summary);
   set.synthesis = settings;
+  set.closure = MeasureClosure(items, inventory);
+  if (options.other_models) {
+    ReportStart(progress, "other models", 2);
+    set.dominance =
+        CohenMassaroModel::Fit(Copies(items), set, inventory, options.dominance).ToData();
+    ReportAdvance(progress);
+    WindowModelOptions window = options.window;
+    window.threads = options.threads;
+    set.window = FitWindowModel(items, fold_of, options.folds, inventory, window, &summary.window);
+    ReportFinish(progress);
+    Pool dominance;
+    for (const Pool& pool : dominance_pools) {
+      for (int p = 0; p < kNumLabialParams; ++p) {
+        dominance.sse[p] += pool.sse[p];
+        dominance.n[p] += pool.n[p];
+      }
+    }
+    ModelChoice& choice = set.choice;
+    choice.decided = true;
+    choice.method = fmt::format(
+        "least pooled held-out RMSE over the {} training sentences ({}-fold cross-validation; "
+        "the paper's model at its chosen settings, the window model at its chosen K, L, lambda)",
+        sentences.size(), options.folds);
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      auto& cv = choice.cv_rmse_percent[p];
+      cv[static_cast<int>(SynthesisModel::kPaper)] =
+          summary.candidates[summary.chosen[p]].rmse_percent[p];
+      cv[static_cast<int>(SynthesisModel::kDominance)] = rmse(dominance, p);
+      const double window_mm = summary.window.HeldOutRmseMm(p);
+      cv[static_cast<int>(SynthesisModel::kWindow)] =
+          set.window.params[p].fitted && std::isfinite(span[p]) ? 100.0 * window_mm / span[p]
+                                                                : kNaN;
+      // The least; ties (and NaN figures) go to the earlier model, the paper's first.
+      choice.model[p] = SynthesisModel::kPaper;
+      for (SynthesisModel m : kAllSynthesisModels) {
+        const double r = cv[static_cast<int>(m)], b = cv[static_cast<int>(choice.model[p])];
+        if (std::isfinite(r) && (!std::isfinite(b) || r < b - 1e-12)) choice.model[p] = m;
+      }
+    }
+    summary.choice = choice;
+  }
   summary.time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   Log().info("{}", summary.BriefReport());
@@ -346,6 +489,7 @@ bool TrainSelectingModelWhenPossible(const std::vector<TrainingItem>& items,
         "and Eq. 2 weights stay as given",
         sentences, options.folds);
     *set = TrainReferenceSet(items, inventory, training, metadata, progress, training_summary);
+    FitOtherModels(items, inventory, training, options, set);
     return false;
   }
   *set = TrainWithModelSelection(items, inventory, training, synthesis, options, metadata, progress,

@@ -24,7 +24,9 @@
 
 #include "core/phonetics/inventory.h"
 #include "core/progress.h"
+#include "synthesis/cohen_massaro.h"
 #include "synthesis/synthesizer.h"
+#include "synthesis/window_model.h"
 #include "training/reference_set.h"
 #include "training/training.h"
 
@@ -47,6 +49,12 @@ struct ModelSelectionOptions {
   // Threads for the folds' trainings and syntheses (0: one per core); the result is the same for
   // any number.
   int threads = 0;
+  // The other two models (ReferenceSet::dominance, ::window) fitted beside the paper's, on the
+  // same folds, and the per-parameter choice of `auto` (ReferenceSet::choice): the model of least
+  // pooled held-out RMSE (the paper's model for its best candidate; ties go to the paper's).
+  bool other_models = true;
+  CohenMassaroOptions dominance;
+  WindowModelOptions window;
   bool Check() const;
   // Every option that can change the choice, one "name" -> "value" each (threads cannot): the
   // selection's part of a training run's fingerprint.
@@ -71,6 +79,9 @@ struct ModelSelectionSummary {
   // amplitude adaptation (the ablation, for comparison).
   std::array<std::size_t, kNumLabialParams> chosen{};
   std::array<double, kNumLabialParams> no_adaptation_rmse_percent{};
+  // The three models' pooled held-out RMSE (% of range) per parameter (ReferenceSet::choice).
+  ModelChoice choice;
+  WindowModelSummary window;
   double time_s = 0.0;
   std::string BriefReport() const;
 };
@@ -92,9 +103,22 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& items,
                                      TrainingSummary* training_summary,
                                      ModelSelectionSummary* summary);
 
+// The other two models without cross-validation (the window model's middle candidates), the
+// closure and an undecided choice (auto = paper), for a set trained without selection. Items of
+// the test split are skipped when training.train_split_only.
+void FitOtherModels(const std::vector<TrainingItem>& items, const Inventory& inventory,
+                    const TrainingOptions& training, const ModelSelectionOptions& options,
+                    ReferenceSet* set);
+
+// The speaker's closure (ReferenceSet::closure) measured on `items`: the median over the segments
+// of the phonemes whose prior target on LA is a closure of the lowest LA in the segment.
+ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
+                              const Inventory& inventory);
+
 // What `labial train` and `labial run` do: TrainWithModelSelection when the items hold at least
 // `options.folds` training sentences, else (too few to hold out, said in the log) TrainReferenceSet
-// with the training options as given. Returns whether the selection ran (*summary is filled then).
+// with the training options as given and FitOtherModels (with options.other_models). Returns
+// whether the selection ran (*summary is filled then).
 bool TrainSelectingModelWhenPossible(const std::vector<TrainingItem>& items,
                                      const Inventory& inventory, const TrainingOptions& training,
                                      const SynthesisOptions& synthesis,

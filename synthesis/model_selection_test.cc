@@ -12,7 +12,9 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/testing/testing.h"
 #include "synthesis/evaluation.h"
 #include "synthesis/testing/synthetic_speaker.h"
 
@@ -61,6 +63,10 @@ TEST(ModelSelectionOptions, ToMapChangesWithEachOptionButThreads) {
       {"paradigmatic_scale", [](ModelSelectionOptions& o) { o.paradigmatic_scale.pop_back(); }},
       {"stiffness", [](ModelSelectionOptions& o) { o.stiffness[0] = 0.02; }},
       {"context_vowel_targets", [](ModelSelectionOptions& o) { o.context_vowel_targets = {true}; }},
+      {"other_models", [](ModelSelectionOptions& o) { o.other_models = false; }},
+      {"window.ridge", [](ModelSelectionOptions& o) { o.window.ridge = {0.5}; }},
+      {"window.step_s", [](ModelSelectionOptions& o) { o.window.step_s = 0.03; }},
+      {"dominance.max_frames", [](ModelSelectionOptions& o) { o.dominance.max_frames = 10; }},
   };
   for (const auto& [name, change] : changes) {
     ModelSelectionOptions options;
@@ -156,6 +162,61 @@ TEST(ModelSelection, ResultDoesNotDependOnTheNumberOfThreads) {
   }
   EXPECT_GT(finite, 0);
   EXPECT_EQ(summaries[0].chosen, summaries[1].chosen);
+}
+
+// The goal "the test split is never seen by training", for the whole reference set: with the test
+// items' tracks replaced by garbage (huge values, NaN, noise), training writes the very same file,
+// byte for byte: the paper's model, the dominance and window models, auto's choice and the
+// closure.
+TEST(ModelSelection, GarbageTestTracksGiveTheSameReferenceSetBitForBit) {
+  const Inventory inventory = Inventory::Load("fr");
+  testing::SyntheticSpeaker speaker(inventory);
+  std::mt19937 rng(13);
+  std::vector<TrainingItem> items = speaker.Corpus(12, 4, &rng);
+  ModelSelectionOptions options = SmallGrid();
+  options.window.context_steps = {2, 5};
+  options.window.output_steps = {0, 2};
+  options.window.ridge = {1e-3, 1e-1};
+  labial::testing::TempDir dir;
+  const auto train = [&](const std::string& name) {
+    ReferenceSet set;
+    ModelSelectionSummary summary;
+    EXPECT_TRUE(TrainSelectingModelWhenPossible(items, inventory, TrainingOptions(),
+                                                SynthesisOptions(), options, Meta(), nullptr, &set,
+                                                nullptr, &summary));
+    WriteReferenceSet(dir / name, set);
+    return set;
+  };
+  const ReferenceSet clean = train("clean.h5");
+  EXPECT_TRUE(clean.dominance.fitted);
+  EXPECT_TRUE(clean.window.fitted);
+  EXPECT_TRUE(clean.choice.decided);
+  EXPECT_TRUE(std::isfinite(clean.closure.la_mm));
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    for (int m = 0; m < kNumSynthesisModels; ++m) {
+      EXPECT_TRUE(std::isfinite(clean.choice.cv_rmse_percent[p][m])) << p << " " << m;
+    }
+    // The choice is the least cross-validated error.
+    const auto& cv = clean.choice.cv_rmse_percent[p];
+    EXPECT_EQ(cv[static_cast<int>(clean.choice.model[p])], *std::min_element(cv.begin(), cv.end()));
+  }
+  int garbage = 0;
+  std::mt19937 noise(99);
+  std::uniform_real_distribution<double> any(-1e4, 1e4);
+  for (TrainingItem& item : items) {
+    if (item.split != Split::kTest) continue;
+    for (Eigen::Index f = 0; f < item.params.values.rows(); ++f) {
+      for (int p = 0; p < kNumLabialParams; ++p) {
+        item.params.values(f, p) = f % 7 == 0 ? std::nan("") : any(noise);
+      }
+    }
+    ++garbage;
+  }
+  ASSERT_EQ(garbage, 4);
+  train("garbage.h5");
+  const std::string a = ReadFile(dir / "clean.h5"), b = ReadFile(dir / "garbage.h5");
+  EXPECT_FALSE(a.empty());
+  EXPECT_TRUE(a == b) << "the test split changed the reference set";
 }
 
 TEST(ModelSelection, TooFewSentencesForTheFoldsIsADataError) {

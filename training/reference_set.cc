@@ -449,7 +449,203 @@ void ReadConstraints(const hdf5::Group& root, ReferenceSet* set) {
       static_cast<std::size_t>(std::max<std::int64_t>(0, d.ReadIntAttribute("num_samples")));
 }
 
+std::string ModelList(const std::array<SynthesisModel, kNumLabialParams>& models) {
+  std::vector<std::string> names;
+  for (SynthesisModel m : models) names.emplace_back(SynthesisModelName(m));
+  return Join(names, " ");
+}
+
+void WriteDominance(const hdf5::Group& models, const DominanceModelData& d) {
+  hdf5::Group g = models.CreateGroup("dominance");
+  g.SetAttribute("fitted", static_cast<std::int64_t>(d.fitted ? 1 : 0));
+  g.SetAttribute("exponent", d.exponent);
+  g.SetAttribute("window_s", d.window_s);
+  g.SetAttribute("available", std::vector<std::int64_t>(d.available.begin(), d.available.end()));
+  g.SetAttribute("default_target_mm",
+                 std::vector<double>(d.default_target_mm.begin(), d.default_target_mm.end()));
+  for (LabialParam p : kAllLabialParams) {
+    const auto& rows = d.phonemes[static_cast<int>(p)];
+    hdf5::Group pg = g.CreateGroup(LabialParamName(p));
+    TableWriter t(pg, rows.size());
+    t.Strings("phoneme", StringColumn(rows, [](const DominancePhoneme& r) { return r.phoneme; }));
+    t.Doubles("target_mm", Column(rows, [](const DominancePhoneme& r) { return r.target_mm; }),
+              "mm");
+    t.Doubles("log_alpha", Column(rows, [](const DominancePhoneme& r) { return r.log_alpha; }));
+    t.Doubles("log_theta_anticipation",
+              Column(rows, [](const DominancePhoneme& r) { return r.log_theta_anticipation; }));
+    t.Doubles("log_theta_carryover",
+              Column(rows, [](const DominancePhoneme& r) { return r.log_theta_carryover; }));
+    t.Doubles("offset_s", Column(rows, [](const DominancePhoneme& r) { return r.offset_s; }), "s");
+    t.Doubles("resistance_logit",
+              Column(rows, [](const DominancePhoneme& r) { return r.resistance_logit; }));
+    t.Ints("resistant",
+           IntColumn(rows, [](const DominancePhoneme& r) { return r.resistant ? 1 : 0; }));
+  }
+}
+
+void ReadDominance(const hdf5::Group& models, DominanceModelData* d) {
+  hdf5::Group g = models.OpenGroup("dominance");
+  d->fitted = g.ReadIntAttribute("fitted") != 0;
+  d->exponent = g.ReadDoubleAttribute("exponent");
+  d->window_s = g.ReadDoubleAttribute("window_s");
+  const auto available = g.ReadIntVectorAttribute("available");
+  const auto target = g.ReadDoubleVectorAttribute("default_target_mm");
+  if (available.size() != kNumLabialParams || target.size() != kNumLabialParams) {
+    g.Fail("available and default_target_mm need 4 values each (LA PR ST JA)");
+  }
+  if (d->fitted && !(d->exponent > 0.0 && d->window_s > 0.0)) {
+    g.Fail("exponent and window_s must be > 0");
+  }
+  for (LabialParam p : kAllLabialParams) {
+    const int pi = static_cast<int>(p);
+    d->available[pi] = available[pi] != 0;
+    d->default_target_mm[pi] = target[pi];
+    hdf5::Group pg = g.OpenGroup(LabialParamName(p));
+    TableReader t(pg);
+    const auto phoneme = t.Strings("phoneme");
+    const auto tg = t.Doubles("target_mm"), la = t.Doubles("log_alpha"),
+               ta = t.Doubles("log_theta_anticipation"), tc = t.Doubles("log_theta_carryover"),
+               off = t.Doubles("offset_s"), rho = t.Doubles("resistance_logit");
+    const auto resistant = t.Ints("resistant");
+    for (std::size_t i = 0; i < t.rows(); ++i) {
+      d->phonemes[pi].push_back(DominancePhoneme{phoneme[i], tg[i], la[i], ta[i], tc[i], off[i],
+                                                 rho[i], resistant[i] != 0});
+    }
+  }
+}
+
+void WriteWindow(const hdf5::Group& models, const WindowModelData& w) {
+  hdf5::Group g = models.CreateGroup("window");
+  g.SetAttribute("fitted", static_cast<std::int64_t>(w.fitted ? 1 : 0));
+  g.SetAttribute("step_s", w.step_s);
+  g.SetAttribute("features", w.features.empty() ? std::vector<std::string>{""} : w.features);
+  g.SetAttribute("num_features", static_cast<std::int64_t>(w.features.size()));
+  g.SetAttribute("method", w.method);
+  for (LabialParam p : kAllLabialParams) {
+    const WindowParamModel& m = w.params[static_cast<int>(p)];
+    hdf5::Group pg = g.CreateGroup(LabialParamName(p));
+    pg.SetAttribute("fitted", static_cast<std::int64_t>(m.fitted ? 1 : 0));
+    pg.SetAttribute("context_steps", static_cast<std::int64_t>(m.context_steps));
+    pg.SetAttribute("output_steps", static_cast<std::int64_t>(m.output_steps));
+    pg.SetAttribute("ridge", m.ridge);
+    pg.SetAttribute("min_mm", m.min_mm);
+    pg.SetAttribute("max_mm", m.max_mm);
+    if (m.fitted) pg.WriteMatrix("weights", m.weights).SetAttribute("unit", "mm");
+  }
+}
+
+void ReadWindow(const hdf5::Group& models, WindowModelData* w) {
+  hdf5::Group g = models.OpenGroup("window");
+  w->fitted = g.ReadIntAttribute("fitted") != 0;
+  w->step_s = g.ReadDoubleAttribute("step_s");
+  const std::int64_t num_features = g.ReadIntAttribute("num_features");
+  w->features = g.ReadStringVectorAttribute("features");
+  if (num_features == 0) w->features.clear();
+  if (static_cast<std::int64_t>(w->features.size()) != num_features) {
+    g.Fail(fmt::format("features has {} names, num_features says {}", w->features.size(),
+                       num_features));
+  }
+  w->method = g.ReadStringAttribute("method");
+  if (w->fitted && !(w->step_s > 0.0 && num_features > 0)) {
+    g.Fail("a fitted window model needs step_s > 0 and at least one feature");
+  }
+  for (LabialParam p : kAllLabialParams) {
+    WindowParamModel& m = w->params[static_cast<int>(p)];
+    hdf5::Group pg = g.OpenGroup(LabialParamName(p));
+    m.fitted = pg.ReadIntAttribute("fitted") != 0;
+    m.context_steps = static_cast<int>(pg.ReadIntAttribute("context_steps"));
+    m.output_steps = static_cast<int>(pg.ReadIntAttribute("output_steps"));
+    m.ridge = pg.ReadDoubleAttribute("ridge");
+    m.min_mm = pg.ReadDoubleAttribute("min_mm");
+    m.max_mm = pg.ReadDoubleAttribute("max_mm");
+    if (!m.fitted) continue;
+    if (m.context_steps < 0 || m.output_steps < 0) pg.Fail("negative context_steps/output_steps");
+    m.weights = pg.ReadMatrix("weights");
+    const Eigen::Index rows = (2 * m.context_steps + 1) * num_features + 1;
+    if (m.weights.rows() != rows || m.weights.cols() != 2 * m.output_steps + 1) {
+      pg.Fail(fmt::format("weights is {} x {}, expected {} x {} ((2K + 1) F + 1 by 2L + 1)",
+                          m.weights.rows(), m.weights.cols(), rows, 2 * m.output_steps + 1));
+    }
+  }
+}
+
+void WriteModels(const hdf5::Group& root, const ReferenceSet& set) {
+  hdf5::Group g = root.CreateGroup("models");
+  const ModelChoice& c = set.choice;
+  g.SetAttribute("columns", std::string("LA PR ST JA"));
+  g.SetAttribute("choice_decided", static_cast<std::int64_t>(c.decided ? 1 : 0));
+  g.SetAttribute("choice", ModelList(c.model));
+  g.SetAttribute("choice_method", c.method);
+  g.SetAttribute("models", std::string("paper dominance window"));
+  Eigen::MatrixXd cv(kNumLabialParams, kNumSynthesisModels);
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    for (int m = 0; m < kNumSynthesisModels; ++m) cv(p, m) = c.cv_rmse_percent[p][m];
+  }
+  g.WriteMatrix("cv_rmse_percent", cv).SetAttribute("unit", "%");
+  g.SetAttribute("closure_la_mm", set.closure.la_mm);
+  g.SetAttribute("closure_segments", static_cast<std::int64_t>(set.closure.segments));
+  WriteDominance(g, set.dominance);
+  WriteWindow(g, set.window);
+}
+
+void ReadModels(const hdf5::Group& root, ReferenceSet* set) {
+  hdf5::Group g = root.OpenGroup("models");
+  ModelChoice& c = set->choice;
+  c.decided = g.ReadIntAttribute("choice_decided") != 0;
+  const std::vector<std::string> names = SplitSpaces(g.ReadStringAttribute("choice"));
+  if (names.size() != kNumLabialParams) g.Fail("choice needs 4 model names (LA PR ST JA)");
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    if (!ParseSynthesisModel(names[p], &c.model[p])) {
+      g.Fail(fmt::format("choice: '{}' is not paper, dominance or window", names[p]));
+    }
+  }
+  c.method = g.ReadStringAttribute("choice_method");
+  const Eigen::MatrixXd cv = g.ReadMatrix("cv_rmse_percent");
+  if (cv.rows() != kNumLabialParams || cv.cols() != kNumSynthesisModels) {
+    g.Fail("cv_rmse_percent must be 4 x 3 (parameters by models)");
+  }
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    for (int m = 0; m < kNumSynthesisModels; ++m) c.cv_rmse_percent[p][m] = cv(p, m);
+  }
+  set->closure.la_mm = g.ReadDoubleAttribute("closure_la_mm");
+  set->closure.segments =
+      static_cast<std::size_t>(std::max<std::int64_t>(0, g.ReadIntAttribute("closure_segments")));
+  ReadDominance(g, &set->dominance);
+  ReadWindow(g, &set->window);
+  const std::array<bool, kNumSynthesisModels> present = {true, set->dominance.fitted,
+                                                         set->window.fitted};
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    if (!present[static_cast<int>(c.model[p])]) {
+      g.Fail(fmt::format("choice of {} is {}, which the set does not hold",
+                         LabialParamName(static_cast<LabialParam>(p)),
+                         SynthesisModelName(c.model[p])));
+    }
+  }
+}
+
 }  // namespace
+
+const char* SynthesisModelName(SynthesisModel model) {
+  switch (model) {
+    case SynthesisModel::kPaper:
+      return "paper";
+    case SynthesisModel::kDominance:
+      return "dominance";
+    case SynthesisModel::kWindow:
+      return "window";
+  }
+  return "?";
+}
+
+bool ParseSynthesisModel(const std::string& text, SynthesisModel* model) {
+  for (SynthesisModel m : kAllSynthesisModels) {
+    if (text == SynthesisModelName(m)) {
+      *model = m;
+      return true;
+    }
+  }
+  return false;
+}
 
 std::string ReferenceKey::PhonemeString() const { return Join(phonemes, " "); }
 
@@ -565,6 +761,7 @@ void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& se
       g.SetAttribute("columns", std::string("LA PR ST JA"));
       g.SetAttribute("method", st.method);
     }
+    WriteModels(root, set);
   }
   writer.Commit();
 }
@@ -657,6 +854,7 @@ ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
     }
     st.method = g.ReadStringAttribute("method");
   }
+  if (m.format_version >= 3) ReadModels(file, &set);
   std::sort(set.phoneme_stats.begin(), set.phoneme_stats.end(),
             [](const PhonemeStats& a, const PhonemeStats& b) {
               if (a.param != b.param) return static_cast<int>(a.param) < static_cast<int>(b.param);

@@ -183,7 +183,7 @@ struct ParamRange {
 };
 
 struct ReferenceSetMetadata {
-  int format_version = 2;
+  int format_version = 3;
   std::string speaker;          // manifest speaker id
   std::string language;         // manifest language (BCP-47 or ISO 639, e.g. "fr")
   std::string tool_version;     // labial version that trained the set
@@ -211,10 +211,94 @@ struct SynthesisSettings {
   std::string method;  // how they were chosen, e.g. "4-fold cross-validation, 70 sentences"
 };
 
+// The three synthesis models a reference set carries (format 3): the paper's reference sigmoids,
+// Cohen & Massaro's dominance functions (synthesis/cohen_massaro.h) and the sliding-window
+// regression (synthesis/window_model.h). kAuto is not stored: it is the per-parameter choice.
+enum class SynthesisModel { kPaper = 0, kDominance = 1, kWindow = 2 };
+constexpr int kNumSynthesisModels = 3;
+constexpr std::array<SynthesisModel, kNumSynthesisModels> kAllSynthesisModels = {
+    SynthesisModel::kPaper, SynthesisModel::kDominance, SynthesisModel::kWindow};
+// "paper", "dominance", "window".
+const char* SynthesisModelName(SynthesisModel model);
+// Inverse of SynthesisModelName; false for any other text.
+bool ParseSynthesisModel(const std::string& text, SynthesisModel* model);
+
+// One phoneme's dominance function on one parameter (CohenMassaroPhoneme, plain values).
+struct DominancePhoneme {
+  std::string phoneme;  // canonical symbol, "_" for pauses
+  double target_mm = 0.0;
+  double log_alpha = 0.0;
+  double log_theta_anticipation = 3.0;  // theta in 1/s^c
+  double log_theta_carryover = 3.0;
+  double offset_s = 0.0;
+  double resistance_logit = -20.0;  // rho = 1 / (1 + exp(-logit)); used when `resistant`
+  bool resistant = false;
+};
+
+// Cohen & Massaro's model as fitted in training (CohenMassaroModel::ToData / FromData).
+struct DominanceModelData {
+  bool fitted = false;
+  double exponent = 1.0;  // c of the dominance
+  double window_s = 0.6;  // segments further than this from a frame are ignored
+  std::array<bool, kNumLabialParams> available{};
+  std::array<double, kNumLabialParams> default_target_mm{};  // for phonemes unseen in training
+  std::array<std::vector<DominancePhoneme>, kNumLabialParams> phonemes;  // sorted by symbol
+};
+
+// The sliding-window regression of one parameter (synthesis/window_model.h): the value at t is
+//   (1 / (2L + 1)) sum_{l=-L..L} [x(t - l step)^T 1] weights.col(l + L),
+// x(u) the phonetic features at u + j step, j = -K..K, concatenated (K = context_steps, L =
+// output_steps); the result is clamped to [min_mm, max_mm].
+struct WindowParamModel {
+  bool fitted = false;
+  int context_steps = 0;  // K
+  int output_steps = 0;   // L
+  double ridge = 0.0;     // lambda, per training frame (the features' Gram divided by the frames)
+  double min_mm = 0.0, max_mm = 0.0;
+  Eigen::MatrixXd weights;  // ((2K + 1) F + 1) x (2L + 1); the last row the intercepts
+};
+
+struct WindowModelData {
+  bool fitted = false;
+  double step_s = 0.025;              // spacing of the window's frames, s
+  std::vector<std::string> features;  // the F feature names per frame (WindowFeatures::Names)
+  std::array<WindowParamModel, kNumLabialParams> params;
+  std::string method;  // how K, L and lambda were chosen
+};
+
+// Which model synthesises each parameter under `--model auto`, and why: each model's
+// cross-validated RMSE on the training split (% of range; NaN: not measured).
+struct ModelChoice {
+  bool decided = false;  // false: auto is the paper's model everywhere (older sets, no selection)
+  std::array<SynthesisModel, kNumLabialParams> model = {
+      SynthesisModel::kPaper, SynthesisModel::kPaper, SynthesisModel::kPaper,
+      SynthesisModel::kPaper};
+  std::array<std::array<double, kNumSynthesisModels>, kNumLabialParams> cv_rmse_percent = {{
+      {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+       std::numeric_limits<double>::quiet_NaN()},
+      {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+       std::numeric_limits<double>::quiet_NaN()},
+      {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+       std::numeric_limits<double>::quiet_NaN()},
+      {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+       std::numeric_limits<double>::quiet_NaN()},
+  }};
+  std::string method;
+};
+
+// The speaker's closure, measured in training: the median over the training segments of the
+// phonemes whose prior target on LA is a closure (/p b m/) of the lowest LA in the segment, mm;
+// NaN when not measured (older sets, no bilabial).
+struct ClosureMeasure {
+  double la_mm = std::numeric_limits<double>::quiet_NaN();
+  std::size_t segments = 0;
+};
+
 struct ReferenceSet {
-  // 2: pause transitions ("_" keys), per-parameter adopt thresholds, /synthesis. Format-1 files
-  // are read as they are (no /synthesis group).
-  static constexpr int kFormatVersion = 2;
+  // 2: pause transitions ("_" keys), per-parameter adopt thresholds, /synthesis. 3: /models (the
+  // dominance and window models, the per-parameter choice, the closure). Older files are read as
+  // they are (no /synthesis group in format 1; no /models before 3: auto is the paper's model).
+  static constexpr int kFormatVersion = 3;
 
   ReferenceSetMetadata metadata;
   std::array<ParamRange, kNumLabialParams> ranges;
@@ -223,6 +307,10 @@ struct ReferenceSet {
   std::map<std::string, VowelReference> vowels;  // by phoneme
   ConstraintTable constraints;
   SynthesisSettings synthesis;
+  DominanceModelData dominance;
+  WindowModelData window;
+  ModelChoice choice;
+  ClosureMeasure closure;
 
   // Lookup by key; nullptr when absent.
   const ReferenceSigmoid* Find(const ReferenceKey& key) const;

@@ -344,5 +344,135 @@ TEST(ReferenceSet, ReadableWithH5py) {
   EXPECT_NE(out.find("ok"), std::string::npos) << out;
 }
 
+// The set's other two models, auto's choice and the closure (format 3), read back and with h5py.
+ReferenceSet SetWithModels() {
+  ReferenceSet set = SampleSet();
+  set.closure = ClosureMeasure{0.25, 41};
+  DominanceModelData& d = set.dominance;
+  d.fitted = true;
+  d.exponent = 1.0;
+  d.window_s = 0.6;
+  d.available = {true, true, false, true};
+  d.default_target_mm = {8.0, 3.5, 0.0, 7.0};
+  d.phonemes[0] = {{"_", 10.0, 0.1, 3.0, 3.1, 0.0, -20.0, false},
+                   {"p", 0.2, 1.5, 4.0, 4.5, 0.01, 2.5, true}};
+  WindowModelData& w = set.window;
+  w.fitted = true;
+  w.step_s = 0.025;
+  w.features = {"pause", "vowel"};
+  w.method = "3-fold cross-validation";
+  w.params[1].fitted = true;
+  w.params[1].context_steps = 1;
+  w.params[1].output_steps = 0;
+  w.params[1].ridge = 0.001;
+  w.params[1].min_mm = -2.0;
+  w.params[1].max_mm = 9.0;
+  w.params[1].weights = Eigen::MatrixXd::Constant(3 * 2 + 1, 1, 0.5);
+  set.choice.decided = true;
+  set.choice.model = {SynthesisModel::kPaper, SynthesisModel::kWindow, SynthesisModel::kPaper,
+                      SynthesisModel::kDominance};
+  set.choice.cv_rmse_percent[1] = {7.0, 6.5, 6.1};
+  set.choice.method = "least pooled held-out RMSE";
+  return set;
+}
+
+TEST(ReferenceSet, ModelsRoundTrip) {
+  testing::TempDir dir;
+  const ReferenceSet set = SetWithModels();
+  WriteReferenceSet(dir / "m.h5", set);
+  const ReferenceSet back = ReadReferenceSet(dir / "m.h5");
+  EXPECT_EQ(back.metadata.format_version, 3);
+  EXPECT_DOUBLE_EQ(back.closure.la_mm, 0.25);
+  EXPECT_EQ(back.closure.segments, 41u);
+  ASSERT_TRUE(back.dominance.fitted);
+  EXPECT_EQ(back.dominance.available, set.dominance.available);
+  ASSERT_EQ(back.dominance.phonemes[0].size(), 2u);
+  EXPECT_EQ(back.dominance.phonemes[0][1].phoneme, "p");
+  EXPECT_TRUE(back.dominance.phonemes[0][1].resistant);
+  EXPECT_DOUBLE_EQ(back.dominance.phonemes[0][1].resistance_logit, 2.5);
+  EXPECT_TRUE(back.dominance.phonemes[1].empty());
+  ASSERT_TRUE(back.window.fitted);
+  EXPECT_EQ(back.window.features, set.window.features);
+  EXPECT_FALSE(back.window.params[0].fitted);
+  EXPECT_EQ(back.window.params[1].weights, set.window.params[1].weights);
+  EXPECT_EQ(back.choice.model, set.choice.model);
+  EXPECT_DOUBLE_EQ(back.choice.cv_rmse_percent[1][2], 6.1);
+  EXPECT_TRUE(std::isnan(back.choice.cv_rmse_percent[0][0]));
+}
+
+TEST(ReferenceSet, AChoiceOfAMissingModelIsADataError) {
+  testing::TempDir dir;
+  ReferenceSet set = SetWithModels();
+  set.window = WindowModelData();  // the choice still names the window model for PR
+  WriteReferenceSet(dir / "m.h5", set);
+  try {
+    ReadReferenceSet(dir / "m.h5");
+    FAIL() << "read a choice of a model the set does not hold";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("/models"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("window"), std::string::npos) << e.what();
+  }
+}
+
+// A format-2 set (no /models, as labial wrote them before) reads with no other model and an
+// undecided choice. The older file is made with h5py from a new one.
+TEST(ReferenceSet, FormatTwoSetsHaveNoOtherModels) {
+  std::string probe;
+  if (!fs::exists("/usr/bin/python3") ||
+      testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &probe) != 0) {
+    GTEST_SKIP() << "h5py (python3-h5py) is not installed";
+  }
+  testing::TempDir dir;
+  WriteReferenceSet(dir / "m.h5", SetWithModels());
+  std::string out;
+  ASSERT_EQ(testing::RunCommand("/usr/bin/python3 -c \"import h5py,sys; f=h5py.File(sys.argv[1],"
+                                "'r+'); del f['models']; f.attrs['format_version']=2\" " +
+                                    (dir / "m.h5").string(),
+                                &out),
+            0)
+      << out;
+  const ReferenceSet back = ReadReferenceSet(dir / "m.h5");
+  EXPECT_EQ(back.metadata.format_version, 2);
+  EXPECT_EQ(back.sigmoids.size(), 2u);
+  EXPECT_FALSE(back.dominance.fitted);
+  EXPECT_FALSE(back.window.fitted);
+  EXPECT_FALSE(back.choice.decided);
+  EXPECT_TRUE(std::isnan(back.closure.la_mm));
+}
+
+TEST(ReferenceSet, ModelsReadableWithH5py) {
+  std::string probe;
+  if (!fs::exists("/usr/bin/python3") ||
+      testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &probe) != 0) {
+    GTEST_SKIP() << "h5py (python3-h5py) is not installed";
+  }
+  testing::TempDir dir;
+  const fs::path path = dir / "speaker.h5";
+  WriteReferenceSet(path, SetWithModels());
+  const std::string script =
+      "import h5py,sys\n"
+      "f=h5py.File(sys.argv[1],'r')\n"
+      "assert f.attrs['format_version']==3\n"
+      "m=f['models']\n"
+      "assert m.attrs['choice']=='paper window paper dominance', m.attrs['choice']\n"
+      "assert m['cv_rmse_percent'].shape==(4,3)\n"
+      "assert abs(m['cv_rmse_percent'][1,2]-6.1)<1e-12\n"
+      "assert abs(m.attrs['closure_la_mm']-0.25)<1e-12\n"
+      "d=m['dominance/LA']\n"
+      "assert list(d['phoneme'].asstr()[...])==['_','p']\n"
+      "assert list(d['resistant'][...])==[0,1]\n"
+      "w=m['window']\n"
+      "assert list(w.attrs['features'])==['pause','vowel']\n"
+      "assert w['PR/weights'].shape==(7,1) and w['PR'].attrs['context_steps']==1\n"
+      "assert w['LA'].attrs['fitted']==0 and 'weights' not in w['LA']\n"
+      "print('ok')\n";
+  const fs::path py = dir / "check.py";
+  std::ofstream(py) << script;
+  std::string out;
+  EXPECT_EQ(testing::RunCommand("/usr/bin/python3 " + py.string() + " " + path.string(), &out), 0)
+      << out;
+  EXPECT_NE(out.find("ok"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace labial

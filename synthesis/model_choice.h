@@ -1,0 +1,73 @@
+#ifndef LABIAL_SYNTHESIS_MODEL_CHOICE_H_
+#define LABIAL_SYNTHESIS_MODEL_CHOICE_H_
+
+// The three synthesis models of a reference set behind one interface, and `auto`: per parameter,
+// the model of least cross-validated error on the training split (ReferenceSet::choice, decided
+// by `labial train`, synthesis/model_selection.h). Sets without the dominance or window model
+// (older sets, format < 3) still synthesise with the paper's model, and auto is the paper's.
+
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "core/phonetics/inventory.h"
+#include "core/tracks.h"
+#include "synthesis/cohen_massaro.h"
+#include "synthesis/synthesizer.h"
+#include "synthesis/window_model.h"
+#include "training/reference_set.h"
+
+namespace labial {
+
+// What `labial synth --model` asks for.
+enum class ModelRequest { kPaper, kDominance, kWindow, kAuto };
+// "paper", "dominance", "window", "auto".
+const char* ModelRequestName(ModelRequest request);
+bool ParseModelRequest(const std::string& text, ModelRequest* request);
+// The single model a request names (kAuto has none: false).
+bool SingleModel(ModelRequest request, SynthesisModel* model);
+
+// The set's models, ready to predict. The reference set and the inventory are NOT owned and must
+// outlive this object. Thread-safe (every method is const).
+class ModelPredictor {
+ public:
+  // `synthesis` configures the paper's model (its rate_hz is replaced by each call's rate).
+  ModelPredictor(const ReferenceSet& set, const Inventory& inventory,
+                 const SynthesisOptions& synthesis = {});
+
+  bool Has(SynthesisModel model) const;
+  // The model of each parameter under `request`: auto takes the set's choice (the paper's model
+  // where none was decided). Throws UsageError naming the model when the set does not hold it.
+  std::array<SynthesisModel, kNumLabialParams> Resolve(ModelRequest request) const;
+  // "LA paper, PR window, ST paper, JA dominance".
+  static std::string Describe(const std::array<SynthesisModel, kNumLabialParams>& models);
+
+  // One model on the grid start_s + k / rate_hz, k < num_frames (the phones' times as given:
+  // SynthesisOptions::speech_rate is applied by the paper's model only; ScalePhones for the
+  // others). Throws UsageError when the set does not hold the model, DataError for bad phones.
+  ParamTracks Predict(SynthesisModel model, const PhoneSequence& phones, double start_s,
+                      std::size_t num_frames, double rate_hz) const;
+  // The request's tracks: each parameter from its resolved model.
+  ParamTracks Predict(ModelRequest request, const PhoneSequence& phones, double start_s,
+                      std::size_t num_frames, double rate_hz) const;
+
+ private:
+  const ReferenceSet& set_;
+  const Inventory& inventory_;
+  SynthesisOptions synthesis_;
+  std::unique_ptr<CohenMassaroModel> dominance_;
+  std::unique_ptr<WindowModel> window_;
+};
+
+// Each parameter's column from the tracks of its model (tracks[SynthesisModel], same grid).
+ParamTracks ComposeTracks(const std::array<SynthesisModel, kNumLabialParams>& models,
+                          const std::array<const ParamTracks*, kNumSynthesisModels>& tracks);
+
+// The phones with their times scaled about the first phone's start by 1 / speech_rate (as the
+// paper's synthesizer does), for the models that take times as given.
+PhoneSequence ScalePhones(const PhoneSequence& phones, double speech_rate);
+
+}  // namespace labial
+
+#endif  // LABIAL_SYNTHESIS_MODEL_CHOICE_H_
