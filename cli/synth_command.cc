@@ -4,6 +4,7 @@
 //   --format arkit|fap|rhubarb|gltf [--face-map M.yaml] [--manifest MANIFEST] the export for a
 //   talking-head tool instead (faces/export.h).
 // (labial evaluate is in evaluate_command.cc.)
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -18,9 +19,10 @@
 #include "core/io/manifest.h"
 #include "core/phonetics/inventory.h"
 #include "core/phonetics/phonemize.h"
-#include "faces/export.h"
 #include "core/phonetics/speech_audio.h"
+#include "faces/export.h"
 #include "pipeline/lip_animation.h"
+#include "synthesis/model_choice.h"
 #include "synthesis/synthesizer.h"
 #include "synthesis/trajectory_io.h"
 #include "training/reference_set.h"
@@ -202,11 +204,57 @@ void WriteSpeechOutputs(const SpeechFlags& f, const PhoneSequence& phones,
                               audio.samples.empty() ? nullptr : &audio);
   std::printf("wrote %s%s\n", f.video.c_str(), audio.samples.empty() ? "" : " (with the speech)");
 }
+// --- --model (h15w): which of the reference set's models synthesises. -----------------------
+
+struct ModelFlags {
+  std::string model = "auto";
+};
+
+void AddModelFlags(CLI::App* sub, ModelFlags* f) {
+  sub->add_option("--model", f->model,
+                  "Synthesis model: paper (reference sigmoids, Robert et al. 2007), dominance "
+                  "(Cohen & Massaro with resistance), window (sliding-window regression), or auto "
+                  "(per parameter the model of least cross-validated error in training; the "
+                  "paper's for sets without that choice). --hyper, --no-adaptation and "
+                  "--adaptation-method apply to the paper's model only")
+      ->check(CLI::IsMember({"paper", "dominance", "window", "auto"}))
+      ->capture_default_str();
+}
+
+// The tracks of `request`: the paper's synthesis as it is where it is used, the other models on
+// its grid (the phones' times scaled by the speech rate as the paper's model scales them).
+ParamTracks SynthesizeWithModel(const ModelFlags& f, const ReferenceSet& refset,
+                                const Inventory& inventory, const SynthesisOptions& options,
+                                const PhoneSequence& phones, const SynthesisResult& paper,
+                                std::string* description) {
+  ModelRequest request = ModelRequest::kAuto;
+  if (!ParseModelRequest(f.model, &request)) {
+    throw UsageError("--model " + f.model + ": paper, dominance, window or auto");
+  }
+  const ModelPredictor predictor(refset, inventory, options);
+  const std::array<SynthesisModel, kNumLabialParams> models = predictor.Resolve(request);
+  *description = ModelPredictor::Describe(models);
+  std::array<ParamTracks, kNumSynthesisModels> others;
+  std::array<const ParamTracks*, kNumSynthesisModels> tracks{};
+  tracks[static_cast<int>(SynthesisModel::kPaper)] = &paper.tracks;
+  const PhoneSequence scaled = ScalePhones(phones, options.speech_rate);
+  for (SynthesisModel m : models) {
+    const int mi = static_cast<int>(m);
+    if (tracks[mi] != nullptr) continue;
+    others[mi] = predictor.Predict(m, scaled, paper.tracks.start_s, paper.tracks.num_frames(),
+                                   paper.tracks.rate_hz);
+    tracks[mi] = &others[mi];
+  }
+  return ComposeTracks(models, tracks);
+}
+
+// --- end of --model ------------------------------------------------------------------------
 
 struct SynthFlags {
   std::string refset, in, text, lang, tier, map, out, plot, provenance;
   SynthesisFlags synthesis;
   FaceExportFlags face_export;
+  ModelFlags model;
 };
 
 void SetupSynth(CLI::App& app) {
@@ -236,6 +284,7 @@ void SetupSynth(CLI::App& app) {
   AddFaceExportFlags(sub, &f->face_export);
   auto speech = std::make_shared<SpeechFlags>();
   AddSpeechFlags(sub, speech.get());
+  AddModelFlags(sub, &f->model);
   DeferOn(sub, [f, speech] {
     if (f->in.empty() == f->text.empty()) throw UsageError("give one of --in FILE or --text TEXT");
     CheckFaceExportFlags(f->face_export, f->out);
@@ -252,7 +301,10 @@ void SetupSynth(CLI::App& app) {
       phones = PhonesOfText(f->text, inventory, lang, *speech, options, &audio);
     }
     const Synthesizer synthesizer(refset, inventory, options);
-    const SynthesisResult result = synthesizer.Synthesize(phones);
+    SynthesisResult result = synthesizer.Synthesize(phones);
+    std::string models;
+    result.tracks =
+        SynthesizeWithModel(f->model, refset, inventory, options, phones, result, &models);
     const std::string name = f->in.empty() ? "text" : std::filesystem::path(f->in).stem().string();
     if (!WriteFaceExportIfAsked(f->face_export, f->out, result.tracks,
                                 OnOutputClock(phones, options.speech_rate), refset, inventory,
@@ -277,7 +329,7 @@ void SetupSynth(CLI::App& app) {
       throw UsageError("--plot: this build of labial has no plotting library");
 #endif
     }
-    std::printf("%s\n", result.BriefReport().c_str());
+    std::printf("%s\nmodels: %s\n", result.BriefReport().c_str(), models.c_str());
     std::printf("wrote %s (%zu phones, %.3f s)\n", f->out.c_str(), phones.phones.size(),
                 result.tracks.duration_s());
     if (!result.fallbacks.empty()) {

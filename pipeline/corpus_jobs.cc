@@ -55,6 +55,7 @@ TrainJobResult TrainOnManifest(const Manifest& manifest, const TrainJobOptions& 
   } else {
     result.set = TrainReferenceSet(items, inventory, options.training, MetadataFor(manifest),
                                    progress, &result.training);
+    FitOtherModels(items, inventory, options.training, options.selection, &result.set);
   }
   WriteReferenceSet(out, result.set);
   if (!options.transitions_csv.empty()) {
