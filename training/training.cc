@@ -149,13 +149,14 @@ bool TrainingOptions::Check() const {
   for (double v : param_adopt_spread_percent) {
     if (!std::isnan(v) && !(v >= 0.0 && v <= release_spread_percent)) return false;
   }
-  return fit.Check() && release_spread_percent > 0.0 && adopt_spread_percent >= 0.0 &&
-         adopt_spread_percent <= release_spread_percent && min_occurrences >= 2 &&
-         st_on_pr_max_correlation >= -1.0 && st_on_pr_max_correlation <= 0.0 &&
-         range_low_percentile >= 0.0 && range_high_percentile <= 100.0 &&
-         range_low_percentile < range_high_percentile && centre_fraction > 0.0 &&
-         centre_fraction <= 1.0 && min_transition_s >= 0.0 && rest_min_pause_s >= 0.0 &&
-         pause_reach_s >= 0.0 && std::isfinite(pause_reach_s) && num_threads >= 0;
+  return fit.Check() && release_spread_percent > 0.0 && release_max_divergence >= 0.0 &&
+         adopt_spread_percent >= 0.0 && adopt_spread_percent <= release_spread_percent &&
+         min_occurrences >= 2 && st_on_pr_max_correlation >= -1.0 &&
+         st_on_pr_max_correlation <= 0.0 && range_low_percentile >= 0.0 &&
+         range_high_percentile <= 100.0 && range_low_percentile < range_high_percentile &&
+         centre_fraction > 0.0 && centre_fraction <= 1.0 && min_transition_s >= 0.0 &&
+         rest_min_pause_s >= 0.0 && pause_reach_s >= 0.0 && std::isfinite(pause_reach_s) &&
+         num_threads >= 0;
 }
 
 std::map<std::string, std::string> TrainingOptions::ToMap() const {
@@ -175,6 +176,7 @@ std::map<std::string, std::string> TrainingOptions::ToMap() const {
       {"train_split_only", train_split_only ? "true" : "false"},
       {"refine_constraints", refine_constraints ? "true" : "false"},
       {"release_spread_percent", d(release_spread_percent)},
+      {"release_max_divergence", d(release_max_divergence)},
       {"adopt_spread_percent", d(adopt_spread_percent)},
       {"adopt_spread_percent.LA", d(AdoptSpreadPercent(LabialParam::kLA))},
       {"adopt_spread_percent.PR", d(AdoptSpreadPercent(LabialParam::kPR))},
@@ -480,11 +482,55 @@ void MeasurePhonemes(const std::vector<const TrainingItem*>& items, const Invent
   }
 }
 
+// The distribution of a parameter's centre values over every phoneme segment (pauses aside),
+// pooled from the per-phoneme statistics: their count-weighted mean, and the pooled variance
+// (within and between phonemes).
+struct GrandDistribution {
+  double mean_mm = 0.0;
+  double sd_mm = 0.0;
+};
+
+std::array<GrandDistribution, kNumLabialParams> GrandDistributions(const ReferenceSet& set) {
+  std::array<GrandDistribution, kNumLabialParams> grand{};
+  for (LabialParam p : kAllLabialParams) {
+    double w = 0.0, sum = 0.0;
+    for (const PhonemeStats& st : set.phoneme_stats) {
+      if (st.param != p || st.phoneme == kPauseSymbol || st.all.count == 0) continue;
+      if (!std::isfinite(st.all.centre_mean_mm)) continue;
+      w += static_cast<double>(st.all.count);
+      sum += static_cast<double>(st.all.count) * st.all.centre_mean_mm;
+    }
+    if (w == 0.0) continue;
+    const double mean = sum / w;
+    double var = 0.0;
+    for (const PhonemeStats& st : set.phoneme_stats) {
+      if (st.param != p || st.phoneme == kPauseSymbol || st.all.count == 0) continue;
+      if (!std::isfinite(st.all.centre_mean_mm)) continue;
+      const double dm = st.all.centre_mean_mm - mean;
+      var +=
+          static_cast<double>(st.all.count) * (st.all.centre_sd_mm * st.all.centre_sd_mm + dm * dm);
+    }
+    grand[Index(p)] = {mean, std::sqrt(var / w)};
+  }
+  return grand;
+}
+
 // 3. The constraint table: the inventory's prior, refined by the speaker's spreads (the rule at
 // the top of training.h).
 ConstraintTable RefineConstraints(const ReferenceSet& set, const Inventory& inventory,
                                   const TrainingOptions& options) {
   ConstraintTable table = PriorConstraintTable(inventory);
+  const std::array<GrandDistribution, kNumLabialParams> grand = GrandDistributions(set);
+  // KL(N(m, s) || N(mg, sg)) of one phoneme's centre values, nats; the spread is floored at 0.1 %
+  // of the range (a phoneme seen in one context only).
+  auto divergence = [&](const PhonemeStats& st) {
+    const GrandDistribution& g = grand[Index(st.param)];
+    const double floor = 1e-3 * set.ranges[Index(st.param)].span_mm();
+    const double sp = std::max(st.all.centre_sd_mm, floor);
+    const double sg = std::max(g.sd_mm, floor);
+    const double dm = st.all.centre_mean_mm - g.mean_mm;
+    return std::log(sg / sp) + (sp * sp + dm * dm) / (2.0 * sg * sg) - 0.5;
+  };
   for (ConstraintEntry& e : table.entries) {
     const int c = Index(e.param);
     if (!set.ranges[c].available) {
@@ -504,10 +550,16 @@ ConstraintTable RefineConstraints(const ReferenceSet& set, const Inventory& inve
       e.reason = "prior (refinement off)";
     } else if (e.count < options.min_occurrences) {
       e.reason = fmt::format("prior; {} occurrences < {}", e.count, options.min_occurrences);
-    } else if (e.prior && e.spread_percent > options.release_spread_percent) {
+    } else if (e.prior && e.spread_percent > options.release_spread_percent &&
+               divergence(*s) <= options.release_max_divergence) {
       e.constrains = false;
-      e.reason = fmt::format("prior released: spread {:.1f} % > {:.1f} %", e.spread_percent,
-                             options.release_spread_percent);
+      e.reason = fmt::format("prior released: spread {:.1f} % > {:.1f} %, divergence {:.2f} <= {}",
+                             e.spread_percent, options.release_spread_percent, divergence(*s),
+                             options.release_max_divergence);
+    } else if (e.prior && e.spread_percent > options.release_spread_percent) {
+      e.reason = fmt::format("prior kept: spread {:.1f} % > {:.1f} % but divergence {:.2f} > {}",
+                             e.spread_percent, options.release_spread_percent, divergence(*s),
+                             options.release_max_divergence);
     } else if (e.prior) {
       e.reason = fmt::format("prior confirmed: spread {:.1f} % <= {:.1f} %", e.spread_percent,
                              options.release_spread_percent);

@@ -17,7 +17,15 @@
 // Constraint rule (per parameter p with range R; spread = SD of p at the phoneme's centre over its
 // occurrences, in % of R):
 //   - fewer than min_occurrences occurrences: the prior decides;
-//   - the prior says "constrains": kept unless spread > release_spread_percent (then neutral);
+//   - the prior says "constrains": kept unless spread > release_spread_percent and the phoneme's
+//     values are not distinct from the parameter's values over all phonemes: the divergence
+//     KL(N(mean, sd) || N(grand mean, grand sd)) of its centre values from the grand distribution
+//     of every phoneme's centre values is at most release_max_divergence (the statistical test
+//     of critical articulators of Jackson & Singampalli 2009, "Statistical identification of
+//     articulation constraints in the production of speech"). A vowel whose aperture varies with
+//     its context but stays far from the consonants' (an /a/ pulled towards its neighbours'
+//     closures) keeps its node: releasing it would run one sigmoid from the closure before it to
+//     the closure after it across the open vowel;
 //   - the prior says "neutral": constrains when spread <= adopt_spread_percent;
 //   - ST also follows PR (when the ST-on-PR dependency is used, i.e. the correlation of ST and PR
 //     over the training samples is <= st_on_pr_max_correlation): a phoneme constraining PR
@@ -58,6 +66,9 @@ struct TrainingOptions {
   // Constraint rule (see the top of this file), spreads in % of the parameter's range.
   bool refine_constraints = true;  // false: the phonetic prior as it is
   double release_spread_percent = 20.0;
+  // A prior constraint is released only when its divergence from the grand distribution is at
+  // most this (nats, >= 0; infinity: the spread alone decides).
+  double release_max_divergence = 0.5;
   double adopt_spread_percent = 5.0;
   // Per-parameter adopt thresholds (LA PR ST JA), e.g. chosen by cross-validation
   // (synthesis/model_selection.h); NaN: adopt_spread_percent. Each <= release_spread_percent.

@@ -1,6 +1,7 @@
 #include "training/training.h"
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 #include <set>
@@ -327,6 +328,47 @@ TEST(TrainReferenceSet, RefinesThePriorWithTheSpeakersData) {
   EXPECT_NE(set.Find(JA, "a k"), nullptr);
   EXPECT_EQ(set.Find(JA, "a k i"), nullptr);
   EXPECT_NE(set.Find(LA, "a t i"), nullptr);
+}
+
+// An /a/ whose aperture varies widely with the item (as a vowel pulled towards its neighbours'
+// closures does) but always stays far above the consonants': its spread exceeds the release
+// threshold, yet its values are distinct from the parameter's over all phonemes, so it keeps its
+// node; released on the spread alone, the sigmoids would run across it.
+TEST(TrainReferenceSet, KeepsAVariableVowelThatIsDistinct) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> aperture(5.0, 21.0);
+  std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 31);
+  for (TrainingItem& item : items) {
+    if (item.category == ItemCategory::kVowel) continue;
+    bool has_a = false;
+    for (const Phone& p : item.phones.phones) has_a = has_a || p.symbol == "a";
+    if (!has_a) continue;
+    Truth truth = MakeTruth();
+    truth.target[0]["a"] = aperture(rng);
+    std::vector<std::string> symbols;
+    std::vector<double> durations;
+    for (const Phone& p : item.phones.phones) {
+      symbols.push_back(p.pause ? "_" : p.symbol);
+      durations.push_back(p.duration_s());
+    }
+    item = MakeItem(item.id, symbols, durations, truth, &rng, item.category, item.split);
+  }
+  const ReferenceSet kept =
+      TrainReferenceSet(items, TestInventory(), TrainingOptions(), Meta(), nullptr, nullptr);
+  const ConstraintEntry* ala = kept.constraints.Find("a", LA);
+  ASSERT_NE(ala, nullptr);
+  EXPECT_GT(ala->spread_percent, TrainingOptions().release_spread_percent);
+  EXPECT_TRUE(ala->constrains) << ala->reason;
+  EXPECT_NE(ala->reason.find("divergence"), std::string::npos) << ala->reason;
+  // On the spread alone (no divergence test) /a/ is released.
+  TrainingOptions spread_only;
+  spread_only.release_max_divergence = std::numeric_limits<double>::infinity();
+  const ReferenceSet released =
+      TrainReferenceSet(items, TestInventory(), spread_only, Meta(), nullptr, nullptr);
+  EXPECT_FALSE(released.constraints.Constrains("a", LA));
+  // Its transitions: from /a/ to the closure when kept, none starting on it when released.
+  EXPECT_NE(kept.Find(LA, "a p"), nullptr);
+  EXPECT_EQ(released.Find(LA, "a p"), nullptr);
 }
 
 TEST(TrainReferenceSet, StretchingFollowsProtrusion) {
