@@ -2,6 +2,7 @@
 # phone's arrival to the frames it makes due (provisional) or final, and the CPU per frame of the
 # live protocol in process, beside the offline synthesis of the same phones. Run:
 #   build/<dir>/bench/live/live_bench [--refset speaker.h5] [--speedup 4] [--labial PATH]
+#     [--paragraphs N]
 add_executable(live_bench live_bench.cc
   ${PROJECT_SOURCE_DIR}/synthesis/testing/synthetic_speaker.h
   ${PROJECT_SOURCE_DIR}/synthesis/testing/synthetic_speaker.cc)

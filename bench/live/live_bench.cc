@@ -57,6 +57,7 @@ struct Args {
   std::string labial = LABIAL_PROGRAM_PATH;
   double speedup = 4.0;
   int repeat = 5;
+  int paragraphs = 1;  // the paragraph this many times over: how the costs grow with the stream
 };
 
 Args Parse(int argc, char** argv) {
@@ -78,10 +79,12 @@ Args Parse(int argc, char** argv) {
       a.speedup = std::stod(value());
     } else if (s == "--repeat") {
       a.repeat = std::stoi(value());
+    } else if (s == "--paragraphs") {
+      a.paragraphs = std::stoi(value());
     } else {
       std::fprintf(stderr,
                    "usage: live_bench [--refset speaker.h5] [--labial PATH] [--speedup 4] "
-                   "[--repeat 5]\n");
+                   "[--repeat 5] [--paragraphs 1]\n");
       std::exit(2);
     }
   }
@@ -247,7 +250,9 @@ int Main(int argc, char** argv) {
   }
   PhonemizeOptions po;
   po.language = "fr";
-  const PhoneSequence phones = Phonemize(kText, inventory, po);
+  std::string text = kText;
+  for (int k = 1; k < args.paragraphs; ++k) text += std::string(" ") + kText;
+  const PhoneSequence phones = Phonemize(text, inventory, po);
   const std::vector<std::string> lines = Lines(phones);
   const Synthesizer synth(refset, inventory);
   const double origin = phones.phones.front().start_s;
