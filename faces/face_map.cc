@@ -378,6 +378,11 @@ RhubarbMap LoadRhubarbMap(const fs::path& user_file) {
     rule.where = doc.WhereOf(path);
     rule.shape = shape(doc.Required(phones[i], "shape", path), path + ".shape");
     rule.features = doc.String(doc.Required(phones[i], "features", path), path + ".features");
+    try {
+      FeatureQuery::Parse(rule.features);
+    } catch (const DataError& e) {
+      doc.Fail(path + ".features", phones[i]["features"], e.message());
+    }
     if (phones[i]["min_duration_s"]) {
       rule.min_duration_s = doc.Number(phones[i]["min_duration_s"], path + ".min_duration_s");
     }

@@ -403,6 +403,15 @@ TEST_F(FacesTest, BadMappingsAndPathsAreClearErrors) {
   const fs::path bad_anchor = dir_ / "anchor.yaml";
   WriteFileAtomically(bad_anchor, "targets:\n  JA: {param: JA, from: lowest, to: max}\n");
   EXPECT_THROW(LoadGltfMap(bad_anchor), DataError);
+  const fs::path bad_features = dir_ / "features.yaml";
+  WriteFileAtomically(bad_features, "phones:\n  - {shape: A, features: \"place=bilabal\"}\n");
+  try {
+    LoadRhubarbMap(bad_features);
+    FAIL() << "place=bilabal accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("features.yaml"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bilabal"), std::string::npos) << e.what();
+  }
   EXPECT_THROW(Export(dir_ / "lips.gltf", FaceFormat::kGltf), UsageError);
   EXPECT_THROW(Export(dir_ / "cues.xml", FaceFormat::kRhubarb), UsageError);
   EXPECT_FALSE(fs::exists(dir_ / "lips.gltf"));
