@@ -16,13 +16,14 @@
 //
 //   accuracy_bench [--models ta,ohman,gestural] [--strategies look_ahead,time_locked]
 //                  [--seeds 1,2] [--closures speaker|0|10,...] [--work DIR] [--out FILE.md]
-//                  [--labial PATH]
+//                  [--labial PATH] [--reuse]
 //
 // Speakers: ta is spk_lookahead (look-ahead) and spk_timelocked (time-locked), the shipped ta
 // speakers; ohman is spk_ohman and gestural spk_gestural, with --strategy for the time-locked
 // runs. --closures: the lip markers' distance at closure (`speaker`: the speaker file's). The
 // work folder (default: a temporary one, removed) keeps every run's corpus, reference set,
-// evaluation and the programs' outputs.
+// evaluation and the programs' outputs; with --reuse, a run whose `labial evaluate` output is
+// already there is read again instead of run (to rebuild the matrix).
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -50,6 +51,7 @@ struct Options {
   fs::path work;
   fs::path out;
   std::string labial = LABIAL_PROGRAM;
+  bool reuse = false;  // a run whose evaluate.log is in the work folder is read, not run again
 };
 
 std::vector<std::string> SplitList(const std::string& s) {
@@ -171,6 +173,12 @@ RunResult RunOne(const Options& o, const RunKey& k) {
                                Quote(o.labial), Quote(refset), Quote(manifest),
                                Quote((dir / "eval").string()))}};
   std::string output;
+  std::vector<std::string> header;
+  if (o.reuse && fs::exists(dir / "evaluate.log")) {
+    r.rows = ParseTable(labial::ReadFile(dir / "evaluate.log"), &header);
+    r.ok = !r.rows.empty();
+    if (r.ok) return r;
+  }
   for (const auto& [name, command] : steps) {
     std::fprintf(stderr, "[%s] %s\n", k.Name().c_str(), command.c_str());
     if (!Run(command, dir / (name + ".log"), &output)) {
@@ -178,7 +186,6 @@ RunResult RunOne(const Options& o, const RunKey& k) {
       return r;
     }
   }
-  std::vector<std::string> header;
   r.rows = ParseTable(output, &header);
   r.ok = !r.rows.empty();
   if (!r.ok) r.error = "no table in `labial evaluate`'s output";
@@ -252,7 +259,7 @@ std::string Matrix(const std::vector<RunResult>& results) {
 }
 
 struct Ratio {
-  double labial = 0, best = 0, ratio = 0, labial_r = 0;
+  double labial = 0, best = 0, ratio = 0, labial_r = 0;  // labial's RMSE and r, the best other's
   std::string best_model;
 };
 
@@ -298,11 +305,13 @@ Options ParseOptions(int argc, char** argv) {
       o.out = value();
     } else if (a == "--labial") {
       o.labial = value();
+    } else if (a == "--reuse") {
+      o.reuse = true;
     } else {
       std::fprintf(stderr,
                    "usage: accuracy_bench [--models ta,ohman,gestural] [--strategies "
                    "look_ahead,time_locked] [--seeds 1,2] [--closures speaker,0,10] [--work DIR] "
-                   "[--out FILE.md] [--labial PATH]\n");
+                   "[--out FILE.md] [--labial PATH] [--reuse]\n");
       std::exit(2);
     }
   }
@@ -341,7 +350,8 @@ int main(int argc, char** argv) {
       "| speaker model | strategy | closure | seed | labial RMSE % | labial r | best other "
       "| its RMSE % | labial / best |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- "
       "|\n";
-  std::map<std::string, Ratio> worst;  // per speaker model: the largest ratio
+  std::map<std::string, Ratio> worst;      // per speaker model: the run of the largest ratio
+  std::map<std::string, double> lowest_r;  // and labial's lowest r over its runs
   bool all_ok = true;
   for (const RunResult& r : results) {
     if (!r.ok) {
@@ -355,7 +365,8 @@ int main(int argc, char** argv) {
                           q.labial, q.labial_r, q.best_model, q.best, q.ratio);
     Ratio& w = worst[r.key.model];
     if (q.ratio > w.ratio) w = q;
-    if (w.labial_r == 0 || q.labial_r < w.labial_r) w.labial_r = q.labial_r;
+    const auto it = lowest_r.find(r.key.model);
+    if (it == lowest_r.end() || q.labial_r < it->second) lowest_r[r.key.model] = q.labial_r;
   }
   std::printf("%s\n(%zu runs, %.0f s wall)\n", report.c_str(), results.size(), timer.Wall());
   if (!o.out.empty()) labial::WriteFileAtomically(o.out, report);
@@ -363,11 +374,12 @@ int main(int argc, char** argv) {
     const auto it = worst.find(model);
     if (it == worst.end()) continue;
     const Ratio& w = it->second;
-    const bool met = w.ratio <= 1.15 && w.labial_r >= 0.95;
+    const double r_min = lowest_r.at(model);
+    const bool met = w.ratio <= 1.15 && r_min >= 0.95;
     std::printf(
         "RESULT|accuracy on %s speakers, labial against the best other model (worst run; "
         "RMSE %%)|%.2f %% (r >= %.3f)|%s %.2f %%|%.2fx|<= 1.15x, r >= 0.95|%s\n",
-        model.c_str(), w.labial, w.labial_r, w.best_model.c_str(), w.best, w.ratio,
+        model.c_str(), w.labial, r_min, w.best_model.c_str(), w.best, w.ratio,
         met ? "met" : "MISSED");
   }
   if (temporary) fs::remove_all(o.work);
