@@ -233,11 +233,9 @@ class StereoRecording::Source {
         if (!(info_.rate_hz > 0) || !std::isfinite(info_.rate_hz)) info_.rate_hz = options_.rate_hz;
         info_.num_frames = reader_->num_frames();
         if (info_.num_frames == 0) throw DataError(path, "", "the video has no frames");
-        info_.decoder =
-            reader_->native_decoder()
-                ? fmt::format("{} {}, 1 thread", reader_->codec_name(), reader_->pixel_format())
-                : fmt::format("ffmpeg {} {}, {} {} threads", reader_->codec_name(),
-                              reader_->pixel_format(), reader_->threads(), reader_->thread_kind());
+        info_.decoder = fmt::format("ffmpeg {} {}, {} {} threads", reader_->codec_name(),
+                                    reader_->pixel_format(), reader_->threads(),
+                                    reader_->thread_kind());
         return;
       } catch (const DataError& e) {
         // cv::VideoCapture may still read it (another backend); else this error is the clearer.

@@ -16,7 +16,6 @@ extern "C" {
 #include <libswscale/swscale.h>
 }
 
-#include "capture/ffv1.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 
@@ -98,41 +97,6 @@ int PackedChannels(AVPixelFormat f) {
   return f == AV_PIX_FMT_BGR24 || f == AV_PIX_FMT_RGB24 ? 3 : 4;
 }
 
-// The pixel format libavcodec's FFV1 decoder gives for an 8-bit YCbCr configuration; NONE when
-// it gives one whose luma is not plane 0 alone (grey + alpha) or none at all.
-AVPixelFormat Ffv1PixelFormat(const Ffv1Config& c) {
-  if (!c.chroma_planes) return c.transparency ? AV_PIX_FMT_NONE : AV_PIX_FMT_GRAY8;
-  const int shifts = 16 * c.chroma_h_shift + c.chroma_v_shift;
-  if (c.transparency) {
-    switch (shifts) {
-      case 0x00:
-        return AV_PIX_FMT_YUVA444P;
-      case 0x10:
-        return AV_PIX_FMT_YUVA422P;
-      case 0x11:
-        return AV_PIX_FMT_YUVA420P;
-      default:
-        return AV_PIX_FMT_NONE;
-    }
-  }
-  switch (shifts) {
-    case 0x00:
-      return AV_PIX_FMT_YUV444P;
-    case 0x01:
-      return AV_PIX_FMT_YUV440P;
-    case 0x10:
-      return AV_PIX_FMT_YUV422P;
-    case 0x11:
-      return AV_PIX_FMT_YUV420P;
-    case 0x20:
-      return AV_PIX_FMT_YUV411P;
-    case 0x22:
-      return AV_PIX_FMT_YUV410P;
-    default:
-      return AV_PIX_FMT_NONE;
-  }
-}
-
 }  // namespace
 
 bool VideoReaderOptions::Check() const { return threads >= 0; }
@@ -153,10 +117,6 @@ struct VideoReader::State {
   cv::Mat stretch;        // limited-range luma -> 0..255, 256 entries
   AVPixelFormat sws_format = AV_PIX_FMT_NONE;
   int sws_width = 0, sws_height = 0;
-  // Labial's FFV1 luma decoder, when used; whether its luma is stretched (limited range).
-  std::unique_ptr<Ffv1LumaDecoder> native;
-  bool native_stretch = false;
-  cv::Mat native_frame;  // the last frame it decoded
 
   ~State() {
     sws_freeContext(sws);
@@ -170,38 +130,8 @@ struct VideoReader::State {
     throw DataError(path, fmt::format("frame {}", next), kDamaged);
   }
 
-  // Labial's decoder: the next packet of our stream into native_frame; false at the end.
-  bool DecodeNative() {
-    for (;;) {
-      const int read = av_read_frame(format, packet);
-      if (read < 0) {
-        if (next < num_frames) Damaged();  // fewer frames than the container announces
-        return false;
-      }
-      if (packet->stream_index != stream) {
-        av_packet_unref(packet);
-        continue;
-      }
-      const bool corrupt = (packet->flags & AV_PKT_FLAG_CORRUPT) != 0;
-      native_frame.create(native->height(), native->width(), CV_8UC1);
-      std::string error;
-      const bool ok =
-          !corrupt &&
-          native->Decode(packet->data, static_cast<std::size_t>(packet->size), native_frame.data,
-                         static_cast<std::ptrdiff_t>(native_frame.step[0]), &error);
-      av_packet_unref(packet);
-      if (!ok) {
-        throw DataError(
-            path, fmt::format("frame {}", next),
-            error.empty() ? std::string(kDamaged) : std::string(kDamaged) + ": " + error);
-      }
-      return true;
-    }
-  }
-
   // Receives the next decoded frame into `frame`; false at the end of the stream.
   bool Decode() {
-    if (native) return DecodeNative();
     for (;;) {
       const int received = avcodec_receive_frame(codec, frame);
       if (received == 0) {
@@ -311,7 +241,6 @@ struct VideoReader::State {
       throw DataError(path, fmt::format("frame {}", next), "cannot seek back in this video");
     }
     avcodec_flush_buffers(codec);
-    if (native) native->Reset();
     flushing = false;
     next = 0;
   }
@@ -345,23 +274,10 @@ VideoReader::VideoReader(const std::filesystem::path& path, const VideoReaderOpt
     throw DataError(path, "", "out of memory opening this video");
   }
   avcodec_parameters_to_context(s.codec, stream->codecpar);
-  if (options.grayscale && options.ffv1_decoding != Ffv1Decoding::kLibavcodec &&
-      stream->codecpar->codec_id == AV_CODEC_ID_FFV1) {
-    // Labial's decoder when it supports the configuration and its luma is what Convert() would
-    // take from libavcodec's frame (plane 0 of a grey or YUV format).
-    std::string why_not;
-    auto native = Ffv1LumaDecoder::Create(
-        stream->codecpar->extradata,
-        static_cast<std::size_t>(std::max(0, stream->codecpar->extradata_size)),
-        stream->codecpar->width, stream->codecpar->height, &why_not);
-    const AVPixelFormat f = native ? Ffv1PixelFormat(native->config()) : AV_PIX_FMT_NONE;
-    if (f != AV_PIX_FMT_NONE) {
-      s.native = std::move(native);
-      s.native_stretch = IsLimitedRangeYuv(f) && s.codec->color_range != AVCOL_RANGE_JPEG;
-    }
-  }
-  // libavcodec stays open (codec parameters, the fallback), without threads when unused.
-  s.codec->thread_count = s.native ? 1 : options.threads;
+  // Frame threads where the codec has them (FFV1 with every frame a key frame, MJPEG), else slice
+  // threads; 1: decoding in the caller's thread (capture::StereoRecording gives each of its two
+  // reader threads half the cores).
+  s.codec->thread_count = options.threads;
   s.codec->thread_type = FF_THREAD_FRAME | FF_THREAD_SLICE;
   // Damaged data the decoder detects is an error, not concealed: a measurement must not use a
   // made-up frame. (FFmpeg 5.1's FFV1 decoder still conceals slices whose CRC fails, logging it.)
@@ -387,7 +303,6 @@ VideoReader::VideoReader(const std::filesystem::path& path, const VideoReaderOpt
     s.stretch.at<std::uint8_t>(v) =
         cv::saturate_cast<std::uint8_t>(std::lround((v - 16) * 255.0 / 219.0));
   }
-  if (s.native && s.native_stretch) s.native->set_output_map(s.stretch.ptr<std::uint8_t>());
 }
 
 VideoReader::~VideoReader() = default;
@@ -396,10 +311,7 @@ int VideoReader::width() const { return state_->codec->width; }
 int VideoReader::height() const { return state_->codec->height; }
 double VideoReader::rate_hz() const { return state_->rate_hz; }
 std::int64_t VideoReader::num_frames() const { return state_->num_frames; }
-std::string VideoReader::codec_name() const {
-  return state_->native ? "ffv1 (labial luma decoder)" : state_->codec->codec->name;
-}
-bool VideoReader::native_decoder() const { return state_->native != nullptr; }
+std::string VideoReader::codec_name() const { return state_->codec->codec->name; }
 std::string VideoReader::pixel_format() const {
   const char* name = av_get_pix_fmt_name(state_->codec->pix_fmt);
   return name ? name : "none";
@@ -407,7 +319,7 @@ std::string VideoReader::pixel_format() const {
 int VideoReader::threads() const { return std::max(1, state_->codec->thread_count); }
 std::string VideoReader::thread_kind() const {
   const int t = state_->codec->active_thread_type;
-  if (state_->native || state_->codec->thread_count <= 1 || t == 0) return "none";
+  if (state_->codec->thread_count <= 1 || t == 0) return "none";
   if (t == (FF_THREAD_FRAME | FF_THREAD_SLICE)) return "frame+slice";
   return t == FF_THREAD_FRAME ? "frame" : "slice";
 }
@@ -416,14 +328,6 @@ std::int64_t VideoReader::next_index() const { return state_->next; }
 bool VideoReader::Read(cv::Mat* image) {
   State& s = *state_;
   if (!s.Decode()) return false;
-  if (s.native) {
-    // As Convert() gives libavcodec's luma: as is, or limited range stretched.
-    // (Limited range: the decoder stretched it as it wrote the samples.)
-    *image = s.native_frame;
-    s.native_frame = cv::Mat();  // handed over: a new buffer for the next frame
-    ++s.next;
-    return true;
-  }
   *image = s.Convert();
   av_frame_unref(s.frame);
   ++s.next;
@@ -436,7 +340,7 @@ void VideoReader::Seek(std::int64_t index) {
   if (index < s.next) s.Rewind();
   while (s.next < index) {
     if (!s.Decode()) return;
-    if (!s.native) av_frame_unref(s.frame);
+    av_frame_unref(s.frame);
     ++s.next;
   }
 }

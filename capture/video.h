@@ -17,24 +17,12 @@
 
 namespace labial::capture {
 
-// Which decoder grey frames of FFV1 version 3 video (grey or YUV, 8 bits) come from.
-enum class Ffv1Decoding {
-  // Labial's luma decoder (capture/ffv1.h) whenever it supports the configuration, else
-  // libavcodec: never slower than libavcodec's single thread in tracking_bench, much faster on
-  // range-coded and YUV video, and a damaged slice is an error where libavcodec conceals it.
-  kNative,
-  kLibavcodec,  // always libavcodec
-};
-
 struct VideoReaderOptions {
   // Grey (CV_8UC1) frames, else BGR (CV_8UC3) as cv::VideoCapture gives them.
   bool grayscale = true;
   // libavcodec decoding threads for this video (frame and slice threads, as the codec allows);
-  // 0: FFmpeg's automatic choice (one per core).
+  // 1: decoding in the calling thread; 0: FFmpeg's automatic choice (one per core).
   int threads = 0;
-  // Grey FFV1: labial's luma decoder (the other planes skipped, damaged slices an error instead
-  // of concealed) or libavcodec's; identical frames either way.
-  Ffv1Decoding ffv1_decoding = Ffv1Decoding::kNative;
 
   bool Check() const;
 };
@@ -62,21 +50,19 @@ class VideoReader {
   // Frames the container announces (its frame count, else duration x rate, rounded, as
   // cv::VideoCapture counts them); 0 when unknown.
   std::int64_t num_frames() const;
-  // "ffv1", "mjpeg", ... (libavcodec's decoder), or "ffv1 (labial luma decoder)"; the decoded
-  // pixel format ("bgr0", "yuv420p", ...).
+  // "ffv1", "mjpeg", ... (libavcodec's decoder); the decoded pixel format ("bgr0", "yuv420p",
+  // ...).
   std::string codec_name() const;
-  // Whether frames come from labial's FFV1 luma decoder (VideoReaderOptions::ffv1_decoding).
-  bool native_decoder() const;
   std::string pixel_format() const;
   // libavcodec's threads, and whether they split frames, slices or both ("frame", "slice",
-  // "frame+slice", "none"); 1 and "none" for labial's decoder (one thread per reader).
+  // "frame+slice", "none").
   int threads() const;
   std::string thread_kind() const;
 
   // Decodes the next frame into *image (a new buffer each time); false at the end of the stream.
   // Throws DataError(file, "frame N", "cannot decode this video frame (truncated or damaged
-  // video)") when a frame cannot be decoded (labial's decoder adds what is wrong, e.g. a slice's
-  // CRC mismatch), or when the stream ends before num_frames() frames.
+  // video)") when a frame cannot be decoded (libavcodec reports it damaged, e.g. a slice's CRC
+  // mismatch), or when the stream ends before num_frames() frames.
   bool Read(cv::Mat* image);
   // 0-based number of the frame the next Read() returns.
   std::int64_t next_index() const;
@@ -101,8 +87,7 @@ struct Ffv1WriterOptions {
   // decoding work, lossless in luma up to rounding, chroma subsampled. Even sizes only.
   bool yuv420 = false;
   // Range coding (FFV1 coder 2, libavcodec's custom state table) instead of libavcodec's
-  // default Golomb-Rice: ~20% fewer bytes on tracking_bench's recordings; libavcodec decodes it
-  // ~1.2x slower, labial's luma decoder faster than libavcodec decodes Golomb-Rice.
+  // default Golomb-Rice: ~20% fewer bytes on tracking_bench's recordings, ~1.2x slower to decode.
   bool range_coder = false;
 
   bool Check() const;

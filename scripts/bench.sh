@@ -6,6 +6,9 @@
 #
 # Each bench program under bench/ prints its own detailed table and, for the summary, lines
 #   RESULT|what|labial|baseline|ratio|goal|met or MISSED
+# (tracking_bench: per recording, CPU beyond decoding at most 1/10 of the blob-detector +
+# cv::triangulatePoints baseline's, and end to end within 1.25x of decoding alone on FFV1, 2x on
+# MJPEG and PNG sequences; from CPU time, as every figure the machine's load would distort).
 # The full outputs are kept in BUILD_DIR/bench-results/<bench>.txt. Benchmarks make their large
 # data on demand (the paper corpus, long synthetic tracks), so a full run takes several minutes.
 # Exit status: 0 when every goal is met, 1 otherwise.
@@ -38,8 +41,14 @@ done
 
 echo
 echo "Summary (full outputs in $results/):"
+# One row per goal; the columns as wide as their longest entry.
 grep -h '^RESULT|' "$results"/*.txt | cut -d'|' -f2- |
-  awk -F'|' 'BEGIN { printf "%-58s %-12s %-24s %-16s %-18s %s\n", "measure", "labial",
-                     "baseline", "ratio", "goal", "status" }
-             { printf "%-58s %-12s %-24s %-16s %-18s %s\n", $1, $2, $3, $4, $5, $6 }'
+  awk -F'|' 'BEGIN { split("measure|labial|baseline|ratio|goal|status", head, "|")
+                     for (c = 1; c <= 6; ++c) { cell[0, c] = head[c]; width[c] = length(head[c]) } }
+             { ++rows; for (c = 1; c <= 6; ++c) {
+                 cell[rows, c] = $c; if (length($c) > width[c]) width[c] = length($c) } }
+             END { for (r = 0; r <= rows; ++r) {
+                     line = ""
+                     for (c = 1; c <= 6; ++c) line = line sprintf("%-*s  ", width[c], cell[r, c])
+                     sub(/ +$/, "", line); print line } }'
 if grep -hq '^RESULT|.*|MISSED' "$results"/*.txt; then exit 1; fi
