@@ -27,11 +27,7 @@ target_link_libraries(labial PRIVATE labial_training)
 # synthesis: synth, evaluate
 target_sources(labial PRIVATE evaluate_command.cc)
 target_sources(labial PRIVATE synth_command.cc)
-target_link_libraries(labial PRIVATE labial_synthesis)
-if(TARGET labial_plot)
-  target_link_libraries(labial PRIVATE labial_plot)
-  set_property(SOURCE synth_command.cc APPEND PROPERTY COMPILE_DEFINITIONS LABIAL_HAVE_PLOT=1)
-endif()
+target_link_libraries(labial PRIVATE labial_synthesis labial_plot)
 # the main job: run, demo, merge
 target_sources(labial PRIVATE run_command.cc)
 target_link_libraries(labial PRIVATE labial_pipeline labial_simulator)

@@ -15,12 +15,10 @@
 #include "core/error.h"
 #include "core/phonetics/inventory.h"
 #include "core/phonetics/phonemize.h"
+#include "plot/plot.h"
 #include "synthesis/synthesizer.h"
 #include "synthesis/trajectory_io.h"
 #include "training/reference_set.h"
-#ifdef LABIAL_HAVE_PLOT
-#include "plot/plot.h"
-#endif
 
 namespace labial::cli {
 namespace {
@@ -111,7 +109,6 @@ void SetupSynth(CLI::App& app) {
                     f->in.empty() ? "text" : std::filesystem::path(f->in).stem().string());
     if (!f->provenance.empty()) WriteFileAtomically(f->provenance, ProvenanceCsv(result));
     if (!f->plot.empty()) {
-#ifdef LABIAL_HAVE_PLOT
       std::vector<plot::PhoneMark> marks;
       const double origin = phones.phones.front().start_s;
       for (const Phone& p : phones.phones) {
@@ -122,9 +119,6 @@ void SetupSynth(CLI::App& app) {
       plot::NamedTrack track{"synthesised", result.tracks.rate_hz, result.tracks.start_s,
                              result.tracks.values, false};
       plot::WritePng(f->plot, plot::ParamFigure(f->out, {track}, marks), 1400, 1000);
-#else
-      throw UsageError("--plot: this build of labial has no plotting library");
-#endif
     }
     std::printf("%s\n", result.BriefReport().c_str());
     std::printf("wrote %s (%zu phones, %.3f s)\n", f->out.c_str(), phones.phones.size(),

@@ -13,11 +13,7 @@ labial_add_library(NAME labial_synthesis
     evaluation.h evaluation.cc
     model_selection.h model_selection.cc
   PUBLIC_LINK_LIBS labial_training labial_core
-  PRIVATE_LINK_LIBS NLopt::nlopt Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json)
-if(TARGET labial_plot)
-  target_link_libraries(labial_synthesis PRIVATE labial_plot)
-  target_compile_definitions(labial_synthesis PRIVATE LABIAL_HAVE_PLOT=1)
-endif()
+  PRIVATE_LINK_LIBS labial_plot NLopt::nlopt Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json)
 
 labial_add_test(NAME synthesis_tests
   SRCS
@@ -30,9 +26,6 @@ labial_add_test(NAME synthesis_tests
     model_selection_test.cc
     testing/synthetic_speaker.h testing/synthetic_speaker.cc
   LINK_LIBS labial_synthesis labial_training nlohmann_json::nlohmann_json fmt::fmt)
-if(TARGET synthesis_tests AND TARGET labial_plot)
-  target_compile_definitions(synthesis_tests PRIVATE LABIAL_HAVE_PLOT=1)
-endif()
 
 # `labial evaluate` run as a user runs it (skipped when the labial program is not built).
 labial_add_test(NAME synthesis_command_tests

@@ -11,9 +11,7 @@
 #include "core/error.h"
 #include "core/html.h"
 #include "core/log.h"
-#ifdef LABIAL_HAVE_PLOT
 #include "plot/plot.h"
-#endif
 
 namespace labial {
 namespace {
@@ -328,10 +326,7 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
   summary.closure_measured.closure_value_mm = closure;
   summary.closure_tolerance_mm = options.closure_tolerance_mm;
 
-  bool plots = options.plots && !out_dir.empty();
-#ifndef LABIAL_HAVE_PLOT
-  plots = false;
-#endif
+  const bool plots = options.plots && !out_dir.empty();
   if (!out_dir.empty()) std::filesystem::create_directories(out_dir / "items");
   Accumulators total_labial, total_ablation, total_baseline;
   ReportStart(progress, "evaluate", test_items.size());
@@ -406,7 +401,6 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
       e.tracks_csv = "items/" + item.id + ".csv";
       WriteFileAtomically(out_dir / e.tracks_csv, csv);
     }
-#ifdef LABIAL_HAVE_PLOT
     if (plots) {
       std::vector<plot::NamedTrack> tracks;
       tracks.push_back({"measured", measured.rate_hz, measured.start_s, measured.values, false});
@@ -426,7 +420,6 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
                                        tracks, marks),
                      1400, 1000);
     }
-#endif
     summary.items.push_back(std::move(e));
     ReportAdvance(progress);
   }

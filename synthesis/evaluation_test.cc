@@ -69,7 +69,6 @@ TEST(Evaluation, SyntheticSpeakerHeldOutSentences) {
   for (const ItemEvaluation& it : s.items) {
     EXPECT_NE(html.find("id=\"" + it.id + "\""), std::string::npos) << it.id;
   }
-#ifdef LABIAL_HAVE_PLOT
   // Every plot is embedded, none referenced by path.
   EXPECT_TRUE(std::filesystem::exists(dir / s.items[0].plot));
   std::size_t embedded = 0;
@@ -79,7 +78,6 @@ TEST(Evaluation, SyntheticSpeakerHeldOutSentences) {
   }
   EXPECT_EQ(embedded, s.items.size());
   EXPECT_EQ(html.find("src=\"items/"), std::string::npos);
-#endif
 }
 
 }  // namespace

@@ -1,10 +1,11 @@
 #ifndef LABIAL_TRACKING_SIMULATED_CAPTURE_EVAL_H_
 #define LABIAL_TRACKING_SIMULATED_CAPTURE_EVAL_H_
 
-// Scores `labial capture`'s output on a simulated corpus against the simulator's ground truth
-// (truth/<id>.h5: markers in the world = left camera frame, params LA PR ST JA), for the tracking
-// tests and bench/tracking/simulated_capture_bench (header-only, test and bench code: it uses
-// the params stage, which sits above tracking).
+// Scores `labial capture`'s markers on a simulated corpus against the simulator's ground truth
+// (truth/<id>.h5: markers in the world = left camera frame and in the head frame), for the
+// tracking tests and bench/tracking/simulated_capture_bench (header-only, test and bench code).
+// The parameters computed from the captured markers are scored a stage up, by
+// params/captured_params_eval.h.
 //   3D error: |ours - truth| per marker-frame, world frame (ours: the calibration's left camera,
 //             calibrated from the simulator's chessboard renders, not its true cameras).
 //             Also in the head frame (ours: aligned on the rigid markers' template positions;
@@ -12,8 +13,6 @@
 //   Identity swaps: marker-frames where our marker lies nearer another truth marker than its own
 //             (and over 3 mm from its own), and the runs of them (swap events).
 //   Recovered: our marker-frames measured or filled, over the truth's marker-frames.
-//   Params: LA PR ST JA from our head-frame markers with the manifest's marker map, RMSE (mm)
-//             against the truth's params over the frames both have.
 
 #include <algorithm>
 #include <cmath>
@@ -21,10 +20,8 @@
 #include <string>
 #include <vector>
 
-#include "core/io/manifest.h"
 #include "core/io/track_file.h"
 #include "core/tracks.h"
-#include "params/labial_params.h"
 
 namespace labial::testing {
 
@@ -37,8 +34,6 @@ struct SimulatedCaptureScore {
   std::vector<std::string> swaps;      // "item marker: frames F..L on TRUTH_MARKER"
   std::vector<double> errors_mm;       // per recovered marker-frame (world frame)
   std::vector<double> head_errors_mm;  // the same in the head frame (calibration-pose free)
-  double param_sq[kNumLabialParams] = {0, 0, 0, 0};
-  long param_n[kNumLabialParams] = {0, 0, 0, 0};
 
   double Percentile(double q) const { return PercentileOf(errors_mm, q); }
   double HeadPercentile(double q) const { return PercentileOf(head_errors_mm, q); }
@@ -53,14 +48,10 @@ struct SimulatedCaptureScore {
                                          static_cast<double>(truth_marker_frames)
                                    : 0.0;
   }
-  double ParamRmse(int p) const {
-    return param_n[p] > 0 ? std::sqrt(param_sq[p] / static_cast<double>(param_n[p])) : NAN;
-  }
 };
 
 // Adds item `id`: our capture output `ours_file` against the corpus's truth file.
-inline void ScoreCapturedItem(const Manifest& manifest, const std::string& id,
-                              const std::filesystem::path& ours_file,
+inline void ScoreCapturedItem(const std::string& id, const std::filesystem::path& ours_file,
                               const std::filesystem::path& truth_file,
                               SimulatedCaptureScore* score) {
   const TrackFileReader ours_reader(ours_file);
@@ -131,22 +122,6 @@ inline void ScoreCapturedItem(const Manifest& manifest, const std::string& id,
                                " on " + (nearest >= 0 ? truth.names[nearest] : "?"));
       }
       in_swap = swapped;
-    }
-  }
-  // Parameters from our head-frame markers, as the params stage computes them.
-  ParamOptions options;
-  options.reference_positions = manifest.markers.template_markers;
-  const ParamTracks ours_params =
-      ComputeParams(head, DefinitionsFromManifest(manifest.markers), options);
-  const ParamTracks truth_params = truth_reader.ReadParams(id);
-  const std::size_t pf = std::min(ours_params.num_frames(), truth_params.num_frames());
-  for (int p = 0; p < kNumLabialParams; ++p) {
-    if (!ours_params.available[p] || !truth_params.available[p]) continue;
-    for (std::size_t f = 0; f < pf; ++f) {
-      const double a = ours_params.values(f, p), b = truth_params.values(f, p);
-      if (!std::isfinite(a) || !std::isfinite(b)) continue;
-      score->param_sq[p] += (a - b) * (a - b);
-      ++score->param_n[p];
     }
   }
 }

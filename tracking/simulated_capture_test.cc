@@ -1,6 +1,7 @@
 // `labial capture` on a rendered simulated corpus, scored against the simulator's ground truth
 // (tracking/simulated_capture_eval.h): 3D marker error, identity swaps, marker-frames recovered,
-// and LA PR ST JA from the captured markers. The corpus is the `tiny` preset's first item (the
+// and LA PR ST JA from the captured markers (params/captured_params_eval.h: a test-only link to
+// the stage above). The corpus is the `tiny` preset's first item (the
 // isolated vowel /a/, ~1 s at 120 Hz, 2 x ~130 images, 15 chessboard pairs) so that the test
 // takes seconds; bench/tracking/simulated_capture_bench gives the same figures for `demo`.
 
@@ -15,6 +16,7 @@
 #include "core/io/manifest.h"
 #include "core/io/track_file.h"
 #include "core/testing/testing.h"
+#include "params/captured_params_eval.h"
 #include "simulator/simulate.h"
 #include "tracking/capture_pipeline.h"
 #include "tracking/simulated_capture_eval.h"
@@ -69,16 +71,19 @@ TEST(SimulatedCapture, RecoversTheTruthFromRenderedImages) {
   EXPECT_TRUE(std::filesystem::exists(out / "calibration.yml"));
   ::labial::testing::SimulatedCaptureScore score;
   const std::string id = c.manifest.items[0].id;
-  ::labial::testing::ScoreCapturedItem(c.manifest, id, out / (id + ".h5"),
-                                       c.corpus / "truth" / (id + ".h5"), &score);
+  ::labial::testing::ScoreCapturedItem(id, out / (id + ".h5"), c.corpus / "truth" / (id + ".h5"),
+                                       &score);
+  ::labial::testing::CapturedParamsScore params;
+  ::labial::testing::ScoreCapturedParams(c.manifest, id, out / (id + ".h5"),
+                                         c.corpus / "truth" / (id + ".h5"), &params);
   std::printf(
       "simulated capture (%s): 3D error median %.3f mm, p95 %.3f mm (head frame: %.3f, %.3f); "
       "recovered %.2f %%; swaps "
       "%ld marker-frames in %d events; params RMSE LA %.3f PR %.3f ST %.3f JA %.3f mm\n",
       id.c_str(), score.Percentile(0.5), score.Percentile(0.95), score.HeadPercentile(0.5),
       score.HeadPercentile(0.95), 100.0 * score.Recovered(), score.swapped_marker_frames,
-      score.swap_events, score.ParamRmse(0), score.ParamRmse(1), score.ParamRmse(2),
-      score.ParamRmse(3));
+      score.swap_events, params.ParamRmse(0), params.ParamRmse(1), params.ParamRmse(2),
+      params.ParamRmse(3));
   // World frame = the calibrated left camera's: its pose from 15 chessboard renders is off the
   // true camera's by a near-constant ~1.3 mm at the face (measured: median 1.35, p95 1.46 mm);
   // in the head frame, which that pose does not affect: median 0.05, p95 0.18 mm.
@@ -89,7 +94,7 @@ TEST(SimulatedCapture, RecoversTheTruthFromRenderedImages) {
   EXPECT_EQ(score.swapped_marker_frames, 0);
   EXPECT_GT(score.Recovered(), 0.9);
   for (int p = 0; p < kNumLabialParams; ++p) {
-    EXPECT_LT(score.ParamRmse(p), 0.2) << LabialParamName(static_cast<LabialParam>(p));
+    EXPECT_LT(params.ParamRmse(p), 0.2) << LabialParamName(static_cast<LabialParam>(p));
   }
   // Resumable: a second run finds the output up to date.
   CaptureRunOptions again = OptionsFor(c.manifest);

@@ -8,7 +8,8 @@
 // calibration from the chessboard renders, not the true cameras) into DIR/capture (--force), and
 // prints the 3D marker error (median, 95th percentile, mm), identity swaps, the share of
 // marker-frames recovered, and the RMSE of LA, PR, ST, JA from the captured markers against the
-// ground-truth parameters. See tracking/simulated_capture_eval.h for the definitions.
+// ground-truth parameters. See tracking/simulated_capture_eval.h and params/captured_params_eval.h
+// for the definitions.
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +19,7 @@
 
 #include "core/data_dir.h"
 #include "core/io/manifest.h"
+#include "params/captured_params_eval.h"
 #include "simulator/simulate.h"
 #include "tracking/capture_pipeline.h"
 #include "tracking/simulated_capture_eval.h"
@@ -75,11 +77,13 @@ int main(int argc, char** argv) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - cap_start).count();
     std::printf("%s", run.FullReport().c_str());
     labial::testing::SimulatedCaptureScore score;
+    labial::testing::CapturedParamsScore params;
     for (const labial::ItemCaptureSummary& item : run.items) {
       if (item.failed) continue;
-      labial::testing::ScoreCapturedItem(manifest, item.item_id,
-                                         dir / "capture" / (item.item_id + ".h5"),
-                                         dir / "truth" / (item.item_id + ".h5"), &score);
+      const fs::path ours = dir / "capture" / (item.item_id + ".h5");
+      const fs::path truth = dir / "truth" / (item.item_id + ".h5");
+      labial::testing::ScoreCapturedItem(item.item_id, ours, truth, &score);
+      labial::testing::ScoreCapturedParams(manifest, item.item_id, ours, truth, &params);
     }
     std::printf(
         "preset %s seed %llu: %d items scored (%d failed); simulate %.1f s, capture %.1f s\n"
@@ -92,11 +96,11 @@ int main(int argc, char** argv) {
         cap_s, score.Percentile(0.5), score.Percentile(0.95), score.HeadPercentile(0.5),
         score.HeadPercentile(0.95), score.recovered_marker_frames, score.truth_marker_frames,
         100.0 * score.Recovered(), score.swapped_marker_frames, score.swap_events,
-        score.ParamRmse(0), score.ParamRmse(1), score.ParamRmse(2), score.ParamRmse(3));
+        params.ParamRmse(0), params.ParamRmse(1), params.ParamRmse(2), params.ParamRmse(3));
     for (const std::string& swap : score.swaps) std::printf("  swap: %s\n", swap.c_str());
     // The lines scripts/bench.sh gathers: what | labial | baseline | ratio | goal | status.
     double worst = 0.0;
-    for (int p = 0; p < 4; ++p) worst = std::max(worst, score.ParamRmse(p));
+    for (int p = 0; p < 4; ++p) worst = std::max(worst, params.ParamRmse(p));
     std::printf(
         "RESULT|captured %s corpus: worst of LA PR ST JA RMSE (mm)|%.3f mm|ground truth|-|"
         "< 0.2 mm|%s\n",
