@@ -19,6 +19,7 @@
 #include "capture/calibration.h"
 #include "capture/video.h"
 #include "core/error.h"
+#include "core/io/fingerprint.h"
 #include "core/log.h"
 
 namespace labial::capture {
@@ -51,6 +52,17 @@ bool RecordingOptions::Check() const {
   return rate_hz > 0 && std::isfinite(rate_hz) && max_first_index >= 0 &&
          max_frame_count_difference >= 0 && max_rate_difference >= 0 && decoder_threads >= 0 &&
          read_ahead >= 0;
+}
+
+std::map<std::string, std::string> RecordingOptions::ToMap() const {
+  // Not the decoding threads nor the read-ahead: the frames are the same whatever they are. The
+  // decoder is: libavcodec's luma and cv::VideoCapture's grey of YUV video differ.
+  return {{"rate_hz", OptionValue(rate_hz)},
+          {"max_first_index", OptionValue(max_first_index)},
+          {"grayscale", OptionValue(grayscale)},
+          {"max_frame_count_difference", OptionValue(max_frame_count_difference)},
+          {"max_rate_difference", OptionValue(max_rate_difference)},
+          {"video_backend", video_backend == VideoBackend::kFfmpeg ? "ffmpeg" : "opencv"}};
 }
 
 // One camera's frames: a list of files (with holes for dropped frames) or a video.
@@ -233,9 +245,9 @@ class StereoRecording::Source {
         if (!(info_.rate_hz > 0) || !std::isfinite(info_.rate_hz)) info_.rate_hz = options_.rate_hz;
         info_.num_frames = reader_->num_frames();
         if (info_.num_frames == 0) throw DataError(path, "", "the video has no frames");
-        info_.decoder = fmt::format("ffmpeg {} {}, {} {} threads", reader_->codec_name(),
-                                    reader_->pixel_format(), reader_->threads(),
-                                    reader_->thread_kind());
+        info_.decoder =
+            fmt::format("ffmpeg {} {}, {} {} threads", reader_->codec_name(),
+                        reader_->pixel_format(), reader_->threads(), reader_->thread_kind());
         return;
       } catch (const DataError& e) {
         // cv::VideoCapture may still read it (another backend); else this error is the clearer.

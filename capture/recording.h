@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -53,6 +54,8 @@ struct RecordingOptions {
   int read_ahead = 4;
 
   bool Check() const;
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 // What Open() found out about one camera's source.

@@ -1,6 +1,9 @@
 #include "capture/recording.h"
 
+#include <functional>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -29,6 +32,31 @@ std::string Name(const char* side, int n) {
 }
 
 TEST(RecordingOptions, DefaultsAreValid) { EXPECT_TRUE(RecordingOptions().Check()); }
+
+// Captured items are fingerprinted with ToMap() (tracking/capture_pipeline.h): every option that
+// changes the frames shows in it, every key is tested, and the threads do not show.
+TEST(RecordingOptions, ToMapChangesWithEachOptionButThreads) {
+  const std::map<std::string, std::string> reference = RecordingOptions().ToMap();
+  const std::vector<std::pair<std::string, std::function<void(RecordingOptions&)>>> changes = {
+      {"rate_hz", [](RecordingOptions& o) { o.rate_hz = 60; }},
+      {"max_first_index", [](RecordingOptions& o) { o.max_first_index = 10; }},
+      {"grayscale", [](RecordingOptions& o) { o.grayscale = false; }},
+      {"max_frame_count_difference", [](RecordingOptions& o) { o.max_frame_count_difference = 2; }},
+      {"max_rate_difference", [](RecordingOptions& o) { o.max_rate_difference = 0.1; }},
+      {"video_backend", [](RecordingOptions& o) { o.video_backend = VideoBackend::kOpenCv; }},
+  };
+  ASSERT_EQ(changes.size(), reference.size());
+  for (const auto& [key, change] : changes) {
+    RecordingOptions options;
+    change(options);
+    ASSERT_TRUE(reference.count(key)) << key;
+    EXPECT_NE(options.ToMap().at(key), reference.at(key)) << key;
+  }
+  RecordingOptions threads;
+  threads.decoder_threads = 1;
+  threads.read_ahead = 0;
+  EXPECT_EQ(threads.ToMap(), reference);
+}
 
 TEST(StereoRecording, ReadsPrintfSequencesInStep) {
   testing::TempDir dir;

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "core/io/fingerprint.h"
 #include "core/io/track_file.h"
 #include "core/log.h"
 #include "params/ema_import.h"
@@ -33,6 +34,14 @@ bool MapFitsSensors(const MarkerSetup& setup, const MarkerTracks& tracks) {
 }
 
 }  // namespace
+
+std::map<std::string, std::string> ItemParamsOptions::ToMap() const {
+  std::map<std::string, std::string> map = {{"smooth", OptionValue(smooth)},
+                                            {"ema_sensor_sets_file", ema_sensor_sets_file.string()},
+                                            {"ema_sensor_set", ema_sensor_set}};
+  for (const auto& [name, value] : smoothing.ToMap()) map.emplace("smoothing." + name, value);
+  return map;
+}
 
 ParamTracks SmoothParams(const ParamTracks& params, const ResampleOptions& options,
                          std::vector<SmoothingSplineSummary>* summaries) {

@@ -7,6 +7,7 @@
 // job call LoadItemParams; `labial params` and `labial import ema` are thin layers over it.
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,6 +29,8 @@ struct ItemParamsOptions {
   std::filesystem::path ema_sensor_sets_file;
   std::string ema_sensor_set;
   bool Check() const { return smoothing.Check(); }
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 struct ItemParams {

@@ -1,10 +1,16 @@
 #include "params/labial_params.h"
 
 #include <cmath>
+#include <functional>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "params/item_params.h"
 
 namespace labial {
 namespace {
@@ -107,6 +113,26 @@ TEST(ComputeParams, RejectsAnInvalidDefinition) {
   ParamDefinitions defs;
   defs[0] = Def(ParamDefinition::Kind::kMeanOf, {"UL"});  // no axis
   EXPECT_THROW(ComputeParams(t, defs), DataError);
+}
+
+// Items' parameters are stamped with ToMap() (pipeline/run.cc): every option shows in it.
+TEST(ItemParamsOptions, ToMapChangesWithEachOption) {
+  const std::map<std::string, std::string> reference = ItemParamsOptions().ToMap();
+  const std::vector<std::pair<std::string, std::function<void(ItemParamsOptions&)>>> changes = {
+      {"smooth", [](ItemParamsOptions& o) { o.smooth = false; }},
+      {"ema_sensor_sets_file", [](ItemParamsOptions& o) { o.ema_sensor_sets_file = "sets.yaml"; }},
+      {"ema_sensor_set", [](ItemParamsOptions& o) { o.ema_sensor_set = "haskins"; }},
+      {"smoothing.max_gap_s", [](ItemParamsOptions& o) { o.smoothing.max_gap_s = 1; }},
+      {"smoothing.spline.lam", [](ItemParamsOptions& o) { o.smoothing.spline.lam = 1e-3; }},
+  };
+  // The smoothing's own options are each tested by ResampleOptions' test.
+  EXPECT_EQ(reference.size(), 3 + ResampleOptions().ToMap().size());
+  for (const auto& [key, change] : changes) {
+    ItemParamsOptions options;
+    change(options);
+    ASSERT_TRUE(reference.count(key)) << key;
+    EXPECT_NE(options.ToMap().at(key), reference.at(key)) << key;
+  }
 }
 
 }  // namespace

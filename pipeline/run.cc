@@ -79,15 +79,7 @@ void AddMarkerSetup(const MarkerSetup& markers, Fingerprint* fp) {
 }
 
 void AddParamsOptions(const ItemParamsOptions& options, Fingerprint* fp) {
-  const SmoothingSplineOptions& spline = options.smoothing.spline;
-  fp->Add("smooth", options.smooth ? "1" : "0")
-      .Add("degree", spline.degree)
-      .Add("lam", spline.lam)
-      .Add("gcv_range", fmt::format("{} {} {} {}", spline.gcv_log10_min, spline.gcv_log10_max,
-                                    spline.gcv_grid_step, spline.gcv_tolerance))
-      .Add("max_gap_s", options.smoothing.max_gap_s)
-      .Add("ema_sets", options.ema_sensor_sets_file.string())
-      .Add("ema_set", options.ema_sensor_set);
+  fp->AddOptions("params", options.ToMap());
   if (!options.ema_sensor_sets_file.empty()) fp->AddFileContent(options.ema_sensor_sets_file);
 }
 

@@ -15,37 +15,6 @@
 
 namespace labial::pipeline {
 
-Fingerprint& Fingerprint::Add(std::string_view key, std::string_view value) {
-  // Length-prefixed, so that no two different sequences serialise alike.
-  text_ += fmt::format("{}:{}={}:{}\n", key.size(), key, value.size(), value);
-  return *this;
-}
-
-Fingerprint& Fingerprint::Add(std::string_view key, double value) {
-  return Add(key, fmt::format("{:.17g}", value));
-}
-
-Fingerprint& Fingerprint::AddFileMetadata(const std::filesystem::path& path) {
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec) throw DataError(path, "", "input file missing: " + ec.message());
-  const auto mtime = std::filesystem::last_write_time(path, ec);
-  if (ec) throw DataError(path, "", "cannot read its modification time: " + ec.message());
-  const auto ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(mtime.time_since_epoch()).count();
-  return Add("file", fmt::format("{}|{}|{}", path.string(), size, ns));
-}
-
-Fingerprint& Fingerprint::AddFileContent(const std::filesystem::path& path) {
-  return Add("content", path.string() + "|" + Sha256OfFile(path));
-}
-
-Fingerprint& Fingerprint::AddFingerprint(std::string_view key, std::string_view hex) {
-  return Add(fmt::format("fingerprint:{}", key), hex);
-}
-
-std::string Fingerprint::Hex() const { return Sha256OfString(text_); }
-
 Stamp ReadStamp(const std::filesystem::path& stamp_path) {
   const std::string text = ReadFile(stamp_path);
   Stamp stamp;

@@ -13,27 +13,12 @@
 #include <string_view>
 #include <vector>
 
+#include "core/io/fingerprint.h"
+
 namespace labial::pipeline {
 
-// Accumulates what a result depends on, in order, into a SHA-256.
-class Fingerprint {
- public:
-  // A named value (an option, a manifest field, the tool version).
-  Fingerprint& Add(std::string_view key, std::string_view value);
-  Fingerprint& Add(std::string_view key, double value);
-  // A file by path, size and modification time: cheap, for large recordings.
-  Fingerprint& AddFileMetadata(const std::filesystem::path& path);
-  // A file by content (SHA-256): for small inputs such as annotations and manifests.
-  Fingerprint& AddFileContent(const std::filesystem::path& path);
-  // Another fingerprint (a result that this one builds on).
-  Fingerprint& AddFingerprint(std::string_view key, std::string_view hex);
-
-  // 64 hex digits.
-  std::string Hex() const;
-
- private:
-  std::string text_;  // the canonical serialisation that is hashed
-};
+// The fingerprint of a result: core/io/fingerprint.h's, the one every stored result carries.
+using ::labial::Fingerprint;
 
 // The stamp file of a result: JSON {"fingerprint": ..., "outputs": [...], "summary": {...}}.
 struct Stamp {

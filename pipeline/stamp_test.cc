@@ -11,26 +11,6 @@
 namespace labial::pipeline {
 namespace {
 
-TEST(Fingerprint, ChangesWithAnyInput) {
-  const std::string base = Fingerprint().Add("lam", 1.0).Add("item", "a").Hex();
-  EXPECT_EQ(base, Fingerprint().Add("lam", 1.0).Add("item", "a").Hex());
-  EXPECT_NE(base, Fingerprint().Add("lam", 2.0).Add("item", "a").Hex());
-  EXPECT_NE(base, Fingerprint().Add("item", "a").Add("lam", 1.0).Hex());
-  // Length prefixes keep "ab"+"c" apart from "a"+"bc".
-  EXPECT_NE(Fingerprint().Add("k", "ab").Add("k", "c").Hex(),
-            Fingerprint().Add("k", "a").Add("k", "bc").Hex());
-}
-
-TEST(Fingerprint, SeesAnEditedInputFile) {
-  testing::TempDir dir;
-  const auto file = dir / "ann.TextGrid";
-  WriteFileAtomically(file, "one");
-  const std::string before = Fingerprint().AddFileContent(file).Hex();
-  WriteFileAtomically(file, "two");
-  EXPECT_NE(before, Fingerprint().AddFileContent(file).Hex());
-  EXPECT_THROW(Fingerprint().AddFileMetadata(dir / "absent.mp4"), DataError);
-}
-
 TEST(Stamp, CurrentOnlyWithMatchingFingerprintAndOutputs) {
   testing::TempDir dir;
   const auto stamp_path = dir / "item" / "stamp.json";

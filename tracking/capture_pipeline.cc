@@ -7,72 +7,54 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <sstream>
+#include <string_view>
 #include <thread>
 #include <utility>
+
+#include <fmt/format.h>
 
 #include "core/atomic_file.h"
 #include "core/data_dir.h"
 #include "core/error.h"
-#include "core/io/sha256.h"
+#include "core/io/fingerprint.h"
 #include "core/io/track_file.h"
 #include "core/log.h"
 
 namespace labial {
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream out;
-  out << std::setprecision(17) << v;
-  return out.str();
+void AddCamera(std::string_view name, const capture::CameraModel& c, Fingerprint* fp) {
+  const auto numbers = [](const auto& m) { return std::span<const double>(m.data(), m.size()); };
+  const std::string key(name);
+  fp->Add(key + ".size", fmt::format("{}x{}", c.width, c.height))
+      .Add(key + ".K", numbers(c.K))
+      .Add(key + ".D", numbers(c.distortion))
+      .Add(key + ".R", numbers(c.R))
+      .Add(key + ".T", numbers(c.T));
 }
 
-void AppendMatrix(std::ostringstream* out, const char* name, const Eigen::MatrixXd& m) {
-  *out << name << "=";
-  for (Eigen::Index i = 0; i < m.size(); ++i) *out << Num(m.data()[i]) << ",";
-  *out << "\n";
-}
-
-void AppendCamera(std::ostringstream* out, const char* name, const capture::CameraModel& c) {
-  *out << name << ".size=" << c.width << "x" << c.height << "\n";
-  AppendMatrix(out, "K", c.K);
-  AppendMatrix(out, "D", c.distortion);
-  AppendMatrix(out, "R", c.R);
-  AppendMatrix(out, "T", c.T);
-}
-
-// Content of a source for the fingerprint: a video's SHA-256; for an image sequence, the names,
-// sizes and modification times of the files in its folder (cheap, and any change shows).
-std::string SourceFingerprint(const std::string& source) {
+// A source's content: a video's SHA-256; for an image sequence, the names, sizes and modification
+// times of the files in its folder (cheap, and any change shows).
+void AddSource(std::string_view name, const std::string& source, Fingerprint* fp) {
   namespace fs = std::filesystem;
-  std::ostringstream out;
-  out << "source=" << source << "\n";
+  fp->Add(name, source);
   std::error_code ec;
   if (!capture::IsImageSequence(source) && fs::is_regular_file(source, ec)) {
-    out << "sha256=" << Sha256OfFile(source) << "\n";
-    return out.str();
+    fp->AddFileContent(source);
+    return;
   }
   const fs::path dir = fs::path(source).parent_path();
-  std::vector<std::string> lines;
+  std::vector<fs::path> files;
   for (const auto& entry : fs::directory_iterator(dir.empty() ? fs::path(".") : dir, ec)) {
-    if (!entry.is_regular_file(ec)) continue;
-    const auto time = entry.last_write_time(ec).time_since_epoch().count();
-    lines.push_back(entry.path().filename().string() + ":" + std::to_string(entry.file_size(ec)) +
-                    ":" + std::to_string(time));
+    if (entry.is_regular_file(ec)) files.push_back(entry.path());
   }
-  std::sort(lines.begin(), lines.end());
-  for (const std::string& l : lines) out << l << "\n";
-  return out.str();
-}
-
-// "name:size:mtime" of a file (any change shows, cheaply).
-std::string FileStamp(const std::filesystem::path& path) {
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  const auto time = std::filesystem::last_write_time(path, ec).time_since_epoch().count();
-  return path.string() + ":" + std::to_string(size) + ":" + std::to_string(time);
+  std::sort(files.begin(), files.end());
+  for (const fs::path& file : files) fp->AddFileMetadata(file);
 }
 
 std::vector<Eigen::Vector2d> Undistort(const capture::CameraModel& camera,
@@ -94,38 +76,20 @@ bool CaptureOptions::Check() const {
          head_motion.Check() && recording.Check() && max_frames >= 0;
 }
 
-std::string CaptureOptions::Fingerprint() const {
-  std::ostringstream o;
-  const DetectionOptions& d = detection;
-  o << "detection=" << d.bright_markers << "," << Num(d.min_diameter_px) << ","
-    << Num(d.max_diameter_px) << "," << Num(d.min_contrast) << "," << Num(d.max_elongation) << ","
-    << Num(d.min_fill) << "," << d.background_window_px << "\n";
-  const CorrespondenceOptions& c = correspondence;
-  o << "correspondence=" << Num(c.max_epipolar_px) << "," << Num(c.max_reprojection_px) << ","
-    << Num(c.min_depth_mm) << "," << Num(c.max_depth_mm) << "," << Num(c.expected_depth_mm) << ","
-    << Num(c.depth_weight) << "," << c.min_views << "\n";
-  o << "triangulation=" << triangulation.max_iterations << ","
-    << Num(triangulation.step_tolerance_mm) << "," << triangulation.require_positive_depth << "\n";
-  const TrackerOptions& t = tracker;
-  o << "tracker=" << Num(t.template_gate_mm) << "," << t.label_search_frames << ","
-    << Num(t.gate_mm) << "," << Num(t.gate_growth_mm_per_frame) << "," << Num(t.max_gate_mm) << ","
-    << t.max_extrapolation_frames << "," << Num(t.max_fill_gap_s) << "," << t.fill_context_frames
-    << "," << Num(t.position_gain) << "," << Num(t.velocity_gain) << "\n";
-  const ReidentificationOptions& r = t.reidentification;
-  o << "reidentification=" << r.enabled << "," << Num(r.rigid_spread_mm) << "," << r.min_pair_frames
-    << "," << Num(r.min_tolerance_mm) << "," << Num(r.tolerance_factor) << "," << r.min_checks
-    << "," << Num(r.min_pass_share) << "," << r.min_partners << "," << r.min_tracklet_frames
-    << "\n";
-  o << "head_motion=" << head_motion.iterations << "," << head_motion.min_rigid_markers << ","
-    << remove_head_motion << "\n";
-  o << "recording=" << Num(recording.rate_hz) << "," << recording.max_first_index << ","
-    << recording.grayscale << "," << recording.max_frame_count_difference << ","
-    << Num(recording.max_rate_difference) << "\n";
-  // The decoder, not its threads: FFmpeg's luma and cv::VideoCapture's grey of YUV video differ.
-  o << "video_backend="
-    << (recording.video_backend == capture::VideoBackend::kFfmpeg ? "ffmpeg" : "opencv") << "\n";
-  o << "max_frames=" << max_frames << "\n";
-  return o.str();
+std::map<std::string, std::string> CaptureOptions::ToMap() const {
+  // Not parallel_detection: results do not depend on where detection runs.
+  std::map<std::string, std::string> map = {{"remove_head_motion", OptionValue(remove_head_motion)},
+                                            {"max_frames", OptionValue(max_frames)}};
+  const auto add = [&map](const std::string& prefix, const std::map<std::string, std::string>& m) {
+    for (const auto& [name, value] : m) map.emplace(prefix + "." + name, value);
+  };
+  add("detection", detection.ToMap());
+  add("correspondence", correspondence.ToMap());
+  add("triangulation", triangulation.ToMap());
+  add("tracker", tracker.ToMap());
+  add("head_motion", head_motion.ToMap());
+  add("recording", recording.ToMap());
+  return map;
 }
 
 DetectionOptions DetectionOptionsFromManifest(const DetectionSettings& settings) {
@@ -322,148 +286,205 @@ std::string CaptureFingerprint(const std::string& item_id, const std::string& le
                                const std::string& right_source,
                                const capture::StereoCalibration& calibration,
                                const MarkerTemplate& markers, const CaptureOptions& options) {
-  std::ostringstream o;
-  o << "labial capture\nversion=" << Version() << "\nitem=" << item_id << "\n";
-  o << "left:\n" << SourceFingerprint(left_source) << "right:\n" << SourceFingerprint(right_source);
-  AppendCamera(&o, "left", calibration.left);
-  AppendCamera(&o, "right", calibration.right);
+  Fingerprint fp;
+  fp.Add("labial capture", Version()).Add("item", item_id);
+  AddSource("left", left_source, &fp);
+  AddSource("right", right_source, &fp);
+  AddCamera("left", calibration.left, &fp);
+  AddCamera("right", calibration.right, &fp);
   for (std::size_t i = 0; i < markers.names.size(); ++i) {
-    o << "marker=" << markers.names[i];
+    std::string marker = markers.names[i];
     if (i < markers.positions.size()) {
-      o << "," << Num(markers.positions[i].x()) << "," << Num(markers.positions[i].y()) << ","
-        << Num(markers.positions[i].z());
+      const Eigen::Vector3d& p = markers.positions[i];
+      marker += fmt::format(" {:.17g} {:.17g} {:.17g}", p.x(), p.y(), p.z());
     }
-    o << "\n";
+    fp.Add("marker", marker);
   }
-  for (const std::string& r : markers.rigid) o << "rigid=" << r << "\n";
-  o << options.Fingerprint();
-  return Sha256OfString(o.str());
+  for (const std::string& r : markers.rigid) fp.Add("rigid", r);
+  fp.AddOptions("options", options.ToMap());
+  return fp.Hex();
 }
 
-CaptureRunSummary RunCapture(const Manifest& manifest, const std::filesystem::path& out_dir,
-                             const CaptureRunOptions& options, Progress* progress) {
-  namespace fs = std::filesystem;
-  if (!options.Check()) throw UsageError("capture: invalid options");
-  const auto start = std::chrono::steady_clock::now();
-  CaptureRunSummary run;
+namespace {
+
+// The stereo items of the manifest, in its order.
+std::vector<const ManifestItem*> StereoItems(const Manifest& manifest) {
   std::vector<const ManifestItem*> items;
   for (const ManifestItem& item : manifest.items) {
     if (item.recording_kind == RecordingKind::kStereo) items.push_back(&item);
   }
-  run.items.resize(items.size());
-  if (items.empty()) return run;
+  return items;
+}
+
+// Calibrates the rig from its chessboard images into out_dir/calibration.yml. Resumable: the
+// calibration of a previous run is reused while its images (names, sizes, times) and board are
+// unchanged (the fingerprint in calibration.images.sha256); recalibrating could differ in the last
+// bits (threads), which would change every item's fingerprint.
+capture::StereoCalibration CalibrateFromImages(const CalibrationImages& images,
+                                               const std::filesystem::path& out_dir, bool force) {
+  namespace fs = std::filesystem;
+  capture::CalibrationOptions copts;
+  copts.board_cols = images.board_cols;
+  copts.board_rows = images.board_rows;
+  copts.square_mm = images.square_mm;
+  std::vector<fs::path> left = images.left_files, right = images.right_files;
+  if (left.empty()) left = capture::ExpandGlob(images.left_pattern.string());
+  if (right.empty()) right = capture::ExpandGlob(images.right_pattern.string());
+  Fingerprint key;
+  key.Add("board", fmt::format("{}x{}", copts.board_cols, copts.board_rows))
+      .Add("square_mm", copts.square_mm);
+  for (const fs::path& f : left) key.Add("camera", "left").AddFileMetadata(f);
+  for (const fs::path& f : right) key.Add("camera", "right").AddFileMetadata(f);
+  const std::string images_key = key.Hex();
+  const fs::path yml = out_dir / "calibration.yml";
+  const fs::path stamp = out_dir / "calibration.images.sha256";
+  std::error_code ec;
+  if (!force && fs::exists(yml, ec) && fs::exists(stamp, ec)) {
+    try {
+      if (ReadFile(stamp) == images_key) {
+        Log().info("capture: calibration of {} pairs reused from {}", left.size(), yml.string());
+        return capture::ReadStereoCalibration(yml);
+      }
+    } catch (const DataError&) {
+      // unreadable: calibrate again
+    }
+  }
+  capture::CalibrationSummary csum;
+  const capture::StereoCalibration calibration =
+      capture::CalibrateStereo(left, right, copts, &csum);
+  capture::WriteStereoCalibration(yml, calibration);
+  WriteFileAtomically(stamp, images_key);
+  Log().info("capture: calibrated from {} image pairs, RMS {:.3f} px, epipolar {:.3f} px",
+             csum.num_used, csum.rms_px, csum.epipolar_error_px);
+  // Read back, so that this run and a resumed one use the same bits.
+  return capture::ReadStereoCalibration(yml);
+}
+
+// The rig's calibration: its file, or from its chessboard images.
+capture::StereoCalibration RigCalibration(const Manifest& manifest,
+                                          const std::filesystem::path& out_dir, bool force) {
   if (!manifest.rig.has_value()) {
     throw DataError(manifest.path, "",
                     "stereo items need a rig (calibration or chessboard images)");
   }
-  fs::create_directories(out_dir);
-  capture::StereoCalibration calibration;
   const Rig& rig = *manifest.rig;
-  if (rig.has_calibration_file()) {
-    calibration = capture::ReadStereoCalibration(rig.calibration.path);
-  } else if (rig.calibration_images.has_value()) {
-    const CalibrationImages& images = *rig.calibration_images;
-    capture::CalibrationOptions copts;
-    copts.board_cols = images.board_cols;
-    copts.board_rows = images.board_rows;
-    copts.square_mm = images.square_mm;
-    std::vector<fs::path> left = images.left_files, right = images.right_files;
-    if (left.empty()) left = capture::ExpandGlob(images.left_pattern.string());
-    if (right.empty()) right = capture::ExpandGlob(images.right_pattern.string());
-    // Resumable: the calibration of a previous run is reused while its images (names, sizes,
-    // times) and board are unchanged; recalibrating could differ in the last bits (threads),
-    // which would change every item's fingerprint.
-    std::ostringstream key;
-    key << "board=" << copts.board_cols << "x" << copts.board_rows << "," << Num(copts.square_mm)
-        << "\n";
-    for (const fs::path& f : left) key << "left:" << FileStamp(f) << "\n";
-    for (const fs::path& f : right) key << "right:" << FileStamp(f) << "\n";
-    const std::string images_key = Sha256OfString(key.str());
-    const fs::path yml = out_dir / "calibration.yml";
-    const fs::path stamp = out_dir / "calibration.images.sha256";
-    std::error_code ec;
-    bool reused = false;
-    if (!options.force && fs::exists(yml, ec) && fs::exists(stamp, ec)) {
-      try {
-        if (ReadFile(stamp) == images_key) {
-          calibration = capture::ReadStereoCalibration(yml);
-          reused = true;
-          Log().info("capture: calibration of {} pairs reused from {}", left.size(), yml.string());
-        }
-      } catch (const DataError&) {
-        reused = false;  // unreadable: calibrate again
-      }
-    }
-    if (!reused) {
-      capture::CalibrationSummary csum;
-      calibration = capture::CalibrateStereo(left, right, copts, &csum);
-      capture::WriteStereoCalibration(yml, calibration);
-      // Written back through the reader, so that this run and a resumed one use the same bits.
-      calibration = capture::ReadStereoCalibration(yml);
-      WriteFileAtomically(stamp, images_key);
-      Log().info("capture: calibrated from {} image pairs, RMS {:.3f} px, epipolar {:.3f} px",
-                 csum.num_used, csum.rms_px, csum.epipolar_error_px);
-    }
-  } else {
-    throw DataError(manifest.path, "", "the rig has neither a calibration file nor images");
+  if (rig.has_calibration_file()) return capture::ReadStereoCalibration(rig.calibration.path);
+  if (rig.calibration_images.has_value()) {
+    return CalibrateFromImages(*rig.calibration_images, out_dir, force);
   }
-  const MarkerTemplate templ = MarkerTemplate::FromManifest(manifest.markers);
-  CaptureOptions item_options = options.capture;
-  if (item_options.recording.rate_hz <= 0) item_options.recording.rate_hz = manifest.rate_hz;
+  throw DataError(manifest.path, "", "the rig has neither a calibration file nor images");
+}
+
+// Whether `out` is a track file that carries `fingerprint` (an unreadable one is not).
+bool CaptureIsCurrent(const std::filesystem::path& out, const std::string& fingerprint) {
+  if (!std::filesystem::exists(out)) return false;
+  try {
+    return TrackFileReader(out).RootAttribute("capture_fingerprint") == fingerprint;
+  } catch (const DataError&) {
+    return false;
+  }
+}
+
+// Our track file of one captured item: markers in the head frame (or the world's when head motion
+// was not removed), `markers_world`, `frame_stats`, the fingerprint; written atomically.
+void WriteCapturedItem(const std::filesystem::path& out, const std::string& item_id,
+                       const std::string& speaker, const std::string& fingerprint,
+                       const ItemCaptureResult& r) {
+  TrackFileWriter writer(out);
+  writer.SetRootAttribute("capture_fingerprint", fingerprint);
+  writer.SetRootAttribute("speaker", speaker);
+  writer.AddMarkers(item_id, r.head);
+  if (r.head.frame == MarkerFrame::kHead) {
+    ExtraTrack world;
+    world.rate_hz = r.world.rate_hz;
+    world.unit = "mm";
+    for (const std::string& name : r.world.names) {
+      for (const char* axis : {".x", ".y", ".z"}) world.columns.push_back(name + axis);
+    }
+    world.values = r.world.positions;
+    writer.AddExtra(item_id, "markers_world", world);
+  }
+  ExtraTrack stats;
+  stats.rate_hz = r.world.rate_hz;
+  stats.columns = {"left_detections", "right_detections", "points", "reprojection_px"};
+  stats.values = r.frame_stats;
+  writer.AddExtra(item_id, "frame_stats", stats);
+  writer.Commit();
+}
+
+// What every item of a capture run shares.
+struct CaptureContext {
+  const Manifest& manifest;
+  const std::filesystem::path& out_dir;
+  capture::StereoCalibration calibration;
+  MarkerTemplate markers;
+  CaptureOptions options;
+  bool force = false;
+};
+
+// One item: skipped when its output is current, else captured and written. A failure is reported
+// in its summary, not thrown.
+ItemCaptureSummary CaptureOneItem(const CaptureContext& c, const ManifestItem& item) {
+  ItemCaptureSummary s;
+  s.item_id = item.id;
+  try {
+    const std::string left = item.stereo.left.path.string();
+    const std::string right = item.stereo.right.path.string();
+    const std::filesystem::path out = c.out_dir / (item.id + ".h5");
+    const std::string fingerprint =
+        CaptureFingerprint(item.id, left, right, c.calibration, c.markers, c.options);
+    if (!c.force && CaptureIsCurrent(out, fingerprint)) {
+      s.skipped = true;
+      return s;
+    }
+    const ItemCaptureResult r =
+        CaptureStereoItem(item.id, left, right, c.calibration, c.markers, c.options, nullptr);
+    WriteCapturedItem(out, item.id, c.manifest.speaker.id, fingerprint, r);
+    return r.summary;
+  } catch (const std::exception& e) {
+    s.failed = true;
+    s.error = e.what();
+    Log().error("capture: item {}: {}", item.id, e.what());
+    return s;
+  }
+}
+
+void CountOutcomes(CaptureRunSummary* run) {
+  for (const ItemCaptureSummary& s : run->items) {
+    if (s.failed) {
+      ++run->failed;
+    } else if (s.skipped) {
+      ++run->skipped;
+    } else {
+      ++run->processed;
+    }
+  }
+}
+
+}  // namespace
+
+CaptureRunSummary RunCapture(const Manifest& manifest, const std::filesystem::path& out_dir,
+                             const CaptureRunOptions& options, Progress* progress) {
+  if (!options.Check()) throw UsageError("capture: invalid options");
+  const auto start = std::chrono::steady_clock::now();
+  CaptureRunSummary run;
+  const std::vector<const ManifestItem*> items = StereoItems(manifest);
+  run.items.resize(items.size());
+  if (items.empty()) return run;
+  std::filesystem::create_directories(out_dir);
+  CaptureContext context{manifest,
+                         out_dir,
+                         RigCalibration(manifest, out_dir, options.force),
+                         MarkerTemplate::FromManifest(manifest.markers),
+                         options.capture,
+                         options.force};
+  if (context.options.recording.rate_hz <= 0) context.options.recording.rate_hz = manifest.rate_hz;
 
   ReportStart(progress, "capture", items.size());
   std::atomic<std::size_t> next{0};
   auto worker = [&]() {
     for (std::size_t i = next++; i < items.size(); i = next++) {
-      const ManifestItem& item = *items[i];
-      ItemCaptureSummary& s = run.items[i];
-      s.item_id = item.id;
-      try {
-        const std::string left = item.stereo.left.path.string();
-        const std::string right = item.stereo.right.path.string();
-        const fs::path out = out_dir / (item.id + ".h5");
-        const std::string fingerprint =
-            CaptureFingerprint(item.id, left, right, calibration, templ, item_options);
-        bool up_to_date = false;
-        if (!options.force && fs::exists(out)) {
-          try {
-            up_to_date = TrackFileReader(out).RootAttribute("capture_fingerprint") == fingerprint;
-          } catch (const DataError&) {
-            up_to_date = false;  // unreadable: recompute
-          }
-        }
-        if (up_to_date) {
-          s.skipped = true;
-        } else {
-          ItemCaptureResult r =
-              CaptureStereoItem(item.id, left, right, calibration, templ, item_options, nullptr);
-          TrackFileWriter writer(out);
-          writer.SetRootAttribute("capture_fingerprint", fingerprint);
-          writer.SetRootAttribute("speaker", manifest.speaker.id);
-          writer.AddMarkers(item.id, r.head);
-          if (r.head.frame == MarkerFrame::kHead) {
-            ExtraTrack world;
-            world.rate_hz = r.world.rate_hz;
-            world.unit = "mm";
-            for (const std::string& name : r.world.names) {
-              for (const char* axis : {".x", ".y", ".z"}) world.columns.push_back(name + axis);
-            }
-            world.values = r.world.positions;
-            writer.AddExtra(item.id, "markers_world", world);
-          }
-          ExtraTrack stats;
-          stats.rate_hz = r.world.rate_hz;
-          stats.columns = {"left_detections", "right_detections", "points", "reprojection_px"};
-          stats.values = r.frame_stats;
-          writer.AddExtra(item.id, "frame_stats", stats);
-          writer.Commit();
-          s = r.summary;
-        }
-      } catch (const std::exception& e) {
-        s.failed = true;
-        s.error = e.what();
-        Log().error("capture: item {}: {}", item.id, e.what());
-      }
+      run.items[i] = CaptureOneItem(context, *items[i]);
       ReportAdvance(progress);
     }
   };
@@ -475,15 +496,7 @@ CaptureRunSummary RunCapture(const Manifest& manifest, const std::filesystem::pa
   worker();
   for (std::thread& t : pool) t.join();
   ReportFinish(progress);
-  for (const ItemCaptureSummary& s : run.items) {
-    if (s.failed) {
-      ++run.failed;
-    } else if (s.skipped) {
-      ++run.skipped;
-    } else {
-      ++run.processed;
-    }
-  }
+  CountOutcomes(&run);
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return run;
 }

@@ -6,6 +6,7 @@
 // triangulation -> identities against the marker template -> gaps -> head motion removed.
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -41,8 +42,9 @@ struct CaptureOptions {
   bool parallel_detection = true;
 
   bool Check() const;
-  // Every option, one "key=value" per line: the options' part of an output's fingerprint.
-  std::string Fingerprint() const;
+  // Every option that changes results, by name ("detection.min_contrast", ...): the options' part
+  // of an item's fingerprint (core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 // Detection options from the manifest's settings: diameters from 0.4x to 2x the expected marker
@@ -131,7 +133,8 @@ struct CaptureRunSummary {
 CaptureRunSummary RunCapture(const Manifest& manifest, const std::filesystem::path& out_dir,
                              const CaptureRunOptions& options, Progress* progress = nullptr);
 
-// The fingerprint RunCapture stores with an item's output.
+// The fingerprint RunCapture stores with an item's output (core/io/fingerprint.h): the tool
+// version, the item, its sources' content, the calibration, the marker template, the options.
 std::string CaptureFingerprint(const std::string& item_id, const std::string& left_source,
                                const std::string& right_source,
                                const capture::StereoCalibration& calibration,

@@ -8,6 +8,7 @@
 
 #include <Eigen/Dense>
 
+#include "core/io/fingerprint.h"
 #include "tracking/assignment.h"
 
 namespace labial {
@@ -15,6 +16,16 @@ namespace labial {
 bool CorrespondenceOptions::Check() const {
   return max_epipolar_px > 0 && max_reprojection_px > 0 && min_depth_mm < max_depth_mm &&
          depth_weight >= 0 && min_views >= 2;
+}
+
+std::map<std::string, std::string> CorrespondenceOptions::ToMap() const {
+  return {{"max_epipolar_px", OptionValue(max_epipolar_px)},
+          {"max_reprojection_px", OptionValue(max_reprojection_px)},
+          {"min_depth_mm", OptionValue(min_depth_mm)},
+          {"max_depth_mm", OptionValue(max_depth_mm)},
+          {"expected_depth_mm", OptionValue(expected_depth_mm)},
+          {"depth_weight", OptionValue(depth_weight)},
+          {"min_views", OptionValue(min_views)}};
 }
 
 int FramePoint::num_views() const {

@@ -16,6 +16,8 @@
 // reprojection error, each 2D point used at most once. Accepted points are re-triangulated from all
 // their views (linear, then refined on reprojection error).
 
+#include <map>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -41,6 +43,8 @@ struct CorrespondenceOptions {
   int min_views = 2;
 
   bool Check() const;
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 // A triangulated marker in one frame.

@@ -9,6 +9,8 @@
 #include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
 
+#include "core/io/fingerprint.h"
+
 namespace labial {
 namespace {
 
@@ -198,6 +200,16 @@ bool DetectionOptions::Check() const {
   return min_diameter_px > 0 && max_diameter_px >= min_diameter_px && min_contrast > 0 &&
          max_elongation >= 1.0 && min_fill >= 0.0 && min_fill <= 1.0 && background_window_px >= 0 &&
          (background_window_px == 0 || background_window_px > max_diameter_px);
+}
+
+std::map<std::string, std::string> DetectionOptions::ToMap() const {
+  return {{"bright_markers", OptionValue(bright_markers)},
+          {"min_diameter_px", OptionValue(min_diameter_px)},
+          {"max_diameter_px", OptionValue(max_diameter_px)},
+          {"min_contrast", OptionValue(min_contrast)},
+          {"max_elongation", OptionValue(max_elongation)},
+          {"min_fill", OptionValue(min_fill)},
+          {"background_window_px", OptionValue(background_window_px)}};
 }
 
 int DetectionOptions::BackgroundWindow() const {

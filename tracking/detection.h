@@ -2,6 +2,8 @@
 #define LABIAL_TRACKING_DETECTION_H_
 
 #include <cstdint>
+#include <map>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -31,6 +33,8 @@ struct DetectionOptions {
   int background_window_px = 0;
 
   bool Check() const;
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
   // The background window actually used (odd, > max_diameter_px).
   int BackgroundWindow() const;
 };

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/io/fingerprint.h"
 #include "tracking/rigid.h"
 
 namespace labial {
@@ -16,6 +17,11 @@ std::string HeadMotionSummary::BriefReport() const {
       << " without a head pose; rigid residual rms " << rigid_rms_mm << " mm, max " << rigid_max_mm
       << " mm";
   return out.str();
+}
+
+std::map<std::string, std::string> HeadMotionOptions::ToMap() const {
+  return {{"iterations", OptionValue(iterations)},
+          {"min_rigid_markers", OptionValue(min_rigid_markers)}};
 }
 
 MarkerTracks RemoveHeadMotion(const MarkerTracks& world, const std::vector<std::string>& rigid,

@@ -7,6 +7,7 @@
 // frame to the current mean, average, repeat). When reference positions are given (the template's
 // rigid markers, which define the head frame's axes), the mean is expressed in their frame.
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,8 @@ struct HeadMotionOptions {
   // Frames with fewer visible rigid markers than this get NaN for every marker (>= 3).
   int min_rigid_markers = 3;
   bool Check() const;
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 struct HeadMotionSummary {

@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 
 #include "core/error.h"
+#include "core/io/fingerprint.h"
 #include "core/log.h"
 #include "core/numerics/smoothing_spline.h"
 #include "tracking/assignment.h"
@@ -151,6 +152,24 @@ bool TrackerOptions::Check() const {
          gate_growth_mm_per_frame >= 0 && max_gate_mm >= gate_mm && max_extrapolation_frames >= 0 &&
          max_fill_gap_s >= 0 && fill_context_frames >= 2 && position_gain > 0 &&
          position_gain <= 1 && velocity_gain >= 0 && velocity_gain <= 1 && reidentification.Check();
+}
+
+std::map<std::string, std::string> TrackerOptions::ToMap() const {
+  std::map<std::string, std::string> map = {
+      {"template_gate_mm", OptionValue(template_gate_mm)},
+      {"label_search_frames", OptionValue(label_search_frames)},
+      {"gate_mm", OptionValue(gate_mm)},
+      {"gate_growth_mm_per_frame", OptionValue(gate_growth_mm_per_frame)},
+      {"max_gate_mm", OptionValue(max_gate_mm)},
+      {"max_extrapolation_frames", OptionValue(max_extrapolation_frames)},
+      {"position_gain", OptionValue(position_gain)},
+      {"velocity_gain", OptionValue(velocity_gain)},
+      {"max_fill_gap_s", OptionValue(max_fill_gap_s)},
+      {"fill_context_frames", OptionValue(fill_context_frames)}};
+  for (const auto& [name, value] : reidentification.ToMap()) {
+    map.emplace("reidentification." + name, value);
+  }
+  return map;
 }
 
 std::string TrackingSummary::BriefReport() const {

@@ -24,6 +24,7 @@
 //    them; longer gaps, and frames before a marker's first or after its last observation, stay NaN
 //    and are reported.
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,8 @@ struct TrackerOptions {
   ReidentificationOptions reidentification;
 
   bool Check() const;
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 // A run of frames without an observation of one marker.

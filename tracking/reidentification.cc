@@ -5,6 +5,7 @@
 #include <limits>
 #include <utility>
 
+#include "core/io/fingerprint.h"
 #include "core/log.h"
 #include "tracking/assignment.h"
 
@@ -285,6 +286,18 @@ bool ReidentificationOptions::Check() const {
   return rigid_spread_mm > 0 && min_pair_frames >= 2 && min_tolerance_mm > 0 &&
          tolerance_factor >= 0 && min_checks >= 1 && min_pass_share > 0 && min_pass_share <= 1 &&
          min_partners >= 1 && min_tracklet_frames >= 1;
+}
+
+std::map<std::string, std::string> ReidentificationOptions::ToMap() const {
+  return {{"enabled", OptionValue(enabled)},
+          {"rigid_spread_mm", OptionValue(rigid_spread_mm)},
+          {"min_pair_frames", OptionValue(min_pair_frames)},
+          {"min_tolerance_mm", OptionValue(min_tolerance_mm)},
+          {"tolerance_factor", OptionValue(tolerance_factor)},
+          {"min_checks", OptionValue(min_checks)},
+          {"min_pass_share", OptionValue(min_pass_share)},
+          {"min_partners", OptionValue(min_partners)},
+          {"min_tracklet_frames", OptionValue(min_tracklet_frames)}};
 }
 
 void Reidentify(const std::vector<std::vector<Eigen::Vector3d>>& points, int label_frame,

@@ -39,6 +39,8 @@
 // over many frames), at the price of mirror images (a point at the same distances from every
 // partner), which the ambiguity rule leaves unlabelled.
 
+#include <map>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -64,6 +66,8 @@ struct ReidentificationOptions {
   int min_tracklet_frames = 3;
 
   bool Check() const;
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 // How tracklets of unassigned points are linked frame to frame (the tracker's own gating).

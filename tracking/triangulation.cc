@@ -6,6 +6,8 @@
 #include <Eigen/Dense>
 #include <Eigen/SVD>
 
+#include "core/io/fingerprint.h"
+
 namespace labial {
 
 bool TriangulationOptions::Check() const { return max_iterations >= 0 && step_tolerance_mm > 0; }
@@ -14,6 +16,12 @@ Eigen::Vector2d ProjectIdeal(const ProjectionMatrix& P, const Eigen::Vector3d& p
   const Eigen::Vector3d x = P.leftCols<3>() * point + P.col(3);
   if (!(x.z() > 0)) return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
   return x.head<2>() / x.z();
+}
+
+std::map<std::string, std::string> TriangulationOptions::ToMap() const {
+  return {{"max_iterations", OptionValue(max_iterations)},
+          {"step_tolerance_mm", OptionValue(step_tolerance_mm)},
+          {"require_positive_depth", OptionValue(require_positive_depth)}};
 }
 
 double Depth(const ProjectionMatrix& P, const Eigen::Vector3d& point) {

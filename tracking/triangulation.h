@@ -6,6 +6,8 @@
 // calibration's undistortion (OpenCV's model, or a mocap vendor's) is applied before, so this code
 // serves any camera model.
 
+#include <map>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -30,6 +32,8 @@ struct TriangulationOptions {
   bool require_positive_depth = true;
 
   bool Check() const;
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 struct TriangulatedPoint {

@@ -2,6 +2,7 @@
 # HDF5, yaml-cpp and OpenSSL stay PRIVATE: no public header includes them.
 target_sources(labial_core PRIVATE
   hdf5.h hdf5.cc
+  fingerprint.h fingerprint.cc
   sha256.h sha256.cc
   track_file.h track_file.cc
   manifest.h manifest.cc)
@@ -9,6 +10,7 @@ target_link_libraries(labial_core PRIVATE labial::hdf5 OpenSSL::Crypto yaml-cpp)
 
 labial_add_test(NAME core_io_tests
   SRCS
+    fingerprint_test.cc
     hdf5_test.cc
     sha256_test.cc
     track_file_test.cc

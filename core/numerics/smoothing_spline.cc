@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "core/io/fingerprint.h"
 
 namespace labial {
 namespace {
@@ -371,7 +372,22 @@ bool SmoothingSplineOptions::Check() const {
   return true;
 }
 
+std::map<std::string, std::string> SmoothingSplineOptions::ToMap() const {
+  return {{"degree", OptionValue(degree)},
+          {"lam", OptionValue(lam)},
+          {"gcv_log10_min", OptionValue(gcv_log10_min)},
+          {"gcv_log10_max", OptionValue(gcv_log10_max)},
+          {"gcv_grid_step", OptionValue(gcv_grid_step)},
+          {"gcv_tolerance", OptionValue(gcv_tolerance)}};
+}
+
 bool ResampleOptions::Check() const { return spline.Check() && max_gap_s >= 0.0; }
+
+std::map<std::string, std::string> ResampleOptions::ToMap() const {
+  std::map<std::string, std::string> map = {{"max_gap_s", OptionValue(max_gap_s)}};
+  for (const auto& [name, value] : spline.ToMap()) map.emplace("spline." + name, value);
+  return map;
+}
 
 std::string SmoothingSplineSummary::BriefReport() const {
   return fmt::format(

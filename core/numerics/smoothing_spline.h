@@ -20,6 +20,7 @@
 // finds lam at any scale of x and y (scipy searches lam in (0, n) only).
 
 #include <cstddef>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,8 @@ struct SmoothingSplineOptions {
 
   int order() const { return (degree + 1) / 2; }  // m
   bool Check() const;
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 struct SmoothingSplineSummary {
@@ -106,6 +109,8 @@ struct ResampleOptions {
   // Gaps (runs of NaN) longer than this (s) stay NaN in the output; infinity fills every gap.
   double max_gap_s = 0.25;
   bool Check() const;
+  // Every option that changes results, by name (for the fingerprint, core/io/fingerprint.h).
+  std::map<std::string, std::string> ToMap() const;
 };
 
 Eigen::VectorXd SmoothUniform(const Eigen::VectorXd& values, double rate_hz,

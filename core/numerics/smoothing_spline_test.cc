@@ -2,10 +2,14 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <limits>
+#include <map>
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -42,6 +46,27 @@ Data MakeData(int n, double span, unsigned seed, bool weights) {
     if (weights) d.w[i] = 0.5 + 1.5 * uni(rng);
   }
   return d;
+}
+
+// Smoothed results are fingerprinted with ToMap() (pipeline stamps): every option shows in it.
+TEST(ResampleOptions, ToMapChangesWithEachOption) {
+  const std::map<std::string, std::string> reference = ResampleOptions().ToMap();
+  const std::vector<std::pair<std::string, std::function<void(ResampleOptions&)>>> changes = {
+      {"max_gap_s", [](ResampleOptions& o) { o.max_gap_s = 0.5; }},
+      {"spline.degree", [](ResampleOptions& o) { o.spline.degree = 5; }},
+      {"spline.lam", [](ResampleOptions& o) { o.spline.lam = 1e-3; }},
+      {"spline.gcv_log10_min", [](ResampleOptions& o) { o.spline.gcv_log10_min = -5; }},
+      {"spline.gcv_log10_max", [](ResampleOptions& o) { o.spline.gcv_log10_max = 9; }},
+      {"spline.gcv_grid_step", [](ResampleOptions& o) { o.spline.gcv_grid_step = 0.5; }},
+      {"spline.gcv_tolerance", [](ResampleOptions& o) { o.spline.gcv_tolerance = 1e-6; }},
+  };
+  ASSERT_EQ(changes.size(), reference.size());
+  for (const auto& [key, change] : changes) {
+    ResampleOptions options;
+    change(options);
+    ASSERT_TRUE(reference.count(key)) << key;
+    EXPECT_NE(options.ToMap().at(key), reference.at(key)) << key;
+  }
 }
 
 TEST(SmoothingSplineOptions, DefaultsAreValid) {
