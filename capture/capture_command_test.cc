@@ -70,12 +70,12 @@ TEST(ImportExportCommands, C3dToTrackFileToTrcAndC3d) {
   EXPECT_EQ(imported.names, original.tracks.names);
   ASSERT_EQ(imported.num_frames(), original.tracks.num_frames());
 
-  ASSERT_EQ(testing::RunCommand(Labial() + " export trc " + (dir / "t.h5").string() + " " +
+  ASSERT_EQ(testing::RunCommand(Labial() + " export trc " + (dir / "t.h5").string() + " --out " +
                                     (dir / "t.trc").string(),
                                 &out),
             0)
       << out;
-  ASSERT_EQ(testing::RunCommand(Labial() + " export c3d " + (dir / "t.h5").string() + " " +
+  ASSERT_EQ(testing::RunCommand(Labial() + " export c3d " + (dir / "t.h5").string() + " --out " +
                                     (dir / "t.c3d").string() + " --item walk",
                                 &out),
             0)

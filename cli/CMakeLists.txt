@@ -34,3 +34,13 @@ target_link_libraries(labial PRIVATE labial_pipeline labial_simulator)
 target_link_libraries(labial PRIVATE labial_core CLI11::CLI11)
 labial_set_warnings(labial)
 install(TARGETS labial RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The command-line convention (cli_convention_test.cc) checked over the whole app: the test is
+# built from the program's own sources, whatever any stage adds to `labial` (main.cc aside), with
+# its links.
+labial_add_test(NAME cli_tests
+  SRCS cli_convention_test.cc
+  LINK_LIBS $<TARGET_PROPERTY:labial,LINK_LIBRARIES>)
+if(TARGET cli_tests)
+  target_sources(cli_tests PRIVATE $<FILTER:$<TARGET_PROPERTY:labial,SOURCES>,EXCLUDE,main\\.cc$>)
+endif()

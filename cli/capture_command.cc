@@ -1,6 +1,6 @@
 // labial calibrate: stereo calibration from chessboard image pairs.
 // labial import tdf|c3d|trc FILE --out tracks.h5: a mocap file into our track file.
-// labial export c3d|trc tracks.h5 OUT [--item ID]: our tracks to C3D or TRC.
+// labial export c3d|trc tracks.h5 --out FILE [--item ID]: our tracks to C3D or TRC.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -215,7 +215,8 @@ void AddExport(CLI::App* parent, const std::string& format) {
   sub->add_option("TRACKS", flags->tracks, "Track file (HDF5)")
       ->required()
       ->check(CLI::ExistingFile);
-  sub->add_option("OUT", flags->out, "File to write")->required();
+  sub->add_option("--out", flags->out, format == "c3d" ? "C3D file to write" : "TRC file to write")
+      ->required();
   sub->add_option("--item", flags->item, "Item to export (needed when the file holds several)");
   DeferOn(sub, [flags, format] {
     TrackFileReader reader(flags->tracks);

@@ -1,5 +1,6 @@
-// labial smooth IN.csv OUT.csv [--lam X]: GCV (or given-lam) smoothing splines over CSV channels.
-// labial import ema FILE --out tracks.h5: an EMA recording (Haskins .mat, EMU .json) into our
+// labial smooth IN.csv --out OUT.csv [--lam X]: GCV (or given-lam) smoothing splines over CSV
+// channels. labial import ema FILE --out tracks.h5: an EMA recording (Haskins .mat, EMU .json) into
+// our
 //   track file (sensors as markers, and the smoothed parameters), phones to an annotation file.
 // labial params TRACKS --out params.h5|.csv [--manifest M] [--plot params.png]: LA, PR, ST, JA.
 #include <cmath>
@@ -149,7 +150,7 @@ void SetupSmooth(CLI::App& app) {
       "Smoothing splines over the channels of a CSV (first column time in s, the rest channels; "
       "empty or nan = gap); the smoothing is chosen by generalised cross-validation unless --lam");
   sub->add_option("IN", f->in, "Input CSV")->required()->check(CLI::ExistingFile);
-  sub->add_option("OUT", f->out, "Output CSV (same times and header)")->required();
+  sub->add_option("--out", f->out, "CSV to write (same times and header)")->required();
   sub->add_option("--lam", f->lam,
                   "Smoothing weight lam of sum (y - f)^2 + lam * integral f''^2 (as scipy's "
                   "make_smoothing_spline); default: GCV");

@@ -164,7 +164,7 @@ void SetupPhonetics(CLI::App& app) {
     CLI::App* sub = annotation->add_subcommand(
         "convert", "Convert between .TextGrid, .lab, .pho and .json (by extension)");
     sub->add_option("IN", flags->in, "Input annotation")->required();
-    sub->add_option("OUT", flags->out, "Output annotation")->required();
+    sub->add_option("--out", flags->out, "Annotation to write (format by extension)")->required();
     sub->add_option("--tier", flags->tier, "Keep only this tier");
     sub->add_flag("--utf16", flags->utf16, "Write TextGrids as UTF-16 BE with a BOM (else UTF-8)");
     DeferOn(sub, [flags] { RunConvert(*flags); });

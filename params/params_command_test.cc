@@ -122,7 +122,7 @@ TEST(SmoothCommand, GivenLamMatchesScipyOnEveryChannelAndKeepsTheHeader) {
   const Signal s = MakeSignal(600, 7);
   WriteSignalCsv(s, dir / "in.csv");
   std::string out;
-  ASSERT_EQ(testing::RunCommand(Labial() + " smooth " + Q(dir / "in.csv") + " " +
+  ASSERT_EQ(testing::RunCommand(Labial() + " smooth " + Q(dir / "in.csv") + " --out " +
                                     Q(dir / "out.csv") + " --lam 1e-5",
                                 &out),
             0)
@@ -166,7 +166,7 @@ TEST(SmoothCommand, GcvWithoutLamRemovesMostOfTheNoise) {
   WriteSignalCsv(s, dir / "in.csv");
   std::string out;
   ASSERT_EQ(testing::RunCommand(
-                Labial() + " smooth " + Q(dir / "in.csv") + " " + Q(dir / "out.csv"), &out),
+                Labial() + " smooth " + Q(dir / "in.csv") + " --out " + Q(dir / "out.csv"), &out),
             0)
       << out;
   EXPECT_NE(out.find("GCV"), std::string::npos) << out;
@@ -189,7 +189,7 @@ TEST(SmoothCommand, TimesThatGoBackNameTheFileAndLine) {
   WriteFileAtomically(dir / "bad.csv", "t,x\n0,1\n0.1,2\n0.05,3\n0.2,4\n");
   std::string out;
   EXPECT_EQ(testing::RunCommand(
-                Labial() + " smooth " + Q(dir / "bad.csv") + " " + Q(dir / "out.csv"), &out),
+                Labial() + " smooth " + Q(dir / "bad.csv") + " --out " + Q(dir / "out.csv"), &out),
             1)
       << out;
   EXPECT_NE(out.find("bad.csv"), std::string::npos) << out;

@@ -158,8 +158,8 @@ TEST(AnnotationCheck, EverySppasFilePasses) {
 TEST(AnnotationConvert, ConvertsByExtension) {
   labial::testing::TempDir dir;
   WriteFileAtomically(dir / "in.TextGrid", kGood);
-  const CommandRun run = Labial("annotation convert '" + (dir / "in.TextGrid").string() + "' '" +
-                                    (dir / "out.lab").string() + "'",
+  const CommandRun run = Labial("annotation convert '" + (dir / "in.TextGrid").string() +
+                                    "' --out '" + (dir / "out.lab").string() + "'",
                                 dir);
   ASSERT_EQ(run.status, 0) << run.stderr_text;
   EXPECT_EQ(ReadFile(dir / "out.lab"), "0 1000000 Z\n1000000 2000000 u\n2000000 3000000 #\n");
