@@ -1,4 +1,4 @@
-# corpus_manifest: see DESIGN.md. Targets are added here as the stage lands.
+# corpus_manifest: see MANIFEST.md. Targets are added here as the stage lands.
 # The manifest schema (MANIFEST.md), the example (example.yaml + example/), and a test that the
 # example loads with every check and that `labial manifest check` accepts it and rejects a broken copy.
 labial_add_test(NAME corpus_manifest_tests

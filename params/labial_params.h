@@ -1,7 +1,7 @@
 #ifndef LABIAL_PARAMS_LABIAL_PARAMS_H_
 #define LABIAL_PARAMS_LABIAL_PARAMS_H_
 
-// Marker (or EMA sensor) tracks -> the four labial parameters LA, PR, ST, JA in mm (DESIGN.md).
+// Marker (or EMA sensor) tracks -> the four labial parameters LA, PR, ST, JA in mm.
 // Which markers make which parameter is data: a ParamDefinition per parameter, from the corpus
 // manifest's marker map (core/io/manifest.h ParamMapping) or from an EMA sensor set
 // (params/ema_sensor_sets.h). Nothing here knows a marker name.

@@ -1,4 +1,4 @@
-# simulator: the synthetic speaker and recording session (DESIGN.md). Beside the stages: depends
+# simulator: the synthetic speaker and recording session (docs/architecture.md). Beside the stages: depends
 # only on labial_core, labial_plot and OpenCV, never on capture/tracking/params/training/synthesis.
 labial_add_library(NAME labial_simulator
   SRCS

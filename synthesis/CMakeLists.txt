@@ -1,6 +1,6 @@
 # labial_synthesis: timed phonemes -> reference sigmoids (retrieved or completed) -> temporal and
 # amplitude adaptation -> spline -> trajectories; evaluation against measured tracks and a
-# Cohen & Massaro baseline. See DESIGN.md.
+# Cohen & Massaro baseline. See docs/architecture.md.
 labial_add_library(NAME labial_synthesis
   SRCS
     amplitude_adaptation.h amplitude_adaptation.cc

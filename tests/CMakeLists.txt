@@ -1,4 +1,4 @@
-# tests: end-to-end tests of the `labial` program (see DESIGN.md): the main job on simulated
+# tests: end-to-end tests of the `labial` program (see docs/architecture.md): the main job on simulated
 # corpora broken on purpose (robustness), and the report rendered in headless Chromium.
 labial_add_test(NAME robustness_tests
   SRCS

@@ -1,5 +1,5 @@
 # tracking: 2D marker detection, stereo / N-view correspondence and triangulation, 3D tracks with
-# stable identities, head-motion removal, and the per-item capture pipeline. See DESIGN.md.
+# stable identities, head-motion removal, and the per-item capture pipeline. See docs/architecture.md.
 labial_add_library(NAME labial_tracking
   SRCS
     assignment.h assignment.cc

@@ -31,8 +31,8 @@ namespace labial {
 // The `labial_manifest:` version this code reads and writes.
 inline constexpr int kManifestVersion = 1;
 
-// Item categories of the training corpus (DESIGN.md): isolated vowels, CV, VCV, VCCV (and VCCCV)
-// logatoms, sentences.
+// Item categories of the training corpus (corpus_manifest/MANIFEST.md): isolated vowels, CV, VCV,
+// VCCV (and VCCCV) logatoms, sentences.
 enum class ItemCategory { kVowel, kCv, kVcv, kVccv, kSentence };
 inline constexpr int kNumItemCategories = 5;
 // "vowel", "cv", "vcv", "vccv", "sentence".

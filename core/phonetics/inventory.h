@@ -3,7 +3,8 @@
 
 // Phoneme inventories (one data file per language, data/phonetics/<lang>.yaml), their
 // articulatory features, the phonetic PRIOR of which labial parameters each phoneme constrains
-// (DESIGN.md: "relevant transitions"), and timed phone sequences mapped onto an inventory.
+// (training/training.h: "relevant transitions"), and timed phone sequences mapped onto an
+// inventory.
 //
 // Select phonemes by features, never by hard-coded symbols:
 //   const Inventory fr = Inventory::Load("fr");
