@@ -300,86 +300,98 @@ double UnitsToMm(const std::string& units, std::vector<std::string>* warnings) {
   return 1.0;
 }
 
-}  // namespace
+// The header block's fields (16-bit words, 1-based in the spec) and where the parameters are.
+struct C3dHeader {
+  std::size_t param_block = 0;
+  std::size_t param_start = 0;  // byte offset of the parameter section
+  int points = 0;
+  int analog = 0;
+  int first = 0;
+  int last = 0;
+  double scale = 0;
+  int data_start = 0;
+  double rate = 0;
+};
 
-C3dFile ParseC3d(const std::string& bytes, const std::filesystem::path& name) {
-  Reader r(bytes, name);
+// The header and the processor type (which sets the reader's byte order).
+C3dHeader ReadHeader(Reader& r, const std::string& bytes, C3dFile* out) {
   if (bytes.empty()) r.Fail(0, "empty file (not C3D)");
   r.Need(0, kBlock, "header block");
   if (r.U8(1) != 0x50) {
     r.Fail(1, fmt::format("not a C3D file: header key is 0x{:02x}, expected 0x50", r.U8(1)));
   }
-  const std::size_t param_block = r.U8(0);
-  if (param_block < 2)
-    r.Fail(0, fmt::format("parameter section at block {} (expected >= 2)", param_block));
-  const std::size_t param_start = (param_block - 1) * kBlock;
-  r.Need(param_start, 4, "parameter section header");
-  const int processor = r.U8(param_start + 3);
+  C3dHeader h;
+  h.param_block = r.U8(0);
+  if (h.param_block < 2)
+    r.Fail(0, fmt::format("parameter section at block {} (expected >= 2)", h.param_block));
+  h.param_start = (h.param_block - 1) * kBlock;
+  r.Need(h.param_start, 4, "parameter section header");
+  const int processor = r.U8(h.param_start + 3);
   if (processor < 84 || processor > 86) {
-    r.Fail(param_start + 3,
+    r.Fail(h.param_start + 3,
            fmt::format("processor type {} (expected 84 Intel, 85 DEC, 86 MIPS)", processor));
   }
-  C3dFile out;
-  out.processor = static_cast<C3dProcessor>(processor);
-  r.set_processor(out.processor);
+  out->processor = static_cast<C3dProcessor>(processor);
+  r.set_processor(out->processor);
+  h.points = r.U16(2);
+  h.analog = r.U16(4);
+  h.first = r.U16(6);
+  h.last = r.U16(8);
+  h.scale = r.F32(12);
+  h.data_start = r.U16(16);
+  h.rate = r.F32(20);
+  return h;
+}
 
-  // Header (16-bit words, 1-based in the spec).
-  const int header_points = r.U16(2);
-  const int header_analog = r.U16(4);
-  const int header_first = r.U16(6);
-  const int header_last = r.U16(8);
-  const double header_scale = r.F32(12);
-  const int header_data_start = r.U16(16);
-  const double header_rate = r.F32(20);
-
-  // Parameters.
-  // The section ends where the data start (the block count byte is often wrong).
-  std::size_t param_end = bytes.size();
-  if (static_cast<std::size_t>(header_data_start) > param_block) {
-    param_end = std::min(param_end, static_cast<std::size_t>(header_data_start - 1) * kBlock);
-  }
-  Parameters params(r);
-  params.Walk(param_start, param_end, &out.warnings);
-  params.Render(&out.parameters);
-
-  // Points description: parameters first, the header for what is missing.
+// POINT:SCALE (the header's when absent or unusable; negative: float storage); the point rate.
+double ScaleAndRate(const Parameters& params, const C3dHeader& h, Reader& r, C3dFile* out) {
   double value = 0;
-  int num_points = header_points;
-  if (params.Number("POINT", "USED", &value) && static_cast<int>(value) != header_points) {
-    out.warnings.push_back(
+  if (params.Number("POINT", "USED", &value) && static_cast<int>(value) != h.points) {
+    out->warnings.push_back(
         fmt::format("POINT:USED {} differs from the header's {}; the header "
                     "describes the data section and is used",
-                    value, header_points));
+                    value, h.points));
   }
-  out.scale = params.Number("POINT", "SCALE", &value) ? value : header_scale;
-  if (!std::isfinite(out.scale) || out.scale == 0) {
-    if (std::isfinite(header_scale) && header_scale != 0) {
-      out.scale = header_scale;
+  out->scale = params.Number("POINT", "SCALE", &value) ? value : h.scale;
+  if (!std::isfinite(out->scale) || out->scale == 0) {
+    if (std::isfinite(h.scale) && h.scale != 0) {
+      out->scale = h.scale;
     } else {
       r.Fail(12, "POINT:SCALE is 0 or not a number");
     }
   }
-  out.float_storage = out.scale < 0;
-  double rate = params.Number("POINT", "RATE", &value) ? value : header_rate;
-  if (!(rate > 0) || !std::isfinite(rate)) rate = header_rate;
+  out->float_storage = out->scale < 0;
+  double rate = params.Number("POINT", "RATE", &value) ? value : h.rate;
+  if (!(rate > 0) || !std::isfinite(rate)) rate = h.rate;
   if (!(rate > 0) || !std::isfinite(rate)) r.Fail(20, "the point rate is not a positive number");
+  return rate;
+}
 
-  std::size_t data_start = header_data_start;
+// The block where the data start: the header's, POINT:DATA_START when the header has none.
+std::size_t DataStartBlock(const Parameters& params, const C3dHeader& h, Reader& r, C3dFile* out) {
+  double value = 0;
+  std::size_t data_start = h.data_start;
   if (params.Number("POINT", "DATA_START", &value) && value > 0) {
     data_start = static_cast<std::size_t>(static_cast<std::uint16_t>(static_cast<int>(value)));
-    if (data_start != static_cast<std::size_t>(header_data_start) && header_data_start > 0) {
-      out.warnings.push_back(
+    if (data_start != static_cast<std::size_t>(h.data_start) && h.data_start > 0) {
+      out->warnings.push_back(
           fmt::format("POINT:DATA_START {} differs from the header's {}; "
                       "the header's is used",
-                      data_start, header_data_start));
-      data_start = header_data_start;
+                      data_start, h.data_start));
+      data_start = h.data_start;
     }
   }
   if (data_start < 2)
     r.Fail(16, fmt::format("data section at block {} (expected >= 2)", data_start));
+  return data_start;
+}
 
-  std::int64_t first = header_first;
-  std::int64_t last = header_last;
+// The first and last frame numbers: TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD (32 bits, for
+// long trials) when valid, else the header's.
+std::pair<std::int64_t, std::int64_t> FrameRange(const Parameters& params, const C3dHeader& h,
+                                                 Reader& r) {
+  std::int64_t first = h.first;
+  std::int64_t last = h.last;
   const Parameter* start_field = params.Find("TRIAL", "ACTUAL_START_FIELD");
   const Parameter* end_field = params.Find("TRIAL", "ACTUAL_END_FIELD");
   if (start_field != nullptr && end_field != nullptr && start_field->type == 2 &&
@@ -395,33 +407,50 @@ C3dFile ParseC3d(const std::string& bytes, const std::filesystem::path& name) {
     }
   }
   if (last < first) r.Fail(8, fmt::format("last frame {} before first frame {}", last, first));
-  std::int64_t num_frames = last - first + 1;
-  out.first_frame = static_cast<int>(first);
+  return {first, last};
+}
 
-  const std::size_t word = out.float_storage ? 4 : 2;
-  const std::size_t frame_bytes =
-      (4 * static_cast<std::size_t>(num_points) + static_cast<std::size_t>(header_analog)) * word;
-  const std::size_t data_offset = (data_start - 1) * kBlock;
-  if (data_offset > bytes.size()) {
+// Where the point data are and how many complete frames the file holds (fewer than declared: a
+// warning, and those are read).
+struct DataLayout {
+  std::size_t word = 2;
+  std::size_t frame_bytes = 0;
+  std::size_t offset = 0;
+  std::int64_t num_frames = 0;
+};
+
+DataLayout LayOutData(const std::string& bytes, const C3dHeader& h, std::size_t data_start,
+                      std::int64_t num_frames, Reader& r, C3dFile* out) {
+  DataLayout d;
+  d.word = out->float_storage ? 4 : 2;
+  d.frame_bytes =
+      (4 * static_cast<std::size_t>(h.points) + static_cast<std::size_t>(h.analog)) * d.word;
+  d.offset = (data_start - 1) * kBlock;
+  d.num_frames = num_frames;
+  if (d.offset > bytes.size()) {
     r.Fail(16, fmt::format("data section starts at byte {}, past the end of the file ({} bytes)",
-                           data_offset, bytes.size()));
+                           d.offset, bytes.size()));
   }
-  if (frame_bytes > 0) {
+  if (d.frame_bytes > 0) {
     const std::int64_t available =
-        static_cast<std::int64_t>((bytes.size() - data_offset) / frame_bytes);
+        static_cast<std::int64_t>((bytes.size() - d.offset) / d.frame_bytes);
     if (available < num_frames) {
       if (available == 0) {
-        r.Need(data_offset, frame_bytes, "first data frame");
+        r.Need(d.offset, d.frame_bytes, "first data frame");
       }
-      out.warnings.push_back(
+      out->warnings.push_back(
           fmt::format("the file holds {} complete frames of the {} its header "
                       "declares; read those",
                       available, num_frames));
-      num_frames = available;
+      d.num_frames = available;
     }
   }
+  return d;
+}
 
-  // Labels.
+// POINT:LABELS (LABELS2, ... for more), unique, M001... for unlabelled ones; the descriptions and
+// units.
+void ReadLabels(const Parameters& params, int num_points, C3dFile* out) {
   std::vector<std::string> labels;
   for (int k = 1; labels.size() < static_cast<std::size_t>(num_points); ++k) {
     const Parameter* p = params.Find("POINT", k == 1 ? "LABELS" : fmt::format("LABELS{}", k));
@@ -429,34 +458,33 @@ C3dFile ParseC3d(const std::string& bytes, const std::filesystem::path& name) {
     for (const std::string& s : params.Strings(*p)) labels.push_back(s);
   }
   if (const Parameter* p = params.Find("POINT", "DESCRIPTIONS"))
-    out.descriptions = params.Strings(*p);
+    out->descriptions = params.Strings(*p);
   std::set<std::string> used_names;
   for (int m = 0; m < num_points; ++m) {
     std::string label = m < static_cast<int>(labels.size()) ? labels[m] : "";
     if (label.empty()) label = fmt::format("M{:03d}", m + 1);
     std::string unique = label;
     for (int k = 2; !used_names.insert(unique).second; ++k) unique = fmt::format("{}_{}", label, k);
-    out.tracks.names.push_back(unique);
+    out->tracks.names.push_back(unique);
   }
-
   if (const Parameter* p = params.Find("POINT", "UNITS")) {
     const auto s = params.Strings(*p);
-    if (!s.empty()) out.units = s[0];
+    if (!s.empty()) out->units = s[0];
   }
-  const double to_mm = UnitsToMm(out.units, &out.warnings);
+}
 
-  out.tracks.rate_hz = rate;
-  out.tracks.start_s = static_cast<double>(first - 1) / rate;
-  out.tracks.frame = MarkerFrame::kWorld;
-  out.tracks.positions.resize(num_frames, 3 * num_points);
-  out.residuals.resize(num_frames, num_points);
-  const double scale = std::abs(out.scale);
-  for (std::int64_t f = 0; f < num_frames; ++f) {
-    std::size_t o = data_offset + static_cast<std::size_t>(f) * frame_bytes;
+// The points of every frame, in mm; a negative residual word (or a non-finite value) is a gap.
+void ReadPoints(Reader& r, const DataLayout& d, int num_points, double to_mm, C3dFile* out) {
+  out->tracks.positions.resize(d.num_frames, 3 * num_points);
+  out->residuals.resize(d.num_frames, num_points);
+  const double scale = std::abs(out->scale);
+  const std::size_t word = d.word;
+  for (std::int64_t f = 0; f < d.num_frames; ++f) {
+    std::size_t o = d.offset + static_cast<std::size_t>(f) * d.frame_bytes;
     for (int m = 0; m < num_points; ++m, o += 4 * word) {
       double x, y, z;
       int residual_word;
-      if (out.float_storage) {
+      if (out->float_storage) {
         x = r.F32(o);
         y = r.F32(o + 4);
         z = r.F32(o + 8);
@@ -472,16 +500,44 @@ C3dFile ParseC3d(const std::string& bytes, const std::filesystem::path& name) {
         residual_word = r.I16(o + 6);
       }
       if (residual_word < 0 || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
-        out.tracks.positions.block<1, 3>(f, 3 * m).setConstant(kNaN);
-        out.residuals(f, m) = kNaN;
+        out->tracks.positions.block<1, 3>(f, 3 * m).setConstant(kNaN);
+        out->residuals(f, m) = kNaN;
       } else {
-        out.tracks.positions(f, 3 * m) = x * to_mm;
-        out.tracks.positions(f, 3 * m + 1) = y * to_mm;
-        out.tracks.positions(f, 3 * m + 2) = z * to_mm;
-        out.residuals(f, m) = (residual_word & 0xff) * scale;
+        out->tracks.positions(f, 3 * m) = x * to_mm;
+        out->tracks.positions(f, 3 * m + 1) = y * to_mm;
+        out->tracks.positions(f, 3 * m + 2) = z * to_mm;
+        out->residuals(f, m) = (residual_word & 0xff) * scale;
       }
     }
   }
+}
+
+}  // namespace
+
+C3dFile ParseC3d(const std::string& bytes, const std::filesystem::path& name) {
+  Reader r(bytes, name);
+  C3dFile out;
+  const C3dHeader header = ReadHeader(r, bytes, &out);
+  // Parameters. The section ends where the data start (the block count byte is often wrong).
+  std::size_t param_end = bytes.size();
+  if (static_cast<std::size_t>(header.data_start) > header.param_block) {
+    param_end = std::min(param_end, static_cast<std::size_t>(header.data_start - 1) * kBlock);
+  }
+  Parameters params(r);
+  params.Walk(header.param_start, param_end, &out.warnings);
+  params.Render(&out.parameters);
+  // Points description: parameters first, the header for what is missing.
+  const double rate = ScaleAndRate(params, header, r, &out);
+  const std::size_t data_start = DataStartBlock(params, header, r, &out);
+  const auto [first, last] = FrameRange(params, header, r);
+  out.first_frame = static_cast<int>(first);
+  const DataLayout data = LayOutData(bytes, header, data_start, last - first + 1, r, &out);
+  ReadLabels(params, header.points, &out);
+  const double to_mm = UnitsToMm(out.units, &out.warnings);
+  out.tracks.rate_hz = rate;
+  out.tracks.start_s = static_cast<double>(first - 1) / rate;
+  out.tracks.frame = MarkerFrame::kWorld;
+  ReadPoints(r, data, header.points, to_mm, &out);
   for (const std::string& w : out.warnings) Log().warn("{}: {}", name.string(), w);
   return out;
 }
@@ -556,30 +612,13 @@ std::string PackStrings(const std::vector<std::string>& strings, std::size_t len
   return out;
 }
 
-}  // namespace
-
-void WriteC3d(const std::filesystem::path& path, const MarkerTracks& tracks,
-              const C3dWriteOptions& options) {
-  if (!options.Check()) throw UsageError("C3D residual must be in [0, 255]");
+// The parameter records of a track file's C3D, in order (groups: 1 POINT, 2 ANALOG, 3 TRIAL);
+// *data_start_index: the record of POINT:DATA_START, patched once the section's size is known.
+std::vector<ParamRecord> ParameterRecords(const MarkerTracks& tracks, std::size_t label_length,
+                                          std::int64_t first_frame, std::int64_t last_frame,
+                                          std::size_t* data_start_index) {
   const std::size_t num_markers = tracks.num_markers();
   const std::size_t num_frames = tracks.num_frames();
-  if (static_cast<std::size_t>(tracks.positions.cols()) != 3 * num_markers) {
-    throw DataError(path, "",
-                    fmt::format("{} marker names for {} position columns", num_markers,
-                                tracks.positions.cols()));
-  }
-  if (num_markers > 65535) throw DataError(path, "", "more than 65535 markers");
-  if (!(tracks.rate_hz > 0)) throw DataError(path, "", "the tracks have no positive rate");
-  std::size_t label_length = 4;
-  for (const std::string& n : tracks.names) {
-    if (n.size() > 32) throw DataError(path, "marker " + n, "longer than C3D's 32 characters");
-    label_length = std::max(label_length, n.size());
-  }
-  const std::int64_t first_frame =
-      std::max<std::int64_t>(1, std::llround(tracks.start_s * tracks.rate_hz) + 1);
-  const std::int64_t last_frame = first_frame + static_cast<std::int64_t>(num_frames) - 1;
-
-  // Parameter records. Groups: 1 POINT, 2 ANALOG, 3 TRIAL.
   std::vector<ParamRecord> records;
   const auto add = [&](int group, std::string name, int type, std::vector<int> dims,
                        std::string data, std::string description) {
@@ -594,7 +633,7 @@ void WriteC3d(const std::filesystem::path& path, const MarkerTracks& tracks,
       "Number of frames");
   add(1, "SCALE", 4, {}, PackF32({-1.0}), "Negative: float storage");
   add(1, "RATE", 4, {}, PackF32({tracks.rate_hz}), "Frame rate, Hz");
-  const std::size_t data_start_index = records.size();
+  *data_start_index = records.size();
   add(1, "DATA_START", 2, {}, PackI16({0}), "First block of the data section");
   add(1, "UNITS", -1, {2}, "mm", "Point units");
   for (std::size_t begin = 0, k = 1; begin < num_markers || k == 1; begin += 255, ++k) {
@@ -617,36 +656,45 @@ void WriteC3d(const std::filesystem::path& path, const MarkerTracks& tracks,
   };
   add(3, "ACTUAL_START_FIELD", 2, {2}, PackI16(u32_words(first_frame)), "First frame");
   add(3, "ACTUAL_END_FIELD", 2, {2}, PackI16(u32_words(last_frame)), "Last frame");
+  return records;
+}
 
-  Writer w;
-  // Header block.
-  w.U8(2);
-  w.U8(0x50);
-  w.U16(static_cast<std::uint16_t>(num_markers));
-  w.U16(0);  // analog samples per frame
-  w.U16(static_cast<std::uint16_t>(std::min<std::int64_t>(first_frame, 65535)));
-  w.U16(static_cast<std::uint16_t>(std::min<std::int64_t>(last_frame, 65535)));
-  w.U16(10);     // max interpolation gap
-  w.F32(-1.0f);  // scale: float storage
-  const std::size_t header_data_start = w.size();
-  w.U16(0);  // data start block, patched below
-  w.U16(0);  // analog samples per 3D frame
-  w.F32(static_cast<float>(tracks.rate_hz));
-  w.PadTo(kBlock);
+// The header block; the offset of its data-start word (patched later).
+std::size_t WriteHeader(const MarkerTracks& tracks, std::int64_t first_frame,
+                        std::int64_t last_frame, Writer* w) {
+  w->U8(2);
+  w->U8(0x50);
+  w->U16(static_cast<std::uint16_t>(tracks.num_markers()));
+  w->U16(0);  // analog samples per frame
+  w->U16(static_cast<std::uint16_t>(std::min<std::int64_t>(first_frame, 65535)));
+  w->U16(static_cast<std::uint16_t>(std::min<std::int64_t>(last_frame, 65535)));
+  w->U16(10);     // max interpolation gap
+  w->F32(-1.0f);  // scale: float storage
+  const std::size_t header_data_start = w->size();
+  w->U16(0);  // data start block, patched below
+  w->U16(0);  // analog samples per 3D frame
+  w->F32(static_cast<float>(tracks.rate_hz));
+  w->PadTo(kBlock);
+  return header_data_start;
+}
 
-  // Parameter section.
-  const std::size_t param_start = w.size();
-  w.U8(1);
-  w.U8(0x50);
-  w.U8(0);  // number of parameter blocks, patched below
-  w.U8(static_cast<std::uint8_t>(C3dProcessor::kIntel));
+// The parameter section, padded to whole blocks, its data-start words patched; the block where
+// the data section starts.
+std::size_t WriteParameters(const std::filesystem::path& path,
+                            const std::vector<ParamRecord>& records, std::size_t data_start_index,
+                            std::size_t header_data_start, Writer* w) {
+  const std::size_t param_start = w->size();
+  w->U8(1);
+  w->U8(0x50);
+  w->U8(0);  // number of parameter blocks, patched below
+  w->U8(static_cast<std::uint8_t>(C3dProcessor::kIntel));
   const auto group = [&](int id, const std::string& name, const std::string& description) {
-    w.I8(static_cast<std::int8_t>(name.size()));
-    w.I8(static_cast<std::int8_t>(-id));
-    w.Text(name);
-    w.I16(static_cast<std::int16_t>(2 + 1 + description.size()));
-    w.U8(static_cast<std::uint8_t>(description.size()));
-    w.Text(description);
+    w->I8(static_cast<std::int8_t>(name.size()));
+    w->I8(static_cast<std::int8_t>(-id));
+    w->Text(name);
+    w->I16(static_cast<std::int16_t>(2 + 1 + description.size()));
+    w->U8(static_cast<std::uint8_t>(description.size()));
+    w->Text(description);
   };
   group(1, "POINT", "3D point parameters");
   group(2, "ANALOG", "Analog parameters");
@@ -654,48 +702,82 @@ void WriteC3d(const std::filesystem::path& path, const MarkerTracks& tracks,
   std::size_t data_start_patch = 0;
   for (std::size_t i = 0; i < records.size(); ++i) {
     const ParamRecord& p = records[i];
-    w.I8(static_cast<std::int8_t>(p.name.size()));
-    w.I8(static_cast<std::int8_t>(p.group));
-    w.Text(p.name);
+    w->I8(static_cast<std::int8_t>(p.name.size()));
+    w->I8(static_cast<std::int8_t>(p.group));
+    w->Text(p.name);
     const std::size_t size = 2 + 1 + 1 + p.dims.size() + p.data.size() + 1 + p.description.size();
     if (size > 32767) throw DataError(path, "parameter " + p.name, "too large for C3D");
     const bool last = i + 1 == records.size();
-    w.I16(last ? 0 : static_cast<std::int16_t>(size));
-    w.I8(static_cast<std::int8_t>(p.type));
-    w.U8(static_cast<std::uint8_t>(p.dims.size()));
-    for (int d : p.dims) w.U8(static_cast<std::uint8_t>(d));
-    if (i == data_start_index) data_start_patch = w.size();
-    w.Text(p.data);
-    w.U8(static_cast<std::uint8_t>(p.description.size()));
-    w.Text(p.description);
+    w->I16(last ? 0 : static_cast<std::int16_t>(size));
+    w->I8(static_cast<std::int8_t>(p.type));
+    w->U8(static_cast<std::uint8_t>(p.dims.size()));
+    for (int d : p.dims) w->U8(static_cast<std::uint8_t>(d));
+    if (i == data_start_index) data_start_patch = w->size();
+    w->Text(p.data);
+    w->U8(static_cast<std::uint8_t>(p.description.size()));
+    w->Text(p.description);
   }
-  const std::size_t param_blocks = (w.size() - param_start + kBlock - 1) / kBlock;
+  const std::size_t param_blocks = (w->size() - param_start + kBlock - 1) / kBlock;
   if (param_blocks > 255) throw DataError(path, "", "parameter section larger than 255 blocks");
-  w.PadTo(param_start + param_blocks * kBlock);
-  w.bytes()[param_start + 2] = static_cast<char>(param_blocks);
+  w->PadTo(param_start + param_blocks * kBlock);
+  w->bytes()[param_start + 2] = static_cast<char>(param_blocks);
   const std::size_t data_start = 2 + param_blocks;  // blocks are 1-based
   if (data_start > 65535) throw DataError(path, "", "data section beyond block 65535");
-  w.PatchU16(header_data_start, static_cast<std::uint16_t>(data_start));
-  w.PatchU16(data_start_patch, static_cast<std::uint16_t>(data_start));
+  w->PatchU16(header_data_start, static_cast<std::uint16_t>(data_start));
+  w->PatchU16(data_start_patch, static_cast<std::uint16_t>(data_start));
+  return data_start;
+}
 
-  // Data section.
-  for (std::size_t f = 0; f < num_frames; ++f) {
-    for (std::size_t m = 0; m < num_markers; ++m) {
+// The data section: float x y z and the residual per marker and frame (-1: a gap).
+void WritePoints(const MarkerTracks& tracks, const C3dWriteOptions& options, Writer* w) {
+  for (std::size_t f = 0; f < tracks.num_frames(); ++f) {
+    for (std::size_t m = 0; m < tracks.num_markers(); ++m) {
       const Eigen::Vector3d p = tracks.Position(f, m);
       if (p.allFinite()) {
-        w.F32(static_cast<float>(p.x()));
-        w.F32(static_cast<float>(p.y()));
-        w.F32(static_cast<float>(p.z()));
-        w.F32(static_cast<float>(std::round(options.residual)));
+        w->F32(static_cast<float>(p.x()));
+        w->F32(static_cast<float>(p.y()));
+        w->F32(static_cast<float>(p.z()));
+        w->F32(static_cast<float>(std::round(options.residual)));
       } else {
-        w.F32(0);
-        w.F32(0);
-        w.F32(0);
-        w.F32(-1);
+        w->F32(0);
+        w->F32(0);
+        w->F32(0);
+        w->F32(-1);
       }
     }
   }
-  w.PadTo((w.size() + kBlock - 1) / kBlock * kBlock);
+  w->PadTo((w->size() + kBlock - 1) / kBlock * kBlock);
+}
+
+}  // namespace
+
+void WriteC3d(const std::filesystem::path& path, const MarkerTracks& tracks,
+              const C3dWriteOptions& options) {
+  if (!options.Check()) throw UsageError("C3D residual must be in [0, 255]");
+  const std::size_t num_markers = tracks.num_markers();
+  const std::size_t num_frames = tracks.num_frames();
+  if (static_cast<std::size_t>(tracks.positions.cols()) != 3 * num_markers) {
+    throw DataError(path, "",
+                    fmt::format("{} marker names for {} position columns", num_markers,
+                                tracks.positions.cols()));
+  }
+  if (num_markers > 65535) throw DataError(path, "", "more than 65535 markers");
+  if (!(tracks.rate_hz > 0)) throw DataError(path, "", "the tracks have no positive rate");
+  std::size_t label_length = 4;
+  for (const std::string& n : tracks.names) {
+    if (n.size() > 32) throw DataError(path, "marker " + n, "longer than C3D's 32 characters");
+    label_length = std::max(label_length, n.size());
+  }
+  const std::int64_t first_frame =
+      std::max<std::int64_t>(1, std::llround(tracks.start_s * tracks.rate_hz) + 1);
+  const std::int64_t last_frame = first_frame + static_cast<std::int64_t>(num_frames) - 1;
+  std::size_t data_start_index = 0;
+  const std::vector<ParamRecord> records =
+      ParameterRecords(tracks, label_length, first_frame, last_frame, &data_start_index);
+  Writer w;
+  const std::size_t header_data_start = WriteHeader(tracks, first_frame, last_frame, &w);
+  WriteParameters(path, records, data_start_index, header_data_start, &w);
+  WritePoints(tracks, options, &w);
   WriteFileAtomically(path, w.bytes());
 }
 

@@ -69,19 +69,16 @@ double UnitsToMm(const std::string& units, const std::filesystem::path& name) {
   throw DataError(name, LinePlace(3), "Units '" + units + "' (expected mm, cm or m)");
 }
 
-}  // namespace
+// Lines 2 and 3: the header's keys and values.
+struct TrcHeader {
+  double rate = 0;
+  double frames_declared = 0;
+  std::size_t declared_markers = 0;
+  double to_mm = 1;
+};
 
-TrcFile ParseTrc(const std::string& text, const std::filesystem::path& name) {
-  const std::vector<std::string_view> lines = SplitLines(text);
-  if (lines.empty()) throw DataError(name, "", "empty file (expected a TRC header)");
-  if (lines[0].substr(0, 12) != "PathFileType") {
-    throw DataError(name, LinePlace(1), "expected 'PathFileType', not a TRC file");
-  }
-  if (lines.size() < 5) {
-    throw DataError(name, LinePlace(lines.size() + 1),
-                    "file ends inside the header (5 header lines expected)");
-  }
-  // Line 2: keys, line 3: values.
+TrcHeader ReadHeader(const std::vector<std::string_view>& lines, const std::filesystem::path& name,
+                     TrcFile* out) {
   const std::vector<std::string_view> keys = SplitTabs(lines[1]);
   const std::vector<std::string_view> values = SplitTabs(lines[2]);
   const auto value_of = [&](std::string_view key) -> std::string_view {
@@ -103,55 +100,62 @@ TrcFile ParseTrc(const std::string& text, const std::filesystem::path& name) {
     }
     return v;
   };
-  TrcFile out;
-  const double rate = number_of("DataRate");
-  if (!(rate > 0)) throw DataError(name, LinePlace(3), "DataRate must be positive");
-  out.camera_rate_hz = number_of("CameraRate");
-  const double frames_declared = number_of("NumFrames");
+  TrcHeader h;
+  h.rate = number_of("DataRate");
+  if (!(h.rate > 0)) throw DataError(name, LinePlace(3), "DataRate must be positive");
+  out->camera_rate_hz = number_of("CameraRate");
+  h.frames_declared = number_of("NumFrames");
   const double markers_declared = number_of("NumMarkers");
-  if (markers_declared < 0 || markers_declared > 100000 || frames_declared < 0 ||
-      frames_declared > 1e9) {
+  if (markers_declared < 0 || markers_declared > 100000 || h.frames_declared < 0 ||
+      h.frames_declared > 1e9) {
     throw DataError(name, LinePlace(3), "NumFrames or NumMarkers out of range");
   }
-  const std::size_t declared_markers = static_cast<std::size_t>(markers_declared);
-  out.units = std::string(value_of("Units"));
-  const double to_mm = UnitsToMm(out.units, name);
+  h.declared_markers = static_cast<std::size_t>(markers_declared);
+  out->units = std::string(value_of("Units"));
+  h.to_mm = UnitsToMm(out->units, name);
+  return h;
+}
 
-  // Line 4: Frame# Time NAME <tab> <tab> NAME ...
-  const std::vector<std::string_view> name_fields = SplitTabs(lines[3]);
-  if (name_fields.size() < 2 || Trim(name_fields[0]) != "Frame#") {
-    throw DataError(name, LinePlace(4), "expected 'Frame#<TAB>Time<TAB>marker names'");
-  }
-  // Data: from line 6 on (line 5 holds X1 Y1 Z1 ...), skipping blank lines.
+// The data lines (0-based, from line 6 on: line 5 holds X1 Y1 Z1 ..., blank lines skipped), and
+// the 0-based index of the last non-empty field in any of them.
+std::vector<std::size_t> DataLines(const std::vector<std::string_view>& lines,
+                                   std::size_t* last_column) {
   std::vector<std::size_t> data_lines;
-  std::size_t last_column = 0;  // 0-based index of the last non-empty field in any data row
+  *last_column = 0;
   for (std::size_t i = 5; i < lines.size(); ++i) {
     if (Trim(lines[i]).empty()) continue;
     data_lines.push_back(i);
     const std::vector<std::string_view> fields = SplitTabs(lines[i]);
     for (std::size_t c = fields.size(); c-- > 2;) {
       if (!Trim(fields[c]).empty()) {
-        last_column = std::max(last_column, c);
+        *last_column = std::max(*last_column, c);
         break;
       }
     }
   }
+  return data_lines;
+}
+
+// The markers: as many as declared, named on line 4 or holding data, whichever is most; the
+// unnamed ones M<number>. Returns their number.
+std::size_t MarkerNames(const std::vector<std::string_view>& name_fields, const TrcHeader& h,
+                        std::size_t last_column, const std::filesystem::path& name, TrcFile* out) {
   std::size_t named = 0;
   for (std::size_t c = 2; c < name_fields.size(); c += 3) {
     if (!Trim(name_fields[c]).empty()) named = (c - 2) / 3 + 1;
   }
   const std::size_t with_data = last_column >= 2 ? (last_column - 2) / 3 + 1 : 0;
-  const std::size_t num_markers = std::max({declared_markers, named, with_data});
+  const std::size_t num_markers = std::max({h.declared_markers, named, with_data});
   if (named < num_markers) {
-    out.warnings.push_back(
+    out->warnings.push_back(
         fmt::format("line 4 names {} markers, NumMarkers is {}, the data hold "
                     "{}: the unnamed ones are called M<number>",
-                    named, declared_markers, with_data));
+                    named, h.declared_markers, with_data));
   }
-  if (with_data > declared_markers) {
-    out.warnings.push_back(
+  if (with_data > h.declared_markers) {
+    out->warnings.push_back(
         fmt::format("data rows hold values for {} markers, more than NumMarkers {}; all are read",
-                    with_data, declared_markers));
+                    with_data, h.declared_markers));
   }
   std::set<std::string> used;
   for (std::size_t m = 0; m < num_markers; ++m) {
@@ -162,14 +166,19 @@ TrcFile ParseTrc(const std::string& text, const std::filesystem::path& name) {
     if (!used.insert(marker).second) {
       throw DataError(name, LinePlace(4), fmt::format("marker name '{}' appears twice", marker));
     }
-    out.tracks.names.push_back(marker);
+    out->tracks.names.push_back(marker);
   }
+  return num_markers;
+}
 
-  out.tracks.rate_hz = rate;
-  out.tracks.frame = MarkerFrame::kWorld;
-  out.tracks.positions.resize(static_cast<Eigen::Index>(data_lines.size()),
-                              static_cast<Eigen::Index>(3 * num_markers));
-  out.tracks.positions.setConstant(kGap);
+// The data rows into the tracks, in mm; a marker is a gap in a frame unless all three
+// coordinates are present.
+void ReadRows(const std::vector<std::string_view>& lines,
+              const std::vector<std::size_t>& data_lines, std::size_t num_markers, double to_mm,
+              const std::filesystem::path& name, TrcFile* out) {
+  out->tracks.positions.resize(static_cast<Eigen::Index>(data_lines.size()),
+                               static_cast<Eigen::Index>(3 * num_markers));
+  out->tracks.positions.setConstant(kGap);
   for (std::size_t r = 0; r < data_lines.size(); ++r) {
     const std::size_t line_number = data_lines[r] + 1;
     const std::vector<std::string_view> fields = SplitTabs(lines[data_lines[r]]);
@@ -179,8 +188,8 @@ TrcFile ParseTrc(const std::string& text, const std::filesystem::path& name) {
       throw DataError(name, LinePlace(line_number), "expected a frame number and a time");
     }
     if (r == 0) {
-      out.first_frame = static_cast<int>(frame_number);
-      out.tracks.start_s = time;
+      out->first_frame = static_cast<int>(frame_number);
+      out->tracks.start_s = time;
     }
     for (std::size_t c = 2; c < fields.size(); ++c) {
       const std::string_view field = Trim(fields[c]);
@@ -190,20 +199,46 @@ TrcFile ParseTrc(const std::string& text, const std::filesystem::path& name) {
         throw DataError(name, LinePlace(line_number),
                         fmt::format("column {} is '{}', expected a number", c + 1, field));
       }
-      out.tracks.positions(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c - 2)) =
+      out->tracks.positions(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c - 2)) =
           v * to_mm;
     }
   }
-  // A marker is a gap in a frame unless all three coordinates are present.
-  for (Eigen::Index f = 0; f < out.tracks.positions.rows(); ++f) {
+  for (Eigen::Index f = 0; f < out->tracks.positions.rows(); ++f) {
     for (std::size_t m = 0; m < num_markers; ++m) {
-      auto p = out.tracks.positions.block<1, 3>(f, static_cast<Eigen::Index>(3 * m));
+      auto p = out->tracks.positions.block<1, 3>(f, static_cast<Eigen::Index>(3 * m));
       if (!p.allFinite()) p.setConstant(kGap);
     }
   }
-  if (frames_declared != static_cast<double>(data_lines.size())) {
+}
+
+}  // namespace
+
+TrcFile ParseTrc(const std::string& text, const std::filesystem::path& name) {
+  const std::vector<std::string_view> lines = SplitLines(text);
+  if (lines.empty()) throw DataError(name, "", "empty file (expected a TRC header)");
+  if (lines[0].substr(0, 12) != "PathFileType") {
+    throw DataError(name, LinePlace(1), "expected 'PathFileType', not a TRC file");
+  }
+  if (lines.size() < 5) {
+    throw DataError(name, LinePlace(lines.size() + 1),
+                    "file ends inside the header (5 header lines expected)");
+  }
+  TrcFile out;
+  const TrcHeader header = ReadHeader(lines, name, &out);
+  // Line 4: Frame# Time NAME <tab> <tab> NAME ...
+  const std::vector<std::string_view> name_fields = SplitTabs(lines[3]);
+  if (name_fields.size() < 2 || Trim(name_fields[0]) != "Frame#") {
+    throw DataError(name, LinePlace(4), "expected 'Frame#<TAB>Time<TAB>marker names'");
+  }
+  std::size_t last_column = 0;
+  const std::vector<std::size_t> data_lines = DataLines(lines, &last_column);
+  const std::size_t num_markers = MarkerNames(name_fields, header, last_column, name, &out);
+  out.tracks.rate_hz = header.rate;
+  out.tracks.frame = MarkerFrame::kWorld;
+  ReadRows(lines, data_lines, num_markers, header.to_mm, name, &out);
+  if (header.frames_declared != static_cast<double>(data_lines.size())) {
     out.warnings.push_back(fmt::format("NumFrames is {} but the file holds {} data rows",
-                                       frames_declared, data_lines.size()));
+                                       header.frames_declared, data_lines.size()));
   }
   return out;
 }

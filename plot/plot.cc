@@ -320,16 +320,18 @@ std::array<double, 2> PanelLayout::ToPixel(double x, double y) const {
   return {col, row};
 }
 
-std::vector<std::uint8_t> Render(const Figure& figure, int width, int height,
-                                 std::vector<PanelLayout>* layouts) {
-  CheckFigure(figure, width, height);
+namespace {
+
+Style MakeStyle(int width, int height) {
   Style style;
   style.k = std::clamp(std::min(width / 1000.0, height / 700.0), 0.6, 3.0);
   style.font = 0.45 * style.k;
   style.thickness = std::max(1, static_cast<int>(std::lround(style.k)));
-  cv::Mat image(height, width, CV_8UC3, Bgr(figure.background));
+  return style;
+}
 
-  // Shared x range.
+// The time (x) range every panel shares: the series' and the phones', unless the figure fixes it.
+std::array<double, 2> SharedXRange(const Figure& figure) {
   double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
   for (const Panel& panel : figure.panels) {
     for (const Series& s : panel.series) FiniteRange(s.x, &x_lo, &x_hi);
@@ -341,172 +343,222 @@ std::vector<std::uint8_t> Render(const Figure& figure, int width, int height,
   if (figure.x_min) x_lo = *figure.x_min;
   if (figure.x_max) x_hi = *figure.x_max;
   Widen(&x_lo, &x_hi);
+  return {x_lo, x_hi};
+}
 
-  // Vertical layout.
-  const int text_h = style.TextHeight();
-  const int pad = static_cast<int>(8 * style.k);
-  const int title_h = figure.title.empty() ? pad : text_h * 2 + pad;
-  const int phone_row = figure.phones.empty() ? 0 : text_h + 2 * pad;
-  const int bottom_h = phone_row + text_h * 2 + 3 * pad;  // tick labels + axis label
+// The figure's vertical layout: title, panels one under the other, the shared axis below.
+struct FrameLayout {
+  int text_h = 0;
+  int pad = 0;
+  int title_h = 0;
+  int phone_row = 0;  // height of the phone labels' row (0 without phones)
+  int left = 0;
+  int right = 0;
+  int gap = 0;  // between panels
+  int panel_h = 0;
+  double x_lo = 0, x_hi = 1;
+};
+
+std::string YLabel(const Panel& panel) {
+  std::string label = Ascii(panel.y_label);
+  if (!panel.y_unit.empty()) label += " (" + Ascii(panel.y_unit) + ")";
+  return label;
+}
+
+FrameLayout LayOut(const Figure& figure, const Style& style, int width, int height) {
+  FrameLayout f;
+  f.text_h = style.TextHeight();
+  f.pad = static_cast<int>(8 * style.k);
+  f.title_h = figure.title.empty() ? f.pad : f.text_h * 2 + f.pad;
+  f.phone_row = figure.phones.empty() ? 0 : f.text_h + 2 * f.pad;
+  const int bottom_h = f.phone_row + f.text_h * 2 + 3 * f.pad;  // tick labels + axis label
   int y_label_w = 0;
   for (const Panel& panel : figure.panels) {
-    std::string label = Ascii(panel.y_label);
-    if (!panel.y_unit.empty()) label += " (" + Ascii(panel.y_unit) + ")";
-    y_label_w = std::max(y_label_w, label.empty() ? 0 : text_h + pad);
+    y_label_w = std::max(y_label_w, YLabel(panel).empty() ? 0 : f.text_h + f.pad);
   }
-  const int left = y_label_w + static_cast<int>(58 * style.k);
-  const int right = width - static_cast<int>(20 * style.k);
-  const int gap = static_cast<int>(14 * style.k);
+  f.left = y_label_w + static_cast<int>(58 * style.k);
+  f.right = width - static_cast<int>(20 * style.k);
+  f.gap = static_cast<int>(14 * style.k);
   const int panels = static_cast<int>(figure.panels.size());
-  const int available = height - title_h - bottom_h - gap * (panels - 1);
-  if (available < 20 * panels || right - left < 40) {
+  const int available = height - f.title_h - bottom_h - f.gap * (panels - 1);
+  if (available < 20 * panels || f.right - f.left < 40) {
     throw UsageError("plot: figure " + std::to_string(width) + "x" + std::to_string(height) +
                      " is too small for " + std::to_string(panels) + " panels");
   }
-  const int panel_h = available / panels;
+  f.panel_h = available / panels;
+  const std::array<double, 2> x = SharedXRange(figure);
+  f.x_lo = x[0];
+  f.x_hi = x[1];
+  return f;
+}
 
-  if (!figure.title.empty()) {
-    const std::string title = Ascii(figure.title);
-    const cv::Size size = TextSize(title, style, 1.3);
-    Text(image, title, cv::Point(std::max(0, (width - size.width) / 2), pad), style, kTextColor,
-         1.3);
+void DrawTitle(cv::Mat& image, const Figure& figure, const FrameLayout& f, const Style& style) {
+  if (figure.title.empty()) return;
+  const std::string title = Ascii(figure.title);
+  const cv::Size size = TextSize(title, style, 1.3);
+  Text(image, title, cv::Point(std::max(0, (image.cols - size.width) / 2), f.pad), style,
+       kTextColor, 1.3);
+}
+
+// Panel p's place and its y range: its series and lines, 0 for bars, 5 % margins, unless fixed.
+PanelLayout LayOutPanel(const Panel& panel, int p, const FrameLayout& f) {
+  PanelLayout L;
+  L.left = f.left;
+  L.right = f.right;
+  L.top = f.title_h + p * (f.panel_h + f.gap);
+  L.bottom = L.top + f.panel_h - 1;
+  L.x_min = f.x_lo;
+  L.x_max = f.x_hi;
+  double y_lo = std::numeric_limits<double>::infinity(), y_hi = -y_lo;
+  for (const Series& s : panel.series) FiniteRange(s.y, &y_lo, &y_hi);
+  for (const HLine& h : panel.hlines) {
+    if (std::isfinite(h.y)) {
+      y_lo = std::min(y_lo, h.y);
+      y_hi = std::max(y_hi, h.y);
+    }
   }
+  const bool bars = std::any_of(panel.series.begin(), panel.series.end(),
+                                [](const Series& s) { return s.style == SeriesStyle::kBars; });
+  if (bars && y_lo <= y_hi) {
+    y_lo = std::min(y_lo, 0.0);
+    y_hi = std::max(y_hi, 0.0);
+  }
+  Widen(&y_lo, &y_hi);
+  const double margin = 0.05 * (y_hi - y_lo);
+  L.y_min = panel.y_min.value_or(y_lo - margin);
+  L.y_max = panel.y_max.value_or(y_hi + margin);
+  if (!(L.y_min < L.y_max)) Widen(&L.y_min, &L.y_max);
+  return L;
+}
 
-  double x_step = 1.0;
-  const std::vector<double> x_ticks = Ticks(x_lo, x_hi, std::max(3, (right - left) / 110), &x_step);
-  std::vector<PanelLayout> out_layouts;
-
-  for (int p = 0; p < panels; ++p) {
-    const Panel& panel = figure.panels[static_cast<std::size_t>(p)];
-    PanelLayout L;
-    L.left = left;
-    L.right = right;
-    L.top = title_h + p * (panel_h + gap);
-    L.bottom = L.top + panel_h - 1;
-    L.x_min = x_lo;
-    L.x_max = x_hi;
-    double y_lo = std::numeric_limits<double>::infinity(), y_hi = -y_lo;
-    for (const Series& s : panel.series) FiniteRange(s.y, &y_lo, &y_hi);
-    for (const HLine& h : panel.hlines) {
-      if (std::isfinite(h.y)) {
-        y_lo = std::min(y_lo, h.y);
-        y_hi = std::max(y_hi, h.y);
-      }
+// The y grid with its tick labels, and the x grid (time panels).
+void DrawGrid(cv::Mat& image, const Panel& panel, const PanelLayout& L, const FrameLayout& f,
+              const std::vector<double>& x_ticks, const Style& style) {
+  double y_step = 1.0;
+  const std::vector<double> y_ticks = Ticks(L.y_min, L.y_max, std::max(2, f.panel_h / 45), &y_step);
+  for (double t : y_ticks) {
+    const double row = L.ToPixel(f.x_lo, t)[1];
+    Line(image, L.left, row, L.right, row, kGridColor, 1);
+    Line(image, L.left - 5 * style.k, row, L.left, row, kAxisColor, 1);
+    const std::string label = TickLabel(t, y_step);
+    const cv::Size size = TextSize(label, style);
+    Text(image, label,
+         cv::Point(L.left - static_cast<int>(8 * style.k) - size.width,
+                   static_cast<int>(row) - size.height / 2),
+         style, kTextColor);
+  }
+  if (panel.x_categories.empty()) {
+    for (double t : x_ticks) {
+      const double col = L.ToPixel(t, L.y_min)[0];
+      Line(image, col, L.top, col, L.bottom, kGridColor, 1);
     }
-    const bool bars = std::any_of(panel.series.begin(), panel.series.end(),
-                                  [](const Series& s) { return s.style == SeriesStyle::kBars; });
-    if (bars && y_lo <= y_hi) {
-      y_lo = std::min(y_lo, 0.0);
-      y_hi = std::max(y_hi, 0.0);
-    }
-    Widen(&y_lo, &y_hi);
-    const double margin = 0.05 * (y_hi - y_lo);
-    L.y_min = panel.y_min.value_or(y_lo - margin);
-    L.y_max = panel.y_max.value_or(y_hi + margin);
-    if (!(L.y_min < L.y_max)) Widen(&L.y_min, &L.y_max);
+  }
+}
 
-    // Grid and ticks.
-    double y_step = 1.0;
-    const std::vector<double> y_ticks = Ticks(L.y_min, L.y_max, std::max(2, panel_h / 45), &y_step);
-    for (double t : y_ticks) {
-      const double row = L.ToPixel(x_lo, t)[1];
-      Line(image, L.left, row, L.right, row, kGridColor, 1);
-      Line(image, L.left - 5 * style.k, row, L.left, row, kAxisColor, 1);
-      const std::string label = TickLabel(t, y_step);
-      const cv::Size size = TextSize(label, style);
+// Phone boundaries, dotted, through the panel.
+void DrawPhoneBoundaries(cv::Mat& image, const Figure& figure, const PanelLayout& L,
+                         const FrameLayout& f, const Style& style) {
+  for (const PhoneMark& phone : figure.phones) {
+    for (double t : {phone.start_s, phone.end_s}) {
+      if (!std::isfinite(t) || t < f.x_lo || t > f.x_hi) continue;
+      const double col = L.ToPixel(t, 0)[0];
+      Polyline(image, {{col, L.top + 0.0}, {col, L.bottom + 0.0}}, kPhoneColor, 1, true,
+               2 * style.k, 3 * style.k);
+    }
+  }
+}
+
+void DrawHLines(cv::Mat& image, const Panel& panel, const PanelLayout& L, const FrameLayout& f,
+                const Style& style) {
+  for (const HLine& h : panel.hlines) {
+    if (!std::isfinite(h.y) || h.y < L.y_min || h.y > L.y_max) continue;
+    const double row = L.ToPixel(f.x_lo, h.y)[1];
+    const Color color = h.color.value_or(kHLineColor);
+    Polyline(image, {{L.left + 0.0, row}, {L.right + 0.0, row}}, color, 1, h.dashed, 6 * style.k,
+             4 * style.k);
+    if (!h.label.empty()) {
+      const std::string label = Ascii(h.label);
+      const cv::Size size = TextSize(label, style, 0.85);
       Text(image, label,
-           cv::Point(L.left - static_cast<int>(8 * style.k) - size.width,
-                     static_cast<int>(row) - size.height / 2),
-           style, kTextColor);
+           cv::Point(L.right - size.width - 4, static_cast<int>(row) - size.height - 1), style,
+           color, 0.85);
     }
-    if (panel.x_categories.empty()) {
-      for (double t : x_ticks) {
-        const double col = L.ToPixel(t, L.y_min)[0];
-        Line(image, col, L.top, col, L.bottom, kGridColor, 1);
-      }
-    }
-    // Phone boundaries, dotted, through every panel.
-    for (const PhoneMark& phone : figure.phones) {
-      for (double t : {phone.start_s, phone.end_s}) {
-        if (!std::isfinite(t) || t < x_lo || t > x_hi) continue;
-        const double col = L.ToPixel(t, 0)[0];
-        Polyline(image, {{col, L.top + 0.0}, {col, L.bottom + 0.0}}, kPhoneColor, 1, true,
-                 2 * style.k, 3 * style.k);
-      }
-    }
-    for (const HLine& h : panel.hlines) {
-      if (!std::isfinite(h.y) || h.y < L.y_min || h.y > L.y_max) continue;
-      const double row = L.ToPixel(x_lo, h.y)[1];
-      const Color color = h.color.value_or(kHLineColor);
-      Polyline(image, {{L.left + 0.0, row}, {L.right + 0.0, row}}, color, 1, h.dashed, 6 * style.k,
-               4 * style.k);
-      if (!h.label.empty()) {
-        const std::string label = Ascii(h.label);
-        const cv::Size size = TextSize(label, style, 0.85);
-        Text(image, label,
-             cv::Point(L.right - size.width - 4, static_cast<int>(row) - size.height - 1), style,
-             color, 0.85);
-      }
-    }
-    for (std::size_t i = 0; i < panel.series.size(); ++i) {
-      const Series& s = panel.series[i];
-      DrawSeries(image, s, s.color.value_or(DefaultColor(i)), L, style);
-    }
-    cv::rectangle(image, cv::Point(L.left, L.top), cv::Point(L.right, L.bottom), Bgr(kAxisColor),
-                  1);
-    DrawLegend(image, panel, L, style);
-
-    std::string label = Ascii(panel.y_label);
-    if (!panel.y_unit.empty()) label += " (" + Ascii(panel.y_unit) + ")";
-    if (!label.empty()) {
-      VerticalText(image, label, cv::Point(pad + text_h / 2, (L.top + L.bottom) / 2), style,
-                   kTextColor, figure.background);
-    }
-    out_layouts.push_back(L);
   }
+}
 
-  // The shared x axis under the last panel.
-  const PanelLayout& last = out_layouts.back();
-  int row = last.bottom + static_cast<int>(4 * style.k);
-  const Panel& last_panel = figure.panels.back();
+// One panel: grid, phone boundaries, reference lines, series, frame, legend, y label.
+void DrawPanel(cv::Mat& image, const Figure& figure, const Panel& panel, const PanelLayout& L,
+               const FrameLayout& f, const std::vector<double>& x_ticks, const Style& style) {
+  DrawGrid(image, panel, L, f, x_ticks, style);
+  DrawPhoneBoundaries(image, figure, L, f, style);
+  DrawHLines(image, panel, L, f, style);
+  for (std::size_t i = 0; i < panel.series.size(); ++i) {
+    const Series& s = panel.series[i];
+    DrawSeries(image, s, s.color.value_or(DefaultColor(i)), L, style);
+  }
+  cv::rectangle(image, cv::Point(L.left, L.top), cv::Point(L.right, L.bottom), Bgr(kAxisColor), 1);
+  DrawLegend(image, panel, L, style);
+  const std::string label = YLabel(panel);
+  if (!label.empty()) {
+    VerticalText(image, label, cv::Point(f.pad + f.text_h / 2, (L.top + L.bottom) / 2), style,
+                 kTextColor, figure.background);
+  }
+}
+
+// The shared x axis's labels under the last panel (categories or ticks), from `row`.
+void DrawXTickLabels(cv::Mat& image, const Panel& last_panel, const PanelLayout& last,
+                     const FrameLayout& f, const std::vector<double>& x_ticks, double x_step,
+                     int row, const Style& style) {
   if (!last_panel.x_categories.empty()) {
     for (std::size_t i = 0; i < last_panel.x_categories.size(); ++i) {
       const double x = static_cast<double>(i);
-      if (x < x_lo || x > x_hi) continue;
+      if (x < f.x_lo || x > f.x_hi) continue;
       const std::string label = Ascii(last_panel.x_categories[i]);
       const cv::Size size = TextSize(label, style);
       Text(image, label, cv::Point(static_cast<int>(last.ToPixel(x, 0)[0]) - size.width / 2, row),
            style, kTextColor);
     }
-  } else {
-    for (double t : x_ticks) {
-      const double col = last.ToPixel(t, last.y_min)[0];
-      Line(image, col, last.bottom, col, last.bottom + 5 * style.k, kAxisColor, 1);
-      const std::string label = TickLabel(t, x_step);
-      const cv::Size size = TextSize(label, style);
-      Text(image, label,
-           cv::Point(static_cast<int>(col) - size.width / 2, row + static_cast<int>(3 * style.k)),
-           style, kTextColor);
+    return;
+  }
+  for (double t : x_ticks) {
+    const double col = last.ToPixel(t, last.y_min)[0];
+    Line(image, col, last.bottom, col, last.bottom + 5 * style.k, kAxisColor, 1);
+    const std::string label = TickLabel(t, x_step);
+    const cv::Size size = TextSize(label, style);
+    Text(image, label,
+         cv::Point(static_cast<int>(col) - size.width / 2, row + static_cast<int>(3 * style.k)),
+         style, kTextColor);
+  }
+}
+
+// Phone labels, centred between their boundaries, in the row from `row`.
+void DrawPhoneLabels(cv::Mat& image, const Figure& figure, const PanelLayout& last,
+                     const FrameLayout& f, int row, const Style& style) {
+  for (const PhoneMark& phone : figure.phones) {
+    const double a = std::max(phone.start_s, f.x_lo), b = std::min(phone.end_s, f.x_hi);
+    if (!(a < b) || phone.label.empty()) continue;
+    const std::string label = Ascii(phone.label);
+    const cv::Size size = TextSize(label, style);
+    const double centre = last.ToPixel((a + b) / 2, 0)[0];
+    Text(image, label, cv::Point(static_cast<int>(centre) - size.width / 2, row), style,
+         kPhoneColor);
+    for (double t : {phone.start_s, phone.end_s}) {
+      if (t < f.x_lo || t > f.x_hi) continue;
+      const double col = last.ToPixel(t, 0)[0];
+      Line(image, col, row - 2, col, row + f.text_h + 2, kPhoneColor, 1);
     }
   }
-  row += text_h + pad;
-  // Phone labels, centred between their boundaries.
+}
+
+// Under the last panel: tick labels, phone labels, the x label.
+void DrawXAxis(cv::Mat& image, const Figure& figure, const PanelLayout& last, const FrameLayout& f,
+               const std::vector<double>& x_ticks, double x_step, const Style& style) {
+  int row = last.bottom + static_cast<int>(4 * style.k);
+  DrawXTickLabels(image, figure.panels.back(), last, f, x_ticks, x_step, row, style);
+  row += f.text_h + f.pad;
   if (!figure.phones.empty()) {
-    for (const PhoneMark& phone : figure.phones) {
-      const double a = std::max(phone.start_s, x_lo), b = std::min(phone.end_s, x_hi);
-      if (!(a < b) || phone.label.empty()) continue;
-      const std::string label = Ascii(phone.label);
-      const cv::Size size = TextSize(label, style);
-      const double centre = last.ToPixel((a + b) / 2, 0)[0];
-      Text(image, label, cv::Point(static_cast<int>(centre) - size.width / 2, row), style,
-           kPhoneColor);
-      for (double t : {phone.start_s, phone.end_s}) {
-        if (t < x_lo || t > x_hi) continue;
-        const double col = last.ToPixel(t, 0)[0];
-        Line(image, col, row - 2, col, row + text_h + 2, kPhoneColor, 1);
-      }
-    }
-    row += phone_row;
+    DrawPhoneLabels(image, figure, last, f, row, style);
+    row += f.phone_row;
   }
   std::string x_label = Ascii(figure.x_label);
   if (!figure.x_unit.empty()) x_label += " (" + Ascii(figure.x_unit) + ")";
@@ -514,10 +566,31 @@ std::vector<std::uint8_t> Render(const Figure& figure, int width, int height,
     const cv::Size size = TextSize(x_label, style);
     Text(image, x_label,
          cv::Point((last.left + last.right - size.width) / 2,
-                   std::min(row, height - size.height - 2)),
+                   std::min(row, image.rows - size.height - 2)),
          style, kTextColor);
   }
+}
 
+}  // namespace
+
+std::vector<std::uint8_t> Render(const Figure& figure, int width, int height,
+                                 std::vector<PanelLayout>* layouts) {
+  CheckFigure(figure, width, height);
+  const Style style = MakeStyle(width, height);
+  cv::Mat image(height, width, CV_8UC3, Bgr(figure.background));
+  const FrameLayout f = LayOut(figure, style, width, height);
+  DrawTitle(image, figure, f, style);
+  double x_step = 1.0;
+  const std::vector<double> x_ticks =
+      Ticks(f.x_lo, f.x_hi, std::max(3, (f.right - f.left) / 110), &x_step);
+  std::vector<PanelLayout> out_layouts;
+  for (int p = 0; p < static_cast<int>(figure.panels.size()); ++p) {
+    const Panel& panel = figure.panels[static_cast<std::size_t>(p)];
+    const PanelLayout L = LayOutPanel(panel, p, f);
+    DrawPanel(image, figure, panel, L, f, x_ticks, style);
+    out_layouts.push_back(L);
+  }
+  DrawXAxis(image, figure, out_layouts.back(), f, x_ticks, x_step, style);
   if (layouts) *layouts = out_layouts;
   cv::Mat rgb;
   cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);

@@ -165,32 +165,88 @@ TriangulatedPoint RefineDroppingOutliers(const std::vector<ProjectionMatrix>& vi
   }
 }
 
-std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& views,
-                                       const std::vector<Eigen::Matrix3d>& fundamental,
-                                       const std::vector<std::vector<Eigen::Vector2d>>& points,
-                                       const CorrespondenceOptions& options,
-                                       const TriangulationOptions& triangulation,
-                                       CorrespondenceStats* stats) {
-  const int nv = static_cast<int>(views.size());
-  // Each 2D point gets a global index; a pair of global indices that some candidate already
-  // contains is not tried again: with N views a marker seen by k of them is proposed by k (k - 1)
-  // / 2 pairs, which would all gather the same support.
-  std::vector<int> first(nv + 1, 0);
-  for (int v = 0; v < nv; ++v) first[v + 1] = first[v] + static_cast<int>(points[v].size());
-  const std::size_t total = static_cast<std::size_t>(first[nv]);
-  std::vector<char> covered(total * total, 0);
-  auto cover = [&](const std::vector<int>& detection) {
-    for (int a = 0; a < nv; ++a) {
+// Each 2D point gets a global index; a pair of global indices that some candidate already
+// contains is not tried again: with N views a marker seen by k of them is proposed by k (k - 1)
+// / 2 pairs, which would all gather the same support.
+class PairCoverage {
+ public:
+  explicit PairCoverage(const std::vector<std::vector<Eigen::Vector2d>>& points)
+      : nv_(static_cast<int>(points.size())), first_(nv_ + 1, 0) {
+    for (int v = 0; v < nv_; ++v) first_[v + 1] = first_[v] + static_cast<int>(points[v].size());
+    total_ = static_cast<std::size_t>(first_[nv_]);
+    covered_.assign(total_ * total_, 0);
+  }
+  void Cover(const std::vector<int>& detection) {
+    for (int a = 0; a < nv_; ++a) {
       if (detection[a] < 0) continue;
-      for (int b = a + 1; b < nv; ++b) {
+      for (int b = a + 1; b < nv_; ++b) {
         if (detection[b] < 0) continue;
-        covered[(first[a] + detection[a]) * total + first[b] + detection[b]] = 1;
+        covered_[(first_[a] + detection[a]) * total_ + first_[b] + detection[b]] = 1;
       }
     }
-  };
+  }
+  bool Covered(int va, std::size_t i, int vb, std::size_t j) const {
+    return covered_[(first_[va] + i) * total_ + first_[vb] + j] != 0;
+  }
+
+ private:
+  int nv_;
+  std::vector<int> first_;
+  std::size_t total_ = 0;
+  std::vector<char> covered_;
+};
+
+// The candidate point of detections i in view va and j in view vb (epipolar-consistent, first
+// triangulated at X): its support from the other views, then refined; false when it has too few
+// views or fails the refinement.
+bool GrowCandidate(const std::vector<ProjectionMatrix>& views,
+                   const std::vector<std::vector<Eigen::Vector2d>>& points, int va, int i, int vb,
+                   int j, Eigen::Vector3d X, const CorrespondenceOptions& options,
+                   const TriangulationOptions& triangulation, Candidate* c) {
+  const int nv = static_cast<int>(views.size());
+  const double gate2 = options.max_reprojection_px * options.max_reprojection_px;
+  std::vector<ViewObservation> obs = {{va, points[va][i]}, {vb, points[vb][j]}};
+  c->detection.assign(nv, -1);
+  c->detection[va] = i;
+  c->detection[vb] = j;
+  // Support from the other views: the nearest point within the gate; twice, the second
+  // time around the point triangulated from all the first pass found (a two-view point
+  // from a short baseline can be off by more than the gate in a distant view).
+  for (int pass = 0; pass < 2; ++pass) {
+    obs.resize(2);
+    for (int vc = 0; vc < nv; ++vc) {
+      if (vc == va || vc == vb) continue;
+      c->detection[vc] = NearestInView(views[vc], points[vc], X, gate2, options);
+      if (c->detection[vc] >= 0) obs.push_back({vc, points[vc][c->detection[vc]]});
+    }
+    if (pass == 1 || obs.size() < 3) break;
+    const Eigen::Vector3d all = TriangulateLinear(views, obs);
+    if (!all.allFinite()) break;
+    X = all;
+  }
+  c->views = static_cast<int>(obs.size());
+  if (c->views < options.min_views) return false;
+  const TriangulatedPoint t =
+      RefineDroppingOutliers(views, options, triangulation, &obs, &c->detection);
+  if (!t.valid || static_cast<int>(obs.size()) < options.min_views) return false;
+  c->views = static_cast<int>(obs.size());
+  c->rms = t.rms_reprojection_px;
+  c->position = t.position;
+  return true;
+}
+
+// Every candidate point: each pair of views' epipolar-consistent detections in front of both
+// cameras, grown over the other views.
+std::vector<Candidate> ProposeCandidates(const std::vector<ProjectionMatrix>& views,
+                                         const std::vector<Eigen::Matrix3d>& fundamental,
+                                         const std::vector<std::vector<Eigen::Vector2d>>& points,
+                                         const CorrespondenceOptions& options,
+                                         const TriangulationOptions& triangulation,
+                                         CorrespondenceStats* stats) {
+  const int nv = static_cast<int>(views.size());
+  PairCoverage coverage(points);
   std::vector<Candidate> candidates;
   std::vector<ViewObservation> obs;
-  const double gate2 = options.max_reprojection_px * options.max_reprojection_px;
   for (int va = 0; va < nv; ++va) {
     for (int vb = va + 1; vb < nv; ++vb) {
       if (points[va].empty() || points[vb].empty()) continue;
@@ -199,9 +255,8 @@ std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& view
         const Eigen::Vector3d h1(points[va][i].x(), points[va][i].y(), 1.0);
         const Eigen::Vector3d l2 = F * h1;
         const double l2n = l2.head<2>().norm();
-        const std::size_t row = (first[va] + i) * total + first[vb];
         for (std::size_t j = 0; j < points[vb].size(); ++j) {
-          if (covered[row + j]) continue;
+          if (coverage.Covered(va, i, vb, j)) continue;
           const Eigen::Vector3d h2(points[vb][j].x(), points[vb][j].y(), 1.0);
           if (std::abs(h2.dot(l2)) / l2n > 2.0 * options.max_epipolar_px) continue;  // quick
           if (SymmetricEpipolarDistance(F, points[va][i], points[vb][j]) >
@@ -209,45 +264,65 @@ std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& view
             continue;
           }
           obs = {{va, points[va][i]}, {vb, points[vb][j]}};
-          Eigen::Vector3d X = TriangulateLinear(views, obs);
+          const Eigen::Vector3d X = TriangulateLinear(views, obs);
           if (!X.allFinite() || !DepthInRange(views[va], X, options) ||
               !DepthInRange(views[vb], X, options)) {
             continue;
           }
           if (stats != nullptr) ++stats->candidates;
           Candidate c;
-          c.detection.assign(nv, -1);
-          c.detection[va] = static_cast<int>(i);
-          c.detection[vb] = static_cast<int>(j);
-          // Support from the other views: the nearest point within the gate; twice, the second
-          // time around the point triangulated from all the first pass found (a two-view point
-          // from a short baseline can be off by more than the gate in a distant view).
-          for (int pass = 0; pass < 2; ++pass) {
-            obs.resize(2);
-            for (int vc = 0; vc < nv; ++vc) {
-              if (vc == va || vc == vb) continue;
-              c.detection[vc] = NearestInView(views[vc], points[vc], X, gate2, options);
-              if (c.detection[vc] >= 0) obs.push_back({vc, points[vc][c.detection[vc]]});
-            }
-            if (pass == 1 || obs.size() < 3) break;
-            const Eigen::Vector3d all = TriangulateLinear(views, obs);
-            if (!all.allFinite()) break;
-            X = all;
+          if (!GrowCandidate(views, points, va, static_cast<int>(i), vb, static_cast<int>(j), X,
+                             options, triangulation, &c)) {
+            continue;
           }
-          c.views = static_cast<int>(obs.size());
-          if (c.views < options.min_views) continue;
-          const TriangulatedPoint t =
-              RefineDroppingOutliers(views, options, triangulation, &obs, &c.detection);
-          if (!t.valid || static_cast<int>(obs.size()) < options.min_views) continue;
-          cover(c.detection);
-          c.views = static_cast<int>(obs.size());
-          c.rms = t.rms_reprojection_px;
-          c.position = t.position;
+          coverage.Cover(c.detection);
           candidates.push_back(std::move(c));
         }
       }
     }
   }
+  return candidates;
+}
+
+// A candidate some of whose points were taken, from its free ones when enough remain (at least
+// three views); false otherwise.
+bool RetryWithFreePoints(const std::vector<ProjectionMatrix>& views,
+                         const std::vector<std::vector<Eigen::Vector2d>>& points,
+                         const Candidate& c, const std::vector<std::vector<char>>& used,
+                         const CorrespondenceOptions& options,
+                         const TriangulationOptions& triangulation, FramePoint* p) {
+  const int nv = static_cast<int>(views.size());
+  std::vector<ViewObservation> obs;
+  std::vector<int> detection(nv, -1);
+  for (int v = 0; v < nv; ++v) {
+    if (c.detection[v] >= 0 && !used[v][c.detection[v]]) {
+      obs.push_back({v, points[v][c.detection[v]]});
+      detection[v] = c.detection[v];
+    }
+  }
+  if (static_cast<int>(obs.size()) < std::max(options.min_views, 3)) return false;
+  const TriangulatedPoint t =
+      RefineDroppingOutliers(views, options, triangulation, &obs, &detection);
+  if (!t.valid || t.max_reprojection_px > options.max_reprojection_px ||
+      static_cast<int>(obs.size()) < std::max(options.min_views, 3)) {
+    return false;
+  }
+  p->position = t.position;
+  p->rms_reprojection_px = t.rms_reprojection_px;
+  p->detection = detection;
+  return true;
+}
+
+std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& views,
+                                       const std::vector<Eigen::Matrix3d>& fundamental,
+                                       const std::vector<std::vector<Eigen::Vector2d>>& points,
+                                       const CorrespondenceOptions& options,
+                                       const TriangulationOptions& triangulation,
+                                       CorrespondenceStats* stats) {
+  const int nv = static_cast<int>(views.size());
+  std::vector<Candidate> candidates =
+      ProposeCandidates(views, fundamental, points, options, triangulation, stats);
+  // Greedy: most views first, then the smallest reprojection error; each 2D point used once.
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
     return x.views != y.views ? x.views > y.views : x.rms < y.rms;
   });
@@ -257,39 +332,16 @@ std::vector<FramePoint> MatchMultiView(const std::vector<ProjectionMatrix>& view
   for (const Candidate& c : candidates) {
     bool free = true;
     for (int v = 0; v < nv && free; ++v) free = c.detection[v] < 0 || !used[v][c.detection[v]];
-    if (!free) {
-      // Some of its points were taken: retry with the free ones when enough remain.
-      obs.clear();
-      std::vector<int> detection(nv, -1);
-      for (int v = 0; v < nv; ++v) {
-        if (c.detection[v] >= 0 && !used[v][c.detection[v]]) {
-          obs.push_back({v, points[v][c.detection[v]]});
-          detection[v] = c.detection[v];
-        }
-      }
-      if (static_cast<int>(obs.size()) < std::max(options.min_views, 3)) continue;
-      const TriangulatedPoint t =
-          RefineDroppingOutliers(views, options, triangulation, &obs, &detection);
-      if (!t.valid || t.max_reprojection_px > options.max_reprojection_px ||
-          static_cast<int>(obs.size()) < std::max(options.min_views, 3)) {
-        continue;
-      }
-      FramePoint p;
-      p.position = t.position;
-      p.rms_reprojection_px = t.rms_reprojection_px;
-      p.detection = detection;
-      for (int v = 0; v < nv; ++v) {
-        if (detection[v] >= 0) used[v][detection[v]] = 1;
-      }
-      out.push_back(std::move(p));
+    FramePoint p;
+    if (free) {
+      p.position = c.position;
+      p.rms_reprojection_px = c.rms;
+      p.detection = c.detection;
+    } else if (!RetryWithFreePoints(views, points, c, used, options, triangulation, &p)) {
       continue;
     }
-    FramePoint p;
-    p.position = c.position;
-    p.rms_reprojection_px = c.rms;
-    p.detection = c.detection;
     for (int v = 0; v < nv; ++v) {
-      if (c.detection[v] >= 0) used[v][c.detection[v]] = 1;
+      if (p.detection[v] >= 0) used[v][p.detection[v]] = 1;
     }
     out.push_back(std::move(p));
   }

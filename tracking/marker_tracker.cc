@@ -267,6 +267,190 @@ std::vector<MarkerGap> FillShortGaps(MarkerTracks* tracks, const TrackerOptions&
   return gaps;
 }
 
+namespace {
+
+using FramePoints = std::vector<std::vector<Eigen::Vector3d>>;
+// point_of[marker][frame]: the index of the marker's point in that frame, -1 when unseen.
+using PointOf = std::vector<std::vector<int>>;
+
+// 1. Labelling: the best frame among the first label_search_frames where the template matches
+// (all markers, else the most); throws DataError when none matches.
+int FindLabelFrame(const FramePoints& points,
+                   const std::vector<Eigen::Vector3d>& template_positions,
+                   const std::vector<int>& anchor_markers, const TrackerOptions& options,
+                   Labelling* label) {
+  const int num_frames = static_cast<int>(points.size());
+  const int m = static_cast<int>(template_positions.size());
+  int label_frame = -1;
+  const int search = std::min(num_frames, options.label_search_frames);
+  for (int f = 0; f < search; ++f) {
+    Labelling l = LabelFrame(points[f], template_positions, anchor_markers, options);
+    if (l.matched >= 3 && (label_frame < 0 || Better(l, *label))) {
+      *label = l;
+      label_frame = f;
+      if (l.matched == m) break;
+    }
+  }
+  if (label_frame < 0) {
+    throw DataError("labelling failed: the marker template matches no frame among the first " +
+                    std::to_string(search) + " (template gate " +
+                    std::to_string(options.template_gate_mm) + " mm)");
+  }
+  return label_frame;
+}
+
+// Every marker's state at the labelled frame (its point there, or where the aligned template
+// puts it), its point recorded in *point_of; the frame's points left unassigned counted.
+std::vector<TrackState> InitialStates(const std::vector<Eigen::Vector3d>& label_points,
+                                      int label_frame, const Labelling& label,
+                                      const std::vector<Eigen::Vector3d>& template_positions,
+                                      double rate_hz, const TrackerOptions& options,
+                                      PointOf* point_of, TrackingSummary* s) {
+  const int m = static_cast<int>(template_positions.size());
+  std::vector<char> taken_label(label_points.size(), 0);
+  std::vector<TrackState> initial(m);
+  for (int i = 0; i < m; ++i) {
+    const int j = label.point_of_marker[i];
+    if (j >= 0) {
+      initial[i].last = label_points[j];
+      initial[i].known = true;
+      taken_label[j] = 1;
+      (*point_of)[i][label_frame] = j;
+    } else {
+      // Not seen: expected where the aligned template puts it, with a wide gate.
+      initial[i].last = label.pose * template_positions[i];
+      // Unseen beyond the filled gaps: its first observation restarts the filter there.
+      initial[i].miss = std::max(options.max_extrapolation_frames,
+                                 static_cast<int>(std::floor(options.max_fill_gap_s * rate_hz))) +
+                        1;
+      initial[i].known = true;
+    }
+  }
+  for (char t : taken_label) s->unassigned_points += t ? 0 : 1;
+  return initial;
+}
+
+// A marker's state after it was seen at z.
+void Observe(const Eigen::Vector3d& z, int max_fill, const TrackerOptions& options, TrackState* t) {
+  if (t->miss > max_fill) {
+    // Too long unseen for continuity to vouch for the velocity: restart the filter.
+    t->last = z;
+    t->velocity = Eigen::Vector3d::Zero();
+    t->has_velocity = false;
+  } else if (!t->has_velocity) {
+    // Second observation: the velocity is measured directly (a fast marker, e.g. a foot
+    // in gait, is lost at once while a zero velocity is filtered up).
+    t->velocity = (z - t->last) / (t->miss + 1);
+    t->last = z;
+    t->has_velocity = true;
+  } else {
+    // Alpha-beta filter: the prediction corrected by the innovation, so that one noisy
+    // point (a two-view triangulation) does not throw the next predictions off.
+    const int ahead = std::min(t->miss + 1, options.max_extrapolation_frames);
+    const Eigen::Vector3d predicted = t->last + t->velocity * ahead;
+    const Eigen::Vector3d innovation = z - predicted;
+    t->last = predicted + options.position_gain * innovation;
+    t->velocity += options.velocity_gain * innovation / (t->miss + 1);
+  }
+  t->miss = 0;
+}
+
+// One frame: the markers' predictions assigned to its points within their gates.
+std::vector<int> AssignFrame(const std::vector<Eigen::Vector3d>& pts,
+                             const std::vector<TrackState>& state, const TrackerOptions& options) {
+  const int m = static_cast<int>(state.size());
+  const int n = static_cast<int>(pts.size());
+  Eigen::MatrixXd cost(m, n);
+  for (int i = 0; i < m; ++i) {
+    const TrackState& t = state[i];
+    const int ahead = std::min(t.miss + 1, options.max_extrapolation_frames);
+    const Eigen::Vector3d predicted = t.last + t.velocity * ahead;
+    const double gate =
+        std::min(options.max_gate_mm, options.gate_mm + options.gate_growth_mm_per_frame * t.miss);
+    for (int j = 0; j < n; ++j) {
+      const double d = (pts[j] - predicted).norm() / gate;
+      cost(i, j) = d < 1.0 ? d * d : kInf;
+    }
+  }
+  return SolveAssignment(cost, kInf, 0.5);
+}
+
+// 2. Frame to frame from the labelled frame, in the direction `step` (+1 forward, -1 back).
+void TrackFrom(const FramePoints& points, int label_frame, int step, std::vector<TrackState> state,
+               int max_fill, const TrackerOptions& options, PointOf* point_of) {
+  const int num_frames = static_cast<int>(points.size());
+  for (int f = label_frame + step; f >= 0 && f < num_frames; f += step) {
+    const std::vector<int> assigned = AssignFrame(points[f], state, options);
+    for (std::size_t i = 0; i < state.size(); ++i) {
+      const int j = assigned[i];
+      if (j < 0) {
+        ++state[i].miss;
+        continue;
+      }
+      Observe(points[f][j], max_fill, options, &state[i]);
+      (*point_of)[i][f] = j;
+    }
+  }
+}
+
+// 3. Re-identification after long gaps, with the tracker's own gates and filter.
+void ReidentifyAfterGaps(const FramePoints& points, int label_frame, int max_fill,
+                         const TrackerOptions& options, PointOf* point_of, TrackingSummary* s) {
+  TrackletLinkOptions link;
+  link.gate_mm = options.gate_mm;
+  link.gate_growth_mm_per_frame = options.gate_growth_mm_per_frame;
+  link.max_gate_mm = options.max_gate_mm;
+  link.max_extrapolation_frames = options.max_extrapolation_frames;
+  link.max_bridge_frames = max_fill;
+  link.position_gain = options.position_gain;
+  link.velocity_gain = options.velocity_gain;
+  Reidentify(points, label_frame, link, options.reidentification, point_of, &s->reidentification);
+}
+
+// The assigned points into the tracks; observed marker-frames and unassigned points counted.
+void WriteObservations(const FramePoints& points, const PointOf& point_of, int label_frame,
+                       MarkerTracks* tracks, TrackingSummary* s) {
+  const int num_frames = static_cast<int>(points.size());
+  for (int f = 0; f < num_frames; ++f) {
+    std::vector<char> taken(points[f].size(), 0);
+    for (std::size_t i = 0; i < point_of.size(); ++i) {
+      const int j = point_of[i][f];
+      if (j < 0) continue;
+      taken[j] = 1;
+      tracks->positions.block<1, 3>(f, 3 * static_cast<Eigen::Index>(i)) = points[f][j].transpose();
+      ++s->marker_frames_observed;
+    }
+    if (f != label_frame) {
+      for (char t : taken) s->unassigned_points += t ? 0 : 1;
+    }
+  }
+}
+
+// Reacquisitions (observations after unseen frames inside the observed span) and identity
+// changes: re-identification's unverified runs, or without it every reacquisition after a gap
+// longer than the filled ones.
+void CountReacquisitions(const PointOf& point_of, int max_fill, const TrackerOptions& options,
+                         TrackingSummary* s) {
+  for (const std::vector<int>& frames : point_of) {
+    int previous = -1;
+    for (int f = 0; f < static_cast<int>(frames.size()); ++f) {
+      if (frames[f] < 0) continue;
+      if (previous >= 0 && f - previous > 1) {
+        ++s->reacquisitions;
+        if (!options.reidentification.enabled && f - previous - 1 > max_fill) {
+          ++s->identity_changes;
+        }
+      }
+      previous = f;
+    }
+  }
+  if (options.reidentification.enabled) {
+    s->identity_changes = s->reidentification.unverified_runs;
+  }
+}
+
+}  // namespace
+
 MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& points,
                           const std::vector<std::string>& names,
                           const std::vector<Eigen::Vector3d>& template_positions,
@@ -290,148 +474,23 @@ MarkerTracks TrackMarkers(const std::vector<std::vector<Eigen::Vector3d>>& point
   s->num_markers = m;
   if (num_frames == 0) return tracks;
 
-  // 1. Labelling.
   Labelling label;
-  int label_frame = -1;
-  const int search = std::min(num_frames, options.label_search_frames);
-  for (int f = 0; f < search; ++f) {
-    Labelling l = LabelFrame(points[f], template_positions, anchor_markers, options);
-    if (l.matched >= 3 && (label_frame < 0 || Better(l, label))) {
-      label = l;
-      label_frame = f;
-      if (l.matched == m) break;
-    }
-  }
-  if (label_frame < 0) {
-    throw DataError("labelling failed: the marker template matches no frame among the first " +
-                    std::to_string(search) + " (template gate " +
-                    std::to_string(options.template_gate_mm) + " mm)");
-  }
+  const int label_frame =
+      FindLabelFrame(points, template_positions, anchor_markers, options, &label);
   s->label_frame = label_frame;
   s->labelled_markers = label.matched;
   s->label_rms_mm = label.rms;
-
-  // point_of[marker][frame]: the index of the marker's point in that frame, -1 when unseen.
-  std::vector<std::vector<int>> point_of(m, std::vector<int>(num_frames, -1));
-  std::vector<char> taken_label(points[label_frame].size(), 0);
-  std::vector<TrackState> initial(m);
-  for (int i = 0; i < m; ++i) {
-    const int j = label.point_of_marker[i];
-    if (j >= 0) {
-      initial[i].last = points[label_frame][j];
-      initial[i].known = true;
-      taken_label[j] = 1;
-      point_of[i][label_frame] = j;
-    } else {
-      // Not seen: expected where the aligned template puts it, with a wide gate.
-      initial[i].last = label.pose * template_positions[i];
-      // Unseen beyond the filled gaps: its first observation restarts the filter there.
-      initial[i].miss = std::max(options.max_extrapolation_frames,
-                                 static_cast<int>(std::floor(options.max_fill_gap_s * rate_hz))) +
-                        1;
-      initial[i].known = true;
-    }
-  }
-  for (char t : taken_label) s->unassigned_points += t ? 0 : 1;
-
-  // 2. Frame to frame, forward then backward from the labelled frame.
+  PointOf point_of(m, std::vector<int>(num_frames, -1));
+  const std::vector<TrackState> initial = InitialStates(
+      points[label_frame], label_frame, label, template_positions, rate_hz, options, &point_of, s);
   const int max_fill = static_cast<int>(std::floor(options.max_fill_gap_s * rate_hz + 1e-9));
-  for (int step : {+1, -1}) {
-    std::vector<TrackState> state = initial;
-    for (int f = label_frame + step; f >= 0 && f < num_frames; f += step) {
-      const auto& pts = points[f];
-      const int n = static_cast<int>(pts.size());
-      Eigen::MatrixXd cost(m, n);
-      for (int i = 0; i < m; ++i) {
-        const TrackState& t = state[i];
-        const int ahead = std::min(t.miss + 1, options.max_extrapolation_frames);
-        const Eigen::Vector3d predicted = t.last + t.velocity * ahead;
-        const double gate = std::min(options.max_gate_mm,
-                                     options.gate_mm + options.gate_growth_mm_per_frame * t.miss);
-        for (int j = 0; j < n; ++j) {
-          const double d = (pts[j] - predicted).norm() / gate;
-          cost(i, j) = d < 1.0 ? d * d : kInf;
-        }
-      }
-      const std::vector<int> assigned = SolveAssignment(cost, kInf, 0.5);
-      for (int i = 0; i < m; ++i) {
-        TrackState& t = state[i];
-        const int j = assigned[i];
-        if (j < 0) {
-          ++t.miss;
-          continue;
-        }
-        const Eigen::Vector3d& z = pts[j];
-        if (t.miss > max_fill) {
-          // Too long unseen for continuity to vouch for the velocity: restart the filter.
-          t.last = z;
-          t.velocity = Eigen::Vector3d::Zero();
-          t.has_velocity = false;
-        } else if (!t.has_velocity) {
-          // Second observation: the velocity is measured directly (a fast marker, e.g. a foot
-          // in gait, is lost at once while a zero velocity is filtered up).
-          t.velocity = (z - t.last) / (t.miss + 1);
-          t.last = z;
-          t.has_velocity = true;
-        } else {
-          // Alpha-beta filter: the prediction corrected by the innovation, so that one noisy
-          // point (a two-view triangulation) does not throw the next predictions off.
-          const int ahead = std::min(t.miss + 1, options.max_extrapolation_frames);
-          const Eigen::Vector3d predicted = t.last + t.velocity * ahead;
-          const Eigen::Vector3d innovation = z - predicted;
-          t.last = predicted + options.position_gain * innovation;
-          t.velocity += options.velocity_gain * innovation / (t.miss + 1);
-        }
-        t.miss = 0;
-        point_of[i][f] = j;
-      }
-    }
-  }
-
-  // 3. Re-identification after long gaps (or, when off, the tracker's reacquisitions as they are).
+  for (int step : {+1, -1})
+    TrackFrom(points, label_frame, step, initial, max_fill, options, &point_of);
   if (options.reidentification.enabled) {
-    TrackletLinkOptions link;
-    link.gate_mm = options.gate_mm;
-    link.gate_growth_mm_per_frame = options.gate_growth_mm_per_frame;
-    link.max_gate_mm = options.max_gate_mm;
-    link.max_extrapolation_frames = options.max_extrapolation_frames;
-    link.max_bridge_frames = max_fill;
-    link.position_gain = options.position_gain;
-    link.velocity_gain = options.velocity_gain;
-    Reidentify(points, label_frame, link, options.reidentification, &point_of,
-               &s->reidentification);
+    ReidentifyAfterGaps(points, label_frame, max_fill, options, &point_of, s);
   }
-  for (int f = 0; f < num_frames; ++f) {
-    std::vector<char> taken(points[f].size(), 0);
-    for (int i = 0; i < m; ++i) {
-      const int j = point_of[i][f];
-      if (j < 0) continue;
-      taken[j] = 1;
-      tracks.positions.block<1, 3>(f, 3 * i) = points[f][j].transpose();
-      ++s->marker_frames_observed;
-    }
-    if (f != label_frame) {
-      for (char t : taken) s->unassigned_points += t ? 0 : 1;
-    }
-  }
-  for (int i = 0; i < m; ++i) {
-    // Reacquisitions: observations after unseen frames inside the observed span.
-    int previous = -1;
-    for (int f = 0; f < num_frames; ++f) {
-      if (point_of[i][f] < 0) continue;
-      if (previous >= 0 && f - previous > 1) {
-        ++s->reacquisitions;
-        if (!options.reidentification.enabled && f - previous - 1 > max_fill) {
-          ++s->identity_changes;
-        }
-      }
-      previous = f;
-    }
-  }
-  if (options.reidentification.enabled) {
-    s->identity_changes = s->reidentification.unverified_runs;
-  }
-
+  WriteObservations(points, point_of, label_frame, &tracks, s);
+  CountReacquisitions(point_of, max_fill, options, s);
   // 4. Gaps.
   s->gaps = FillShortGaps(&tracks, options);
   for (const MarkerGap& g : s->gaps) {

@@ -300,28 +300,28 @@ std::map<std::string, std::string> ReidentificationOptions::ToMap() const {
           {"min_tracklet_frames", OptionValue(min_tracklet_frames)}};
 }
 
-void Reidentify(const std::vector<std::vector<Eigen::Vector3d>>& points, int label_frame,
-                const TrackletLinkOptions& link, const ReidentificationOptions& options,
-                std::vector<std::vector<int>>* point_of, ReidentificationSummary* summary) {
-  *summary = ReidentificationSummary();
-  const int m = static_cast<int>(point_of->size());
-  const int frames = static_cast<int>(points.size());
-  std::vector<std::vector<int>> assigned(m, std::vector<int>(frames, -1));
+namespace {
+
+using FramePoints = std::vector<std::vector<Eigen::Vector3d>>;
+using Assignment = std::vector<std::vector<int>>;  // [marker][frame]: point index, -1 unseen
+
+// 1. The tracker's runs: those through the labelled frame are trusted (assigned), the others are
+// candidates hinting at their marker; every point they hold is marked taken.
+std::vector<Candidate> SplitRuns(const Assignment& point_of, int label_frame,
+                                 const TrackletLinkOptions& link, Assignment* assigned,
+                                 std::vector<std::vector<char>>* taken) {
   std::vector<Candidate> candidates;
-  std::vector<std::vector<char>> taken(frames);
-  for (int f = 0; f < frames; ++f) taken[f].assign(points[f].size(), 0);
-  // 1. Trusted runs (through the labelled frame) and hint runs.
-  for (int i = 0; i < m; ++i) {
-    const std::vector<int>& obs = (*point_of)[i];
+  for (int i = 0; i < static_cast<int>(point_of.size()); ++i) {
+    const std::vector<int>& obs = point_of[i];
     for (const auto& [first, last] : ObservedRuns(obs, link.max_bridge_frames)) {
       const bool trusted = first <= label_frame && label_frame <= last;
       Candidate c;
       c.hint = i;
       for (int f = first; f <= last; ++f) {
         if (obs[f] < 0) continue;
-        taken[f][obs[f]] = 1;
+        (*taken)[f][obs[f]] = 1;
         if (trusted) {
-          assigned[i][f] = obs[f];
+          (*assigned)[i][f] = obs[f];
         } else {
           c.frames.push_back(f);
           c.point.push_back(obs[f]);
@@ -330,6 +330,149 @@ void Reidentify(const std::vector<std::vector<Eigen::Vector3d>>& points, int lab
       if (!trusted) candidates.push_back(std::move(c));
     }
   }
+  return candidates;
+}
+
+// Per candidate, the markers it fits; a candidate whose hint the partners contradict loses it
+// (*changed then).
+std::vector<std::vector<int>> FittingMarkers(const FramePoints& points,
+                                             std::vector<Candidate>* candidates,
+                                             const Assignment& assigned,
+                                             const std::vector<std::vector<Partner>>& partners,
+                                             const ReidentificationOptions& options,
+                                             ReidentificationSummary* summary, bool* changed) {
+  const int m = static_cast<int>(assigned.size());
+  std::vector<std::vector<int>> fits(candidates->size());
+  for (std::size_t c = 0; c < candidates->size(); ++c) {
+    Candidate& cand = (*candidates)[c];
+    if (!cand.open) continue;
+    for (int i = 0; i < m; ++i) {
+      const Evidence e = Evaluate(points, cand, i, assigned, partners[i], options);
+      if (Fits(e, options)) {
+        fits[c].push_back(i);
+      } else if (i == cand.hint && Contradicts(e, options)) {
+        // The tracker's hypothesis, contradicted by the partners: an anonymous candidate now.
+        Log().debug(
+            "re-identification: marker {}'s run of frames {}-{} rejected: {} of {} distance "
+            "checks pass, {} partners agree, {} disagree",
+            i, cand.frames.front(), cand.frames.back(), e.passes, e.checks, e.partners,
+            e.disagreeing);
+        cand.hint = -1;
+        ++summary->rejected_runs;
+        *changed = true;
+      }
+    }
+  }
+  return fits;
+}
+
+// The marker candidate c is given, or -1 when ambiguous. A candidate that fits one marker is
+// given it unless another candidate in the same frames fits it too; then, or when it fits several
+// markers, only the continuation of the marker's own run (Continues) is, provided no competitor
+// continues it as well.
+int UniqueMarker(const FramePoints& points, const std::vector<Candidate>& candidates,
+                 const std::vector<std::vector<int>>& fits, std::size_t c,
+                 const Assignment& assigned, const TrackletLinkOptions& link) {
+  int i = fits[c][0];
+  bool continues = Continues(points, candidates[c], assigned[i], link);
+  bool unique = true;
+  if (fits[c].size() > 1) {
+    int continued = 0;
+    for (int k : fits[c]) {
+      if (Continues(points, candidates[c], assigned[k], link)) {
+        i = k;
+        ++continued;
+      }
+    }
+    unique = continued == 1;
+    continues = true;
+  }
+  for (std::size_t o = 0; o < candidates.size() && unique; ++o) {
+    if (o == c || !candidates[o].open) continue;
+    if (std::find(fits[o].begin(), fits[o].end(), i) != fits[o].end() &&
+        Overlap(candidates[c], candidates[o])) {
+      unique = continues && !Continues(points, candidates[o], assigned[i], link);
+    }
+  }
+  // Decisions of this round may have taken the marker's frames since `fits` was computed.
+  for (int f : candidates[c].frames) unique = unique && assigned[i][f] < 0;
+  return unique ? i : -1;
+}
+
+// One round's decisions: each open candidate with a unique marker is given it. True when any was.
+bool DecideRound(const FramePoints& points, const std::vector<std::vector<int>>& fits,
+                 const TrackletLinkOptions& link, std::vector<Candidate>* candidates,
+                 Assignment* assigned, ReidentificationSummary* summary) {
+  bool changed = false;
+  summary->ambiguous = 0;
+  for (std::size_t c = 0; c < candidates->size(); ++c) {
+    if (!(*candidates)[c].open || fits[c].empty()) continue;
+    const int i = UniqueMarker(points, *candidates, fits, c, *assigned, link);
+    Candidate& cand = (*candidates)[c];
+    if (i < 0) {
+      Log().debug(
+          "re-identification: frames {}-{} left unlabelled as ambiguous: they fit {} "
+          "marker(s), or another candidate in the same frames fits theirs",
+          cand.frames.front(), cand.frames.back(), fits[c].size());
+      ++summary->ambiguous;
+      continue;
+    }
+    Log().debug("re-identification: frames {}-{} ({} observed) given marker {}{}",
+                cand.frames.front(), cand.frames.back(), cand.frames.size(), i,
+                cand.hint == i ? " (verified)" : "");
+    Accept(cand, i, assigned);
+    cand.open = false;
+    changed = true;
+    if (cand.hint == i) {
+      ++summary->verified_runs;
+    } else {
+      ++summary->reidentified;
+      summary->reidentified_frames += static_cast<long>(cand.frames.size());
+    }
+  }
+  return changed;
+}
+
+// 5. The tracker's remaining hint runs, not contradicted, are kept unless they fit another
+// marker or another candidate in the same frames fits their marker as well.
+void KeepRemainingHints(const FramePoints& points,
+                        const std::vector<std::vector<Partner>>& partners,
+                        const ReidentificationOptions& options, std::vector<Candidate>* candidates,
+                        Assignment* assigned, ReidentificationSummary* summary) {
+  const int m = static_cast<int>(assigned->size());
+  for (std::size_t c = 0; c < candidates->size(); ++c) {
+    Candidate& cand = (*candidates)[c];
+    if (!cand.open || cand.hint < 0) continue;
+    const int h = cand.hint;
+    const Evidence e = Evaluate(points, cand, h, *assigned, partners[h], options);
+    if (e.overlaps || Contradicts(e, options)) continue;
+    bool other = false;
+    for (int i = 0; i < m && !other; ++i) {
+      other = i != h && Fits(Evaluate(points, cand, i, *assigned, partners[i], options), options);
+    }
+    for (std::size_t o = 0; o < candidates->size() && !other; ++o) {
+      other = o != c && (*candidates)[o].open && Overlap(cand, (*candidates)[o]) &&
+              Fits(Evaluate(points, (*candidates)[o], h, *assigned, partners[h], options), options);
+    }
+    if (other) continue;
+    Accept(cand, h, assigned);
+    cand.open = false;
+    ++(Fits(e, options) ? summary->verified_runs : summary->unverified_runs);
+  }
+}
+
+}  // namespace
+
+void Reidentify(const std::vector<std::vector<Eigen::Vector3d>>& points, int label_frame,
+                const TrackletLinkOptions& link, const ReidentificationOptions& options,
+                std::vector<std::vector<int>>* point_of, ReidentificationSummary* summary) {
+  *summary = ReidentificationSummary();
+  const int m = static_cast<int>(point_of->size());
+  const int frames = static_cast<int>(points.size());
+  Assignment assigned(m, std::vector<int>(frames, -1));
+  std::vector<std::vector<char>> taken(frames);
+  for (int f = 0; f < frames; ++f) taken[f].assign(points[f].size(), 0);
+  std::vector<Candidate> candidates = SplitRuns(*point_of, label_frame, link, &assigned, &taken);
   // 3. Tracklets of the points no marker took.
   for (Candidate& c : BuildTracklets(points, taken, link)) {
     if (static_cast<int>(c.frames.size()) < options.min_tracklet_frames) continue;
@@ -340,102 +483,13 @@ void Reidentify(const std::vector<std::vector<Eigen::Vector3d>>& points, int lab
   std::vector<std::vector<Partner>> partners;
   for (int round = 0; round < kMaxRounds; ++round) {
     partners = LearnPartners(points, assigned, options, &summary->rigid_pairs);
-    std::vector<std::vector<int>> fits(candidates.size());
     bool changed = false;
-    for (std::size_t c = 0; c < candidates.size(); ++c) {
-      Candidate& cand = candidates[c];
-      if (!cand.open) continue;
-      for (int i = 0; i < m; ++i) {
-        const Evidence e = Evaluate(points, cand, i, assigned, partners[i], options);
-        if (Fits(e, options)) {
-          fits[c].push_back(i);
-        } else if (i == cand.hint && Contradicts(e, options)) {
-          // The tracker's hypothesis, contradicted by the partners: an anonymous candidate now.
-          Log().debug(
-              "re-identification: marker {}'s run of frames {}-{} rejected: {} of {} distance "
-              "checks pass, {} partners agree, {} disagree",
-              i, cand.frames.front(), cand.frames.back(), e.passes, e.checks, e.partners,
-              e.disagreeing);
-          cand.hint = -1;
-          ++summary->rejected_runs;
-          changed = true;
-        }
-      }
-    }
-    // A candidate that fits one marker is given it unless another candidate in the same frames
-    // fits it too; then, or when it fits several markers, only the continuation of the marker's
-    // own run (Continues) is, provided no competitor continues it as well.
-    summary->ambiguous = 0;
-    for (std::size_t c = 0; c < candidates.size(); ++c) {
-      if (!candidates[c].open || fits[c].empty()) continue;
-      int i = fits[c][0];
-      bool continues = Continues(points, candidates[c], assigned[i], link);
-      bool unique = true;
-      if (fits[c].size() > 1) {
-        int continued = 0;
-        for (int k : fits[c]) {
-          if (Continues(points, candidates[c], assigned[k], link)) {
-            i = k;
-            ++continued;
-          }
-        }
-        unique = continued == 1;
-        continues = true;
-      }
-      for (std::size_t o = 0; o < candidates.size() && unique; ++o) {
-        if (o == c || !candidates[o].open) continue;
-        if (std::find(fits[o].begin(), fits[o].end(), i) != fits[o].end() &&
-            Overlap(candidates[c], candidates[o])) {
-          unique = continues && !Continues(points, candidates[o], assigned[i], link);
-        }
-      }
-      // Decisions of this round may have taken the marker's frames since `fits` was computed.
-      for (int f : candidates[c].frames) unique = unique && assigned[i][f] < 0;
-      if (!unique) {
-        Log().debug(
-            "re-identification: frames {}-{} left unlabelled as ambiguous: they fit {} "
-            "marker(s), or another candidate in the same frames fits theirs",
-            candidates[c].frames.front(), candidates[c].frames.back(), fits[c].size());
-        ++summary->ambiguous;
-        continue;
-      }
-      Candidate& cand = candidates[c];
-      Log().debug("re-identification: frames {}-{} ({} observed) given marker {}{}",
-                  cand.frames.front(), cand.frames.back(), cand.frames.size(), i,
-                  cand.hint == i ? " (verified)" : "");
-      Accept(cand, i, &assigned);
-      cand.open = false;
-      changed = true;
-      if (cand.hint == i) {
-        ++summary->verified_runs;
-      } else {
-        ++summary->reidentified;
-        summary->reidentified_frames += static_cast<long>(cand.frames.size());
-      }
-    }
+    const std::vector<std::vector<int>> fits =
+        FittingMarkers(points, &candidates, assigned, partners, options, summary, &changed);
+    changed = DecideRound(points, fits, link, &candidates, &assigned, summary) || changed;
     if (!changed) break;
   }
-  // 5. The tracker's remaining hint runs, not contradicted, are kept unless they fit another
-  // marker or another candidate in the same frames fits their marker as well.
-  for (std::size_t c = 0; c < candidates.size(); ++c) {
-    Candidate& cand = candidates[c];
-    if (!cand.open || cand.hint < 0) continue;
-    const int h = cand.hint;
-    const Evidence e = Evaluate(points, cand, h, assigned, partners[h], options);
-    if (e.overlaps || Contradicts(e, options)) continue;
-    bool other = false;
-    for (int i = 0; i < m && !other; ++i) {
-      other = i != h && Fits(Evaluate(points, cand, i, assigned, partners[i], options), options);
-    }
-    for (std::size_t o = 0; o < candidates.size() && !other; ++o) {
-      other = o != c && candidates[o].open && Overlap(cand, candidates[o]) &&
-              Fits(Evaluate(points, candidates[o], h, assigned, partners[h], options), options);
-    }
-    if (other) continue;
-    Accept(cand, h, &assigned);
-    cand.open = false;
-    ++(Fits(e, options) ? summary->verified_runs : summary->unverified_runs);
-  }
+  KeepRemainingHints(points, partners, options, &candidates, &assigned, summary);
   *point_of = std::move(assigned);
 }
 

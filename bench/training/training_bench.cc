@@ -1,4 +1,5 @@
-// Training benchmark on the simulator's `paper` corpus (DESIGN.md: 546 items, 516 in training).
+// Training benchmark on the simulator's `paper` corpus (simulator/README.md: 546 items, 516 in
+// training).
 //
 // Times, on this machine: loading the training items (the four parameters from the 3D markers,
 // head motion removed, GCV-smoothed), training the reference set (constraint table, relevant
@@ -83,92 +84,97 @@ with open(sys.argv[2], "w") as f:
     f.write("%.9g\n" % cpu)
 )PY";
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  std::filesystem::path corpus, speaker = labial::DataFile("speakers/spk_lookahead.yaml");
+struct Flags {
+  std::filesystem::path corpus;
+  std::filesystem::path speaker = labial::DataFile("speakers/spk_lookahead.yaml");
   std::string python = "/usr/bin/python3";
   unsigned seed = 1;
+};
+
+// False (after a message) on an unknown flag or a missing value.
+bool ParseFlags(int argc, char** argv, Flags* flags) {
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--corpus")
-      corpus = argv[i + 1];
-    else if (a == "--speaker")
-      speaker = argv[i + 1];
-    else if (a == "--seed")
-      seed = static_cast<unsigned>(std::atoi(argv[i + 1]));
-    else if (a == "--python")
-      python = argv[i + 1];
-    else {
+    if (a == "--corpus") {
+      flags->corpus = argv[i + 1];
+    } else if (a == "--speaker") {
+      flags->speaker = argv[i + 1];
+    } else if (a == "--seed") {
+      flags->seed = static_cast<unsigned>(std::atoi(argv[i + 1]));
+    } else if (a == "--python") {
+      flags->python = argv[i + 1];
+    } else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
-      return 2;
+      return false;
     }
   }
   if (argc % 2 == 0) {
     std::fprintf(stderr,
                  "usage: training_bench [--corpus DIR] [--speaker FILE] [--seed N] [--python P]\n");
-    return 2;
+    return false;
   }
-  labial::Log().set_level(spdlog::level::warn);
+  return true;
+}
 
-  const std::filesystem::path tmp = std::filesystem::temp_directory_path() /
-                                    ("labial_training_bench_" + std::to_string(getpid()));
-  const bool simulated = corpus.empty();
-  if (simulated) {
-    labial::sim::SimulateOptions so;
-    so.preset = "paper";
-    so.speaker_file = speaker;
-    so.seed = seed;
-    so.out_dir = tmp / "corpus";
-    so.render = false;
-    const Timer t;
-    labial::sim::Simulate(so, nullptr);
-    corpus = so.out_dir;
-    std::printf("simulated the paper corpus (tracks only) in %.1f s wall: %s\n", t.Wall(),
-                corpus.c_str());
-  }
+// The paper corpus, tracks only, simulated into dir; its folder.
+std::filesystem::path SimulatePaperCorpus(const Flags& flags, const std::filesystem::path& dir) {
+  labial::sim::SimulateOptions so;
+  so.preset = "paper";
+  so.speaker_file = flags.speaker;
+  so.seed = flags.seed;
+  so.out_dir = dir;
+  so.render = false;
+  const Timer t;
+  labial::sim::Simulate(so, nullptr);
+  std::printf("simulated the paper corpus (tracks only) in %.1f s wall: %s\n", t.Wall(),
+              dir.c_str());
+  return dir;
+}
 
-  const labial::Manifest manifest = labial::LoadManifest(corpus / "manifest.yaml");
-  const labial::Inventory inventory = labial::Inventory::Load(manifest.speaker.language);
+// Training timed on one thread, on all cores, and as `labial train` trains (the adopt thresholds
+// and Eq. 2 settings chosen by 4-fold cross-validation over the training sentences, then the
+// final training).
+struct TrainingRuns {
+  labial::TrainingSummary summary;  // the one-thread run's
+  labial::ReferenceSet set;         // the all-cores run's
+  labial::ModelSelectionSummary selection;
+  double train1_wall = 0, train1_cpu = 0, trainn_wall = 0, select_wall = 0, select_cpu = 0;
+};
 
-  // 1. Items: parameters from the markers (never the simulator's own parameters).
-  labial::TrainingItemsOptions item_options;
-  const Timer load_timer;
-  const std::vector<labial::TrainingItem> items =
-      labial::LoadTrainingItems(manifest, inventory, item_options, nullptr);
-  const double load_wall = load_timer.Wall(), load_cpu = load_timer.Cpu();
-
-  // 2. Training, one thread and all cores.
-  labial::TrainingOptions options;
+TrainingRuns TimeTraining(const std::vector<labial::TrainingItem>& items,
+                          const labial::Inventory& inventory, const labial::Manifest& manifest,
+                          labial::TrainingOptions options) {
+  TrainingRuns runs;
   options.num_threads = 1;
-  labial::TrainingSummary summary;
   const Timer train1_timer;
   labial::TrainReferenceSet(items, inventory, options, labial::MetadataFor(manifest), nullptr,
-                            &summary);
-  const double train1_wall = train1_timer.Wall(), train1_cpu = train1_timer.Cpu();
+                            &runs.summary);
+  runs.train1_wall = train1_timer.Wall();
+  runs.train1_cpu = train1_timer.Cpu();
   options.num_threads = 0;
   labial::TrainingSummary summary_mt;
   const Timer trainn_timer;
-  const labial::ReferenceSet set = labial::TrainReferenceSet(
-      items, inventory, options, labial::MetadataFor(manifest), nullptr, &summary_mt);
-  const double trainn_wall = trainn_timer.Wall();
-  // 2b. As `labial train` trains: the adopt thresholds and Eq. 2 settings chosen by 4-fold
-  // cross-validation over the training sentences, then the final training.
+  runs.set = labial::TrainReferenceSet(items, inventory, options, labial::MetadataFor(manifest),
+                                       nullptr, &summary_mt);
+  runs.trainn_wall = trainn_timer.Wall();
   labial::TrainingSummary summary_selected;
-  labial::ModelSelectionSummary selection;
   const Timer select_timer;
   labial::TrainWithModelSelection(items, inventory, options, labial::SynthesisOptions(),
                                   labial::ModelSelectionOptions(), labial::MetadataFor(manifest),
-                                  nullptr, &summary_selected, &selection);
-  const double select_wall = select_timer.Wall();
-  const double select_cpu = select_timer.Cpu();
+                                  nullptr, &summary_selected, &runs.selection);
+  runs.select_wall = select_timer.Wall();
+  runs.select_cpu = select_timer.Cpu();
+  return runs;
+}
 
-  // 3. The same transitions' samples, fitted by FitSigmoid alone and by scipy's curve_fit.
-  std::vector<labial::TransitionSamples> samples;
-  std::vector<double> spans;
+// The samples of every relevant transition the one-thread training found (at least 5: both
+// fitters need more samples than the 4 parameters), and their parameter's span.
+void TransitionWindows(const std::vector<labial::TrainingItem>& items, const TrainingRuns& runs,
+                       std::vector<labial::TransitionSamples>* samples,
+                       std::vector<double>* spans) {
   std::map<std::string, const labial::TrainingItem*> by_id;
   for (const auto& item : items) by_id[item.id] = &item;
-  for (const labial::TransitionRecord& r : summary.transitions) {
+  for (const labial::TransitionRecord& r : runs.summary.transitions) {
     const labial::TrainingItem& item = *by_id.at(r.item_id);
     const int c = static_cast<int>(r.key.param);
     labial::TransitionSamples s;
@@ -180,18 +186,23 @@ int main(int argc, char** argv) {
       s.t.push_back(t);
       s.v.push_back(item.params.values(static_cast<Eigen::Index>(f), c));
     }
-    if (s.t.size() < 5) continue;  // both fitters need more samples than the 4 parameters
-    samples.push_back(std::move(s));
-    spans.push_back(set.ranges[c].span_mm());
+    if (s.t.size() < 5) continue;
+    samples->push_back(std::move(s));
+    spans->push_back(runs.set.ranges[c].span_mm());
   }
-  std::vector<double> ours_err;
-  const Timer fit_timer;
-  for (std::size_t k = 0; k < samples.size(); ++k) {
-    const labial::SigmoidFit f = labial::FitSigmoid(samples[k], spans[k], options.fit);
-    ours_err.push_back(f.rms_percent);
-  }
-  const double fit_cpu = fit_timer.Cpu();
+}
 
+// The baseline run: scipy's fit errors and its fitting loop's CPU time.
+struct ScipyRun {
+  int rc = -1;
+  std::vector<double> errors;
+  double cpu = std::nan("");
+  double wall = 0;
+};
+
+ScipyRun RunScipy(const std::string& python, const std::filesystem::path& tmp,
+                  const std::vector<labial::TransitionSamples>& samples,
+                  const std::vector<double>& spans) {
   std::filesystem::create_directories(tmp);
   {
     std::ofstream bin(tmp / "transitions.bin", std::ios::binary);
@@ -208,80 +219,127 @@ int main(int argc, char** argv) {
   const std::string cmd = python + " " + (tmp / "baseline.py").string() + " " +
                           (tmp / "transitions.bin").string() + " " +
                           (tmp / "baseline.txt").string() + " 2>&1";
+  ScipyRun run;
   const Timer scipy_timer;
-  const int rc = std::system(cmd.c_str());
-  const double scipy_wall = scipy_timer.Wall();
-  std::vector<double> scipy_err;
-  double scipy_cpu = std::nan("");
-  if (rc == 0) {
+  run.rc = std::system(cmd.c_str());
+  run.wall = scipy_timer.Wall();
+  if (run.rc == 0) {
     std::ifstream in(tmp / "baseline.txt");
     for (std::string line; std::getline(in, line);) {
-      scipy_err.push_back(line == "nan" ? std::nan("") : std::stod(line));
+      run.errors.push_back(line == "nan" ? std::nan("") : std::stod(line));
     }
-    scipy_cpu = scipy_err.back();
-    scipy_err.pop_back();
+    run.cpu = run.errors.back();
+    run.errors.pop_back();
   }
+  return run;
+}
 
+void PrintFitComparison(const std::vector<double>& ours_err, double fit_cpu, const ScipyRun& scipy,
+                        const std::string& python, std::size_t transitions) {
+  std::printf("\nsigmoid fits of the same %zu transition windows (CPU s, one thread):\n",
+              transitions);
+  std::printf(
+      "  labial FitSigmoid (Ceres, analytic Jacobian)   %8.3f s  median fit error %.3f %%\n",
+      fit_cpu, Median(ours_err));
+  if (scipy.rc == 0 && scipy.errors.size() == transitions) {
+    std::size_t better = 0, close = 0, comparable = 0;
+    for (std::size_t k = 0; k < transitions; ++k) {
+      if (!std::isfinite(scipy.errors[k])) continue;
+      ++comparable;
+      better += ours_err[k] <= scipy.errors[k] + 1e-6;
+      close += ours_err[k] <= scipy.errors[k] + 0.1;  // within 0.1 % of range
+    }
+    std::printf(
+        "  scipy.optimize.curve_fit (trf, same bounds)     %8.3f s  median fit error %.3f %% "
+        "(%.1f s wall with start-up)\n",
+        scipy.cpu, Median(scipy.errors), scipy.wall);
+    std::printf(
+        "  ratio: labial %.1fx faster; fit error no worse than scipy's on %zu of %zu, within 0.1 "
+        "%% of range on %zu (labial's Huber loss and flat fits do not minimise the plain RMS)\n",
+        scipy.cpu / fit_cpu, better, comparable, close);
+  } else {
+    std::printf(
+        "  scipy baseline not run (%s exited %d, %zu results for %zu transitions; needs "
+        "python3-scipy)\n",
+        python.c_str(), scipy.rc, scipy.errors.size(), transitions);
+  }
+}
+
+void PrintTrainingTable(const TrainingRuns& runs, std::size_t items, double load_wall,
+                        double load_cpu) {
   std::size_t fitted = 0, found = 0;
-  for (const auto& p : summary.params) {
+  for (const auto& p : runs.summary.params) {
     found += p.transitions_found;
     fitted += p.transitions_fitted;
   }
   std::printf(
       "\ntraining on the paper corpus: %zu items, %zu relevant transitions, %zu fitted, %zu "
       "reference sigmoids; %u hardware threads\n",
-      items.size(), found, fitted, set.sigmoids.size(), std::thread::hardware_concurrency());
+      items, found, fitted, runs.set.sigmoids.size(), std::thread::hardware_concurrency());
   std::printf("%-44s %10s %10s\n", "stage", "wall s", "cpu s");
   std::printf("%-44s %10.3f %10.3f\n", "load items (params from markers, GCV)", load_wall,
               load_cpu);
-  std::printf("%-44s %10.3f %10.3f\n", "train reference set, 1 thread", train1_wall, train1_cpu);
-  std::printf("%-44s %10.3f %10s\n", "train reference set, all threads", trainn_wall, "-");
+  std::printf("%-44s %10.3f %10.3f\n", "train reference set, 1 thread", runs.train1_wall,
+              runs.train1_cpu);
+  std::printf("%-44s %10.3f %10s\n", "train reference set, all threads", runs.trainn_wall, "-");
   std::printf("%-44s %10.3f %10.3f   %zu candidates, %d folds\n",
-              "train with model selection, all threads", select_wall, select_cpu,
-              selection.candidates.size(), selection.folds);
-  const double total = load_wall + select_wall;
+              "train with model selection, all threads", runs.select_wall, runs.select_cpu,
+              runs.selection.candidates.size(), runs.selection.folds);
+  const double total = load_wall + runs.select_wall;
   std::printf("%-44s %10.3f %10s   goal < 10 s: %s (%.2f of the goal)\n",
               "load + train as labial train does", total, "-", total < 10.0 ? "met" : "MISSED",
               total / 10.0);
-  std::printf("\nsigmoid fits of the same %zu transition windows (CPU s, one thread):\n",
-              samples.size());
-  std::printf(
-      "  labial FitSigmoid (Ceres, analytic Jacobian)   %8.3f s  median fit error %.3f %%\n",
-      fit_cpu, Median(ours_err));
-  if (rc == 0 && scipy_err.size() == samples.size()) {
-    std::size_t better = 0, close = 0, comparable = 0;
-    for (std::size_t k = 0; k < samples.size(); ++k) {
-      if (!std::isfinite(scipy_err[k])) continue;
-      ++comparable;
-      better += ours_err[k] <= scipy_err[k] + 1e-6;
-      close += ours_err[k] <= scipy_err[k] + 0.1;  // within 0.1 % of range
-    }
-    std::printf(
-        "  scipy.optimize.curve_fit (trf, same bounds)     %8.3f s  median fit error %.3f %% "
-        "(%.1f s wall with start-up)\n",
-        scipy_cpu, Median(scipy_err), scipy_wall);
-    std::printf(
-        "  ratio: labial %.1fx faster; fit error no worse than scipy's on %zu of %zu, within 0.1 "
-        "%% of range on %zu (labial's Huber loss and flat fits do not minimise the plain RMS)\n",
-        scipy_cpu / fit_cpu, better, comparable, close);
-  } else {
-    std::printf(
-        "  scipy baseline not run (%s exited %d, %zu results for %zu transitions; needs "
-        "python3-scipy)\n",
-        python.c_str(), rc, scipy_err.size(), samples.size());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Flags flags;
+  if (!ParseFlags(argc, argv, &flags)) return 2;
+  labial::Log().set_level(spdlog::level::warn);
+  const std::filesystem::path tmp = std::filesystem::temp_directory_path() /
+                                    ("labial_training_bench_" + std::to_string(getpid()));
+  const std::filesystem::path corpus =
+      flags.corpus.empty() ? SimulatePaperCorpus(flags, tmp / "corpus") : flags.corpus;
+  const labial::Manifest manifest = labial::LoadManifest(corpus / "manifest.yaml");
+  const labial::Inventory inventory = labial::Inventory::Load(manifest.speaker.language);
+
+  // 1. Items: parameters from the markers (never the simulator's own parameters).
+  const Timer load_timer;
+  const std::vector<labial::TrainingItem> items =
+      labial::LoadTrainingItems(manifest, inventory, labial::TrainingItemsOptions(), nullptr);
+  const double load_wall = load_timer.Wall(), load_cpu = load_timer.Cpu();
+  // 2. Training.
+  const labial::TrainingOptions options;
+  const TrainingRuns runs = TimeTraining(items, inventory, manifest, options);
+  // 3. The same transitions' samples, fitted by FitSigmoid alone and by scipy's curve_fit.
+  std::vector<labial::TransitionSamples> samples;
+  std::vector<double> spans;
+  TransitionWindows(items, runs, &samples, &spans);
+  std::vector<double> ours_err;
+  const Timer fit_timer;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const labial::SigmoidFit f = labial::FitSigmoid(samples[k], spans[k], options.fit);
+    ours_err.push_back(f.rms_percent);
   }
+  const double fit_cpu = fit_timer.Cpu();
+  const ScipyRun scipy = RunScipy(flags.python, tmp, samples, spans);
+
+  PrintTrainingTable(runs, items.size(), load_wall, load_cpu);
+  PrintFitComparison(ours_err, fit_cpu, scipy, flags.python, samples.size());
   // The lines scripts/bench.sh gathers: name | labial | baseline | ratio | goal | status.
+  const double total = load_wall + runs.select_wall;
   std::printf(
       "RESULT|training on the paper corpus, load + model selection + train (wall s)|%.2f s|goal "
       "10 s|%.2f of "
       "the goal|< 10 s|%s\n",
       total, total / 10.0, total < 10.0 ? "met" : "MISSED");
-  if (rc == 0 && scipy_err.size() == samples.size()) {
+  if (scipy.rc == 0 && scipy.errors.size() == samples.size()) {
     std::printf(
         "RESULT|sigmoid fits of %zu transitions (CPU s)|%.3f s|scipy curve_fit %.2f s|%.1fx|"
         "faster than scipy|%s\n",
-        samples.size(), fit_cpu, scipy_cpu, scipy_cpu / fit_cpu,
-        scipy_cpu > fit_cpu ? "met" : "MISSED");
+        samples.size(), fit_cpu, scipy.cpu, scipy.cpu / fit_cpu,
+        scipy.cpu > fit_cpu ? "met" : "MISSED");
   }
   std::filesystem::remove_all(tmp);
   return 0;

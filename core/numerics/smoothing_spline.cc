@@ -397,20 +397,19 @@ std::string SmoothingSplineSummary::BriefReport() const {
       residual_rms, gcv_evaluations);
 }
 
-SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
-                                     const Eigen::VectorXd& w,
-                                     const SmoothingSplineOptions& options,
-                                     SmoothingSplineSummary* summary) {
-  if (!options.Check()) throw UsageError("smoothing spline: invalid options");
-  if (x.size() != y.size() || (w.size() != 0 && w.size() != x.size())) {
-    throw UsageError(fmt::format("smoothing spline: {} times, {} values, {} weights", x.size(),
-                                 y.size(), w.size()));
-  }
-  const int m = options.order();
-  std::vector<double> xs, ys, ws;
-  xs.reserve(x.size());
-  ys.reserve(x.size());
-  ws.reserve(x.size());
+namespace {
+
+// The samples a fit uses: finite values with a positive weight, times strictly increasing.
+struct UsedSamples {
+  std::vector<double> x, y, w;
+};
+
+UsedSamples SelectSamples(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                          const Eigen::VectorXd& w) {
+  UsedSamples used;
+  used.x.reserve(x.size());
+  used.y.reserve(x.size());
+  used.w.reserve(x.size());
   for (Eigen::Index i = 0; i < x.size(); ++i) {
     const double wi = w.size() ? w[i] : 1.0;
     if (!std::isfinite(wi) || wi < 0.0) {
@@ -421,122 +420,132 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
     if (!std::isfinite(x[i])) {
       throw DataError("", fmt::format("sample {}", i), "time is not finite");
     }
-    if (!xs.empty() && !(x[i] > xs.back())) {
+    if (!used.x.empty() && !(x[i] > used.x.back())) {
       throw DataError(
           "", fmt::format("sample {}", i),
-          fmt::format("time {} is not after the previous sample's {}", x[i], xs.back()));
+          fmt::format("time {} is not after the previous sample's {}", x[i], used.x.back()));
     }
-    xs.push_back(x[i]);
-    ys.push_back(y[i]);
-    ws.push_back(wi);
+    used.x.push_back(x[i]);
+    used.y.push_back(y[i]);
+    used.w.push_back(wi);
   }
-  const int n = static_cast<int>(xs.size());
-  if (n == 0)
+  if (used.x.empty())
     throw DataError("", "",
                     "smoothing spline: no sample with a finite value and a positive weight");
+  return used;
+}
 
-  SmoothingSplineSummary sum;
-  sum.num_samples = static_cast<std::size_t>(x.size());
-  sum.num_used = static_cast<std::size_t>(n);
-  sum.gcv = kNaN;
-
-  // Normalised units.
-  const double x0 = xs.front();
-  const double scale = n > 1 ? (xs.back() - xs.front()) / (n - 1) : 1.0;
-  double wmean = 0.0;
-  for (double v : ws) wmean += v;
-  wmean /= n;
+// The problem in normalised units: times u = (x - x0) / scale (unit mean spacing), weights of
+// mean 1; lam_to_normalised converts the caller's lam.
+struct NormalisedProblem {
   Problem p;
+  double scale = 1.0;
+  double lam_to_normalised = 1.0;
+};
+
+NormalisedProblem Normalise(const UsedSamples& used, int m) {
+  const int n = static_cast<int>(used.x.size());
+  NormalisedProblem out;
+  const double x0 = used.x.front();
+  out.scale = n > 1 ? (used.x.back() - used.x.front()) / (n - 1) : 1.0;
+  double wmean = 0.0;
+  for (double v : used.w) wmean += v;
+  wmean /= n;
+  Problem& p = out.p;
   p.m = m;
   p.n = n;
   p.u.resize(n);
   p.w.resize(n);
-  p.y = ys;
+  p.y = used.y;
   for (int i = 0; i < n; ++i) {
-    p.u[i] = (xs[i] - x0) / scale;
-    p.w[i] = ws[i] / wmean;
+    p.u[i] = (used.x[i] - x0) / out.scale;
+    p.w[i] = used.w[i] / wmean;
   }
-  const double lam_to_normalised = std::pow(scale, 1 - 2 * m) / wmean;
+  out.lam_to_normalised = std::pow(out.scale, 1 - 2 * m) / wmean;
+  return out;
+}
 
-  SmoothingSpline spline;
-  spline.order_ = m;
-  spline.knots_ = xs;
-  const int deg = 2 * m - 1;
-  const int nc = deg + 1;
-  // Normalised Taylor coefficients per knot.
-  std::vector<double> a(static_cast<std::size_t>(n) * nc, 0.0);
-  std::vector<double> fm_poly(static_cast<std::size_t>(std::max(n - 1, 0)) * m,
-                              0.0);  // f^(m) per piece
+// GCV over a grid of log10(lam) (normalised), then Brent around the best grid point; the
+// normalised lam.
+double LamByGcv(const Problem& p, const SmoothingSplineOptions& options, Workspace* ws,
+                int* evaluations) {
+  const double lo = options.gcv_log10_min;
+  const double hi = std::max(options.gcv_log10_max, 2.0 * p.m * std::log10(p.n) + 2.0);
+  Solution trial;
+  auto gcv = [&](double l10) {
+    Solve(p, std::pow(10.0, l10), true, ws, &trial);
+    return trial.ok && std::isfinite(trial.gcv) ? trial.gcv
+                                                : std::numeric_limits<double>::infinity();
+  };
+  const int steps = static_cast<int>(std::ceil((hi - lo) / options.gcv_grid_step));
+  std::vector<double> grid(steps + 1), vals(steps + 1);
+  int best = 0;
+  for (int i = 0; i <= steps; ++i) {
+    grid[i] = lo + (hi - lo) * i / steps;
+    vals[i] = gcv(grid[i]);
+    ++*evaluations;
+    if (vals[i] < vals[best]) best = i;
+  }
+  const double a0 = grid[std::max(0, best - 1)], b0 = grid[std::min(steps, best + 1)];
+  double l10 = BrentMinimize(gcv, a0, b0, options.gcv_tolerance, evaluations);
+  if (!(gcv(l10) <= vals[best])) l10 = grid[best];
+  return std::pow(10.0, l10);
+}
 
-  Solution sol;
-  if (n > m) {
-    p.Build();
-    double lam_n;
-    Workspace ws;
-    if (options.lam >= 0.0) {
-      lam_n = options.lam * lam_to_normalised;
-      Solve(p, lam_n, true, &ws, &sol);
-    } else {
-      const double lo = options.gcv_log10_min;
-      const double hi = std::max(options.gcv_log10_max, 2.0 * m * std::log10(n) + 2.0);
-      Solution trial;
-      auto gcv = [&](double l10) {
-        Solve(p, std::pow(10.0, l10), true, &ws, &trial);
-        return trial.ok && std::isfinite(trial.gcv) ? trial.gcv
-                                                    : std::numeric_limits<double>::infinity();
-      };
-      const int steps = static_cast<int>(std::ceil((hi - lo) / options.gcv_grid_step));
-      std::vector<double> grid(steps + 1), vals(steps + 1);
-      int best = 0;
-      for (int i = 0; i <= steps; ++i) {
-        grid[i] = lo + (hi - lo) * i / steps;
-        vals[i] = gcv(grid[i]);
-        ++sum.gcv_evaluations;
-        if (vals[i] < vals[best]) best = i;
-      }
-      const double a0 = grid[std::max(0, best - 1)], b0 = grid[std::min(steps, best + 1)];
-      double l10 = BrentMinimize(gcv, a0, b0, options.gcv_tolerance, &sum.gcv_evaluations);
-      if (!(gcv(l10) <= vals[best])) l10 = grid[best];
-      lam_n = std::pow(10.0, l10);
-      Solve(p, lam_n, true, &ws, &sol);
-      sum.lam_from_gcv = true;
-    }
-    if (!sol.ok)
-      throw DataError("", "", "smoothing spline: the banded system is not positive definite");
-    spline.lam_ = lam_n / lam_to_normalised;
-    sum.gcv = sol.gcv;
-    sum.effective_dof = n - sol.trace_residual;
-    sum.residual_rms = std::sqrt(sol.rss / n);
-
-    // f^(m) on each piece as a polynomial of degree m - 1 in v = u - u_k (through m points).
-    const int k = p.rows();
-    SmallMatrix vander(m, m);
-    SmallVector rhs(m);
-    for (int piece = 0; piece + 1 < n; ++piece) {
-      const int lo = std::max(0, piece - m + 1), hi = std::min(piece, k - 1);
-      const double h = p.u[piece + 1] - p.u[piece];
-      for (int g = 0; g < m; ++g) {
-        const double v = h * (g + 1.0) / (m + 1.0);
-        double val = 0.0;
-        for (int i = lo; i <= hi; ++i) val += sol.c[i] * UnitBSpline(p.u, i, m, p.u[piece] + v);
-        double pw = 1.0;
-        for (int j = 0; j < m; ++j, pw *= v) vander(g, j) = pw;
-        rhs[g] = val;
-      }
-      const SmallVector coef = vander.partialPivLu().solve(rhs);
-      for (int j = 0; j < m; ++j) {
-        fm_poly[piece * m + j] = coef[j];
-        a[piece * nc + m + j] = coef[j] * Factorial(j) / Factorial(m + j);
-      }
-    }
+// Solves with the given lam or the GCV one into *sol; the normalised lam used.
+double SolveForLam(const NormalisedProblem& np, const SmoothingSplineOptions& options,
+                   Solution* sol, SmoothingSplineSummary* sum) {
+  Workspace ws;
+  double lam_n;
+  if (options.lam >= 0.0) {
+    lam_n = options.lam * np.lam_to_normalised;
   } else {
-    spline.lam_ = options.lam >= 0.0 ? options.lam : 0.0;
-    sol.g = ys;
-    sum.effective_dof = n;
+    lam_n = LamByGcv(np.p, options, &ws, &sum->gcv_evaluations);
+    sum->lam_from_gcv = true;
   }
-  sum.lam = spline.lam_;
+  Solve(np.p, lam_n, true, &ws, sol);
+  if (!sol->ok)
+    throw DataError("", "", "smoothing spline: the banded system is not positive definite");
+  const int n = np.p.n;
+  sum->gcv = sol->gcv;
+  sum->effective_dof = n - sol->trace_residual;
+  sum->residual_rms = std::sqrt(sol->rss / n);
+  return lam_n;
+}
 
-  // F_k(u_j) = integral from u_k to u_j of (u_j - s)^(m-1)/(m-1)! f^(m)(s) ds.
+// f^(m) on each piece as a polynomial of degree m - 1 in v = u - u_k (through m points) into
+// fm_poly, and the Taylor coefficients m..2m-1 it gives into a (nc per knot).
+void MthDerivativePieces(const Problem& p, const Solution& sol, std::vector<double>* fm_poly,
+                         std::vector<double>* a) {
+  const int m = p.m, n = p.n, nc = 2 * m;
+  const int k = p.rows();
+  SmallMatrix vander(m, m);
+  SmallVector rhs(m);
+  for (int piece = 0; piece + 1 < n; ++piece) {
+    const int lo = std::max(0, piece - m + 1), hi = std::min(piece, k - 1);
+    const double h = p.u[piece + 1] - p.u[piece];
+    for (int g = 0; g < m; ++g) {
+      const double v = h * (g + 1.0) / (m + 1.0);
+      double val = 0.0;
+      for (int i = lo; i <= hi; ++i) val += sol.c[i] * UnitBSpline(p.u, i, m, p.u[piece] + v);
+      double pw = 1.0;
+      for (int j = 0; j < m; ++j, pw *= v) vander(g, j) = pw;
+      rhs[g] = val;
+    }
+    const SmallVector coef = vander.partialPivLu().solve(rhs);
+    for (int j = 0; j < m; ++j) {
+      (*fm_poly)[piece * m + j] = coef[j];
+      (*a)[piece * nc + m + j] = coef[j] * Factorial(j) / Factorial(m + j);
+    }
+  }
+}
+
+// The Taylor coefficients 0..m-1 at each knot but the last: the fitted value, and the lower
+// derivatives from the values at the nearest knots less the part f^(m) accounts for,
+// F_k(u_j) = integral from u_k to u_j of (u_j - s)^(m-1)/(m-1)! f^(m)(s) ds.
+void LowerCoefficients(const Problem& p, const std::vector<double>& g,
+                       const std::vector<double>& fm_poly, std::vector<double>* a) {
+  const int m = p.m, n = p.n, nc = 2 * m;
   double nodes[3], weights[3];
   GaussLegendre01(m, nodes, weights);
   auto particular = [&](int k, int j) {
@@ -545,11 +554,11 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
     const int from = std::min(k, j), to = std::max(k, j);
     for (int piece = from; piece < to; ++piece) {
       const double h = p.u[piece + 1] - p.u[piece];
-      for (int g = 0; g < m; ++g) {
-        const double v = nodes[g] * h;
+      for (int q = 0; q < m; ++q) {
+        const double v = nodes[q] * h;
         double fm = 0.0, pw = 1.0;
         for (int l = 0; l < m; ++l, pw *= v) fm += fm_poly[piece * m + l] * pw;
-        total += weights[g] * h * std::pow(p.u[j] - (p.u[piece] + v), m - 1) * fm;
+        total += weights[q] * h * std::pow(p.u[j] - (p.u[piece] + v), m - 1) * fm;
       }
     }
     total /= Factorial(m - 1);
@@ -557,9 +566,9 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
   };
   const int unknowns = std::min(m - 1, n - 1);
   for (int k = 0; k < n; ++k) {
-    a[k * nc] = sol.g[k];
+    (*a)[k * nc] = g[k];
     if (unknowns == 0) continue;
-    if (k == n - 1 && n > 1) continue;  // filled from the last piece below
+    if (k == n - 1 && n > 1) continue;  // filled from the last piece (RightEnd)
     int others[3];
     int found = 0;
     for (int dist = 1; found < unknowns; ++dist) {
@@ -573,27 +582,75 @@ SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::Vect
       const double du = p.u[j] - p.u[k];
       double pw = du;
       for (int l = 1; l <= unknowns; ++l, pw *= du) mat(e, l - 1) = pw;
-      rhs[e] = sol.g[j] - sol.g[k] - particular(k, j);
+      rhs[e] = g[j] - g[k] - particular(k, j);
     }
     const SmallVector sol_l = mat.partialPivLu().solve(rhs);
-    for (int l = 1; l <= unknowns; ++l) a[k * nc + l] = sol_l[l - 1];
+    for (int l = 1; l <= unknowns; ++l) (*a)[k * nc + l] = sol_l[l - 1];
   }
-  // Right extrapolation: derivatives 0..m-1 of the last piece at its end.
-  if (n > 1) {
-    const int k = n - 2;
-    const double h = p.u[n - 1] - p.u[k];
-    for (int d = 0; d < m; ++d) {
-      double v = 0.0;
-      for (int j = d; j < nc; ++j)
-        v += a[k * nc + j] * Factorial(j) / Factorial(j - d) * std::pow(h, j - d);
-      a[(n - 1) * nc + d] = v / Factorial(d);
-    }
-    a[(n - 1) * nc] = sol.g[n - 1];
+}
+
+// Right extrapolation: derivatives 0..m-1 of the last piece at its end.
+void RightEnd(const Problem& p, const std::vector<double>& g, std::vector<double>* a) {
+  const int m = p.m, n = p.n, nc = 2 * m;
+  if (n <= 1) return;
+  const int k = n - 2;
+  const double h = p.u[n - 1] - p.u[k];
+  for (int d = 0; d < m; ++d) {
+    double v = 0.0;
+    for (int j = d; j < nc; ++j)
+      v += (*a)[k * nc + j] * Factorial(j) / Factorial(j - d) * std::pow(h, j - d);
+    (*a)[(n - 1) * nc + d] = v / Factorial(d);
   }
+  (*a)[(n - 1) * nc] = g[n - 1];
+}
+
+}  // namespace
+
+SmoothingSpline SmoothingSpline::Fit(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                                     const Eigen::VectorXd& w,
+                                     const SmoothingSplineOptions& options,
+                                     SmoothingSplineSummary* summary) {
+  if (!options.Check()) throw UsageError("smoothing spline: invalid options");
+  if (x.size() != y.size() || (w.size() != 0 && w.size() != x.size())) {
+    throw UsageError(fmt::format("smoothing spline: {} times, {} values, {} weights", x.size(),
+                                 y.size(), w.size()));
+  }
+  const int m = options.order();
+  const UsedSamples used = SelectSamples(x, y, w);
+  const int n = static_cast<int>(used.x.size());
+  SmoothingSplineSummary sum;
+  sum.num_samples = static_cast<std::size_t>(x.size());
+  sum.num_used = static_cast<std::size_t>(n);
+  sum.gcv = kNaN;
+  NormalisedProblem np = Normalise(used, m);
+
+  SmoothingSpline spline;
+  spline.order_ = m;
+  spline.knots_ = used.x;
+  const int nc = 2 * m;
+  // Normalised Taylor coefficients per knot, and f^(m) per piece.
+  std::vector<double> a(static_cast<std::size_t>(n) * nc, 0.0);
+  std::vector<double> fm_poly(static_cast<std::size_t>(std::max(n - 1, 0)) * m, 0.0);
+  Solution sol;
+  if (n > m) {
+    np.p.Build();
+    spline.lam_ = SolveForLam(np, options, &sol, &sum) / np.lam_to_normalised;
+    MthDerivativePieces(np.p, sol, &fm_poly, &a);
+  } else {
+    // Too few samples to smooth: the polynomial through them.
+    spline.lam_ = options.lam >= 0.0 ? options.lam : 0.0;
+    sol.g = used.y;
+    sum.effective_dof = n;
+  }
+  sum.lam = spline.lam_;
+  LowerCoefficients(np.p, sol.g, fm_poly, &a);
+  RightEnd(np.p, sol.g, &a);
   // Back to the caller's units.
   spline.coeffs_.resize(a.size());
   for (int k = 0; k < n; ++k) {
-    for (int j = 0; j < nc; ++j) spline.coeffs_[k * nc + j] = a[k * nc + j] / std::pow(scale, j);
+    for (int j = 0; j < nc; ++j) {
+      spline.coeffs_[k * nc + j] = a[k * nc + j] / std::pow(np.scale, j);
+    }
   }
   spline.left_.assign(spline.coeffs_.begin(), spline.coeffs_.begin() + m);
   if (summary) *summary = sum;
