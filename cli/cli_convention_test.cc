@@ -82,7 +82,7 @@ TEST(CommandLine, EveryOutputIsTakenAsOut) {
   std::vector<std::string> leaves;
   Leaves(app, "", &leaves);
   // The walk reaches nested subcommands, and the tree is the program's (a few known ones).
-  for (const std::string& known : {"export c3d", "import c3d", "capture", "run", "smooth"}) {
+  for (const char* known : {"export c3d", "import c3d", "capture", "run", "smooth"}) {
     EXPECT_NE(std::find(leaves.begin(), leaves.end(), known), leaves.end()) << known;
   }
   EXPECT_GT(leaves.size(), 15u) << Joined(leaves);
