@@ -1,6 +1,6 @@
-// labial smooth IN.csv --out OUT.csv [--lam X]: GCV (or given-lam) smoothing splines over CSV
-// channels. labial import ema FILE --out tracks.h5: an EMA recording (Haskins .mat, EMU .json) into
-// our
+// labial smooth IN.csv --out OUT.csv [--lam X]: GCV (or given-lam) smoothing splines over the
+//   channels of a CSV.
+// labial import ema FILE --out tracks.h5: an EMA recording (Haskins .mat, EMU .json) into our
 //   track file (sensors as markers, and the smoothed parameters), phones to an annotation file.
 // labial params TRACKS --out params.h5|.csv [--manifest M] [--plot params.png]: LA, PR, ST, JA.
 #include <cmath>
