@@ -360,13 +360,14 @@ capture::StereoCalibration CalibrateFromImages(const CalibrationImages& images,
   return capture::ReadStereoCalibration(yml);
 }
 
-// The rig's calibration: its file, or from its chessboard images.
+// The rig's calibration: its file, or from its chessboard images (out_dir created first).
 capture::StereoCalibration RigCalibration(const Manifest& manifest,
                                           const std::filesystem::path& out_dir, bool force) {
   if (!manifest.rig.has_value()) {
     throw DataError(manifest.path, "",
                     "stereo items need a rig (calibration or chessboard images)");
   }
+  std::filesystem::create_directories(out_dir);
   const Rig& rig = *manifest.rig;
   if (rig.has_calibration_file()) return capture::ReadStereoCalibration(rig.calibration.path);
   if (rig.calibration_images.has_value()) {
@@ -471,7 +472,6 @@ CaptureRunSummary RunCapture(const Manifest& manifest, const std::filesystem::pa
   const std::vector<const ManifestItem*> items = StereoItems(manifest);
   run.items.resize(items.size());
   if (items.empty()) return run;
-  std::filesystem::create_directories(out_dir);
   CaptureContext context{manifest,
                          out_dir,
                          RigCalibration(manifest, out_dir, options.force),
