@@ -28,15 +28,21 @@ target_link_libraries(labial PRIVATE labial_training)
 target_sources(labial PRIVATE evaluate_command.cc)
 target_sources(labial PRIVATE synth_command.cc)
 target_sources(labial PRIVATE live_command.cc)
-target_link_libraries(labial PRIVATE labial_synthesis)
+target_link_libraries(labial PRIVATE labial_synthesis labial_plot)
 target_link_libraries(labial PRIVATE labial_faces)  # synth --format
-if(TARGET labial_plot)
-  target_link_libraries(labial PRIVATE labial_plot)
-  set_property(SOURCE synth_command.cc APPEND PROPERTY COMPILE_DEFINITIONS LABIAL_HAVE_PLOT=1)
-endif()
 # the main job: run, demo, merge
 target_sources(labial PRIVATE run_command.cc)
 target_link_libraries(labial PRIVATE labial_pipeline labial_simulator)
 target_link_libraries(labial PRIVATE labial_core CLI11::CLI11)
 labial_set_warnings(labial)
 install(TARGETS labial RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The command-line convention (cli_convention_test.cc) checked over the whole app: the test is
+# built from the program's own sources, whatever any stage adds to `labial` (main.cc aside), with
+# its links.
+labial_add_test(NAME cli_tests
+  SRCS cli_convention_test.cc
+  LINK_LIBS $<TARGET_PROPERTY:labial,LINK_LIBRARIES>)
+if(TARGET cli_tests)
+  target_sources(cli_tests PRIVATE $<FILTER:$<TARGET_PROPERTY:labial,SOURCES>,EXCLUDE,main\\.cc$>)
+endif()

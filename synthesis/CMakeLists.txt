@@ -1,6 +1,6 @@
 # labial_synthesis: timed phonemes -> reference sigmoids (retrieved or completed) -> temporal and
 # amplitude adaptation -> spline -> trajectories; evaluation against measured tracks and a
-# Cohen & Massaro baseline. See DESIGN.md.
+# Cohen & Massaro baseline. See docs/architecture.md.
 labial_add_library(NAME labial_synthesis
   SRCS
     amplitude_adaptation.h amplitude_adaptation.cc
@@ -16,11 +16,7 @@ labial_add_library(NAME labial_synthesis
     window_model.h window_model.cc
     model_choice.h model_choice.cc
   PUBLIC_LINK_LIBS labial_training labial_core
-  PRIVATE_LINK_LIBS NLopt::nlopt Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json)
-if(TARGET labial_plot)
-  target_link_libraries(labial_synthesis PRIVATE labial_plot)
-  target_compile_definitions(labial_synthesis PRIVATE LABIAL_HAVE_PLOT=1)
-endif()
+  PRIVATE_LINK_LIBS labial_plot NLopt::nlopt Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json)
 
 labial_add_test(NAME synthesis_tests
   SRCS
@@ -36,9 +32,6 @@ labial_add_test(NAME synthesis_tests
     window_model_test.cc
     testing/synthetic_speaker.h testing/synthetic_speaker.cc
   LINK_LIBS labial_synthesis labial_training nlohmann_json::nlohmann_json fmt::fmt)
-if(TARGET synthesis_tests AND TARGET labial_plot)
-  target_compile_definitions(synthesis_tests PRIVATE LABIAL_HAVE_PLOT=1)
-endif()
 
 # `labial evaluate` run as a user runs it (skipped when the labial program is not built).
 labial_add_test(NAME synthesis_command_tests

@@ -11,9 +11,7 @@
 #include "core/error.h"
 #include "core/html.h"
 #include "core/log.h"
-#ifdef LABIAL_HAVE_PLOT
 #include "plot/plot.h"
-#endif
 
 namespace labial {
 namespace {
@@ -529,10 +527,7 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
     ReportFinish(progress);
   }
 
-  bool plots = options.plots && !out_dir.empty();
-#ifndef LABIAL_HAVE_PLOT
-  plots = false;
-#endif
+  const bool plots = options.plots && !out_dir.empty();
   if (!out_dir.empty()) std::filesystem::create_directories(out_dir / "items");
   enum { kLabial, kAblation, kBaseline, kWindow, kAuto };
   std::vector<Slot> slots(5);
@@ -630,7 +625,6 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
       e.tracks_csv = "items/" + item.id + ".csv";
       WriteFileAtomically(out_dir / e.tracks_csv, ItemCsv(measured, slots));
     }
-#ifdef LABIAL_HAVE_PLOT
     if (plots) {
       std::vector<plot::NamedTrack> tracks;
       tracks.push_back({"measured", rate, t0, measured.values, false});
@@ -652,7 +646,6 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
                                        tracks, marks),
                      1400, 1000);
     }
-#endif
     summary.items.push_back(std::move(e));
     ReportAdvance(progress);
   }
