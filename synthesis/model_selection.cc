@@ -429,13 +429,32 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   set.synthesis = settings;
   set.closure = MeasureClosure(items, inventory);
   if (options.other_models) {
-    ReportStart(progress, "other models", 2);
-    set.dominance =
-        CohenMassaroModel::Fit(Copies(items), set, inventory, options.dominance).ToData();
-    ReportAdvance(progress);
+    // The final dominance fit and the window model (its cross-validation included) side by side.
+    ReportStart(progress, "other models", 1);
+    DominanceModelData dominance_data;
+    std::exception_ptr dominance_error;
+    std::thread dominance_thread([&] {
+      try {
+        dominance_data =
+            CohenMassaroModel::Fit(Copies(items), set, inventory, options.dominance).ToData();
+      } catch (...) {
+        dominance_error = std::current_exception();
+      }
+    });
     WindowModelOptions window = options.window;
     window.threads = options.threads;
-    set.window = FitWindowModel(items, fold_of, options.folds, inventory, window, &summary.window);
+    WindowModelData window_data;
+    try {
+      window_data =
+          FitWindowModel(items, fold_of, options.folds, inventory, window, &summary.window);
+    } catch (...) {
+      dominance_thread.join();
+      throw;
+    }
+    dominance_thread.join();
+    if (dominance_error) std::rethrow_exception(dominance_error);
+    set.dominance = std::move(dominance_data);
+    set.window = std::move(window_data);
     ReportFinish(progress);
     Pool dominance;
     for (const Pool& pool : dominance_pools) {

@@ -134,8 +134,8 @@ int Middle(std::size_t n) { return static_cast<int>(n / 2); }
 
 }  // namespace
 
-const std::vector<std::string>& WindowFeatures::Names() {
-  static const std::vector<std::string> names = [] {
+std::vector<std::string> WindowFeatures::Names() const {
+  std::vector<std::string> names = [] {
     std::vector<std::string> n = {"pause", "vowel", "semivowel", "consonant"};
     for (int p = static_cast<int>(Place::kBilabial); p <= static_cast<int>(Place::kGlottal); ++p) {
       n.push_back(std::string("place=") + FeatureName(static_cast<Place>(p)));
@@ -149,14 +149,15 @@ const std::vector<std::string>& WindowFeatures::Names() {
     }
     return n;
   }();
+  for (const Phoneme& p : inventory_.phonemes()) names.push_back("phoneme=" + p.symbol);
   return names;
 }
 
 WindowFeatures::WindowFeatures(const Inventory& inventory) : inventory_(inventory) {
   static_assert(kPlaceBase + kNumPlaces == kMannerBase && kNasal + 1 == kPosition &&
                 kPosition + 1 == kDuration);
-  const int f = Size();
   const std::vector<Phoneme>& phonemes = inventory.phonemes();
+  const int f = kDuration + 1 + static_cast<int>(phonemes.size());
   static_ = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(phonemes.size()) + 1, f);
   for (std::size_t i = 0; i < phonemes.size(); ++i) {
     const Phoneme& ph = phonemes[i];
@@ -176,6 +177,7 @@ WindowFeatures::WindowFeatures(const Inventory& inventory) : inventory_(inventor
     if (ph.rounding == Rounding::kRounded) row(kRounded) = 1.0;
     if (ph.rounding == Rounding::kUnrounded) row(kUnrounded) = 1.0;
     if (ph.nasal) row(kNasal) = 1.0;
+    row(kDuration + 1 + static_cast<Eigen::Index>(i)) = 1.0;
   }
   static_(PauseCode(), 0) = 1.0;
 }
@@ -390,7 +392,7 @@ Eigen::MatrixXd Solve(const Normal& normal, const Layout& layout, int k, double 
   // A tiny floor keeps features never seen in training (all-zero rows) determined.
   a.diagonal().array() += 1e-12;
   const Eigen::MatrixXd b = normal.xty(idx, Eigen::all) / n;
-  return a.ldlt().solve(b);
+  return a.llt().solve(b);
 }
 
 // The held-out frames of one fold: every frame of its items, with the cells around it.
@@ -480,7 +482,7 @@ WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
   }
   const WindowFeatures features(inventory);
   FitContext cx{items, fold_of, folds, options, features, {}, 0, {}};
-  cx.layout.features = WindowFeatures::Size();
+  cx.layout.features = features.Size();
   cx.layout.max_context =
       *std::max_element(options.context_steps.begin(), options.context_steps.end());
   cx.max_output = *std::max_element(options.output_steps.begin(), options.output_steps.end());
@@ -560,7 +562,7 @@ WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
   WindowModelData data;
   data.fitted = true;
   data.step_s = options.step_s;
-  data.features = WindowFeatures::Names();
+  data.features = features.Names();
   data.method =
       folds >= 2 ? fmt::format(
                        "K, L and lambda per parameter by {}-fold "
@@ -590,7 +592,7 @@ WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
 WindowModel::WindowModel(const WindowModelData& data, const Inventory& inventory)
     : data_(data), features_(inventory) {
   if (!data.fitted) throw DataError("", "/models/window", "the reference set has no window model");
-  if (data.features != WindowFeatures::Names()) {
+  if (data.features != features_.Names()) {
     throw DataError("", "/models/window/features",
                     "the window model's features are not this labial's (trained by another "
                     "version); retrain the reference set");
@@ -598,7 +600,7 @@ WindowModel::WindowModel(const WindowModelData& data, const Inventory& inventory
   for (int p = 0; p < kNumLabialParams; ++p) {
     const WindowParamModel& m = data_.params[p];
     if (!m.fitted) continue;
-    const int f = WindowFeatures::Size();
+    const int f = features_.Size();
     if (m.weights.rows() != (2 * m.context_steps + 1) * f + 1 ||
         m.weights.cols() != 2 * m.output_steps + 1) {
       throw DataError(

@@ -42,7 +42,7 @@ struct WindowModelOptions {
   // the middle candidate of each list.
   std::vector<int> context_steps = {3, 6, 9};
   std::vector<int> output_steps = {0, 2, 4};
-  std::vector<double> ridge = {1e-4, 1e-3, 1e-2, 1e-1};
+  std::vector<double> ridge = {1e-5, 1e-4, 1e-3};
   // Training samples at every n-th frame of the items (>= 1); held-out errors on every frame.
   int frame_stride = 2;
   // Threads for the folds (0: one per core); the result is the same for any number.
@@ -55,7 +55,9 @@ struct WindowModelOptions {
 // The phonetic features of one time: pause; class (vowel, semivowel, consonant); place and manner
 // (one-hot, from the inventory); voiced; a vowel's openness (close 0 .. open 1) and backness
 // (front 0 .. back 1); rounded, unrounded; nasal; the position within the phone (0 .. 1) and the
-// phone's duration (in 0.1 s, at most 3).
+// phone's duration (in 0.1 s, at most 3); then the phoneme itself, one-hot over the inventory
+// (a linear model needs it to give each phoneme its own shape; the shared features carry what
+// phonemes have in common, and ridge shrinks towards them).
 class WindowFeatures {
  public:
   // What the features of a time depend on: the phoneme (its index in the inventory, or the
@@ -65,8 +67,9 @@ class WindowFeatures {
     double position = 0.5;
     double duration = 3.0;
   };
-  static const std::vector<std::string>& Names();
-  static int Size() { return static_cast<int>(Names().size()); }
+  // "pause", ..., "duration", "phoneme=a", ...
+  std::vector<std::string> Names() const;
+  int Size() const { return static_cast<int>(static_.cols()); }
   static constexpr int kPosition = 30;  // index of the position feature
   static constexpr int kDuration = 31;  // index of the duration feature
 
@@ -126,7 +129,8 @@ std::vector<int> ItemFolds(const std::vector<const TrainingItem*>& items, int fo
 // must outlive the model. Thread-safe.
 class WindowModel {
  public:
-  // Throws DataError when `data` is not fitted or its feature names are not this labial's.
+  // Throws DataError when `data` is not fitted or its feature names are not this labial's and
+  // this inventory's.
   WindowModel(const WindowModelData& data, const Inventory& inventory);
 
   // Predicted tracks of `phones` on the grid start_s + k / rate_hz, k < num_frames (parameters

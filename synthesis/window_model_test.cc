@@ -59,7 +59,7 @@ TEST(WindowModelOptions, RejectsEmptyCandidatesAndNonPositiveRidge) {
 TEST(WindowFeatures, FromTheInventory) {
   const Inventory inventory = Inventory::Load("fr");
   const WindowFeatures features(inventory);
-  const std::vector<std::string>& names = WindowFeatures::Names();
+  const std::vector<std::string> names = features.Names();
   ASSERT_EQ(names[WindowFeatures::kPosition], "position");
   ASSERT_EQ(names[WindowFeatures::kDuration], "duration");
   const auto index = [&](const std::string& name) {
@@ -76,6 +76,9 @@ TEST(WindowFeatures, FromTheInventory) {
   EXPECT_EQ(s(u, index("backness")), 1.0);
   EXPECT_EQ(s(inventory.Index("a"), index("openness")), 1.0);
   EXPECT_EQ(s(features.PauseCode(), index("pause")), 1.0);
+  EXPECT_EQ(s(p, index("phoneme=p")), 1.0);
+  EXPECT_EQ(s(p, index("phoneme=b")), 0.0);
+  EXPECT_EQ(features.Size(), static_cast<int>(names.size()));
 
   std::vector<Phone> phones = {{0.1, 0.2, "a", false, "a"}, {0.2, 0.3, "p", false, "p"}};
   EXPECT_EQ(features.At(phones, 0.05).code, features.PauseCode());
@@ -178,7 +181,7 @@ TEST(WindowModel, AveragesOverlappingWindowsOnAnyGrid) {
   const int n = 40;
   const ParamTracks fine = model.Predict(phones, start, 2 * n, 2.0 / step);
   const ParamTracks coarse = model.Predict(phones, start, n, 1.0 / step);
-  const int f = WindowFeatures::Size(), k = m.context_steps, l_max = m.output_steps;
+  const int f = features.Size(), k = m.context_steps, l_max = m.output_steps;
   for (int i = 0; i < n; ++i) {
     const double t = start + i * step;
     // The explicit mean of the windows centred at t - l step, output l.
