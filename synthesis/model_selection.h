@@ -53,7 +53,13 @@ struct ModelSelectionOptions {
   // same folds, and the per-parameter choice of `auto` (ReferenceSet::choice): the model of least
   // pooled held-out RMSE (the paper's model for its best candidate; ties go to the paper's).
   bool other_models = true;
-  CohenMassaroOptions dominance;
+  // At most 4000 training frames per parameter for the dominance fits (5 of them: one per fold
+  // and the final one), half the evaluation's default: the training time.
+  CohenMassaroOptions dominance = [] {
+    CohenMassaroOptions o;
+    o.max_frames = 4000;
+    return o;
+  }();
   WindowModelOptions window;
   bool Check() const;
   // Every option that can change the choice, one "name" -> "value" each (threads cannot): the

@@ -40,7 +40,7 @@ struct WindowModelOptions {
   // Candidates for K (input frames on each side) and L (output frames on each side), >= 0, and
   // for lambda (> 0). Each parameter takes the combination of least held-out RMSE; without folds,
   // the middle candidate of each list.
-  std::vector<int> context_steps = {3, 6, 9};
+  std::vector<int> context_steps = {4, 8};
   std::vector<int> output_steps = {0, 2, 4};
   std::vector<double> ridge = {1e-5, 1e-4, 1e-3};
   // Training samples at every n-th frame of the items (>= 1); held-out errors on every frame.
