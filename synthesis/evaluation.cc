@@ -638,9 +638,6 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
       if (summary.has_baseline) {
         tracks.push_back({"Cohen & Massaro", rate, t0, slots[kBaseline].tracks.values, true});
       }
-      if (summary.has_window) {
-        tracks.push_back({"window", rate, t0, slots[kWindow].tracks.values, true});
-      }
       std::vector<plot::PhoneMark> marks;
       for (const Phone& p : item.phones.phones) {
         marks.push_back({p.start_s, p.end_s, p.pause ? std::string() : p.symbol});

@@ -109,8 +109,8 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& items,
                                      TrainingSummary* training_summary,
                                      ModelSelectionSummary* summary);
 
-// The other two models without cross-validation (the window model's middle candidates), the
-// closure and an undecided choice (auto = paper), for a set trained without selection. Items of
+// The other two models without cross-validation (the window model's first K, middle L and lambda),
+// the closure and an undecided choice (auto = paper), for a set trained without selection. Items of
 // the test split are skipped when training.train_split_only.
 void FitOtherModels(const std::vector<TrainingItem>& items, const Inventory& inventory,
                     const TrainingOptions& training, const ModelSelectionOptions& options,

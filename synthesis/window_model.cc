@@ -546,7 +546,7 @@ WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
       summary.chosen[p] = best;
     }
   } else {
-    WindowCandidate c{options.context_steps[Middle(options.context_steps.size())],
+    WindowCandidate c{options.context_steps.front(),
                       options.output_steps[Middle(options.output_steps.size())],
                       options.ridge[Middle(options.ridge.size())],
                       {},

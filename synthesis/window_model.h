@@ -39,7 +39,7 @@ struct WindowModelOptions {
   double step_s = 0.025;
   // Candidates for K (input frames on each side) and L (output frames on each side), >= 0, and
   // for lambda (> 0). Each parameter takes the combination of least held-out RMSE; without folds,
-  // the middle candidate of each list.
+  // the first K (the smallest set) and the middle L and lambda.
   std::vector<int> context_steps = {4, 8};
   std::vector<int> output_steps = {0, 2, 4};
   std::vector<double> ridge = {1e-5, 1e-4, 1e-3};
@@ -98,7 +98,7 @@ struct WindowCandidate {
 };
 
 struct WindowModelSummary {
-  int folds = 0;             // 0: no cross-validation (the middle candidates)
+  int folds = 0;             // 0: no cross-validation (first K, middle L and lambda)
   std::size_t samples = 0;   // training windows of the final fit
   std::size_t features = 0;  // inputs of the largest window
   std::vector<WindowCandidate> candidates;
