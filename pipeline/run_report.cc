@@ -229,12 +229,12 @@ void ModelsSection(const RunOptions& options, Report* report) {
   std::vector<std::vector<std::string>> rows;
   for (const auto& model : json["comparison"]) {
     if (!model.contains("parameters")) continue;
-    std::vector<std::string> row = {model.value("model", "?"), Fixed(number(model, "rmse_percent"), 2),
+    std::vector<std::string> row = {model.value("model", "?"),
+                                    Fixed(number(model, "rmse_percent"), 2),
                                     Fixed(number(model, "r"), 3)};
     for (const char* p : {"LA", "PR", "ST", "JA"}) {
-      row.push_back(Fixed(number(model["parameters"].value(p, nlohmann::json::object()),
-                                 "rmse_percent"),
-                          2));
+      row.push_back(
+          Fixed(number(model["parameters"].value(p, nlohmann::json::object()), "rmse_percent"), 2));
     }
     row.push_back(Fixed(100.0 * number(model, "closed_frames_held"), 1));
     rows.push_back(std::move(row));
@@ -250,9 +250,9 @@ void ModelsSection(const RunOptions& options, Report* report) {
     choice.push_back({param, node.value("model", "?"), Fixed(number(cv, "paper"), 2),
                       Fixed(number(cv, "dominance"), 2), Fixed(number(cv, "window"), 2)});
   }
-  report->Table({"parameter", "auto uses", "paper CV RMSE %", "dominance CV RMSE %",
-                 "window CV RMSE %"},
-                choice);
+  report->Table(
+      {"parameter", "auto uses", "paper CV RMSE %", "dominance CV RMSE %", "window CV RMSE %"},
+      choice);
 }
 
 }  // namespace
