@@ -53,7 +53,13 @@ struct ModelSelectionOptions {
   // same folds, and the per-parameter choice of `auto` (ReferenceSet::choice): the model of least
   // pooled held-out RMSE (the paper's model for its best candidate; ties go to the paper's).
   bool other_models = true;
-  CohenMassaroOptions dominance;
+  // At most 4000 training frames per parameter for the dominance fits (5 of them: one per fold
+  // and the final one), half the evaluation's default: the training time.
+  CohenMassaroOptions dominance = [] {
+    CohenMassaroOptions o;
+    o.max_frames = 4000;
+    return o;
+  }();
   WindowModelOptions window;
   bool Check() const;
   // Every option that can change the choice, one "name" -> "value" each (threads cannot): the
@@ -103,8 +109,8 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& items,
                                      TrainingSummary* training_summary,
                                      ModelSelectionSummary* summary);
 
-// The other two models without cross-validation (the window model's middle candidates), the
-// closure and an undecided choice (auto = paper), for a set trained without selection. Items of
+// The other two models without cross-validation (the window model's first K, middle L and lambda),
+// the closure and an undecided choice (auto = paper), for a set trained without selection. Items of
 // the test split are skipped when training.train_split_only.
 void FitOtherModels(const std::vector<TrainingItem>& items, const Inventory& inventory,
                     const TrainingOptions& training, const ModelSelectionOptions& options,
