@@ -219,33 +219,6 @@ void AddModelFlags(CLI::App* sub, ModelFlags* f) {
       ->capture_default_str();
 }
 
-// The tracks of `request`: the paper's synthesis as it is where it is used, the other models on
-// its grid (the phones' times scaled by the speech rate as the paper's model scales them).
-ParamTracks SynthesizeWithModel(const ModelFlags& f, const ReferenceSet& refset,
-                                const Inventory& inventory, const SynthesisOptions& options,
-                                const PhoneSequence& phones, const SynthesisResult& paper,
-                                std::string* description) {
-  ModelRequest request = ModelRequest::kAuto;
-  if (!ParseModelRequest(f.model, &request)) {
-    throw UsageError("--model " + f.model + ": paper, dominance, window or auto");
-  }
-  const ModelPredictor predictor(refset, inventory, options);
-  const std::array<SynthesisModel, kNumLabialParams> models = predictor.Resolve(request);
-  *description = ModelPredictor::Describe(models);
-  std::array<ParamTracks, kNumSynthesisModels> others;
-  std::array<const ParamTracks*, kNumSynthesisModels> tracks{};
-  tracks[static_cast<int>(SynthesisModel::kPaper)] = &paper.tracks;
-  const PhoneSequence scaled = ScalePhones(phones, options.speech_rate);
-  for (SynthesisModel m : models) {
-    const int mi = static_cast<int>(m);
-    if (tracks[mi] != nullptr) continue;
-    others[mi] = predictor.Predict(m, scaled, paper.tracks.start_s, paper.tracks.num_frames(),
-                                   paper.tracks.rate_hz);
-    tracks[mi] = &others[mi];
-  }
-  return ComposeTracks(models, tracks);
-}
-
 // --- end of --model ------------------------------------------------------------------------
 
 struct SynthFlags {
@@ -301,8 +274,12 @@ void SetupSynth(CLI::App& app) {
     const Synthesizer synthesizer(refset, inventory, options);
     SynthesisResult result = synthesizer.Synthesize(phones);
     std::string models;
-    result.tracks =
-        SynthesizeWithModel(f->model, refset, inventory, options, phones, result, &models);
+    ModelRequest request = ModelRequest::kAuto;
+    if (!ParseModelRequest(f->model.model, &request)) {
+      throw UsageError("--model " + f->model.model + ": paper, dominance, window or auto");
+    }
+    const ModelPredictor predictor(refset, inventory, options);
+    result.tracks = SynthesizeWithModel(predictor, request, options, phones, result, &models);
     const std::string name = f->in.empty() ? "text" : std::filesystem::path(f->in).stem().string();
     if (!WriteFaceExportIfAsked(f->face_export, f->out, result.tracks,
                                 OnOutputClock(phones, options.speech_rate), refset, inventory,

@@ -648,6 +648,7 @@ std::string TrainStage(const Manifest& manifest, const Manifest& trained, const 
   } else {
     set = TrainReferenceSet(items, inventory, options.training, MetadataFor(manifest), progress,
                             &summary->training);
+    FitOtherModels(items, inventory, options.training, options.selection, &set);
   }
   // Once, for the set kept (every candidate and fold of the selection logs its own at debug).
   const StOnPrDependency& d = set.constraints.st_on_pr;

@@ -80,6 +80,7 @@ class Synthesizer:
         hyperarticulation: float = 1.0,
         adaptation: bool = True,
         method: Literal["exact", "bobyqa", "newuoa", "praxis"] = "exact",
+        model: Literal["paper", "dominance", "window", "auto"] = "auto",
         lang: str | None = None,
         map: _Path | None = None,
     ) -> None: ...

@@ -179,11 +179,69 @@ py::dict PaperModel(const ReferenceSet& set) {
   return d;
 }
 
+// Cohen & Massaro's dominance model as fitted in training: per parameter its phonemes' targets and
+// dominance parameters (columns).
+py::object DominanceModel(const ReferenceSet& set) {
+  const DominanceModelData& m = set.dominance;
+  if (!m.fitted) return py::none();
+  py::dict d, params;
+  d["exponent"] = m.exponent;
+  d["window_s"] = m.window_s;
+  for (LabialParam p : kAllLabialParams) {
+    const auto i = static_cast<std::size_t>(p);
+    if (!m.available[i]) continue;
+    py::list phoneme, target, log_alpha, anticipation, carryover, offset, resistant;
+    for (const DominancePhoneme& ph : m.phonemes[i]) {
+      phoneme.append(ph.phoneme);
+      target.append(ph.target_mm);
+      log_alpha.append(ph.log_alpha);
+      anticipation.append(ph.log_theta_anticipation);
+      carryover.append(ph.log_theta_carryover);
+      offset.append(ph.offset_s);
+      resistant.append(ph.resistant);
+    }
+    py::dict t;
+    t["phoneme"] = phoneme;
+    t["target_mm"] = target;
+    t["log_alpha"] = log_alpha;
+    t["log_theta_anticipation"] = anticipation;
+    t["log_theta_carryover"] = carryover;
+    t["offset_s"] = offset;
+    t["resistant"] = resistant;
+    params[LabialParamName(p)] = t;
+  }
+  d["parameters"] = params;
+  return d;
+}
+
+// The sliding-window regression: its frame step, features and, per parameter, K, L, lambda.
+py::object WindowModelDict(const ReferenceSet& set) {
+  const WindowModelData& m = set.window;
+  if (!m.fitted) return py::none();
+  py::dict d, params;
+  d["step_s"] = m.step_s;
+  d["features"] = m.features;
+  d["method"] = m.method;
+  for (LabialParam p : kAllLabialParams) {
+    const WindowParamModel& w = m.params[static_cast<std::size_t>(p)];
+    if (!w.fitted) continue;
+    py::dict t;
+    t["context_steps"] = w.context_steps;
+    t["output_steps"] = w.output_steps;
+    t["ridge"] = w.ridge;
+    params[LabialParamName(p)] = t;
+  }
+  d["parameters"] = params;
+  return d;
+}
+
 // One entry per synthesis model the set can hold: name -> what describes it. A model the set
 // does not hold returns None and is left out. Add a line here for each new model.
 const std::vector<std::pair<const char*, py::object (*)(const ReferenceSet&)>>& ModelTable() {
   static const std::vector<std::pair<const char*, py::object (*)(const ReferenceSet&)>> table = {
       {"paper", [](const ReferenceSet& set) -> py::object { return PaperModel(set); }},
+      {"dominance", DominanceModel},
+      {"window", WindowModelDict},
   };
   return table;
 }
@@ -194,6 +252,20 @@ py::dict Models(const ReferenceSetHandle& h) {
     py::object model = describe(*h.set);
     if (!model.is_none()) d[name] = model;
   }
+  // What `auto` uses per parameter, with each model's cross-validated RMSE (% of range).
+  const ModelChoice& choice = h.set->choice;
+  py::dict automatic;
+  for (LabialParam p : kAllLabialParams) {
+    const auto i = static_cast<std::size_t>(p);
+    py::dict entry, cv;
+    entry["model"] = SynthesisModelName(choice.decided ? choice.model[i] : SynthesisModel::kPaper);
+    for (SynthesisModel m : kAllSynthesisModels) {
+      cv[SynthesisModelName(m)] = choice.cv_rmse_percent[i][static_cast<std::size_t>(m)];
+    }
+    entry["cv_rmse_percent"] = cv;
+    automatic[LabialParamName(p)] = entry;
+  }
+  d["auto"] = automatic;
   return d;
 }
 

@@ -16,6 +16,7 @@
 #include "python/bindings.h"
 #include "python/logging_bridge.h"
 #include "python/refset_handle.h"
+#include "synthesis/model_choice.h"
 #include "synthesis/synthesizer.h"
 #include "synthesis/trajectory_io.h"
 
@@ -26,12 +27,13 @@ namespace {
 struct SynthesizerConfig {
   SynthesisOptions options;
   std::string method = "exact";
-  std::string lang;                // empty: the reference set's
-  std::filesystem::path user_map;  // overriding the built-in symbol maps
+  ModelRequest model = ModelRequest::kAuto;  // --model
+  std::string lang;                          // empty: the reference set's
+  std::filesystem::path user_map;            // overriding the built-in symbol maps
 };
 
 // The command's flags, by their Python names: --rate, --speech-rate, --hyper, --no-adaptation,
-// --adaptation-method, --lang, --map.
+// --adaptation-method, --model, --lang, --map.
 SynthesizerConfig ReadOptions(const py::kwargs& kwargs) {
   SynthesizerConfig c;
   const KwargSetters setters = {
@@ -40,6 +42,14 @@ SynthesizerConfig ReadOptions(const py::kwargs& kwargs) {
       {"hyperarticulation", [&](py::handle v) { c.options.hyperarticulation = v.cast<double>(); }},
       {"adaptation", [&](py::handle v) { c.options.amplitude_adaptation = v.cast<bool>(); }},
       {"method", [&](py::handle v) { c.method = v.cast<std::string>(); }},
+      {"model",
+       [&](py::handle v) {
+         const std::string name = v.cast<std::string>();
+         if (!ParseModelRequest(name, &c.model)) {
+           throw UsageError("Synthesizer: model='" + name +
+                            "': expected paper, dominance, window or auto");
+         }
+       }},
       {"lang", [&](py::handle v) { c.lang = v.cast<std::string>(); }},
       {"map", [&](py::handle v) { c.user_map = v.cast<std::filesystem::path>(); }},
   };
@@ -76,6 +86,15 @@ class PySynthesizer {
     map_ = SymbolMap::AllBuiltin(inventory_->language());
     if (!config_.user_map.empty()) map_.MergeOverriding(SymbolMap::LoadFile(config_.user_map));
     synthesizer_ = std::make_unique<Synthesizer>(*refset_, *inventory_, config_.options);
+    predictor_ = std::make_unique<ModelPredictor>(*refset_, *inventory_, config_.options);
+    predictor_->Resolve(config_.model);  // a model the set does not hold: UsageError now
+  }
+
+  // As `labial synth --model`: the paper's synthesis, then each parameter from its model.
+  ParamTracks Tracks(const PhoneSequence& sequence) const {
+    const SynthesisResult paper = synthesizer_->Synthesize(sequence);
+    return SynthesizeWithModel(*predictor_, config_.model, config_.options, sequence, paper,
+                               nullptr);
   }
 
   py::dict Synthesize(py::handle phones) const {
@@ -84,7 +103,7 @@ class PySynthesizer {
     {
       py::gil_scoped_release release;
       const PhoneSequence sequence = MapTier(tier, *inventory_, map_);
-      tracks = synthesizer_->Synthesize(sequence).tracks;
+      tracks = Tracks(sequence);
     }
     return TracksDict(std::move(tracks));
   }
@@ -93,7 +112,7 @@ class PySynthesizer {
   std::string Csv(py::handle phones) const {
     const Tier tier = TierFromPython(phones);
     py::gil_scoped_release release;
-    return TrajectoryCsv(synthesizer_->Synthesize(MapTier(tier, *inventory_, map_)).tracks);
+    return TrajectoryCsv(Tracks(MapTier(tier, *inventory_, map_)));
   }
 
   py::dict Options() const {
@@ -103,6 +122,7 @@ class PySynthesizer {
     d["hyperarticulation"] = config_.options.hyperarticulation;
     d["adaptation"] = config_.options.amplitude_adaptation;
     d["method"] = config_.method;
+    d["model"] = ModelRequestName(config_.model);
     d["lang"] = inventory_->language();
     d["map"] = config_.user_map.empty() ? py::object(py::none()) : py::cast(config_.user_map);
     return d;
@@ -128,6 +148,7 @@ class PySynthesizer {
   std::unique_ptr<Inventory> inventory_;
   SymbolMap map_;
   std::unique_ptr<Synthesizer> synthesizer_;
+  std::unique_ptr<ModelPredictor> predictor_;
 };
 
 }  // namespace
@@ -139,7 +160,8 @@ void BindSynthesis(py::module_& m) {
            R"doc(Synthesizer(refset, **options). Options, as `labial synth`'s flags:
 rate (Hz, --rate, default 120), speech_rate (--speech-rate, 1), hyperarticulation (--hyper, 1),
 adaptation (False: --no-adaptation), method ("exact", "bobyqa", "newuoa", "praxis":
---adaptation-method), lang (--lang, default the set's language), map (--map: a user symbol map
+--adaptation-method), model ("paper", "dominance", "window", "auto": --model, default auto),
+lang (--lang, default the set's language), map (--map: a user symbol map
 file). An unknown option is a TypeError; a value out of range a labial.UsageError.)doc")
       .def(
           "synthesize",

@@ -165,4 +165,23 @@ PhoneSequence ScalePhones(const PhoneSequence& phones, double speech_rate) {
   return out;
 }
 
+ParamTracks SynthesizeWithModel(const ModelPredictor& predictor, ModelRequest request,
+                                const SynthesisOptions& options, const PhoneSequence& phones,
+                                const SynthesisResult& paper, std::string* description) {
+  const std::array<SynthesisModel, kNumLabialParams> models = predictor.Resolve(request);
+  if (description != nullptr) *description = ModelPredictor::Describe(models);
+  std::array<ParamTracks, kNumSynthesisModels> others;
+  std::array<const ParamTracks*, kNumSynthesisModels> tracks{};
+  tracks[static_cast<int>(SynthesisModel::kPaper)] = &paper.tracks;
+  const PhoneSequence scaled = ScalePhones(phones, options.speech_rate);
+  for (SynthesisModel m : models) {
+    const int mi = static_cast<int>(m);
+    if (tracks[mi] != nullptr) continue;
+    others[mi] = predictor.Predict(m, scaled, paper.tracks.start_s, paper.tracks.num_frames(),
+                                   paper.tracks.rate_hz);
+    tracks[mi] = &others[mi];
+  }
+  return ComposeTracks(models, tracks);
+}
+
 }  // namespace labial

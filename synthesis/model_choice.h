@@ -68,6 +68,14 @@ ParamTracks ComposeTracks(const std::array<SynthesisModel, kNumLabialParams>& mo
 // paper's synthesizer does), for the models that take times as given.
 PhoneSequence ScalePhones(const PhoneSequence& phones, double speech_rate);
 
+// What `labial synth --model` writes: the tracks of `request`, each parameter from its resolved
+// model, on the grid of the paper's synthesis `paper` of `phones` (the paper's tracks as they are
+// where that model is used; the others predicted with the phones scaled by the speech rate, as
+// the paper's model scales them). `description` (may be null) receives Describe() of the models.
+ParamTracks SynthesizeWithModel(const ModelPredictor& predictor, ModelRequest request,
+                                const SynthesisOptions& options, const PhoneSequence& phones,
+                                const SynthesisResult& paper, std::string* description);
+
 }  // namespace labial
 
 #endif  // LABIAL_SYNTHESIS_MODEL_CHOICE_H_

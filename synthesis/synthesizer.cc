@@ -879,6 +879,12 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline, d
   std::vector<double> knot_values;
   knot_values.reserve(static_cast<std::size_t>(last_knot - first_knot + 1));
   for (long m = first_knot; m <= last_knot; ++m) knot_values.push_back(curve(m * h));
+  // Lip contact is a physical limit: LA never below the speaker's closure (measured in training).
+  // Sigmoids into a closure may carry asymptotes beyond contact (a virtual target), and the
+  // amplitude adaptation may shift them further; PCHIP keeps the curve within its knots.
+  if (param == LabialParam::kLA && Finite(refset_.closure.la_mm)) {
+    for (double& v : knot_values) v = std::max(v, refset_.closure.la_mm);
+  }
   const UniformPchip spline(static_cast<double>(first_knot) * h, h, std::move(knot_values));
   for (std::size_t f = 0; f < num_frames; ++f) {
     result->tracks.values(static_cast<Eigen::Index>(f), pi) =

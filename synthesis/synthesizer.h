@@ -17,7 +17,9 @@
 //  4. temporal adaptation (t0 kept at its relative position between the end of the first phoneme
 //     and the onset of the last; RelativeT0::Absolute);
 //  5. amplitude adaptation (Eq. 2, synthesis/amplitude_adaptation.h);
-//  6. a spline through the concatenated sigmoids, sampled at any rate.
+//  6. a spline through the concatenated sigmoids, sampled at any rate; LA never below the
+//     speaker's closure (ReferenceSet::closure, measured in training), lip contact being a
+//     physical limit.
 //
 // Concatenation: sigmoid i of a parameter rules the time from the centre of its first phoneme
 // (tmin) to the centre of its last (tmax); before the first transition and after the last the

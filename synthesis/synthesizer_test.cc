@@ -254,6 +254,28 @@ TEST_F(SynthesizerTest, BilabialClosesAndOutputCoversTheSequence) {
   EXPECT_EQ(r.units.front().kind, "VCV");
 }
 
+// A sigmoid into /p/ whose asymptote lies beyond contact (a virtual target) makes LA go below the
+// closure; with the speaker's closure measured in the set, lip contact stops it there.
+TEST_F(SynthesizerTest, LipContactStopsLaAtTheSpeakersClosure) {
+  AddSigmoid(LabialParam::kLA, "a p", 16.0, -4.0, 80.0, 0.0, 0.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "p a", -4.0, 16.0, 80.0, 0.0, 0.0, 0.0);
+  const PhoneSequence phones = Phones({{"a", 0.15}, {"p", 0.12}, {"a", 0.15}});
+  SynthesisOptions options;
+  options.amplitude_adaptation = false;  // the sigmoids as recorded, beyond contact
+  const double free_min =
+      Synthesizer(refset_, inventory_, options).Synthesize(phones).tracks.values.col(0).minCoeff();
+  EXPECT_LT(free_min, -3.0);
+  refset_.closure.la_mm = 0.5;
+  refset_.closure.segments = 3;
+  for (const bool adaptation : {false, true}) {
+    options.amplitude_adaptation = adaptation;
+    const SynthesisResult r = Synthesizer(refset_, inventory_, options).Synthesize(phones);
+    EXPECT_GE(r.tracks.values.col(0).minCoeff(), 0.5) << adaptation;
+    EXPECT_NEAR(At(r.tracks, LabialParam::kLA, 0.21), 0.5, 1e-9) << adaptation;  // at contact
+    EXPECT_GT(At(r.tracks, LabialParam::kLA, 0.075), 14.0) << adaptation;  // the vowels untouched
+  }
+}
+
 TEST_F(SynthesizerTest, AmplitudeAdaptationRemovesJunctionJumps) {
   // Recorded in other contexts: /a p/ ends at 3 mm, /p a/ starts at 0 mm, and /a/ here would
   // start 2 mm above its isolated value.

@@ -22,6 +22,9 @@ OPTION_CASES = [
     ),
     ({"adaptation": False}, ["--no-adaptation"]),
     ({"method": "bobyqa"}, ["--adaptation-method", "bobyqa"]),
+    ({"model": "paper"}, ["--model", "paper"]),
+    ({"model": "dominance"}, ["--model", "dominance"]),
+    ({"model": "window"}, ["--model", "window"]),
 ]
 
 
@@ -177,3 +180,8 @@ def test_synthesize_releases_the_gil(refset_path, corpus):
     # And the check tells: sorting a long list holds the GIL all along.
     numbers = [float((k * 7919) % 1000003) for k in range(2_000_000)]
     assert not runs_beside(lambda: sorted(numbers))
+
+
+def test_an_unknown_model_is_refused(refset_path):
+    with pytest.raises(ValueError, match="model='lips'"):
+        labial.Synthesizer(labial.ReferenceSet(refset_path), model="lips")
