@@ -1,6 +1,6 @@
 # core/phonetics: phoneme inventories (data/phonetics/<lang>.yaml), symbol maps
-# (data/phonetics/maps/), timed phone sequences, French text to phonemes through libespeak-ng;
-# part of labial_core.
+# (data/phonetics/maps/), timed phone sequences, French, English and German text to phonemes
+# through libespeak-ng; part of labial_core.
 target_sources(labial_core PRIVATE
   inventory.h inventory.cc
   symbol_map.h symbol_map.cc
@@ -12,4 +12,5 @@ labial_add_test(NAME phonetics_tests
     inventory_test.cc
     symbol_map_test.cc
     phonemize_test.cc
+    espeak_check_test.cc
   LINK_LIBS labial_core nlohmann_json::nlohmann_json)

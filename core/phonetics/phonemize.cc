@@ -210,9 +210,9 @@ bool PhonemizeOptions::Check() const {
          min_pause_s < 1.0;
 }
 
-PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
-                        const PhonemizeOptions& options, const PronunciationLexicon* lexicon,
-                        PhonemizeSummary* summary) {
+namespace {
+
+void CheckPhonemizeOptions(const Inventory& inventory, const PhonemizeOptions& options) {
   if (!options.Check()) {
     throw UsageError(
         fmt::format("phonemize options: expected a language, a rate of 80..450 words "
@@ -223,35 +223,95 @@ PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
     throw UsageError(fmt::format("phonemize: the inventory is '{}' but the language is '{}'",
                                  inventory.language(), options.language));
   }
-  const SymbolMap espeak_map = SymbolMap::Builtin("espeak", options.language);
-  const std::string utf8 = DecodeTextToUtf8(text, "text");
-  const std::string voice = options.voice.empty() ? options.language : options.voice;
+}
 
-  Collected collected;
-  int sample_rate = 0;
-  {
-    std::lock_guard lock(EspeakMutex());
-    sample_rate = EspeakSampleRate();
-    if (espeak_SetVoiceByName(voice.c_str()) != EE_OK) {
-      throw DataError(fmt::format("espeak-ng has no voice '{}' (see espeak-ng --voices)", voice));
-    }
-    espeak_SetParameter(espeakRATE, options.rate_wpm, 0);
-    const espeak_ERROR error = espeak_Synth(utf8.c_str(), utf8.size() + 1, 0, POS_CHARACTER, 0,
-                                            espeakCHARS_UTF8, nullptr, &collected);
-    espeak_Synchronize();
-    if (error != EE_OK) {
-      throw DataError(fmt::format("espeak-ng failed to synthesise the text (error {})",
-                                  static_cast<int>(error)));
-    }
+// espeak-ng's events for `utf8`, synthesised with `voice`; returns the sample rate.
+int RunEspeak(const std::string& utf8, const std::string& voice, int rate_wpm,
+              Collected* collected) {
+  std::lock_guard lock(EspeakMutex());
+  const int sample_rate = EspeakSampleRate();
+  if (espeak_SetVoiceByName(voice.c_str()) != EE_OK) {
+    throw DataError(fmt::format("espeak-ng has no voice '{}' (see espeak-ng --voices)", voice));
+  }
+  espeak_SetParameter(espeakRATE, rate_wpm, 0);
+  const espeak_ERROR error = espeak_Synth(utf8.c_str(), utf8.size() + 1, 0, POS_CHARACTER, 0,
+                                          espeakCHARS_UTF8, nullptr, collected);
+  espeak_Synchronize();
+  if (error != EE_OK) {
+    throw DataError(
+        fmt::format("espeak-ng failed to synthesise the text (error {})", static_cast<int>(error)));
+  }
+  return sample_rate;
+}
+
+// espeak-ng phoneme mnemonics onto the inventory through the espeak map, following espeak-ng's
+// switches of phoneme table ("(en)" before an English word in French text, "(fr)" after it).
+class EspeakMnemonics {
+ public:
+  EspeakMnemonics(const PhonemizeOptions& options, std::string voice)
+      : map_(SymbolMap::Builtin("espeak", options.language)),
+        language_(options.language),
+        voice_(std::move(voice)) {}
+
+  // A "(TABLE)" event: espeak-ng switches to its phoneme table TABLE.
+  void SwitchTable(std::string_view event) {
+    const std::string table(event.substr(1, event.size() >= 2 ? event.size() - 2 : 0));
+    table_ = table == language_ || table == voice_ ? std::string() : table;
   }
 
-  // Phones with their espeak word groups. A group is the whitespace-delimited token where a word
-  // event starts; word events inside the same token ("l'" + "orée") share one group.
-  const auto offsets = CodePointOffsets(utf8);
-  std::vector<TimedPhone> phones;
+  // Whether the mnemonic is no phone (@drop): its time goes to the phone before it.
+  bool Drops(std::string_view mnemonic) const {
+    if (!table_.empty()) return map_.Drops(table_ + ":" + std::string(mnemonic));
+    return (voice_ != language_ && map_.Drops(voice_ + ":" + std::string(mnemonic))) ||
+           map_.Drops(mnemonic);
+  }
+
+  // The target of a phoneme event; throws DataError naming an unmapped mnemonic.
+  const SymbolTarget& Target(const std::string& mnemonic) const {
+    // espeak-ng's pauses all start with '_' ("_", "_:", "_!", "_|"); the map names the rest.
+    static const SymbolTarget kPause{{std::string(kPauseSymbol)}};
+    if (mnemonic.front() == '_') return kPause;
+    const SymbolTarget* target = nullptr;
+    if (!table_.empty()) {
+      target = map_.Find(table_ + ":" + mnemonic);
+    } else {
+      if (voice_ != language_) target = map_.Find(voice_ + ":" + mnemonic);
+      if (target == nullptr) target = map_.Find(mnemonic);
+    }
+    if (target != nullptr) return *target;
+    const auto file = DataDir() / "phonetics" / "maps" / ("espeak_" + language_ + ".tsv");
+    if (!table_.empty()) {
+      throw DataError(
+          file, "",
+          fmt::format("espeak-ng phoneme '{}' of its '{}' table (a word espeak-ng reads "
+                      "as '{}') is not in the espeak map: expected an entry '{}:{}'",
+                      mnemonic, table_, table_, table_, mnemonic));
+    }
+    throw DataError(file, "",
+                    fmt::format("espeak-ng phoneme '{}' (voice '{}') is not in the espeak map: "
+                                "expected an entry for it",
+                                mnemonic, voice_));
+  }
+
+ private:
+  SymbolMap map_;
+  std::string language_;
+  std::string voice_;
+  std::string table_;  // empty: the voice's own table
+};
+
+struct MappedEvents {
+  std::vector<TimedPhone> phones;  // starts set; parts of one event after the first start at -1
   std::vector<std::string_view> group_tokens;
-  std::size_t last_token_start = std::string::npos;
   std::vector<std::string> mnemonics;
+};
+
+// Phones with their espeak word groups. A group is the whitespace-delimited token where a word
+// event starts; word events inside the same token ("l'" + "orée") share one group.
+MappedEvents MapEvents(const Collected& collected, std::string_view utf8, EspeakMnemonics& espeak) {
+  MappedEvents out;
+  const auto offsets = CodePointOffsets(utf8);
+  std::size_t last_token_start = std::string::npos;
   for (const RawEvent& e : collected.events) {
     if (e.kind == RawEvent::kWord) {
       const std::size_t cp =
@@ -259,42 +319,44 @@ PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
       const std::size_t byte = offsets[std::min(cp, offsets.size() - 1)];
       const auto [token_start, token] = TokenAt(utf8, byte);
       if (token_start != last_token_start) {
-        group_tokens.push_back(token);
+        out.group_tokens.push_back(token);
         last_token_start = token_start;
       }
       continue;
     }
-    // "(en)" and "(fr)" mark a switch of espeak-ng's language for a foreign word, not a phoneme.
-    if (e.mnemonic.empty() || e.mnemonic.front() == '(') continue;
-    mnemonics.push_back(e.mnemonic);
-    // espeak-ng's pauses all start with '_' ("_", "_:", "_!", "_|"); the map names the rest.
-    static const SymbolTarget kPause{{std::string(kPauseSymbol)}};
-    const SymbolTarget* target = e.mnemonic.front() == '_' ? &kPause : espeak_map.Find(e.mnemonic);
-    if (target == nullptr) {
-      throw DataError(DataDir() / "phonetics" / "maps" / ("espeak_" + options.language + ".tsv"),
-                      "",
-                      fmt::format("espeak-ng phoneme '{}' is not in the espeak map: expected "
-                                  "an entry for it",
-                                  e.mnemonic));
+    if (e.mnemonic.empty()) continue;
+    // "(en)", "(fr)": espeak-ng switches its phoneme table for a foreign word; not a phoneme.
+    if (e.mnemonic.front() == '(') {
+      espeak.SwitchTable(e.mnemonic);
+      continue;
     }
-    for (std::size_t k = 0; k < target->symbols.size(); ++k) {
+    out.mnemonics.push_back(e.mnemonic);
+    if (espeak.Drops(e.mnemonic)) continue;
+    const SymbolTarget& target = espeak.Target(e.mnemonic);
+    auto& phones = out.phones;
+    // A phoneme whose entry ends with the phone that the next one starts with (en-us's rhotic
+    // vowels "o@" -> OW R before the linking "r" -> R) gives that phone once.
+    if (!phones.empty() && phones.back().start == -1 &&
+        phones.back().symbol == target.symbols.front()) {
+      phones.pop_back();
+    }
+    for (std::size_t k = 0; k < target.symbols.size(); ++k) {
       TimedPhone phone;
-      phone.symbol = target->symbols[k];
+      phone.symbol = target.symbols[k];
       phone.label = e.mnemonic;
-      phone.start = e.sample;
-      phone.group = group_tokens.empty() ? 0 : group_tokens.size() - 1;
+      // Several phonemes for one event: the later parts start at -1 until the event's end is
+      // known (ResolveEnds).
+      phone.start = k == 0 ? e.sample : -1;
+      phone.group = out.group_tokens.empty() ? 0 : out.group_tokens.size() - 1;
       phones.push_back(std::move(phone));
     }
-    if (target->symbols.size() > 1) {
-      // Several phonemes for one event: mark the split with a sentinel on the start of the next
-      // ones; resolved below once the event's end is known.
-      for (std::size_t k = phones.size() - target->symbols.size() + 1; k < phones.size(); ++k) {
-        phones[k].start = -1;
-      }
-    }
   }
-  // Ends: the next event's start; the last ends with the synthesis.
-  const long total = std::max(collected.total_samples, phones.empty() ? 0L : phones.back().start);
+  return out;
+}
+
+// Ends: the next event's start; the last ends with the synthesis at `total` samples. The parts of
+// one event share its span equally.
+void ResolveEnds(std::vector<TimedPhone>& phones, long total) {
   for (std::size_t i = 0; i < phones.size();) {
     std::size_t j = i + 1;
     while (j < phones.size() && phones[j].start == -1) ++j;  // parts of one event
@@ -308,68 +370,78 @@ PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
     }
     i = j;
   }
+}
 
-  // Lexicon: replace the non-pause phones of each listed word.
-  std::size_t lexicon_words = 0;
-  if (lexicon != nullptr && lexicon->size() > 0) {
-    std::vector<TimedPhone> replaced;
-    std::size_t i = 0;
-    while (i < phones.size()) {
-      const std::size_t group = phones[i].group;
-      std::size_t j = i;
-      while (j < phones.size() && phones[j].group == group) ++j;
-      const std::vector<std::string>* entry =
-          group < group_tokens.size() ? lexicon->Find(group_tokens[group]) : nullptr;
-      std::size_t first = i;
-      while (first < j && phones[first].symbol == kPauseSymbol) ++first;
-      std::size_t last = j;
-      while (last > first && phones[last - 1].symbol == kPauseSymbol) --last;
-      if (entry == nullptr || first == last || entry->empty()) {
-        replaced.insert(replaced.end(), phones.begin() + static_cast<long>(i),
-                        phones.begin() + static_cast<long>(j));
-        i = j;
-        continue;
-      }
-      ++lexicon_words;
-      replaced.insert(replaced.end(), phones.begin() + static_cast<long>(i),
-                      phones.begin() + static_cast<long>(first));
-      const long span_start = phones[first].start;
-      const long span_end = phones[last - 1].end;
-      double weight_total = 0.0;
-      std::vector<double> weights;
-      for (const auto& symbol : *entry) {
-        const Phoneme* p = inventory.Find(symbol);
-        const double w = p != nullptr && p->typical_duration_s > 0 ? p->typical_duration_s : 0.07;
-        weights.push_back(w);
-        weight_total += w;
-      }
-      double cumulative = 0.0;
-      for (std::size_t k = 0; k < entry->size(); ++k) {
-        TimedPhone phone;
-        phone.symbol = (*entry)[k];
-        phone.label = "lexicon";
-        phone.group = group;
-        phone.start = span_start + static_cast<long>(static_cast<double>(span_end - span_start) *
-                                                     cumulative / weight_total);
-        cumulative += weights[k];
-        phone.end =
-            k + 1 == entry->size()
-                ? span_end
-                : span_start + static_cast<long>(static_cast<double>(span_end - span_start) *
-                                                 cumulative / weight_total);
-        replaced.push_back(std::move(phone));
-      }
-      replaced.insert(replaced.end(), phones.begin() + static_cast<long>(last),
-                      phones.begin() + static_cast<long>(j));
-      i = j;
-    }
-    phones = std::move(replaced);
+// The lexicon's phonemes of one word, sharing the span [span_start, span_end) in proportion to
+// their typical durations.
+void AppendLexiconWord(const std::vector<std::string>& entry, std::size_t group, long span_start,
+                       long span_end, const Inventory& inventory, std::vector<TimedPhone>& out) {
+  double weight_total = 0.0;
+  std::vector<double> weights;
+  for (const auto& symbol : entry) {
+    const Phoneme* p = inventory.Find(symbol);
+    const double w = p != nullptr && p->typical_duration_s > 0 ? p->typical_duration_s : 0.07;
+    weights.push_back(w);
+    weight_total += w;
   }
+  const auto at = [&](double fraction) {
+    return span_start + static_cast<long>(static_cast<double>(span_end - span_start) * fraction);
+  };
+  double cumulative = 0.0;
+  for (std::size_t k = 0; k < entry.size(); ++k) {
+    TimedPhone phone;
+    phone.symbol = entry[k];
+    phone.label = "lexicon";
+    phone.group = group;
+    phone.start = at(cumulative / weight_total);
+    cumulative += weights[k];
+    phone.end = k + 1 == entry.size() ? span_end : at(cumulative / weight_total);
+    out.push_back(std::move(phone));
+  }
+}
 
-  // To seconds; a leading pause for the silence before the first phoneme; merge and filter pauses.
+// Replaces the non-pause phones of each word that the lexicon lists; returns how many words.
+std::size_t ApplyLexicon(std::vector<TimedPhone>& phones,
+                         const std::vector<std::string_view>& group_tokens,
+                         const PronunciationLexicon& lexicon, const Inventory& inventory) {
+  std::size_t lexicon_words = 0;
+  std::vector<TimedPhone> replaced;
+  const auto copy = [&](std::size_t from, std::size_t to) {
+    replaced.insert(replaced.end(), phones.begin() + static_cast<long>(from),
+                    phones.begin() + static_cast<long>(to));
+  };
+  std::size_t i = 0;
+  while (i < phones.size()) {
+    const std::size_t group = phones[i].group;
+    std::size_t j = i;
+    while (j < phones.size() && phones[j].group == group) ++j;
+    const std::vector<std::string>* entry =
+        group < group_tokens.size() ? lexicon.Find(group_tokens[group]) : nullptr;
+    std::size_t first = i;
+    while (first < j && phones[first].symbol == kPauseSymbol) ++first;
+    std::size_t last = j;
+    while (last > first && phones[last - 1].symbol == kPauseSymbol) --last;
+    if (entry == nullptr || first == last || entry->empty()) {
+      copy(i, j);
+    } else {
+      ++lexicon_words;
+      copy(i, first);
+      AppendLexiconWord(*entry, group, phones[first].start, phones[last - 1].end, inventory,
+                        replaced);
+      copy(last, j);
+    }
+    i = j;
+  }
+  phones = std::move(replaced);
+  return lexicon_words;
+}
+
+// To seconds; a leading pause for the silence before the first phoneme; adjacent pauses merged,
+// short ones (and all with keep_pauses off) dropped.
+PhoneSequence ToSequence(const std::vector<TimedPhone>& phones, double sample_rate,
+                         const Inventory& inventory, const PhonemizeOptions& options) {
   PhoneSequence sequence;
   sequence.language = inventory.language();
-  const double rate = static_cast<double>(sample_rate);
   auto push = [&](std::string symbol, std::string label, double start, double end) {
     const bool pause = symbol == kPauseSymbol;
     if (pause) {
@@ -388,20 +460,46 @@ PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
     sequence.phones.push_back(std::move(phone));
   };
   if (!phones.empty() && phones.front().start > 0) {
-    push(std::string(kPauseSymbol), "", 0.0, static_cast<double>(phones.front().start) / rate);
+    push(std::string(kPauseSymbol), "", 0.0,
+         static_cast<double>(phones.front().start) / sample_rate);
   }
   for (const TimedPhone& phone : phones) {
-    push(phone.symbol, phone.label, static_cast<double>(phone.start) / rate,
-         static_cast<double>(phone.end) / rate);
+    push(phone.symbol, phone.label, static_cast<double>(phone.start) / sample_rate,
+         static_cast<double>(phone.end) / sample_rate);
   }
+  return sequence;
+}
+
+}  // namespace
+
+PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
+                        const PhonemizeOptions& options, const PronunciationLexicon* lexicon,
+                        PhonemizeSummary* summary) {
+  CheckPhonemizeOptions(inventory, options);
+  const std::string voice = options.voice.empty() ? options.language : options.voice;
+  EspeakMnemonics espeak(options, voice);
+  const std::string utf8 = DecodeTextToUtf8(text, "text");
+  Collected collected;
+  const int sample_rate = RunEspeak(utf8, voice, options.rate_wpm, &collected);
+
+  MappedEvents events = MapEvents(collected, utf8, espeak);
+  std::vector<TimedPhone>& phones = events.phones;
+  const long total = std::max(collected.total_samples, phones.empty() ? 0L : phones.back().start);
+  ResolveEnds(phones, total);
+  const std::size_t lexicon_words =
+      lexicon != nullptr && lexicon->size() > 0
+          ? ApplyLexicon(phones, events.group_tokens, *lexicon, inventory)
+          : 0;
+  PhoneSequence sequence = ToSequence(phones, static_cast<double>(sample_rate), inventory, options);
+
   if (summary != nullptr) {
-    summary->num_words = group_tokens.size();
+    summary->num_words = events.group_tokens.size();
     summary->num_phonemes = sequence.num_phonemes();
     summary->num_lexicon_words = lexicon_words;
-    summary->espeak_mnemonics = std::move(mnemonics);
-    summary->duration_s = static_cast<double>(total) / rate;
+    summary->espeak_mnemonics = std::move(events.mnemonics);
+    summary->duration_s = static_cast<double>(total) / static_cast<double>(sample_rate);
   }
-  Log().debug("phonemize: {} words, {} phonemes, {} from the lexicon", group_tokens.size(),
+  Log().debug("phonemize: {} words, {} phonemes, {} from the lexicon", events.group_tokens.size(),
               sequence.num_phonemes(), lexicon_words);
   return sequence;
 }

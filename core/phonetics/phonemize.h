@@ -4,7 +4,13 @@
 // Text to timed phonemes through libespeak-ng's C API: espeak-ng synthesises the text (the audio
 // is discarded) and reports a phoneme event, with its sample position, for every phoneme, and a
 // word event for every word. Phoneme mnemonics are mapped onto the language's inventory with the
-// built-in map data/phonetics/maps/espeak_<lang>.tsv; times come from the sample positions.
+// built-in map data/phonetics/maps/espeak_<lang>.tsv (fr, en, de); times come from the sample
+// positions. The map's @drop labels (espeak-ng's linking glide ';') give no phone: their time goes
+// to the phone before them. When espeak-ng switches phoneme table for a foreign word (an event
+// "(en)" before an English word in French text, "(fr)" after it), the word's mnemonics are looked
+// up as "en:MNEMONIC"; a voice other than the language (en-us) looks up "en-us:MNEMONIC" first.
+// The map's entries follow espeak-ng's own IPA (`espeak-ng -q --ipa`) through ipa_<lang>.tsv;
+// phonemize_test.cc checks that on 100+ sentences per language (data/phonetics/README.md).
 //
 // A pronunciation lexicon overrides espeak-ng for the words it lists: the word's phonemes are
 // replaced by the lexicon's, sharing the word's time span in proportion to their typical
@@ -77,7 +83,8 @@ struct PhonemizeSummary {
 // [0, duration of espeak-ng's synthesis]. A lexicon word is the whitespace-delimited token
 // where espeak-ng's word starts (so elided forms are entries of their own: "l'orée l o R e").
 // Throws DataError when espeak-ng cannot be initialised, lacks the voice, or reports a phoneme that
-// the espeak map does not know (naming it), and UsageError when the options fail Check().
+// the espeak map does not know (naming it and its table), and UsageError when the options fail
+// Check().
 PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
                         const PhonemizeOptions& options,
                         const PronunciationLexicon* lexicon = nullptr,

@@ -92,15 +92,30 @@ SymbolMap SymbolMap::Parse(std::string_view bytes, const std::filesystem::path& 
     const auto fields = internal::SplitFields(line);
     // Directives are '@' and a lower-case word; phone labels such as "@", "@@", "@-" are not.
     if (fields[0].size() > 1 && fields[0][0] == '@' && fields[0][1] >= 'a' && fields[0][1] <= 'z') {
-      if (fields[0] != "@ignore") {
-        throw DataError(file, LinePlace(line_number),
-                        fmt::format("unknown directive '{}': expected '@ignore'", fields[0]));
+      const bool ignore = fields[0] == "@ignore";
+      if (!ignore && fields[0] != "@drop") {
+        throw DataError(
+            file, LinePlace(line_number),
+            fmt::format("unknown directive '{}': expected '@ignore' or '@drop'", fields[0]));
       }
       if (fields.size() < 2) {
         throw DataError(file, LinePlace(line_number),
-                        "@ignore without characters: expected '@ignore C1 C2 ...'");
+                        ignore ? "@ignore without characters: expected '@ignore C1 C2 ...'"
+                               : "@drop without labels: expected '@drop L1 L2 ...'");
       }
-      for (std::size_t k = 1; k < fields.size(); ++k) map.AddIgnored(std::string(fields[k]));
+      for (std::size_t k = 1; k < fields.size(); ++k) {
+        const std::string item(fields[k]);
+        if (ignore) {
+          map.AddIgnored(item);
+        } else if (map.entries_.count(item) > 0) {
+          throw DataError(file, LinePlace(line_number),
+                          fmt::format("label '{}' is both mapped and dropped: expected one of "
+                                      "the two",
+                                      item));
+        } else {
+          map.AddDropped(item);
+        }
+      }
       continue;
     }
     if (fields.size() < 2) {
@@ -118,6 +133,11 @@ SymbolMap SymbolMap::Parse(std::string_view bytes, const std::filesystem::path& 
           fmt::format("label '{}' maps to a pause among phonemes: expected '_' alone", fields[0]));
     }
     const std::string label(fields[0]);
+    if (map.Drops(label)) {
+      throw DataError(
+          file, LinePlace(line_number),
+          fmt::format("label '{}' is both dropped and mapped: expected one of the two", label));
+    }
     if (const auto* existing = map.Find(label);
         existing != nullptr && first_line.count(label) > 0 && existing->symbols != targets) {
       throw DataError(file, LinePlace(line_number),
@@ -145,14 +165,35 @@ void SymbolMap::AddIgnored(std::string utf8_character) {
   }
 }
 
+void SymbolMap::AddDropped(std::string label) {
+  if (!Drops(label)) dropped_.push_back(std::move(label));
+}
+
 void SymbolMap::MergeOverriding(const SymbolMap& overrides) {
-  for (const auto& [label, target] : overrides.entries_) entries_[label] = target;
+  for (const auto& [label, target] : overrides.entries_) {
+    entries_[label] = target;
+    std::erase(dropped_, label);
+  }
   for (const auto& c : overrides.ignored_) AddIgnored(c);
+  for (const auto& label : overrides.dropped_) {
+    entries_.erase(label);
+    AddDropped(label);
+  }
 }
 
 void SymbolMap::MergeFallback(const SymbolMap& fallback) {
-  for (const auto& [label, target] : fallback.entries_) entries_.emplace(label, target);
+  for (const auto& [label, target] : fallback.entries_) {
+    if (!Drops(label)) entries_.emplace(label, target);
+  }
   for (const auto& c : fallback.ignored_) AddIgnored(c);
+  for (const auto& label : fallback.dropped_) {
+    if (entries_.count(label) == 0) AddDropped(label);
+  }
+}
+
+bool SymbolMap::Drops(std::string_view label) const {
+  label = Trim(label);
+  return std::find(dropped_.begin(), dropped_.end(), label) != dropped_.end();
 }
 
 const SymbolTarget* SymbolMap::Find(std::string_view label) const {

@@ -20,6 +20,12 @@
 //   @ignore C1 C2 ...   characters (UTF-8) removed from a label before a second lookup when the
 //                       label itself is not in the map (e.g. ARPAbet stress digits 0 1 2, IPA
 //                       length mark ː). MapTier maps canonical symbols to themselves first.
+//   @drop L1 L2 ...     labels that are no phone and are removed where they occur, their time going
+//                       to the phone before them (espeak-ng's linking glide ';'). Only the readers
+//                       that consult Drops() remove them (Phonemize, the espeak-ng checks);
+//                       MapTier still reports a dropped label in an annotation as unknown.
+// A label "TABLE:LABEL" is LABEL in espeak-ng's phoneme table TABLE ("en:eI" in espeak_fr.tsv: the
+// English phoneme of an English word in French text; "en-us:A@": the voice en-us's own vowel).
 // Example user map (my_labels.tsv):
 //   % my aligner's labels
 //   aa    a
@@ -66,6 +72,8 @@ class SymbolMap {
   void Add(std::string label, std::vector<std::string> target_symbols);
   // Adds characters that are removed from labels on a second lookup.
   void AddIgnored(std::string utf8_character);
+  // Adds a label that is removed where it occurs (@drop).
+  void AddDropped(std::string label);
   // Entries of `overrides` replace ours (a user map over the built-in ones).
   void MergeOverriding(const SymbolMap& overrides);
   // Entries of `fallback` are added only when we have no entry for the label.
@@ -74,15 +82,21 @@ class SymbolMap {
   // The target of `label` (surrounding whitespace trimmed), or nullptr. Tries the label, then the
   // label with ignored characters removed.
   const SymbolTarget* Find(std::string_view label) const;
+  // Whether `label` (surrounding whitespace trimmed) is dropped (@drop).
+  bool Drops(std::string_view label) const;
 
   std::size_t size() const { return entries_.size(); }
   const std::map<std::string, SymbolTarget, std::less<>>& entries() const { return entries_; }
   // Every target symbol that is not a pause, for checking a map against an inventory.
   std::vector<std::string> TargetSymbols() const;
+  // The characters removed on a second lookup (@ignore) and the dropped labels (@drop).
+  const std::vector<std::string>& ignored() const { return ignored_; }
+  const std::vector<std::string>& dropped() const { return dropped_; }
 
  private:
   std::map<std::string, SymbolTarget, std::less<>> entries_;
   std::vector<std::string> ignored_;
+  std::vector<std::string> dropped_;
 };
 
 }  // namespace labial
