@@ -1,6 +1,7 @@
 #include "capture/calibration.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -196,6 +197,253 @@ std::vector<std::filesystem::path> ExpandGlob(const std::string& pattern) {
 // ----------------------------------------------------------------------------------------------
 // Calibration
 
+namespace {
+
+cv::Mat ReadChessboardImage(const std::filesystem::path& file) {
+  cv::Mat image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  if (image.empty()) {
+    throw DataError(file, "",
+                    std::filesystem::exists(file)
+                        ? "cannot decode this chessboard image (damaged, truncated or not an "
+                          "image format OpenCV reads)"
+                        : "no such chessboard image");
+  }
+  return image;
+}
+
+// The image size most images have (the first of those sizes in order on a tie).
+cv::Size MajoritySize(const std::vector<std::array<cv::Size, 2>>& sizes) {
+  std::vector<std::pair<cv::Size, int>> counts;
+  for (const auto& pair : sizes) {
+    for (const cv::Size& size : pair) {
+      auto it = std::find_if(counts.begin(), counts.end(),
+                             [&](const auto& c) { return c.first == size; });
+      if (it == counts.end()) {
+        counts.emplace_back(size, 1);
+      } else {
+        ++it->second;
+      }
+    }
+  }
+  cv::Size best;
+  int best_count = 0;
+  for (const auto& [size, count] : counts) {
+    if (count > best_count) {
+      best = size;
+      best_count = count;
+    }
+  }
+  return best;
+}
+
+// Step 1: the chessboard corners of every pair. A pair is skipped, with a warning naming its
+// file, when an image is of another size than most images or shows no board; its view says why.
+// Unreadable images are a DataError. Returns the pairs with the board in both images; sets
+// `image_size` to the majority size.
+std::vector<ViewPoints> FindBoards(const std::vector<std::filesystem::path>& left_images,
+                                   const std::vector<std::filesystem::path>& right_images,
+                                   const CalibrationOptions& options, StereoCalibration* calib,
+                                   cv::Size* image_size, Progress* progress) {
+  std::vector<ViewPoints> points(left_images.size());
+  std::vector<std::array<cv::Size, 2>> sizes(left_images.size());
+  std::vector<std::array<bool, 2>> board(left_images.size(), {false, false});
+  ReportStart(progress, "chessboard corners", left_images.size());
+  for (std::size_t i = 0; i < left_images.size(); ++i) {
+    calib->views[i].left_image = left_images[i];
+    calib->views[i].right_image = right_images[i];
+    points[i].view = static_cast<int>(i);
+    for (int k = 0; k < 2; ++k) {
+      const cv::Mat image = ReadChessboardImage(k == 0 ? left_images[i] : right_images[i]);
+      sizes[i][k] = image.size();
+      board[i][k] = FindCorners(image, options, k == 0 ? &points[i].left : &points[i].right);
+    }
+    ReportAdvance(progress);
+  }
+  ReportFinish(progress);
+
+  *image_size = MajoritySize(sizes);
+  std::vector<ViewPoints> found;
+  for (std::size_t i = 0; i < left_images.size(); ++i) {
+    CalibrationView& view = calib->views[i];
+    for (int k = 0; k < 2 && view.rejection_reason.empty(); ++k) {
+      const char* side = k == 0 ? "left" : "right";
+      if (sizes[i][k] != *image_size) {
+        view.rejection_reason =
+            fmt::format("{} image is {}x{}, most images are {}x{}", side, sizes[i][k].width,
+                        sizes[i][k].height, image_size->width, image_size->height);
+      } else if (!board[i][k]) {
+        view.rejection_reason = fmt::format("{}x{} chessboard not found in the {} image",
+                                            options.board_cols, options.board_rows, side);
+      }
+    }
+    if (view.rejection_reason.empty()) {
+      found.push_back(std::move(points[i]));
+    } else {
+      Log().warn("calibration: skipping the pair {} / {}: {}", view.left_image.string(),
+                 view.right_image.string(), view.rejection_reason);
+    }
+  }
+  return found;
+}
+
+std::vector<cv::Point3f> BoardCorners(const CalibrationOptions& options) {
+  std::vector<cv::Point3f> board;
+  for (int r = 0; r < options.board_rows; ++r) {
+    for (int c = 0; c < options.board_cols; ++c) {
+      board.emplace_back(static_cast<float>(c * options.square_mm),
+                         static_cast<float>(r * options.square_mm), 0.0f);
+    }
+  }
+  return board;
+}
+
+// The DataError for too few usable pairs, with every skipped pair and why.
+DataError TooFewPairs(const StereoCalibration& calib, std::size_t num_found,
+                      const CalibrationOptions& options, const char* when) {
+  std::string reasons;
+  for (const CalibrationView& v : calib.views) {
+    if (!v.rejection_reason.empty()) {
+      reasons += fmt::format("; {}: {}", v.left_image.filename().string(), v.rejection_reason);
+    }
+  }
+  return DataError(
+      calib.views.empty() ? std::filesystem::path() : calib.views.front().left_image.parent_path(),
+      "",
+      fmt::format("only {} usable chessboard pairs {} of {} (at least {} needed){}", num_found,
+                  when, calib.views.size(), options.min_views, reasons));
+}
+
+// Step 2: each camera calibrated alone; the view with the worst per-camera error above
+// max_view_rms_px is rejected and the calibration re-run, until none is.
+void CalibrateEachCamera(std::vector<ViewPoints>& found, const std::vector<cv::Point3f>& board,
+                         cv::Size image_size, const CalibrationOptions& options,
+                         StereoCalibration* calib, cv::Mat k_mat[2], cv::Mat d_mat[2]) {
+  for (;;) {
+    std::vector<std::vector<cv::Point3f>> object(found.size(), board);
+    double worst = 0.0;
+    std::size_t worst_index = 0;
+    int worst_camera = 0;
+    for (int k = 0; k < 2; ++k) {
+      std::vector<std::vector<cv::Point2f>> image;
+      for (const ViewPoints& v : found) image.push_back(k == 0 ? v.left : v.right);
+      std::vector<cv::Mat> rvecs, tvecs;
+      cv::Mat per_view, std_in, std_ex;
+      k_mat[k] = cv::Mat();
+      d_mat[k] = cv::Mat();
+      cv::calibrateCamera(object, image, image_size, k_mat[k], d_mat[k], rvecs, tvecs, std_in,
+                          std_ex, per_view);
+      for (std::size_t i = 0; i < found.size(); ++i) {
+        const double e = per_view.at<double>(static_cast<int>(i));
+        CalibrationView& view = calib->views[found[i].view];
+        (k == 0 ? view.left_rms_px : view.right_rms_px) = e;
+        if (e > worst) {
+          worst = e;
+          worst_index = i;
+          worst_camera = k;
+        }
+      }
+    }
+    if (options.max_view_rms_px <= 0 || worst <= options.max_view_rms_px) return;
+    CalibrationView& view = calib->views[found[worst_index].view];
+    view.rejection_reason = fmt::format("{} camera reprojection error {} px exceeds {} px",
+                                        worst_camera == 0 ? "left" : "right", Fixed(worst, 3),
+                                        Fixed(options.max_view_rms_px, 3));
+    Log().info("calibration: rejecting {}: {}", view.left_image.string(), view.rejection_reason);
+    found.erase(found.begin() + static_cast<std::ptrdiff_t>(worst_index));
+    if (static_cast<int>(found.size()) < options.min_views) {
+      throw TooFewPairs(*calib, found.size(), options, "left after rejections");
+    }
+  }
+}
+
+struct StereoResult {
+  cv::Mat r, t, e, f, per_view;
+  double rms = 0.0;
+};
+
+// Step 3: stereoCalibrate, the intrinsics treated as options.intrinsics says.
+StereoResult CalibratePair(const std::vector<cv::Point3f>& board,
+                           const std::vector<std::vector<cv::Point2f>> image[2],
+                           cv::Size image_size, const CalibrationOptions& options, cv::Mat k_mat[2],
+                           cv::Mat d_mat[2]) {
+  const std::vector<std::vector<cv::Point3f>> object(image[0].size(), board);
+  int flags = cv::CALIB_FIX_INTRINSIC;
+  if (options.intrinsics == CalibrationOptions::Intrinsics::kRefined) {
+    flags = cv::CALIB_USE_INTRINSIC_GUESS;
+  } else if (options.intrinsics == CalibrationOptions::Intrinsics::kOpenCvSample) {
+    k_mat[0] = cv::initCameraMatrix2D(object, image[0], image_size, 0);
+    k_mat[1] = cv::initCameraMatrix2D(object, image[1], image_size, 0);
+    d_mat[0] = cv::Mat();
+    d_mat[1] = cv::Mat();
+    flags = cv::CALIB_FIX_ASPECT_RATIO | cv::CALIB_ZERO_TANGENT_DIST |
+            cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_SAME_FOCAL_LENGTH | cv::CALIB_RATIONAL_MODEL |
+            cv::CALIB_FIX_K3 | cv::CALIB_FIX_K4 | cv::CALIB_FIX_K5;
+  }
+  StereoResult out;
+  out.rms = cv::stereoCalibrate(
+      object, image[0], image[1], k_mat[0], d_mat[0], k_mat[1], d_mat[1], image_size, out.r, out.t,
+      out.e, out.f, out.per_view, flags,
+      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-5));
+  return out;
+}
+
+// Step 4: the epipolar error, computed as stereo_calib.cpp does: undistort both cameras' corners
+// to ideal pixels, then for each corner add its distance to the epipolar line of its match in the
+// other image (both directions); average over corners. Also marks the views used, with their
+// errors. Returns the average over all corners.
+double EpipolarErrors(const std::vector<ViewPoints>& found,
+                      const std::vector<std::vector<cv::Point2f>> image[2], const cv::Mat k_mat[2],
+                      const cv::Mat d_mat[2], const StereoResult& stereo,
+                      StereoCalibration* calib) {
+  double error_sum = 0.0;
+  std::size_t num_points = 0;
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    std::vector<cv::Point2f> ideal[2];
+    std::vector<cv::Vec3f> lines[2];
+    for (int k = 0; k < 2; ++k) {
+      cv::undistortPoints(image[k][i], ideal[k], k_mat[k], d_mat[k], cv::noArray(), k_mat[k]);
+      cv::computeCorrespondEpilines(ideal[k], k + 1, stereo.f, lines[k]);
+    }
+    double view_sum = 0.0;
+    for (std::size_t j = 0; j < ideal[0].size(); ++j) {
+      view_sum += std::abs(ideal[0][j].x * lines[1][j][0] + ideal[0][j].y * lines[1][j][1] +
+                           lines[1][j][2]) +
+                  std::abs(ideal[1][j].x * lines[0][j][0] + ideal[1][j].y * lines[0][j][1] +
+                           lines[0][j][2]);
+    }
+    CalibrationView& view = calib->views[found[i].view];
+    view.used = true;
+    view.epipolar_error_px = view_sum / static_cast<double>(ideal[0].size());
+    const double e0 = stereo.per_view.at<double>(static_cast<int>(i), 0);
+    const double e1 = stereo.per_view.at<double>(static_cast<int>(i), 1);
+    view.stereo_rms_px = std::sqrt(0.5 * (e0 * e0 + e1 * e1));
+    error_sum += view_sum;
+    num_points += ideal[0].size();
+  }
+  return error_sum / static_cast<double>(num_points);
+}
+
+// The cameras and the pair's geometry into `calib`.
+void StoreCalibration(cv::Size image_size, const cv::Mat k_mat[2], const cv::Mat d_mat[2],
+                      const StereoResult& stereo, StereoCalibration* calib) {
+  for (int k = 0; k < 2; ++k) {
+    CameraModel& camera = k == 0 ? calib->left : calib->right;
+    camera.width = image_size.width;
+    camera.height = image_size.height;
+    camera.K = ToEigen(k_mat[k]);
+    camera.distortion = DistortionToEigen(d_mat[k]);
+  }
+  calib->R = ToEigen(stereo.r);
+  calib->T = ToEigen(stereo.t.reshape(1, 3));
+  calib->right.R = calib->R;
+  calib->right.T = calib->T;
+  calib->E = ToEigen(stereo.e);
+  calib->F = ToEigen(stereo.f);
+  calib->rms_px = stereo.rms;
+}
+
+}  // namespace
+
 StereoCalibration CalibrateStereo(const std::vector<std::filesystem::path>& left_images,
                                   const std::vector<std::filesystem::path>& right_images,
                                   const CalibrationOptions& options, CalibrationSummary* summary,
@@ -213,175 +461,24 @@ StereoCalibration CalibrateStereo(const std::vector<std::filesystem::path>& left
   calib.board_rows = options.board_rows;
   calib.views.resize(left_images.size());
 
-  // 1. Corners.
   cv::Size image_size;
-  std::vector<ViewPoints> found;
-  ReportStart(progress, "chessboard corners", left_images.size());
-  for (std::size_t i = 0; i < left_images.size(); ++i) {
-    CalibrationView& view = calib.views[i];
-    view.left_image = left_images[i];
-    view.right_image = right_images[i];
-    ViewPoints points;
-    points.view = static_cast<int>(i);
-    bool ok = true;
-    for (int k = 0; k < 2 && ok; ++k) {
-      const std::filesystem::path& file = k == 0 ? left_images[i] : right_images[i];
-      cv::Mat image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-      if (image.empty()) {
-        throw DataError(file, "",
-                        std::filesystem::exists(file)
-                            ? "cannot decode this chessboard image (damaged, truncated or not an "
-                              "image format OpenCV reads)"
-                            : "no such chessboard image");
-      }
-      if (image_size == cv::Size()) {
-        image_size = image.size();
-      } else if (image.size() != image_size) {
-        view.rejection_reason =
-            fmt::format("{} image is {}x{}, the first image is {}x{}", k == 0 ? "left" : "right",
-                        image.cols, image.rows, image_size.width, image_size.height);
-        ok = false;
-        break;
-      }
-      if (!FindCorners(image, options, k == 0 ? &points.left : &points.right)) {
-        view.rejection_reason =
-            fmt::format("{}x{} chessboard not found in the {} image", options.board_cols,
-                        options.board_rows, k == 0 ? "left" : "right");
-        ok = false;
-      }
-    }
-    if (ok) found.push_back(std::move(points));
-    ReportAdvance(progress);
+  std::vector<ViewPoints> found =
+      FindBoards(left_images, right_images, options, &calib, &image_size, progress);
+  if (static_cast<int>(found.size()) < options.min_views) {
+    throw TooFewPairs(calib, found.size(), options, "found");
   }
-  ReportFinish(progress);
-
-  std::vector<cv::Point3f> board;
-  for (int r = 0; r < options.board_rows; ++r) {
-    for (int c = 0; c < options.board_cols; ++c) {
-      board.emplace_back(static_cast<float>(c * options.square_mm),
-                         static_cast<float>(r * options.square_mm), 0.0f);
-    }
-  }
-  const auto too_few = [&](const char* when) {
-    std::string reasons;
-    for (const CalibrationView& v : calib.views) {
-      if (!v.rejection_reason.empty()) {
-        reasons += fmt::format("; {}: {}", v.left_image.filename().string(), v.rejection_reason);
-      }
-    }
-    return DataError(
-        left_images.empty() ? std::filesystem::path() : left_images.front().parent_path(), "",
-        fmt::format("only {} usable chessboard pairs {} (at least {} needed){}", found.size(), when,
-                    options.min_views, reasons));
-  };
-  if (static_cast<int>(found.size()) < options.min_views) throw too_few("found");
-
-  // 2. Per-camera calibration, rejecting views whose own reprojection error is too large.
+  const std::vector<cv::Point3f> board = BoardCorners(options);
   cv::Mat k_mat[2], d_mat[2];
-  for (;;) {
-    std::vector<std::vector<cv::Point3f>> object(found.size(), board);
-    double worst = 0.0;
-    std::size_t worst_index = 0;
-    int worst_camera = 0;
-    for (int k = 0; k < 2; ++k) {
-      std::vector<std::vector<cv::Point2f>> image;
-      for (const ViewPoints& v : found) image.push_back(k == 0 ? v.left : v.right);
-      std::vector<cv::Mat> rvecs, tvecs;
-      cv::Mat per_view, std_in, std_ex;
-      k_mat[k] = cv::Mat();
-      d_mat[k] = cv::Mat();
-      cv::calibrateCamera(object, image, image_size, k_mat[k], d_mat[k], rvecs, tvecs, std_in,
-                          std_ex, per_view);
-      for (std::size_t i = 0; i < found.size(); ++i) {
-        const double e = per_view.at<double>(static_cast<int>(i));
-        CalibrationView& view = calib.views[found[i].view];
-        (k == 0 ? view.left_rms_px : view.right_rms_px) = e;
-        if (e > worst) {
-          worst = e;
-          worst_index = i;
-          worst_camera = k;
-        }
-      }
-    }
-    if (options.max_view_rms_px <= 0 || worst <= options.max_view_rms_px) break;
-    CalibrationView& view = calib.views[found[worst_index].view];
-    view.rejection_reason = fmt::format("{} camera reprojection error {} px exceeds {} px",
-                                        worst_camera == 0 ? "left" : "right", Fixed(worst, 3),
-                                        Fixed(options.max_view_rms_px, 3));
-    Log().info("calibration: rejecting {}: {}", view.left_image.string(), view.rejection_reason);
-    found.erase(found.begin() + static_cast<std::ptrdiff_t>(worst_index));
-    if (static_cast<int>(found.size()) < options.min_views) throw too_few("left after rejections");
-  }
+  CalibrateEachCamera(found, board, image_size, options, &calib, k_mat, d_mat);
 
-  // 3. Stereo calibration.
-  std::vector<std::vector<cv::Point3f>> object(found.size(), board);
   std::vector<std::vector<cv::Point2f>> image[2];
   for (const ViewPoints& v : found) {
     image[0].push_back(v.left);
     image[1].push_back(v.right);
   }
-  cv::Mat r_mat, t_mat, e_mat, f_mat, per_view;
-  int flags = cv::CALIB_FIX_INTRINSIC;
-  if (options.intrinsics == CalibrationOptions::Intrinsics::kRefined) {
-    flags = cv::CALIB_USE_INTRINSIC_GUESS;
-  } else if (options.intrinsics == CalibrationOptions::Intrinsics::kOpenCvSample) {
-    k_mat[0] = cv::initCameraMatrix2D(object, image[0], image_size, 0);
-    k_mat[1] = cv::initCameraMatrix2D(object, image[1], image_size, 0);
-    d_mat[0] = cv::Mat();
-    d_mat[1] = cv::Mat();
-    flags = cv::CALIB_FIX_ASPECT_RATIO | cv::CALIB_ZERO_TANGENT_DIST |
-            cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_SAME_FOCAL_LENGTH | cv::CALIB_RATIONAL_MODEL |
-            cv::CALIB_FIX_K3 | cv::CALIB_FIX_K4 | cv::CALIB_FIX_K5;
-  }
-  const double rms = cv::stereoCalibrate(
-      object, image[0], image[1], k_mat[0], d_mat[0], k_mat[1], d_mat[1], image_size, r_mat, t_mat,
-      e_mat, f_mat, per_view, flags,
-      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-5));
-
-  // 4. Epipolar error, computed as stereo_calib.cpp does: undistort both cameras' corners to
-  // ideal pixels, then for each corner add its distance to the epipolar line of its match in the
-  // other image (both directions); average over corners.
-  double error_sum = 0.0;
-  std::size_t num_points = 0;
-  for (std::size_t i = 0; i < found.size(); ++i) {
-    std::vector<cv::Point2f> ideal[2];
-    std::vector<cv::Vec3f> lines[2];
-    for (int k = 0; k < 2; ++k) {
-      cv::undistortPoints(image[k][i], ideal[k], k_mat[k], d_mat[k], cv::noArray(), k_mat[k]);
-      cv::computeCorrespondEpilines(ideal[k], k + 1, f_mat, lines[k]);
-    }
-    double view_sum = 0.0;
-    for (std::size_t j = 0; j < ideal[0].size(); ++j) {
-      view_sum += std::abs(ideal[0][j].x * lines[1][j][0] + ideal[0][j].y * lines[1][j][1] +
-                           lines[1][j][2]) +
-                  std::abs(ideal[1][j].x * lines[0][j][0] + ideal[1][j].y * lines[0][j][1] +
-                           lines[0][j][2]);
-    }
-    CalibrationView& view = calib.views[found[i].view];
-    view.used = true;
-    view.epipolar_error_px = view_sum / static_cast<double>(ideal[0].size());
-    const double e0 = per_view.at<double>(static_cast<int>(i), 0);
-    const double e1 = per_view.at<double>(static_cast<int>(i), 1);
-    view.stereo_rms_px = std::sqrt(0.5 * (e0 * e0 + e1 * e1));
-    error_sum += view_sum;
-    num_points += ideal[0].size();
-  }
-
-  for (int k = 0; k < 2; ++k) {
-    CameraModel& camera = k == 0 ? calib.left : calib.right;
-    camera.width = image_size.width;
-    camera.height = image_size.height;
-    camera.K = ToEigen(k_mat[k]);
-    camera.distortion = DistortionToEigen(d_mat[k]);
-  }
-  calib.R = ToEigen(r_mat);
-  calib.T = ToEigen(t_mat.reshape(1, 3));
-  calib.right.R = calib.R;
-  calib.right.T = calib.T;
-  calib.E = ToEigen(e_mat);
-  calib.F = ToEigen(f_mat);
-  calib.rms_px = rms;
-  calib.epipolar_error_px = error_sum / static_cast<double>(num_points);
+  const StereoResult stereo = CalibratePair(board, image, image_size, options, k_mat, d_mat);
+  calib.epipolar_error_px = EpipolarErrors(found, image, k_mat, d_mat, stereo, &calib);
+  StoreCalibration(image_size, k_mat, d_mat, stereo, &calib);
 
   if (summary != nullptr) {
     summary->num_pairs = static_cast<int>(left_images.size());
@@ -393,7 +490,7 @@ StereoCalibration CalibrateStereo(const std::vector<std::filesystem::path>& left
     summary->report = CalibrationReport(calib);
   }
   Log().info("stereo calibration: {} of {} pairs, RMS {} px, epipolar {} px", found.size(),
-             left_images.size(), Fixed(rms), Fixed(calib.epipolar_error_px));
+             left_images.size(), Fixed(calib.rms_px), Fixed(calib.epipolar_error_px));
   return calib;
 }
 

@@ -120,7 +120,10 @@ struct CalibrationSummary {
 };
 
 // Calibrates a stereo pair from chessboard image pairs (left_images[i] with right_images[i]).
-// Throws DataError for unreadable images, mismatched image sizes, or too few usable views.
+// A pair is skipped, with a warning naming its files (and its view saying why), when an image is
+// of another size than most images or shows no board (or, after calibrating each camera, when its
+// error exceeds max_view_rms_px). Throws DataError for unreadable images, or when fewer than
+// min_views pairs remain (naming every skipped pair and why).
 // `progress` may be null; it is not owned.
 StereoCalibration CalibrateStereo(const std::vector<std::filesystem::path>& left_images,
                                   const std::vector<std::filesystem::path>& right_images,

@@ -126,6 +126,74 @@ TEST(CalibrateStereo, RejectsPairWithoutBoardAndSaysWhy) {
   EXPECT_NE(summary.report.find("rejected: "), std::string::npos);
 }
 
+// Issue 16: the glob every OpenCV user types also matches left.jpg and right.jpg, an unrelated
+// 612x459 pair. It is skipped with a warning naming it, and the 13 real pairs give the figures of
+// MatchesOpenCvSampleOnItsImages (README: RMS 0.444 px, epipolar error 0.262 px).
+TEST(CalibrateStereo, GlobOfOpenCvDataSkipsTheOddSizedPair) {
+  if (!std::filesystem::exists(kOpenCvData / "left.jpg")) GTEST_SKIP() << "opencv-doc absent";
+  const auto left = ExpandGlob((kOpenCvData / "left*.jpg").string());
+  const auto right = ExpandGlob((kOpenCvData / "right*.jpg").string());
+  ASSERT_EQ(left.size(), 14u);
+  ASSERT_EQ(left.front().filename(), "left.jpg");
+  CalibrationSummary summary;
+  const StereoCalibration calib = CalibrateStereo(left, right, CalibrationOptions(), &summary);
+  EXPECT_EQ(summary.num_pairs, 14);
+  EXPECT_EQ(summary.num_used, 13);
+  EXPECT_FALSE(calib.views[0].used);
+  EXPECT_EQ(calib.views[0].rejection_reason, "left image is 612x459, most images are 640x480");
+  for (std::size_t i = 1; i < calib.views.size(); ++i) EXPECT_TRUE(calib.views[i].used) << i;
+  EXPECT_EQ(calib.left.width, 640);
+  EXPECT_NEAR(calib.rms_px, 0.444, 5e-4);
+  EXPECT_NEAR(calib.epipolar_error_px, 0.262, 5e-4);
+  std::printf("glob left*.jpg: %d of %d pairs, RMS %.6f px, epipolar %.6f px\n", summary.num_used,
+              summary.num_pairs, calib.rms_px, calib.epipolar_error_px);
+}
+
+// The same from the command line, with exactly the glob of issue 16: exit 0, a warning naming the
+// skipped pair, and the report's view count.
+TEST(CalibrateStereo, CommandLineGlobOfOpenCvData) {
+  LABIAL_REQUIRE_PROGRAM();
+  if (!std::filesystem::exists(kOpenCvData / "left.jpg")) GTEST_SKIP() << "opencv-doc absent";
+  testing::TempDir dir;
+  std::string out;
+  const int code =
+      testing::RunCommand("'" + testing::LabialProgram().string() + "' calibrate --left '" +
+                              (kOpenCvData / "left*.jpg").string() + "' --right '" +
+                              (kOpenCvData / "right*.jpg").string() + "' --square 1 --out '" +
+                              (dir / "calib.yml").string() + "'",
+                          &out);
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("skipping the pair " + (kOpenCvData / "left.jpg").string() + " / " +
+                     (kOpenCvData / "right.jpg").string() +
+                     ": left image is 612x459, most images are 640x480"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("Views: 13 of 14 used"), std::string::npos) << out;
+  EXPECT_NEAR(ReadStereoCalibration(dir / "calib.yml").rms_px, 0.444, 5e-4);
+}
+
+// The size that most images have wins, whichever image comes first; fewer than 3 good pairs
+// left is a DataError naming every skipped pair.
+TEST(CalibrateStereo, FewerThanThreeGoodPairsNamesEverySkippedPair) {
+  if (!std::filesystem::exists(kOpenCvData / "left.jpg")) GTEST_SKIP() << "opencv-doc absent";
+  std::vector<std::filesystem::path> left = {kOpenCvData / "left01.jpg", kOpenCvData / "left.jpg",
+                                             kOpenCvData / "left02.jpg"};
+  std::vector<std::filesystem::path> right = {
+      kOpenCvData / "right01.jpg", kOpenCvData / "right.jpg", kOpenCvData / "right02.jpg"};
+  try {
+    CalibrateStereo(left, right, CalibrationOptions());
+    FAIL() << "expected DataError";
+  } catch (const DataError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("only 2 usable chessboard pairs found of 3 (at least 3 needed)"),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("left.jpg: left image is 612x459, most images are 640x480"),
+              std::string::npos)
+        << what;
+  }
+}
+
 TEST(CalibrateStereo, TooFewPairsIsADataError) {
   if (!std::filesystem::exists(kOpenCvData / "left01.jpg")) GTEST_SKIP() << "opencv-doc absent";
   std::vector<std::filesystem::path> left = {kOpenCvData / "left01.jpg"};
