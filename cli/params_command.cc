@@ -287,7 +287,8 @@ void SetupParams(CLI::App& app) {
       for (ItemParams& ip : items) {
         const ManifestItem* mi = manifest->FindItem(ip.item_id);
         if (!ip.phones && mi && mi->annotation) {
-          ip.phones = ReadPhoneTier(mi->annotation->file.path, mi->annotation->tier);
+          ip.phones =
+              ReadPhoneTier(mi->annotation->file.path, mi->annotation->tier, mi->annotation->read);
         }
       }
     }

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "cli/command.h"
+#include "cli/lab_units_option.h"
 #include "core/annotation/annotation.h"
 #include "core/error.h"
 #include "core/phonetics/inventory.h"
@@ -30,6 +31,7 @@ struct CheckFlags {
   std::string language = "fr";
   std::string tier;
   std::string map;
+  std::string lab_units = "auto";
 };
 
 struct ConvertFlags {
@@ -37,6 +39,7 @@ struct ConvertFlags {
   std::string out;
   std::string tier;
   bool utf16 = false;
+  std::string lab_units = "auto";
 };
 
 // The language's built-in maps, with a user map over them.
@@ -84,7 +87,7 @@ void RunPhonemize(const PhonemizeFlags& flags) {
 void RunCheck(const CheckFlags& flags) {
   const Inventory inventory = Inventory::Load(flags.language);
   const SymbolMap map = MapsFor(inventory, flags.map);
-  const Tier tier = ReadPhoneTier(flags.file, flags.tier);
+  const Tier tier = ReadPhoneTier(flags.file, flags.tier, ReadOptionsFromFlags(flags.lab_units));
   MapReport report;
   MapTier(tier, inventory, map, &report);
   std::printf("%s: tier \"%s\": %zu intervals, %zu phonemes, %zu pauses, %zu unmapped symbols\n",
@@ -111,9 +114,10 @@ void RunCheck(const CheckFlags& flags) {
 }
 
 void RunConvert(const ConvertFlags& flags) {
-  Annotation annotation = ReadAnnotation(flags.in);
+  const AnnotationReadOptions read = ReadOptionsFromFlags(flags.lab_units);
+  Annotation annotation = ReadAnnotation(flags.in, read);
   if (!flags.tier.empty()) {
-    const Tier tier = ReadPhoneTier(flags.in, flags.tier);
+    const Tier tier = ReadPhoneTier(flags.in, flags.tier, read);
     annotation.tiers = {tier};
   }
   FormatFromPath(flags.out);  // reject an unknown output extension before any work
@@ -157,6 +161,7 @@ void SetupPhonetics(CLI::App& app) {
     sub->add_option("--map", flags->map,
                     "User symbol map (LABEL TARGET per line) over the built-in maps")
         ->check(CLI::ExistingFile);
+    AddLabUnitsOption(sub, &flags->lab_units);
     DeferOn(sub, [flags] { RunCheck(*flags); });
   }
   {
@@ -167,6 +172,7 @@ void SetupPhonetics(CLI::App& app) {
     sub->add_option("OUT", flags->out, "Output annotation")->required();
     sub->add_option("--tier", flags->tier, "Keep only this tier");
     sub->add_flag("--utf16", flags->utf16, "Write TextGrids as UTF-16 BE with a BOM (else UTF-8)");
+    AddLabUnitsOption(sub, &flags->lab_units);
     DeferOn(sub, [flags] { RunConvert(*flags); });
   }
 }

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "cli/command.h"
+#include "cli/lab_units_option.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/phonetics/inventory.h"
@@ -66,6 +67,7 @@ SynthesisOptions ToOptions(const SynthesisFlags& f) {
 struct SynthFlags {
   std::string refset, in, text, lang, tier, map, out, plot, provenance;
   SynthesisFlags synthesis;
+  std::string lab_units = "auto";  // --lab-units, for --in FILE.lab
 };
 
 void SetupSynth(CLI::App& app) {
@@ -90,6 +92,7 @@ void SetupSynth(CLI::App& app) {
   sub->add_option("--provenance", f->provenance,
                   "Write each transition's source (recorded, completed, fallback) to this CSV");
   AddSynthesisFlags(sub, &f->synthesis);
+  AddLabUnitsOption(sub, &f->lab_units)->needs(in);
   DeferOn(sub, [f] {
     if (f->in.empty() == f->text.empty()) throw UsageError("give one of --in FILE or --text TEXT");
     const SynthesisOptions options = ToOptions(f->synthesis);
@@ -99,7 +102,8 @@ void SetupSynth(CLI::App& app) {
     const Inventory inventory = Inventory::Load(lang);
     PhoneSequence phones;
     if (!f->in.empty()) {
-      phones = ReadPhonesFile(f->in, inventory, f->tier, f->map);
+      phones =
+          ReadPhonesFile(f->in, inventory, f->tier, f->map, ReadOptionsFromFlags(f->lab_units));
     } else {
       PhonemizeOptions po;
       po.language = lang;

@@ -173,7 +173,7 @@ void CheckAnnotation(const ManifestItem& item, const ParamTracks& params,
                      const IngestContext& context, double tolerance_s) {
   if (!item.annotation) return;
   const fs::path& file = item.annotation->file.path;
-  const Tier tier = ReadPhoneTier(file, item.annotation->tier);
+  const Tier tier = ReadPhoneTier(file, item.annotation->tier, item.annotation->read);
   const PhoneSequence phones = MapTier(tier, context.inventory, context.map);
   const std::string tier_place = "tier \"" + tier.name + "\"";
   if (tier.intervals.empty()) throw DataError(file, tier_place, "the tier has no interval");

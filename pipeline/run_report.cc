@@ -31,7 +31,8 @@ std::vector<plot::PhoneMark> PhoneMarks(const ManifestItem& item) {
   std::vector<plot::PhoneMark> marks;
   if (!item.annotation) return marks;
   try {
-    const Tier tier = ReadPhoneTier(item.annotation->file.path, item.annotation->tier);
+    const Tier tier =
+        ReadPhoneTier(item.annotation->file.path, item.annotation->tier, item.annotation->read);
     for (const Interval& interval : tier.intervals) {
       marks.push_back({interval.start_s, interval.end_s, interval.label});
     }

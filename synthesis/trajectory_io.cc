@@ -31,8 +31,9 @@ std::string CsvField(const std::string& s) {
 }  // namespace
 
 PhoneSequence ReadPhonesFile(const std::filesystem::path& path, const Inventory& inventory,
-                             const std::string& tier, const std::filesystem::path& user_map) {
-  const Tier phones = ReadPhoneTier(path, tier);
+                             const std::string& tier, const std::filesystem::path& user_map,
+                             const AnnotationReadOptions& read) {
+  const Tier phones = ReadPhoneTier(path, tier, read);
   SymbolMap map = SymbolMap::AllBuiltin(inventory.language());
   if (!user_map.empty()) map.MergeOverriding(SymbolMap::LoadFile(user_map));
   PhoneSequence seq = MapTier(phones, inventory, map);

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <string>
 
+#include "core/annotation/annotation.h"
 #include "core/phonetics/inventory.h"
 #include "core/tracks.h"
 #include "synthesis/synthesizer.h"
@@ -14,10 +15,11 @@ namespace labial {
 // .pho, .json), tier `tier` (empty: the first interval tier), mapped onto `inventory` with every
 // built-in symbol map of its language (SAMPA, SPPAS with archiphonemes and fillers, IPA, espeak...)
 // and, when given, a user map file overriding them. Throws DataError naming the file, the line
-// and the symbol for an unknown label.
+// and the symbol for an unknown label. `read`: how the file is read (.lab units).
 PhoneSequence ReadPhonesFile(const std::filesystem::path& path, const Inventory& inventory,
                              const std::string& tier = "",
-                             const std::filesystem::path& user_map = {});
+                             const std::filesystem::path& user_map = {},
+                             const AnnotationReadOptions& read = {});
 
 // Trajectories out. CSV: header `time_s,LA,PR,ST,JA`, one row per frame, times with 6 decimals,
 // values in mm with 6 decimals, `nan` for a parameter that is not available. HDF5: a track file

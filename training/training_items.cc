@@ -84,7 +84,8 @@ std::vector<TrainingItem> LoadTrainingItems(const Manifest& manifest, const Inve
     }
     Tier tier;
     if (item->annotation) {
-      tier = ReadPhoneTier(item->annotation->file.path, item->annotation->tier);
+      tier = ReadPhoneTier(item->annotation->file.path, item->annotation->tier,
+                           item->annotation->read);
     } else if (recording_phones) {
       tier = std::move(*recording_phones);
       if (tier.source_file.empty()) tier.source_file = item->tracks.file.path;

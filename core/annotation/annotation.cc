@@ -154,8 +154,14 @@ void ValidateTier(const Tier& tier, const std::filesystem::path& file) {
     if (interval.end_s < interval.start_s - kTimeTolerance) {
       throw DataError(file, IntervalPlace(tier, i),
                       fmt::format("interval \"{}\" in tier \"{}\" ends at {} s before it starts at "
-                                  "{} s: expected end >= start",
+                                  "{} s (reversed): expected end > start",
                                   interval.label, tier.name, interval.end_s, interval.start_s));
+    }
+    if (interval.end_s <= interval.start_s + kTimeTolerance) {
+      throw DataError(file, IntervalPlace(tier, i),
+                      fmt::format("interval \"{}\" in tier \"{}\" has zero length (starts and "
+                                  "ends at {} s): expected end > start",
+                                  interval.label, tier.name, interval.start_s));
     }
     if (i > 0) {
       const Interval& previous = tier.intervals[i - 1];
@@ -181,7 +187,7 @@ void ValidateAnnotation(const Annotation& annotation, const std::filesystem::pat
   for (const Tier& tier : annotation.tiers) ValidateTier(tier, file);
 }
 
-Annotation ReadAnnotation(const std::filesystem::path& path) {
+Annotation ReadAnnotation(const std::filesystem::path& path, const AnnotationReadOptions& options) {
   const AnnotationFormat format = FormatFromPath(path);
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw DataError(path, "", "no such file");
@@ -195,7 +201,7 @@ Annotation ReadAnnotation(const std::filesystem::path& path) {
       annotation = ParseTextGrid(bytes, path);
       break;
     case AnnotationFormat::kLab:
-      annotation = ParseLab(bytes, path);
+      annotation = ParseLab(bytes, path, options.lab_units);
       break;
     case AnnotationFormat::kPho:
       annotation = ParsePho(bytes, path);
@@ -229,8 +235,9 @@ void WriteAnnotation(const Annotation& annotation, const std::filesystem::path& 
   WriteFileAtomically(path, bytes);
 }
 
-Tier ReadPhoneTier(const std::filesystem::path& path, std::string_view tier_name) {
-  const Annotation annotation = ReadAnnotation(path);
+Tier ReadPhoneTier(const std::filesystem::path& path, std::string_view tier_name,
+                   const AnnotationReadOptions& options) {
+  const Annotation annotation = ReadAnnotation(path, options);
   const Tier* tier =
       tier_name.empty() ? annotation.FirstIntervalTier() : annotation.FindTier(tier_name);
   if (tier == nullptr) {

@@ -6,9 +6,11 @@
 //              Praat writes files that hold non-ASCII text). Written in the long form, UTF-8
 //              without BOM by default (Praat reads it), or UTF-16 BE with a BOM on request (what
 //              Praat writes for non-ASCII text, for tools that expect it).
-//   .lab       HTK/HTS label file: "start end label" per line, times in 100 ns units (integers).
-//              One tier. Empty (pause) intervals are not written: they are gaps, which readers
-//              of a tier accept; the TextGrid writer fills gaps with empty intervals.
+//   .lab       HTK/HTS label file: "start end label" per line. One tier. Written in HTK's 100 ns
+//              units (integers); read in 100 ns units or in seconds (as WaveSurfer, Audacity and
+//              many scripts write them), decided from the file (LabUnits) or given. Empty (pause)
+//              intervals are not written: they are gaps, which readers of a tier accept; the
+//              TextGrid writer fills gaps with empty intervals.
 //   .pho       MBROLA: "phoneme duration_ms [position_% pitch_Hz]..." per line, ';' comments; one
 //              tier starting at 0 s; pauses and gaps are written "_" and read back as empty labels.
 //   .json      {"xmin":0,"xmax":2.3,"tiers":[{"name":"phones","intervals":
@@ -68,17 +70,37 @@ AnnotationFormat FormatFromPath(const std::filesystem::path& path);
 const char* AnnotationFormatName(AnnotationFormat format);
 
 // Checks that intervals of each interval tier are ordered, non-overlapping, non-negative and of
-// non-negative duration (start_s <= end_s), with a tolerance of 1e-9 s. Gaps between intervals are
-// allowed. Throws DataError naming `file` and the interval's source line (Interval::line), or
-// "interval N of tier NAME" when the line is unknown.
+// positive duration (start_s < end_s: a zero-length or reversed interval is an error), with a
+// tolerance of 1e-9 s. Gaps between intervals are allowed. Throws DataError naming `file` and the
+// interval's source line (Interval::line), or "interval N of tier NAME" when the line is unknown.
 void ValidateTier(const Tier& tier, const std::filesystem::path& file);
 void ValidateAnnotation(const Annotation& annotation, const std::filesystem::path& file);
+
+// The time units of a .lab file. kAuto decides from the file:
+//   - a time with a fraction ("0.125") anywhere: seconds;
+//   - integers only, all below 10 000: seconds too ("0 1 a" is 1 s, not 100 ns: in 100 ns units the
+//     whole file would last under 1 ms, less than one HTK frame of 50 000 or 100 000 units);
+//   - other integers: HTK 100 ns units.
+// The decision is logged (info), naming the file and the reason; kSeconds or kHtk impose a unit
+// (`--lab-units seconds|htk`, the manifest's annotation `units`).
+enum class LabUnits { kAuto, kSeconds, kHtk };
+// "auto", "seconds", "htk" -> units; false for anything else.
+bool ParseLabUnits(std::string_view name, LabUnits* units);
+const char* LabUnitsName(LabUnits units);
+// The units kAuto chooses for these time fields, and why ("they have fractions").
+LabUnits DecideLabUnits(const std::vector<std::string_view>& times, std::string* reason = nullptr);
+
+// How annotation files are read (the options that apply to their format).
+struct AnnotationReadOptions {
+  LabUnits lab_units = LabUnits::kAuto;
+};
 
 // Parsers of in-memory text. `file` names the source in errors. Each validates what it reads.
 // TextGrid text may be UTF-8 (with or without BOM) or UTF-16 LE/BE with a BOM; other bytes that are
 // not valid UTF-8 give a DataError naming the line and byte.
 Annotation ParseTextGrid(std::string_view bytes, const std::filesystem::path& file);
-Annotation ParseLab(std::string_view text, const std::filesystem::path& file);
+Annotation ParseLab(std::string_view text, const std::filesystem::path& file,
+                    LabUnits units = LabUnits::kAuto);
 Annotation ParsePho(std::string_view text, const std::filesystem::path& file);
 Annotation ParseJson(std::string_view text, const std::filesystem::path& file);
 
@@ -96,14 +118,16 @@ std::string JsonToText(const Annotation& annotation);
 
 // Reads a file in the format of its extension (FormatFromPath). Throws DataError naming the file:
 // missing, empty, malformed, wrong encoding, invalid intervals.
-Annotation ReadAnnotation(const std::filesystem::path& path);
+Annotation ReadAnnotation(const std::filesystem::path& path,
+                          const AnnotationReadOptions& options = {});
 // Writes atomically (AtomicFile) in the format of the extension (TextGrids in `encoding`).
 void WriteAnnotation(const Annotation& annotation, const std::filesystem::path& path,
                      TextEncoding encoding = TextEncoding::kUtf8);
 
 // Reads a file and returns the tier named `tier_name`, or the first interval tier when it is
 // empty. Throws DataError naming the file when the tier is absent (listing the tiers present).
-Tier ReadPhoneTier(const std::filesystem::path& path, std::string_view tier_name = {});
+Tier ReadPhoneTier(const std::filesystem::path& path, std::string_view tier_name = {},
+                   const AnnotationReadOptions& options = {});
 
 // UTF-16 (with BOM) or UTF-8 (BOM stripped) bytes -> UTF-8. Throws DataError naming `file` and the
 // byte offset of the first invalid sequence. Exposed for tests and other text readers.

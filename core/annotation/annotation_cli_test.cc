@@ -93,6 +93,10 @@ TEST_P(BadAnnotation, GivesOneLineNamingFileLineAndExpectation) {
   } else if (kind == std::string("wrong_encoding")) {
     bytes = Replace(kGood, "text = \"u\"", "text = \"\xE9\"");  // Latin-1 é
     expected_line = 22;
+  } else if (kind == std::string("zero_length")) {
+    bytes = Replace(kGood, "            xmin = 0.1\n            xmax = 0.2\n",
+                    "            xmin = 0.1\n            xmax = 0.1\n");
+    expected_line = 22;
   } else if (kind == std::string("empty")) {
     bytes = "";
     expected_line = 1;
@@ -112,7 +116,7 @@ TEST_P(BadAnnotation, GivesOneLineNamingFileLineAndExpectation) {
 
 INSTANTIATE_TEST_SUITE_P(Kinds, BadAnnotation,
                          ::testing::Values("truncated", "overlapping", "unknown_symbol",
-                                           "wrong_encoding", "empty"));
+                                           "wrong_encoding", "zero_length", "empty"));
 
 TEST(AnnotationCheck, ListsEveryUnmappedSymbolWithItsCount) {
   labial::testing::TempDir dir;
@@ -163,6 +167,49 @@ TEST(AnnotationConvert, ConvertsByExtension) {
                                 dir);
   ASSERT_EQ(run.status, 0) << run.stderr_text;
   EXPECT_EQ(ReadFile(dir / "out.lab"), "0 1000000 Z\n1000000 2000000 u\n2000000 3000000 #\n");
+}
+
+// Issue 16: a .lab in seconds is read in seconds, and the log says so; --lab-units imposes units.
+TEST(AnnotationConvert, LabUnitsDecidedFromTheFileOrImposed) {
+  labial::testing::TempDir dir;
+  WriteFileAtomically(dir / "s.lab", "0 0.1 Z\n0.1 0.3 u\n");
+  const auto out = (dir / "s.TextGrid").string();
+  const CommandRun run =
+      Labial("annotation convert '" + (dir / "s.lab").string() + "' '" + out + "'", dir);
+  ASSERT_EQ(run.status, 0) << run.stderr_text;
+  EXPECT_THAT(run.stderr_text,
+              HasSubstr((dir / "s.lab").string() + ": .lab times read in seconds (a time has a "
+                                                   "fraction ('0.1')"));
+  EXPECT_DOUBLE_EQ(ReadAnnotation(out).xmax, 0.3);
+
+  const CommandRun htk = Labial(
+      "annotation convert '" + (dir / "s.lab").string() + "' '" + out + "' --lab-units htk", dir);
+  ASSERT_EQ(htk.status, 0) << htk.stderr_text;
+  EXPECT_EQ(htk.stderr_text, "");
+  EXPECT_NEAR(ReadAnnotation(out).xmax, 3e-8, 1e-15);
+
+  // Integers only, all small: seconds, said as a warning; HTK units when imposed.
+  WriteFileAtomically(dir / "i.lab", "0 1 Z\n1 2 u\n");
+  const CommandRun small = Labial("annotation check '" + (dir / "i.lab").string() + "'", dir);
+  ASSERT_EQ(small.status, 0) << small.stderr_text;
+  EXPECT_THAT(small.stderr_text, HasSubstr("[warning]"));
+  EXPECT_THAT(small.stderr_text, HasSubstr("read in seconds (integer times all below 10000"));
+  EXPECT_EQ(
+      Labial("annotation check '" + (dir / "i.lab").string() + "' --lab-units ms", dir).status, 2);
+}
+
+// The French sentences of issue 16, and English and German text.
+TEST(Phonemize, OrdinaryTextInThreeLanguages) {
+  labial::testing::TempDir dir;
+  for (const char* args :
+       {"--lang fr --text \"Bonjour, je m'appelle Marie et j'habite à Paris.\"",
+        "--lang fr --text \"Il y a des années que je ne l'ai pas vu.\"",
+        "--lang en --text \"Hello, I'm John. It's 3.5 dollars, isn't it?\"",
+        "--lang de --text \"Guten Tag, ich heiße Jürgen und wohne in München.\""}) {
+    const CommandRun run = Labial(std::string("phonemize ") + args, dir);
+    EXPECT_EQ(run.status, 0) << args << "\n" << run.stderr_text;
+    EXPECT_GT(CountLines(run.stdout_text), 10u) << args;
+  }
 }
 
 TEST(Phonemize, WritesATextGridAndPrintsToStdout) {

@@ -5,6 +5,7 @@
 
 #include "core/annotation/annotation.h"
 #include "core/error.h"
+#include "core/io/manifest.h"
 #include "core/testing/testing.h"
 
 namespace labial {
@@ -23,6 +24,107 @@ TEST(Lab, ReadsHtkUnitsOf100Nanoseconds) {
   EXPECT_DOUBLE_EQ(iv[2].start_s, 0.18);
   EXPECT_EQ(iv[2].line, 4u);
   EXPECT_DOUBLE_EQ(lab.xmax, 0.31);
+}
+
+// Issue 16: "0 0.1 a" (WaveSurfer, Audacity exports, many scripts) is in seconds.
+TEST(Lab, AFractionMeansSeconds) {
+  const Annotation lab = ParseLab("0 0.1 a\n0.1 0.25 b\n0.25 0.3 c\n", "s.lab");
+  const auto& iv = lab.tiers[0].intervals;
+  ASSERT_EQ(iv.size(), 3u);
+  EXPECT_DOUBLE_EQ(iv[0].end_s, 0.1);
+  EXPECT_DOUBLE_EQ(iv[2].end_s, 0.3);
+  EXPECT_DOUBLE_EQ(lab.xmax, 0.3);
+  // Imposed HTK units read the same numbers as 100 ns units.
+  EXPECT_DOUBLE_EQ(ParseLab("0 0.1 a\n", "s.lab", LabUnits::kHtk).tiers[0].intervals[0].end_s,
+                   1e-8);
+}
+
+TEST(Lab, SmallIntegersAreSecondsLargeOnesHtkUnits) {
+  // "0 1 a": 1 s, not 100 ns (the whole file would last under 1 ms in 100 ns units).
+  EXPECT_DOUBLE_EQ(ParseLab("0 1 a\n1 3 b\n", "i.lab").tiers[0].intervals[1].end_s, 3.0);
+  EXPECT_DOUBLE_EQ(ParseLab("0 9999 a\n", "i.lab").tiers[0].intervals[0].end_s, 9999.0);
+  EXPECT_DOUBLE_EQ(ParseLab("0 10000 a\n", "i.lab").tiers[0].intervals[0].end_s, 0.001);
+  EXPECT_DOUBLE_EQ(ParseLab("0 1 a\n", "i.lab", LabUnits::kHtk).tiers[0].intervals[0].end_s, 1e-7);
+  EXPECT_DOUBLE_EQ(
+      ParseLab("0 1200000 a\n", "i.lab", LabUnits::kSeconds).tiers[0].intervals[0].end_s,
+      1200000.0);
+  std::string reason;
+  EXPECT_EQ(DecideLabUnits({"0", "1200000"}, &reason), LabUnits::kHtk);
+  EXPECT_EQ(DecideLabUnits({"0", "12", "0.5"}, &reason), LabUnits::kSeconds);
+  EXPECT_THAT(reason, HasSubstr("fraction ('0.5')"));
+  LabUnits units = LabUnits::kAuto;
+  EXPECT_TRUE(ParseLabUnits("htk", &units));
+  EXPECT_EQ(units, LabUnits::kHtk);
+  EXPECT_FALSE(ParseLabUnits("ms", &units));
+}
+
+// The manifest's annotation entry imposes the units with `units:`, kept when written back.
+TEST(Lab, ManifestAnnotationUnits) {
+  const std::string yaml = R"(labial_manifest: 1
+speaker: {id: spk01, language: fr}
+items:
+  - id: a
+    category: sentence
+    split: train
+    recording: {tracks: a.h5}
+    annotation: {file: a.lab, units: seconds}
+  - id: b
+    category: sentence
+    split: train
+    recording: {tracks: b.h5}
+    annotation: b.lab
+)";
+  ManifestLoadOptions options;
+  options.check_files = false;
+  const Manifest m = ParseManifest(yaml, "/tmp/m.yaml", options);
+  ASSERT_EQ(m.items.size(), 2u);
+  EXPECT_EQ(m.items[0].annotation->read.lab_units, LabUnits::kSeconds);
+  EXPECT_EQ(m.items[1].annotation->read.lab_units, LabUnits::kAuto);
+  EXPECT_THAT(ManifestToYaml(m, "/tmp"), HasSubstr("units: seconds"));
+  try {
+    ParseManifest(std::string(yaml).replace(yaml.find("seconds"), 7, "ms"), "/tmp/m.yaml", options);
+    FAIL();
+  } catch (const ManifestError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("m.yaml: line 8: item 'a' annotation units"));
+    EXPECT_THAT(e.what(), HasSubstr("units must be seconds, htk or auto"));
+  }
+}
+
+// Zero-length and reversed intervals are errors naming the file and the line, in every format.
+TEST(Formats, ZeroLengthAndReversedIntervalsNameTheLine) {
+  const auto expect_error = [](auto parse, const std::string& text, const char* file,
+                               const std::string& place, const char* what) {
+    try {
+      parse(text, file);
+      ADD_FAILURE() << file << ": no error for\n" << text;
+    } catch (const DataError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(std::string(file) + ": " + place + ":")) << e.what();
+      EXPECT_THAT(e.what(), HasSubstr(what)) << e.what();
+    }
+  };
+  const auto lab = [](const std::string& t, const char* f) { return ParseLab(t, f); };
+  const auto pho = [](const std::string& t, const char* f) { return ParsePho(t, f); };
+  const auto json = [](const std::string& t, const char* f) { return ParseJson(t, f); };
+  const auto textgrid = [](const std::string& t, const char* f) { return ParseTextGrid(t, f); };
+  expect_error(lab, "0 1200000 a\n1200000 1200000 b\n", "zero.lab", "line 2", "zero length");
+  expect_error(lab, "0 0.1 a\n0.1 0.05 b\n", "reversed.lab", "line 2", "reversed");
+  expect_error(pho, "a 50\nb 0\n", "zero.pho", "line 2", "ms > 0");
+  expect_error(json,
+               R"({"tiers": [{"name": "p", "intervals": [{"start": 0, "end": 0.1, "label": "a"},
+                  {"start": 0.1, "end": 0.1, "label": "b"}]}]})",
+               "zero.json", "interval 2 of tier \"p\"", "zero length");
+  expect_error(
+      json,
+      R"({"tiers": [{"name": "p", "intervals": [{"start": 0.2, "end": 0.1, "label": "a"}]}]})",
+      "reversed.json", "interval 1 of tier \"p\"", "reversed");
+  expect_error(textgrid,
+               "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\nxmin = 0\nxmax = 0.3\n"
+               "tiers? <exists>\nsize = 1\nitem []:\n    item [1]:\n        class = "
+               "\"IntervalTier\"\n        name = \"p\"\n        xmin = 0\n        xmax = 0.3\n"
+               "        intervals: size = 2\n        intervals [1]:\n            xmin = 0\n"
+               "            xmax = 0.3\n            text = \"a\"\n        intervals [2]:\n"
+               "            xmin = 0.3\n            xmax = 0.3\n            text = \"b\"\n",
+               "zero.TextGrid", "line 22", "zero length");
 }
 
 TEST(Lab, WritesPausesAsGaps) {

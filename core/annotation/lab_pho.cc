@@ -1,13 +1,16 @@
 // HTK/HTS label files (.lab) and MBROLA phoneme files (.pho).
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "core/annotation/annotation.h"
 #include "core/annotation/internal.h"
 #include "core/error.h"
+#include "core/log.h"
 
 namespace labial {
 namespace {
@@ -37,49 +40,131 @@ void CheckWritableLabel(const std::string& label, const char* format) {
   }
 }
 
-bool ParseHtkTime(std::string_view field, double* seconds) {
-  double value = 0.0;
-  if (!internal::ParseDouble(field, &value)) return false;
-  *seconds = value / kHtkUnitsPerSecond;
-  return true;
-}
+// Time fields above this, all integers, are HTK 100 ns units (10 000 units = 1 ms).
+constexpr double kLabSecondsBelow = 10000.0;
 
-}  // namespace
+struct LabLine {
+  std::string_view start, end, label;
+  std::size_t line = 0;
+};
 
-Annotation ParseLab(std::string_view bytes, const std::filesystem::path& file) {
-  const std::string text = DecodeTextToUtf8(bytes, file);
-  const auto lines = internal::SplitLines(text);
-  Tier tier;
-  tier.name = "phones";
-  bool any_line = false;
+// The "start end label" lines of a .lab file (its first level).
+std::vector<LabLine> SplitLabLines(const std::vector<std::string_view>& lines,
+                                   const std::filesystem::path& file) {
+  std::vector<LabLine> out;
   for (std::size_t n = 0; n < lines.size(); ++n) {
     const std::size_t line_number = n + 1;
     const auto fields = internal::SplitFields(lines[n]);
     if (fields.empty()) continue;
     if (fields[0] == "///") break;  // HTK multiple-level files: the first level only
-    if (fields[0].front() == '#' && fields.size() == 1 && !any_line) continue;  // "#!MLF!#"-like
-    any_line = true;
+    if (fields[0].front() == '#' && fields.size() == 1 && out.empty()) continue;  // "#!MLF!#"-like
     if (fields.size() < 3) {
-      throw DataError(
-          file, LinePlace(line_number),
-          fmt::format("'{}': expected 'start end label' with times in 100 ns units", lines[n]));
-    }
-    Interval interval;
-    if (!ParseHtkTime(fields[0], &interval.start_s)) {
       throw DataError(file, LinePlace(line_number),
-                      fmt::format("start time '{}': expected a number of 100 ns units", fields[0]));
+                      fmt::format("'{}': expected 'start end label' (times in seconds or in "
+                                  "100 ns units)",
+                                  lines[n]));
     }
-    if (!ParseHtkTime(fields[1], &interval.end_s)) {
-      throw DataError(file, LinePlace(line_number),
-                      fmt::format("end time '{}': expected a number of 100 ns units", fields[1]));
-    }
-    interval.label = std::string(fields[2]);
-    interval.line = line_number;
-    tier.intervals.push_back(std::move(interval));
+    out.push_back({fields[0], fields[1], fields[2], line_number});
   }
-  if (tier.intervals.empty()) {
+  return out;
+}
+
+}  // namespace
+
+bool ParseLabUnits(std::string_view name, LabUnits* units) {
+  if (name == "auto") {
+    *units = LabUnits::kAuto;
+  } else if (name == "seconds") {
+    *units = LabUnits::kSeconds;
+  } else if (name == "htk") {
+    *units = LabUnits::kHtk;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const char* LabUnitsName(LabUnits units) {
+  switch (units) {
+    case LabUnits::kAuto:
+      return "auto";
+    case LabUnits::kSeconds:
+      return "seconds";
+    case LabUnits::kHtk:
+      return "htk";
+  }
+  return "?";
+}
+
+LabUnits DecideLabUnits(const std::vector<std::string_view>& times, std::string* reason) {
+  double largest = 0.0;
+  for (const std::string_view t : times) {
+    if (t.find('.') != std::string_view::npos) {
+      if (reason != nullptr) *reason = fmt::format("a time has a fraction ('{}')", t);
+      return LabUnits::kSeconds;
+    }
+    double value = 0.0;
+    if (internal::ParseDouble(t, &value)) largest = std::max(largest, std::abs(value));
+  }
+  if (largest < kLabSecondsBelow) {
+    if (reason != nullptr) {
+      *reason = fmt::format(
+          "integer times all below {:.0f} (in 100 ns units the file would last "
+          "under 1 ms)",
+          kLabSecondsBelow);
+    }
+    return LabUnits::kSeconds;
+  }
+  if (reason != nullptr) *reason = "integer times";
+  return LabUnits::kHtk;
+}
+
+Annotation ParseLab(std::string_view bytes, const std::filesystem::path& file, LabUnits units) {
+  const std::string text = DecodeTextToUtf8(bytes, file);
+  const auto lines = internal::SplitLines(text);
+  const std::vector<LabLine> lab = SplitLabLines(lines, file);
+  if (lab.empty()) {
     throw DataError(file, LinePlace(std::max<std::size_t>(1, lines.size())),
-                    "empty label file: expected lines 'start end label' (times in 100 ns units)");
+                    "empty label file: expected lines 'start end label' (times in seconds or in "
+                    "100 ns units)");
+  }
+  if (units == LabUnits::kAuto) {
+    std::vector<std::string_view> times;
+    for (const LabLine& l : lab) {
+      times.push_back(l.start);
+      times.push_back(l.end);
+    }
+    std::string reason;
+    units = DecideLabUnits(times, &reason);
+    // Small integers are the one guess (seconds, or a file of under 1 ms): said at warning level.
+    const bool guess = units == LabUnits::kSeconds &&
+                       std::none_of(times.begin(), times.end(), [](std::string_view t) {
+                         return t.find('.') != std::string_view::npos;
+                       });
+    Log().log(guess ? spdlog::level::warn : spdlog::level::info,
+              "{}: .lab times read in {} ({}; --lab-units seconds|htk to impose)", file.string(),
+              units == LabUnits::kSeconds ? "seconds" : "HTK 100 ns units", reason);
+  }
+  const double per_second = units == LabUnits::kSeconds ? 1.0 : kHtkUnitsPerSecond;
+  const char* unit_name = units == LabUnits::kSeconds ? "seconds" : "100 ns units";
+  Tier tier;
+  tier.name = "phones";
+  for (const LabLine& l : lab) {
+    Interval interval;
+    const auto parse = [&](std::string_view field, const char* which, double* seconds) {
+      double value = 0.0;
+      if (!internal::ParseDouble(field, &value)) {
+        throw DataError(
+            file, LinePlace(l.line),
+            fmt::format("{} time '{}': expected a number of {}", which, field, unit_name));
+      }
+      *seconds = value / per_second;
+    };
+    parse(l.start, "start", &interval.start_s);
+    parse(l.end, "end", &interval.end_s);
+    interval.label = std::string(l.label);
+    interval.line = l.line;
+    tier.intervals.push_back(std::move(interval));
   }
   Annotation annotation;
   annotation.xmin = std::min(0.0, tier.intervals.front().start_s);
@@ -124,9 +209,10 @@ Annotation ParsePho(std::string_view bytes, const std::filesystem::path& file) {
           fmt::format("'{}': expected 'phoneme duration_ms [position_% pitch_Hz]...'", lines[n]));
     }
     double duration_ms = 0.0;
-    if (!internal::ParseDouble(fields[1], &duration_ms) || duration_ms < 0) {
+    if (!internal::ParseDouble(fields[1], &duration_ms) || !(duration_ms > 0)) {
       throw DataError(file, LinePlace(line_number),
-                      fmt::format("duration '{}' of phoneme '{}': expected a number of ms >= 0",
+                      fmt::format("duration '{}' of phoneme '{}': expected a number of ms > 0 "
+                                  "(a zero-length phoneme is an error)",
                                   fields[1], fields[0]));
     }
     if ((fields.size() - 2) % 2 != 0) {

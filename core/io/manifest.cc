@@ -958,9 +958,18 @@ class Parser {
 
     if (const YAML::Node ann = node["annotation"]) {
       ItemAnnotation annotation;
-      if (GetFile(ann, what + " annotation", &annotation.file, {"tier"})) {
+      if (GetFile(ann, what + " annotation", &annotation.file, {"tier", "units"})) {
         if (ann.IsMap() && ann["tier"]) {
           GetString(ann["tier"], what + " annotation tier", &annotation.tier);
+        }
+        std::string units;
+        if (ann.IsMap() && ann["units"] &&
+            GetString(ann["units"], what + " annotation units", &units) &&
+            !ParseLabUnits(units, &annotation.read.lab_units)) {
+          Problem(ann["units"], what +
+                                    " annotation units must be seconds, htk or auto (the time "
+                                    "units of a .lab file), found '" +
+                                    units + "'");
         }
         CheckFile(annotation.file, LineOf(ann), what + " annotation");
         CheckAnnotation(annotation, LineOf(ann), what + " annotation");
@@ -980,7 +989,7 @@ class Parser {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(annotation.file.path, ec)) return;  // already reported
     try {
-      ReadPhoneTier(annotation.file.path, annotation.tier);
+      ReadPhoneTier(annotation.file.path, annotation.tier, annotation.read);
       ++stats_.annotations_read;
     } catch (const DataError& e) {
       Problem(line, what + ": " + e.what());
@@ -1218,6 +1227,9 @@ std::string ManifestToYaml(const Manifest& manifest, const std::filesystem::path
       out << YAML::Key << "file" << YAML::Value << RelativePath(item.annotation->file.path, dir);
       if (!item.annotation->tier.empty()) {
         out << YAML::Key << "tier" << YAML::Value << item.annotation->tier;
+      }
+      if (item.annotation->read.lab_units != LabUnits::kAuto) {
+        out << YAML::Key << "units" << YAML::Value << LabUnitsName(item.annotation->read.lab_units);
       }
       if (!item.annotation->file.sha256.empty()) {
         out << YAML::Key << "sha256" << YAML::Value << item.annotation->file.sha256;

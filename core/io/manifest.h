@@ -23,6 +23,7 @@
 
 #include <Eigen/Core>
 
+#include "core/annotation/annotation.h"
 #include "core/error.h"
 #include "core/tracks.h"
 
@@ -162,6 +163,9 @@ struct TracksRecording {
 struct ItemAnnotation {
   ManifestFile file;
   std::string tier;  // TextGrid tier name; empty: the first interval tier
+  // How to read it: `units: seconds|htk` imposes the time units of a .lab file (default: decided
+  // from the file, core/annotation/annotation.h). Pass it to ReadPhoneTier.
+  AnnotationReadOptions read;
 };
 
 enum class RecordingKind { kStereo, kTracks };

@@ -57,6 +57,24 @@ TEST(SymbolMap, UserFileFormat) {
   EXPECT_EQ(map.Find("bb"), nullptr);
 }
 
+TEST(SymbolMap, DroppedLabels) {
+  const SymbolMap map = SymbolMap::Parse("a a\n@drop ; en:h\n", "drop.tsv");
+  EXPECT_TRUE(map.Drops(";"));
+  EXPECT_TRUE(map.Drops(" en:h "));
+  EXPECT_FALSE(map.Drops("a"));
+  EXPECT_EQ(map.Find(";"), nullptr);  // not a phone: readers that do not drop see no entry
+  EXPECT_THROW(SymbolMap::Parse("@drop\n", "d.tsv"), DataError);
+  EXPECT_THROW(SymbolMap::Parse("a a\n@drop a\n", "d.tsv"), DataError);
+  EXPECT_THROW(SymbolMap::Parse("@drop a\na a\n", "d.tsv"), DataError);
+  // The built-in espeak maps drop espeak-ng's linking glide; French also English h.
+  for (const char* language : {"fr", "en", "de"}) {
+    EXPECT_TRUE(SymbolMap::Builtin("espeak", language).Drops(";")) << language;
+  }
+  EXPECT_TRUE(SymbolMap::Builtin("espeak", "fr").Drops("en:h"));
+  EXPECT_THAT(Targets(SymbolMap::Builtin("espeak", "fr"), "en:eI"), ElementsAre("e"));
+  EXPECT_THAT(Targets(SymbolMap::Builtin("espeak", "en"), "en-us:A@"), ElementsAre("AA", "R"));
+}
+
 TEST(SymbolMap, MalformedUserFileNamesTheLine) {
   try {
     SymbolMap::Parse("aa\ta\nbb\n", "user.tsv");
