@@ -165,7 +165,7 @@ struct ItemAnnotation {
   std::string tier;  // TextGrid tier name; empty: the first interval tier
   // How to read it: `units: seconds|htk` imposes the time units of a .lab file (default: decided
   // from the file, core/annotation/annotation.h). Pass it to ReadPhoneTier.
-  AnnotationReadOptions read;
+  AnnotationReadOptions read = {};
 };
 
 enum class RecordingKind { kStereo, kTracks };

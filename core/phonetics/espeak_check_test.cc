@@ -194,6 +194,10 @@ TEST_P(EspeakSentences, PhonemizeGivesEspeakNgsPhonemesAndIpa) {
         from_ipa.push_back(std::move(s));
       }
     }
+    // Every phone lasts (a zero-length one is an error in every annotation format).
+    for (const Phone& phone : sequence.phones) {
+      EXPECT_GT(phone.end_s, phone.start_s) << phone.symbol << " at " << phone.start_s << " s";
+    }
     std::string phones;
     for (const Phone& phone : sequence.phones) {
       if (!phone.pause) phones += (phones.empty() ? "" : " ") + phone.symbol;

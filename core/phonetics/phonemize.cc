@@ -355,11 +355,18 @@ MappedEvents MapEvents(const Collected& collected, std::string_view utf8, Espeak
 }
 
 // Ends: the next event's start; the last ends with the synthesis at `total` samples. The parts of
-// one event share its span equally.
+// one event share its span equally, and so do phonemes whose events come at the same sample
+// (espeak-ng reports French [w] of "trois" at the sample of the vowel after it), so that no
+// phoneme has zero length. (Pauses keep their own span, zero-length ones being dropped later.)
 void ResolveEnds(std::vector<TimedPhone>& phones, long total) {
+  const auto is_pause = [&](std::size_t k) { return phones[k].symbol == kPauseSymbol; };
   for (std::size_t i = 0; i < phones.size();) {
     std::size_t j = i + 1;
-    while (j < phones.size() && phones[j].start == -1) ++j;  // parts of one event
+    while (j < phones.size() &&
+           (phones[j].start == -1 ||  // parts of one event
+            (phones[j].start == phones[i].start && !is_pause(i) && !is_pause(j)))) {
+      ++j;
+    }
     const long end = j < phones.size() ? phones[j].start : total;
     const long start = phones[i].start;
     const std::size_t parts = j - i;
@@ -369,6 +376,22 @@ void ResolveEnds(std::vector<TimedPhone>& phones, long total) {
           start + (end - start) * static_cast<long>(k + 1) / static_cast<long>(parts);
     }
     i = j;
+  }
+}
+
+// A phoneme that espeak-ng still reports at the sample of the pause after it ("mill." : its l)
+// shares the span of the phoneme before it (or, first after a pause, half the pause after it).
+void GiveZeroLengthPhonemesTime(std::vector<TimedPhone>& phones) {
+  const auto is_pause = [&](std::size_t k) { return phones[k].symbol == kPauseSymbol; };
+  for (std::size_t i = 0; i < phones.size(); ++i) {
+    if (is_pause(i) || phones[i].end > phones[i].start) continue;
+    if (i > 0 && !is_pause(i - 1)) {
+      const long mid = (phones[i - 1].start + phones[i].end) / 2;
+      phones[i - 1].end = phones[i].start = mid;
+    } else if (i + 1 < phones.size()) {
+      const long mid = (phones[i].start + phones[i + 1].end) / 2;
+      phones[i].end = phones[i + 1].start = mid;
+    }
   }
 }
 
@@ -484,8 +507,13 @@ PhoneSequence Phonemize(std::string_view text, const Inventory& inventory,
 
   MappedEvents events = MapEvents(collected, utf8, espeak);
   std::vector<TimedPhone>& phones = events.phones;
-  const long total = std::max(collected.total_samples, phones.empty() ? 0L : phones.back().start);
+  // (At least one sample for a last phoneme that espeak-ng reports at the end of its audio.)
+  long total = collected.total_samples;
+  for (const TimedPhone& phone : phones) {
+    total = std::max(total, phone.start + (phone.symbol == kPauseSymbol ? 0 : 1));
+  }
   ResolveEnds(phones, total);
+  GiveZeroLengthPhonemesTime(phones);
   const std::size_t lexicon_words =
       lexicon != nullptr && lexicon->size() > 0
           ? ApplyLexicon(phones, events.group_tokens, *lexicon, inventory)
