@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "cli/command.h"
+#include "cli/lab_units_option.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/io/manifest.h"
@@ -226,6 +227,7 @@ struct SynthFlags {
   SynthesisFlags synthesis;
   FaceExportFlags face_export;
   ModelFlags model;
+  std::string lab_units = "auto";  // --lab-units, for --in FILE.lab
 };
 
 void SetupSynth(CLI::App& app) {
@@ -256,6 +258,7 @@ void SetupSynth(CLI::App& app) {
   auto speech = std::make_shared<SpeechFlags>();
   AddSpeechFlags(sub, speech.get());
   AddModelFlags(sub, &f->model);
+  AddLabUnitsOption(sub, &f->lab_units)->needs(in);
   DeferOn(sub, [f, speech] {
     if (f->in.empty() == f->text.empty()) throw UsageError("give one of --in FILE or --text TEXT");
     CheckFaceExportFlags(f->face_export, f->out);
@@ -267,7 +270,8 @@ void SetupSynth(CLI::App& app) {
     PhoneSequence phones;
     SpeechAudio audio;  // espeak-ng's speech, with --text and --audio or --video
     if (!f->in.empty()) {
-      phones = ReadPhonesFile(f->in, inventory, f->tier, f->map);
+      phones =
+          ReadPhonesFile(f->in, inventory, f->tier, f->map, ReadOptionsFromFlags(f->lab_units));
     } else {
       phones = PhonesOfText(f->text, inventory, lang, *speech, options, &audio);
     }
