@@ -224,13 +224,13 @@ TEST_F(RunRobustness, TruncatedOrForeignReferenceSetIsRefusedByEveryCommand) {
   EXPECT_THAT(Temporaries(dir_.path()), ::testing::IsEmpty());
 }
 
-// The output folder on a 2 MB file system. (1) The parameters, reference set and evaluation fit,
+// The output folder on a 3 MB file system. (1) The parameters, reference set and evaluation fit,
 // the report's figures do not. (2) The disk filled up before the parameters are redone. Each time
 // the error names the folder or file that could not be written, the run exits with 1, nothing
 // half-written is left and every earlier result is intact; with room again, the job resumes.
 TEST_F(RunRobustness, DiskFullNamesTheFileAndKeepsEarlierResults) {
   fs::create_directories(run());
-  if (::mount("tmpfs", run().c_str(), "tmpfs", 0, "size=2m") != 0) {
+  if (::mount("tmpfs", run().c_str(), "tmpfs", 0, "size=3m") != 0) {
     GTEST_SKIP() << "cannot mount a tmpfs on " << run()
                  << " (needs root): " << std::strerror(errno);
   }
