@@ -84,7 +84,8 @@ void SetupLive(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("--lang", f->lang, "Language of the phones (default: the reference set's)");
-  sub->add_option("--rate", f->rate_hz, "Output frame rate, Hz")->capture_default_str();
+  sub->add_option("--rate", f->rate_hz, "Frames per second written on stdout, Hz")
+      ->capture_default_str();
   DeferOn(sub, [f] {
     SynthesisOptions options;
     options.rate_hz = f->rate_hz;

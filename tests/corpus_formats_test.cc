@@ -89,7 +89,7 @@ TEST(CorpusFormats, MixedH5TrcC3dCorpusEqualsTheAllH5Corpus) {
     const char* format = i % 3 == 1 ? "trc" : "c3d";
     const fs::path out = dir / "corpus/mocap" / (item.id + "." + format);
     const Result exported =
-        Labial(std::string("export ") + format + " " + Quote(item.tracks.file.path) + " " +
+        Labial(std::string("export ") + format + " " + Quote(item.tracks.file.path) + " --out " +
                Quote(out) + " --item " + item.tracks.item);
     ASSERT_EQ(exported.code, 0) << exported.output;
     item.tracks.file = ManifestFile{out, ""};

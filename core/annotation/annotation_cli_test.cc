@@ -175,7 +175,7 @@ TEST(AnnotationConvert, LabUnitsDecidedFromTheFileOrImposed) {
   WriteFileAtomically(dir / "s.lab", "0 0.1 Z\n0.1 0.3 u\n");
   const auto out = (dir / "s.TextGrid").string();
   const CommandRun run =
-      Labial("annotation convert '" + (dir / "s.lab").string() + "' '" + out + "'", dir);
+      Labial("annotation convert '" + (dir / "s.lab").string() + "' --out '" + out + "'", dir);
   ASSERT_EQ(run.status, 0) << run.stderr_text;
   EXPECT_THAT(run.stderr_text,
               HasSubstr((dir / "s.lab").string() + ": .lab times read in seconds (a time has a "
@@ -183,7 +183,8 @@ TEST(AnnotationConvert, LabUnitsDecidedFromTheFileOrImposed) {
   EXPECT_DOUBLE_EQ(ReadAnnotation(out).xmax, 0.3);
 
   const CommandRun htk = Labial(
-      "annotation convert '" + (dir / "s.lab").string() + "' '" + out + "' --lab-units htk", dir);
+      "annotation convert '" + (dir / "s.lab").string() + "' --out '" + out + "' --lab-units htk",
+      dir);
   ASSERT_EQ(htk.status, 0) << htk.stderr_text;
   EXPECT_EQ(htk.stderr_text, "");
   EXPECT_NEAR(ReadAnnotation(out).xmax, 3e-8, 1e-15);
