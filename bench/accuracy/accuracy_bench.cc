@@ -261,14 +261,29 @@ std::string Matrix(const std::vector<RunResult>& results) {
 struct Ratio {
   double labial = 0, best = 0, ratio = 0, labial_r = 0;  // labial's RMSE and r, the best other's
   std::string best_model;
+  double auto_rmse = 0, best_single = 0, auto_ratio = 0;  // auto against the best single model
 };
 
+// The rows `labial evaluate` prints: "labial (paper)" (or "labial" before the three models), its
+// ablation "labial without amplitude adaptation", "auto (...)", and the other models by name.
+bool IsPaper(const std::string& model) { return model == "labial" || model == "labial (paper)"; }
+bool IsAblation(const std::string& model) { return model.rfind("labial without", 0) == 0; }
+bool IsAuto(const std::string& model) { return model.rfind("auto", 0) == 0; }
+
+// The paper's model against the best of the other models (its ablation and auto, which may be the
+// paper's model itself, are not others), and auto against the best single model.
 Ratio LabialAgainstBest(const RunResult& r) {
   Ratio out;
-  out.best = 1e9;
+  out.best = out.best_single = 1e9;
   for (const ModelRow& row : r.rows) {
     const double rmse = Number(row.cells.at("overall RMSE %"));
-    if (row.model == "labial") {
+    if (IsAuto(row.model)) {
+      out.auto_rmse = rmse;
+      continue;
+    }
+    if (IsAblation(row.model)) continue;
+    out.best_single = std::min(out.best_single, rmse);
+    if (IsPaper(row.model)) {
       out.labial = rmse;
       out.labial_r = Number(row.cells.at("overall r"));
     } else if (rmse < out.best) {
@@ -277,6 +292,7 @@ Ratio LabialAgainstBest(const RunResult& r) {
     }
   }
   out.ratio = out.labial / out.best;
+  out.auto_ratio = out.auto_rmse > 0 ? out.auto_rmse / out.best_single : 0.0;
   return out;
 }
 
@@ -350,8 +366,9 @@ int main(int argc, char** argv) {
       "| speaker model | strategy | closure | seed | labial RMSE % | labial r | best other "
       "| its RMSE % | labial / best |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- "
       "|\n";
-  std::map<std::string, Ratio> worst;      // per speaker model: the run of the largest ratio
-  std::map<std::string, double> lowest_r;  // and labial's lowest r over its runs
+  std::map<std::string, Ratio> worst;       // per speaker model: the run of the largest ratio
+  std::map<std::string, Ratio> worst_auto;  // per speaker model: auto's largest ratio
+  std::map<std::string, double> lowest_r;   // and labial's lowest r over its runs
   bool all_ok = true;
   for (const RunResult& r : results) {
     if (!r.ok) {
@@ -365,6 +382,8 @@ int main(int argc, char** argv) {
                           q.labial, q.labial_r, q.best_model, q.best, q.ratio);
     Ratio& w = worst[r.key.model];
     if (q.ratio > w.ratio) w = q;
+    Ratio& wa = worst_auto[r.key.model];
+    if (q.auto_ratio > wa.auto_ratio) wa = q;
     const auto it = lowest_r.find(r.key.model);
     if (it == lowest_r.end() || q.labial_r < it->second) lowest_r[r.key.model] = q.labial_r;
   }
@@ -381,6 +400,13 @@ int main(int argc, char** argv) {
         "RMSE %%)|%.2f %% (r >= %.3f)|%s %.2f %%|%.2fx|<= 1.15x, r >= 0.95|%s\n",
         model.c_str(), w.labial, r_min, w.best_model.c_str(), w.best, w.ratio,
         met ? "met" : "MISSED");
+    const auto a = worst_auto.find(model);
+    if (a == worst_auto.end() || a->second.auto_rmse <= 0) continue;
+    std::printf(
+        "RESULT|accuracy on %s speakers, auto against the best single model (worst run; RMSE "
+        "%%)|%.2f %%|%.2f %%|%.3fx|<= 1x|%s\n",
+        model.c_str(), a->second.auto_rmse, a->second.best_single, a->second.auto_ratio,
+        a->second.auto_ratio <= 1.0 + 1e-9 ? "met" : "MISSED");
   }
   if (temporary) fs::remove_all(o.work);
   return all_ok ? 0 : 1;
