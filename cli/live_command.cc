@@ -79,7 +79,9 @@ void RunLive(LiveStream* live) {
 void SetupLive(CLI::App& app) {
   auto f = std::make_shared<LiveFlags>();
   CLI::App* sub = app.add_subcommand(
-      "live", "Timed phones in on stdin (JSON lines), frames out on stdout as they become due");
+      "live",
+      "Timed phones in on stdin (JSON lines), frames out on stdout as they become due, by the "
+      "paper's model (final frames equal `labial synth --model paper`)");
   sub->add_option("--refset", f->refset, "The speaker's reference set (HDF5, `labial train`)")
       ->required()
       ->check(CLI::ExistingFile);

@@ -143,7 +143,7 @@ TEST_F(SpeechLiveCommandTest, LiveFinalFramesEqualSynthBitForBit) {
       << out;
   const fs::path offline = dir_->path() / "offline.h5";
   ASSERT_EQ(testing::RunCommand(Labial() + " synth --refset " + Q(Refset()) + " --in " + Q(phones) +
-                                    " --out " + Q(offline),
+                                    " --model paper --out " + Q(offline),
                                 &out),
             0)
       << out;
