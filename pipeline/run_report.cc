@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "core/io/track_file.h"
 #include "core/log.h"
+#include "core/phonetics/speech_audio.h"
 #include "faces/export.h"
 #include "faces/lip_mesh.h"
 #include "faces/mesh_stills.h"
@@ -20,6 +21,8 @@
 #include "pipeline/report.h"
 #include "pipeline/stamp.h"
 #include "plot/plot.h"
+#include "synthesis/model_choice.h"
+#include "synthesis/synthesizer.h"
 #include "training/reference_set.h"
 
 namespace labial::pipeline {
@@ -353,6 +356,46 @@ void EvaluationSection(const Manifest& manifest, const RunOptions& options, cons
 
 // The glTF export (faces/) of the first test sentence the evaluation kept: the .glb beside the
 // report and stills of its mesh at the sentence's key poses. A failure is logged, never fatal.
+// The speaker's lips with speech: the text of the first test sentence spoken by espeak-ng, its
+// phones timed by espeak-ng's own events, synthesised with the reference set (auto), as a lip
+// animation that carries the sound (`labial synth --text ... --video`). A failure (no text, no
+// voice for the language) is logged, never fatal.
+void SpeechSection(const Manifest& manifest, const RunOptions& options, const fs::path& figures,
+                   Report* report) {
+  const fs::path refset_file = options.out_dir / "speaker.h5";
+  if (!fs::exists(refset_file)) return;
+  for (const ManifestItem& item : manifest.items) {
+    if (item.split != Split::kTest || item.text.empty()) continue;
+    try {
+      const ReferenceSet refset = ReadReferenceSet(refset_file);
+      const Inventory inventory =
+          Inventory::Load(manifest.speaker.language.empty() ? "fr" : manifest.speaker.language);
+      PhonemizeOptions po;
+      po.language = inventory.language();
+      const SpokenText spoken = Speak(item.text, inventory, po);
+      const SynthesisOptions synthesis;
+      const SynthesisResult paper =
+          Synthesizer(refset, inventory, synthesis).Synthesize(spoken.phones);
+      const ModelPredictor predictor(refset, inventory, synthesis);
+      std::string models;
+      const ParamTracks tracks = SynthesizeWithModel(predictor, ModelRequest::kAuto, synthesis,
+                                                     spoken.phones, paper, &models);
+      std::vector<TimedLabel> labels;
+      for (const Phone& p : spoken.phones.phones)
+        labels.push_back({p.start_s, p.end_s, p.pause ? std::string() : p.symbol});
+      const fs::path video = figures / ("speech_" + item.id + ".webm");
+      WriteLipAnimation(video, {{"synthesised", tracks}}, labels, {}, &spoken.audio);
+      report->Heading("Speech with the lips");
+      report->Video(video, fmt::format("\"{}\" spoken by espeak-ng, the lips synthesised for "
+                                       "its phone timings ({}), with the sound",
+                                       item.text, models));
+    } catch (const std::exception& e) {
+      Log().warn("report: the speech animation of {} was not written: {}", item.id, e.what());
+    }
+    return;
+  }
+}
+
 void FaceExportSection(const Manifest& manifest, const RunOptions& options, const fs::path& figures,
                        Report* report) {
   const fs::path predicted = options.out_dir / "evaluation" / "trajectories.h5";
@@ -474,6 +517,7 @@ fs::path WriteRunReportOrThrow(const Manifest& manifest, const RunOptions& optio
   EvaluationSection(manifest, options, figures.path(), &report);
   ModelsSection(options, &report);
   FaceExportSection(manifest, options, figures.path(), &report);
+  SpeechSection(manifest, options, figures.path(), &report);
   const fs::path path = options.out_dir / "report" / "index.html";
   report.Write(path);
   figures.Commit();

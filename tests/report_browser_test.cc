@@ -121,14 +121,21 @@ TEST(ReportInBrowser, EveryImageLoadsAndTheVideoDecodes) {
   ASSERT_TRUE(std::regex_search(result, images, std::regex("images=([0-9]+)")));
   // The parameter plots, the sigmoids and the evaluation's plot of the test sentence at least.
   EXPECT_GE(std::stoi(images[1].str()), 5);
-  EXPECT_THAT(result, HasSubstr(" videos=1 "));
+  // The measured and predicted lips of a test sentence, and its text spoken with the lips.
+  EXPECT_THAT(result, HasSubstr(" videos=2 "));
+  // The speech animation carries the sound: a Vorbis track beside the VP8 one (Matroska codec
+  // ids of its track entries).
+  const std::string speech = ReadFile(dir / "run/report/figures/speech_s003.webm");
+  EXPECT_NE(speech.find("A_VORBIS"), std::string::npos);
+  EXPECT_NE(speech.find("V_VP8"), std::string::npos);
   // The run summary, the training summary and the evaluation are HTML tables, none pasted text.
   EXPECT_THAT(result, HasSubstr(" markdown=0 "));
   EXPECT_TRUE(std::regex_search(result, std::regex("tables=stage,.*parameter,.*model")));
   std::smatch total;
   ASSERT_TRUE(std::regex_search(result, total, std::regex(" total=([0-9.]+)_s ")));
   EXPECT_GT(std::stod(total[1].str()), 0.0);  // the job's real time, not "0.0 s"
-  EXPECT_TRUE(std::regex_search(result, std::regex("video=[1-9][0-9]*x[1-9][0-9]*")));
+  EXPECT_TRUE(std::regex_search(
+      result, std::regex("video=[1-9][0-9]*x[1-9][0-9]*.*video=[1-9][0-9]*x[1-9][0-9]*")));
 }
 
 }  // namespace
