@@ -178,10 +178,12 @@ void ValidateTier(const Tier& tier, const std::filesystem::path& file) {
 }
 
 void ValidateAnnotation(const Annotation& annotation, const std::filesystem::path& file) {
+  // Intervals start at 0 s or later, so the time domain does too: a writer fills the time from
+  // xmin to the first interval, and that filler must read back (fuzz_textgrid found xmin = -1).
   if (!std::isfinite(annotation.xmin) || !std::isfinite(annotation.xmax) ||
-      annotation.xmax < annotation.xmin) {
+      annotation.xmax < annotation.xmin || annotation.xmin < -kTimeTolerance) {
     throw DataError(file, "",
-                    fmt::format("time domain [{}, {}] s: expected finite xmin <= xmax",
+                    fmt::format("time domain [{}, {}] s: expected finite 0 <= xmin <= xmax",
                                 annotation.xmin, annotation.xmax));
   }
   for (const Tier& tier : annotation.tiers) ValidateTier(tier, file);

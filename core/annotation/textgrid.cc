@@ -327,25 +327,31 @@ std::string TextGridToBytes(const Annotation& annotation, TextEncoding encoding)
       continue;
     }
     // Praat's interval tiers cover [xmin, xmax] without gaps: fill gaps with empty intervals.
+    // A gap within the readers' time tolerance is closed instead (its filler would be an interval
+    // of zero length, which no reader takes: fuzz_textgrid found one).
+    constexpr double kGapTolerance = 1e-9;  // s, the validation's tolerance
     std::vector<Interval> filled;
     double cursor = xmin;
     for (const Interval& interval : tier.intervals) {
-      if (interval.start_s > cursor) {
+      Interval copy = interval;
+      if (interval.start_s > cursor + kGapTolerance) {
         Interval gap;
         gap.start_s = cursor;
         gap.end_s = interval.start_s;
         filled.push_back(gap);
+      } else {
+        copy.start_s = cursor;  // within ValidateTier's tolerance
       }
-      Interval copy = interval;
-      copy.start_s = std::max(copy.start_s, cursor);  // within ValidateTier's tolerance
       filled.push_back(copy);
       cursor = copy.end_s;
     }
-    if (cursor < xmax || filled.empty()) {
+    if (xmax > cursor + kGapTolerance) {
       Interval gap;
       gap.start_s = cursor;
       gap.end_s = xmax;
       filled.push_back(gap);
+    } else if (!filled.empty()) {
+      filled.back().end_s = std::max(filled.back().end_s, xmax);
     }
     out += fmt::format("        intervals: size = {} \n", filled.size());
     for (std::size_t i = 0; i < filled.size(); ++i) {

@@ -281,5 +281,27 @@ TEST(TextGrid, BackwardsTimeDomainWithoutTiersIsADataError) {
                     "empty.TextGrid"));
 }
 
+// Found by fuzz_textgrid: a time domain from -1 s was accepted, and the TextGrid written back
+// filled -1 s .. the first interval with an interval that the reader then refused.
+TEST(TextGrid, NegativeTimeDomainIsADataErrorAndWhatIsReadWritesBack) {
+  const std::string grid =
+      "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\nxmin = -1\nxmax = 1.4\n"
+      "tiers? <exists>\nsize = 1\nitem []:\n    item [1]:\n        class = \"IntervalTier\"\n"
+      "        name = \"phones\"\n        xmin = 0\n        xmax = 1.4\n"
+      "        intervals: size = 1\n        intervals [1]:\n            xmin = 0\n"
+      "            xmax = 1.4\n            text = \"a\"\n";
+  try {
+    ParseTextGrid(grid, "negative.TextGrid");
+    FAIL() << "accepted a time domain from -1 s";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("negative.TextGrid"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("0 <= xmin <= xmax"), std::string::npos) << e.what();
+  }
+  std::string from_zero = grid;
+  from_zero.replace(from_zero.find("xmin = -1"), 9, "xmin = 0");
+  const Annotation read = ParseTextGrid(from_zero, "zero.TextGrid");
+  EXPECT_EQ(ParseTextGrid(TextGridToBytes(read), "again.TextGrid").tiers.size(), 1u);
+}
+
 }  // namespace
 }  // namespace labial
