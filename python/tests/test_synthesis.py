@@ -143,10 +143,11 @@ def test_unknown_phone_names_its_place(refset_path):
 
 
 def runs_beside(call):
-    """Whether Python code in this thread kept running while `call` ran in another one: the
-    longest pause between two steps of a loop here, against the call's duration. A call that
-    holds the GIL stops the loop for all of its duration; one that releases it, for no longer
-    than a switch of threads."""
+    """Whether Python code in this thread kept running while `call` ran in another one: the time
+    this loop was stepping (steps less than 10 ms apart), against the call's duration. A call
+    that holds the GIL stops the loop for all of its duration but a switch interval (5 ms); one
+    that releases it leaves the loop running, if slowed by the machine's other work (the call's
+    own threads, other tests: a threshold on the longest pause failed under such load)."""
     # Silenced: a message forwarded to logging runs Python code, where the GIL changes hands.
     logger = logging.getLogger("labial")
     level = logger.level
@@ -159,15 +160,17 @@ def runs_beside(call):
         duration["s"] = time.perf_counter() - start
 
     thread = threading.Thread(target=work)
-    longest, last = 0.0, time.perf_counter()
+    stepping, last = 0.0, time.perf_counter()
     thread.start()
     while thread.is_alive():
         now = time.perf_counter()
-        longest, last = max(longest, now - last), now
+        if now - last < 0.01:
+            stepping += now - last
+        last = now
     thread.join()
     logger.setLevel(level)
     assert duration["s"] > 0.2, "the call was too short to tell"
-    return longest < 0.3 * duration["s"]
+    return stepping > 0.1 * duration["s"]
 
 
 def test_synthesize_releases_the_gil(refset_path, corpus):
