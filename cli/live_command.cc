@@ -111,7 +111,7 @@ void SetupLive(CLI::App& app) {
     }
     const Synthesizer synthesizer(refset, inventory, options);
     LiveStream live(synthesizer, inventory, request);
-    Log().info("live: models {}", ModelPredictor::Describe(live.models()));
+    Log().info("live: models {}", live.models().Describe());
     RunLive(&live);
   });
 }

@@ -215,9 +215,10 @@ void AddModelFlags(CLI::App* sub, ModelFlags* f) {
   sub->add_option("--model", f->model,
                   "Synthesis model: paper (reference sigmoids, Robert et al. 2007), dominance "
                   "(Cohen & Massaro with resistance), window (sliding-window regression), or auto "
-                  "(per parameter the model of least cross-validated error in training; the "
-                  "paper's for sets without that choice). --hyper, --no-adaptation and "
-                  "--adaptation-method apply to the paper's model only")
+                  "(per parameter the weighted sum of the models whose weights gave the least "
+                  "cross-validated error in training; the paper's for sets without that choice). "
+                  "--hyper, --no-adaptation and --adaptation-method apply to the paper's model "
+                  "only")
       ->check(CLI::IsMember({"paper", "dominance", "window", "auto"}))
       ->capture_default_str();
 }

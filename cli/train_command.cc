@@ -47,16 +47,11 @@ struct TrainFlags {
   int folds = ModelSelectionOptions().folds;
 };
 
-// "LA paper, PR window, ..." (or the paper's model everywhere when no choice was made).
+// "LA paper, PR 0.62 paper + 0.38 dominance, ..." (or the paper's model everywhere when no choice
+// was made).
 std::string AutoDescription(const ReferenceSet& set) {
   if (!set.choice.decided) return "the paper's model for every parameter (no choice made)";
-  std::string out;
-  for (LabialParam p : kAllLabialParams) {
-    if (!out.empty()) out += ", ";
-    out += fmt::format("{} {}", LabialParamName(p),
-                       SynthesisModelName(set.choice.model[static_cast<int>(p)]));
-  }
-  return out;
+  return set.choice.mix.Describe();
 }
 
 // The set's three models, the choice of auto and the closure (`refset show`).
@@ -86,13 +81,15 @@ void ShowModels(const ReferenceSet& set) {
   }
   std::printf("auto:     %s\n", AutoDescription(set).c_str());
   if (!set.choice.decided) return;
-  std::printf("          %s\n  %-4s %-10s %9s %10s %8s  (cross-validated RMSE %% of range)\n",
-              set.choice.method.c_str(), "", "uses", "paper", "dominance", "window");
+  std::printf(
+      "          %s\n  %-4s %9s %10s %8s %6s   auto's weights (cross-validated RMSE %% of range)\n",
+      set.choice.method.c_str(), "", "paper", "dominance", "window", "auto");
   for (LabialParam p : kAllLabialParams) {
     const int pi = static_cast<int>(p);
     const auto& cv = set.choice.cv_rmse_percent[pi];
-    std::printf("  %-4s %-10s %9.2f %10.2f %8.2f\n", LabialParamName(p),
-                SynthesisModelName(set.choice.model[pi]), cv[0], cv[1], cv[2]);
+    const auto& w = set.choice.mix.weight[pi];
+    std::printf("  %-4s %9.2f %10.2f %8.2f %6.2f   %.2f %.2f %.2f\n", LabialParamName(p), cv[0],
+                cv[1], cv[2], set.choice.auto_cv_rmse_percent[pi], w[0], w[1], w[2]);
   }
 }
 
@@ -145,8 +142,8 @@ void AddTrainFlags(CLI::App* sub, TrainFlags* f) {
       ->capture_default_str();
   sub->add_flag("--paper-only", f->paper_only,
                 "Fit the paper's model only (default: also Cohen & Massaro's dominance model and "
-                "the sliding-window regression, and choose per parameter the model of least "
-                "cross-validated error for `--model auto`)");
+                "the sliding-window regression, and fit per parameter the weights of the three "
+                "models' predictions of least cross-validated error for `--model auto`)");
 }
 
 // The fits' options (training/training.h), checked.

@@ -489,12 +489,13 @@ void ModelsSection(const RunOptions& options, Report* report) {
     if (!json["auto"].contains(param)) continue;
     const nlohmann::json& node = json["auto"][param];
     const nlohmann::json cv = node.value("cv_rmse_percent", nlohmann::json::object());
-    choice.push_back({param, node.value("model", "?"), Fixed(number(cv, "paper"), 2),
-                      Fixed(number(cv, "dominance"), 2), Fixed(number(cv, "window"), 2)});
+    choice.push_back({param, node.value("uses", node.value("model", "?")),
+                      Fixed(number(cv, "paper"), 2), Fixed(number(cv, "dominance"), 2),
+                      Fixed(number(cv, "window"), 2), Fixed(number(cv, "auto"), 2)});
   }
-  report->Table(
-      {"parameter", "auto uses", "paper CV RMSE %", "dominance CV RMSE %", "window CV RMSE %"},
-      choice);
+  report->Table({"parameter", "auto uses", "paper CV RMSE %", "dominance CV RMSE %",
+                 "window CV RMSE %", "auto CV RMSE %"},
+                choice);
 }
 
 }  // namespace

@@ -252,17 +252,22 @@ py::dict Models(const ReferenceSetHandle& h) {
     py::object model = describe(*h.set);
     if (!model.is_none()) d[name] = model;
   }
-  // What `auto` uses per parameter, with each model's cross-validated RMSE (% of range).
+  // What `auto` uses per parameter (its main model and every model's weight), with each model's
+  // cross-validated RMSE (% of range) and auto's.
   const ModelChoice& choice = h.set->choice;
   py::dict automatic;
   for (LabialParam p : kAllLabialParams) {
     const auto i = static_cast<std::size_t>(p);
-    py::dict entry, cv;
-    entry["model"] = SynthesisModelName(choice.decided ? choice.model[i] : SynthesisModel::kPaper);
+    py::dict entry, cv, weights;
+    const ModelMix mix = choice.decided ? choice.mix : ModelMix::Single(SynthesisModel::kPaper);
+    entry["model"] = SynthesisModelName(mix.Main(static_cast<int>(i)));
     for (SynthesisModel m : kAllSynthesisModels) {
       cv[SynthesisModelName(m)] = choice.cv_rmse_percent[i][static_cast<std::size_t>(m)];
+      weights[SynthesisModelName(m)] = mix.weight[i][static_cast<std::size_t>(m)];
     }
+    cv["auto"] = choice.auto_cv_rmse_percent[i];
     entry["cv_rmse_percent"] = cv;
+    entry["weights"] = weights;
     automatic[LabialParamName(p)] = entry;
   }
   d["auto"] = automatic;

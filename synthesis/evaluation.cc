@@ -107,7 +107,7 @@ struct ModelRow {
 std::vector<ModelRow> Rows(const EvaluationSummary& s) {
   std::vector<ModelRow> rows;
   if (s.has_auto) {
-    rows.push_back({"auto (" + ModelPredictor::Describe(s.auto_models) + ")", "auto", &s.automatic,
+    rows.push_back({"auto (" + s.auto_models.Describe() + ")", "auto", &s.automatic,
                     &s.closure_auto, &s.held_auto});
   }
   rows.push_back({"labial (paper)", "labial", &s.labial, &s.closure_labial, &s.held_labial});
@@ -130,15 +130,17 @@ std::string HeldCell(const ClosedFrames& h) {
   return fmt::format("{:.1f} % ({}/{})", 100.0 * h.fraction(), h.held, h.closed);
 }
 
-// Which model auto uses for each parameter, and the training split's cross-validated figures.
+// Which models auto uses for each parameter, with their weights, and the training split's
+// cross-validated figures.
 std::vector<std::vector<std::string>> ChoiceRows(const EvaluationSummary& s) {
   std::vector<std::vector<std::string>> rows;
   for (LabialParam p : kAllLabialParams) {
     const int pi = static_cast<int>(p);
-    std::vector<std::string> row = {LabialParamName(p), SynthesisModelName(s.auto_models[pi])};
+    std::vector<std::string> row = {LabialParamName(p), s.auto_models.Describe(pi)};
     for (int m = 0; m < kNumSynthesisModels; ++m) {
       row.push_back(Cell(s.choice.cv_rmse_percent[pi][m], "{:.2f}"));
     }
+    row.push_back(Cell(s.choice.auto_cv_rmse_percent[pi], "{:.2f}"));
     rows.push_back(std::move(row));
   }
   return rows;
@@ -174,7 +176,7 @@ std::string Html(const EvaluationSummary& s, const std::filesystem::path& out_di
   h += "<td>-</td><td>-</td></tr>\n</table>\n";
   h += "<h2>Which model each parameter uses (auto)</h2>\n<p>" + EscapeHtml(s.choice.method) +
        "</p>\n<table><tr><th>parameter</th><th>auto uses</th><th>paper CV RMSE %</th>"
-       "<th>dominance CV RMSE %</th><th>window CV RMSE %</th></tr>\n";
+       "<th>dominance CV RMSE %</th><th>window CV RMSE %</th><th>auto CV RMSE %</th></tr>\n";
   for (const auto& row : ChoiceRows(s)) {
     h += "<tr>";
     for (const std::string& c : row) h += "<td>" + EscapeHtml(c) + "</td>";
@@ -274,8 +276,8 @@ std::string EvaluationSummary::Table() const {
   for (int p = 0; p < kNumLabialParams; ++p) t += " - | - |";
   t += " - | - |\n";
   if (has_auto) {
-    t += "\n| parameter | auto uses | paper CV RMSE % | dominance CV RMSE % | window CV RMSE % |\n"
-         "|---|---|---|---|---|\n";
+    t += "\n| parameter | auto uses | paper CV RMSE % | dominance CV RMSE % | window CV RMSE % | "
+         "auto CV RMSE % |\n|---|---|---|---|---|---|\n";
     for (const auto& row : ChoiceRows(*this)) {
       t += "|";
       for (const std::string& c : row) t += " " + c + " |";
@@ -306,11 +308,11 @@ std::string EvaluationSummary::Csv() const {
     t += fmt::format(",{},{},{},{},{}", r.closure->bilabials, r.closure->within, r.held->closed,
                      r.held->held, num(100.0 * r.held->fraction()));
     for (int p = 0; p < kNumLabialParams; ++p) {
-      const char* m = r.key == "auto"       ? SynthesisModelName(auto_models[p])
-                      : r.key == "baseline" ? "dominance"
-                      : r.key == "window"   ? "window"
-                                            : "paper";
-      t += std::string(",") + m;
+      const std::string m = r.key == "auto"       ? auto_models.Describe(p)
+                            : r.key == "baseline" ? "dominance"
+                            : r.key == "window"   ? "window"
+                                                  : "paper";
+      t += "," + m;
     }
     t += "\n";
   }
@@ -324,7 +326,7 @@ std::string EvaluationSummary::BriefReport() const {
       test_items, train_items, labial.rmse_percent, labial.r, 100.0 * closure_labial.fraction(),
       closure_labial.within, closure_labial.bilabials, 100.0 * held_labial.fraction());
   if (has_auto) {
-    s += fmt::format("; auto ({}) RMSE {:.2f} % r {:.3f}", ModelPredictor::Describe(auto_models),
+    s += fmt::format("; auto ({}) RMSE {:.2f} % r {:.3f}", auto_models.Describe(),
                      automatic.rmse_percent, automatic.r);
   }
   if (has_baseline) {
@@ -393,7 +395,15 @@ std::string EvaluationSummary::Json() const {
       const double x = choice.cv_rmse_percent[pi][static_cast<int>(m)];
       cv[SynthesisModelName(m)] = std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
     }
-    j["auto"][LabialParamName(p)] = {{"model", SynthesisModelName(auto_models[pi])},
+    const double a = choice.auto_cv_rmse_percent[pi];
+    cv["auto"] = std::isfinite(a) ? nlohmann::json(a) : nlohmann::json();
+    nlohmann::json weights;
+    for (SynthesisModel m : kAllSynthesisModels) {
+      weights[SynthesisModelName(m)] = auto_models.weight[pi][static_cast<int>(m)];
+    }
+    j["auto"][LabialParamName(p)] = {{"model", SynthesisModelName(auto_models.Main(pi))},
+                                     {"uses", auto_models.Describe(pi)},
+                                     {"weights", weights},
                                      {"cv_rmse_percent", cv}};
   }
   j["auto_decided"] = choice.decided;
@@ -573,8 +583,6 @@ struct ItemPredictors {
   const ModelPredictor& predictor;
   // Older sets' dominance model, fitted here on the training items (unused with the set's own).
   const CohenMassaroModel& fitted_baseline;
-  // Auto composes the parameters from these models' tracks, run or not for their own rows.
-  bool auto_needs_dominance = false, auto_needs_window = false;
 };
 
 // Every model's predictions of `item` on its measured grid at its measured rate, into the slots'
@@ -596,7 +604,7 @@ SynthesisResult PredictItem(const ItemPredictors& m, const EvaluationSummary& su
     s[kAblation].tracks =
         Synthesizer(m.refset, m.inventory, o).SynthesizeOnGrid(item.phones, t0, n).tracks;
   }
-  if (summary.has_baseline || m.auto_needs_dominance) {
+  if (summary.has_baseline) {
     if (summary.baseline_from_set) {
       s[kBaseline].tracks =
           m.predictor.Predict(SynthesisModel::kDominance, item.phones, t0, n, rate);
@@ -606,12 +614,12 @@ SynthesisResult PredictItem(const ItemPredictors& m, const EvaluationSummary& su
       StopAtLipContact(m.refset.closure, &s[kBaseline].tracks);
     }
   }
-  if (summary.has_window || m.auto_needs_window) {
+  if (summary.has_window) {
     s[kWindow].tracks = m.predictor.Predict(SynthesisModel::kWindow, item.phones, t0, n, rate);
   }
   if (summary.has_auto) {
-    s[kAuto].tracks = ComposeTracks(summary.auto_models,
-                                    {&s[kLabial].tracks, &s[kBaseline].tracks, &s[kWindow].tracks});
+    // As `labial synth --model auto` (the models' virtual tracks blended, stopped at contact).
+    s[kAuto].tracks = m.predictor.Predict(ModelRequest::kAuto, item.phones, t0, n, rate);
   }
   return r;
 }
@@ -721,18 +729,12 @@ EvaluationSummary Evaluate(const ReferenceSet& refset, const Inventory& inventor
                                              &summary.baseline_fit);
     ReportFinish(progress);
   }
-  const auto auto_uses = [&](SynthesisModel model) {
-    return std::find(summary.auto_models.begin(), summary.auto_models.end(), model) !=
-           summary.auto_models.end();
-  };
   const ItemPredictors models{.refset = refset,
                               .inventory = inventory,
                               .synthesis = synthesis,
                               .ablation = ablation,
                               .predictor = predictor,
-                              .fitted_baseline = fitted_baseline,
-                              .auto_needs_dominance = auto_uses(SynthesisModel::kDominance),
-                              .auto_needs_window = auto_uses(SynthesisModel::kWindow)};
+                              .fitted_baseline = fitted_baseline};
 
   if (!out_dir.empty()) std::filesystem::create_directories(out_dir / "items");
   std::vector<Slot> slots = MakeSlots(&summary);

@@ -98,10 +98,9 @@ struct EvaluationSummary {
   bool has_ablation = false, has_baseline = false, has_window = false, has_auto = false;
   // The baseline is the set's dominance model (fitted in training), else fitted here.
   bool baseline_from_set = false;
-  // The model of each parameter under auto, and the set's cross-validated figures behind it.
-  std::array<SynthesisModel, kNumLabialParams> auto_models = {
-      SynthesisModel::kPaper, SynthesisModel::kPaper, SynthesisModel::kPaper,
-      SynthesisModel::kPaper};
+  // The models of each parameter under auto and their weights, and the set's cross-validated
+  // figures behind them.
+  ModelMix auto_models = ModelMix::Single(SynthesisModel::kPaper);
   ModelChoice choice;
   ClosureStats closure_labial, closure_ablation, closure_baseline, closure_window, closure_auto;
   ClosedFrames held_labial, held_ablation, held_baseline, held_window, held_auto;

@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <random>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -146,8 +147,9 @@ TEST(Evaluation, EveryStoredModelSideBySide) {
   ASSERT_TRUE(refset.dominance.fitted && refset.window.fitted);
   ASSERT_TRUE(std::isfinite(refset.closure.la_mm));
   refset.choice.decided = true;
-  refset.choice.model = {SynthesisModel::kWindow, SynthesisModel::kDominance,
-                         SynthesisModel::kPaper, SynthesisModel::kPaper};
+  refset.choice.mix = ModelMix::Single({SynthesisModel::kWindow, SynthesisModel::kDominance,
+                                        SynthesisModel::kPaper, SynthesisModel::kPaper});
+  refset.choice.mix.weight[3] = {0.25, 0.75, 0.0};  // JA: a blend of the paper's and dominance
   std::vector<TrainingItem> train, test;
   for (const TrainingItem& it : items) (it.split == Split::kTest ? test : train).push_back(it);
   EvaluationOptions options;
@@ -172,9 +174,12 @@ TEST(Evaluation, EveryStoredModelSideBySide) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 6);  // header + 5 models
   EXPECT_NE(csv.find("closed_frames_held"), std::string::npos);
   EXPECT_NE(csv.find("\nwindow,"), std::string::npos);
-  EXPECT_NE(csv.find(",window,dominance,paper,paper\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",window,dominance,paper,0.25 paper + 0.75 dominance\n"), std::string::npos)
+      << csv;
   const nlohmann::json j = nlohmann::json::parse(ReadFile(dir / "summary.json"));
   EXPECT_EQ(j["auto"]["LA"]["model"], "window");
+  EXPECT_EQ(j["auto"]["JA"]["model"], "dominance");
+  EXPECT_DOUBLE_EQ(j["auto"]["JA"]["weights"]["paper"].get<double>(), 0.25);
   EXPECT_EQ(j["closed_frames_held"]["window"]["closed"].get<std::size_t>(), s.held_window.closed);
   EXPECT_NE(ReadFile(dir / "table.md").find("closed frames held"), std::string::npos);
   EXPECT_NE(ReadFile(dir / "index.html").find("Which model each parameter uses"),
@@ -182,6 +187,31 @@ TEST(Evaluation, EveryStoredModelSideBySide) {
   const std::string item_csv = ReadFile(dir / s.items[0].tracks_csv);
   EXPECT_NE(item_csv.find("window_LA"), std::string::npos);
   EXPECT_NE(item_csv.find("auto_JA"), std::string::npos);
+  // Auto's JA is the weighted sum of the two models' JA, frame by frame (the CSV's 4 decimals).
+  const auto split = [](const std::string& text) {
+    std::vector<std::string> cells;
+    std::stringstream in(text);
+    for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+    return cells;
+  };
+  std::istringstream lines(item_csv);
+  std::string line;
+  std::getline(lines, line);
+  const std::vector<std::string> header = split(line);
+  const auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const std::size_t paper_ja = column("labial_JA"), dominance_ja = column("baseline_JA"),
+                    auto_ja = column("auto_JA");
+  ASSERT_LT(std::max({paper_ja, dominance_ja, auto_ja}), header.size()) << line;
+  std::size_t frames = 0;
+  while (std::getline(lines, line)) {
+    const std::vector<std::string> cells = split(line);
+    const double expected = 0.25 * std::stod(cells[paper_ja]) + 0.75 * std::stod(cells[dominance_ja]);
+    EXPECT_NEAR(std::stod(cells[auto_ja]), expected, 1.5e-4) << line;
+    ++frames;
+  }
+  EXPECT_GT(frames, 10u);
 }
 
 // Lip contact is a physical limit for every model, not only the paper's: what the dominance and

@@ -40,6 +40,12 @@ ParamTracks Rows(const ParamTracks& t, std::size_t from, std::size_t count) {
 IncrementalSynthesizer::IncrementalSynthesizer(const Synthesizer& synthesizer,
                                                const Inventory& inventory, ModelRequest request)
     : synthesizer_(synthesizer),
+      virtual_paper_(synthesizer.reference_set(), inventory,
+                     [&] {
+                       SynthesisOptions o = synthesizer.options();
+                       o.stop_at_lip_contact = false;
+                       return o;
+                     }()),
       inventory_(inventory),
       predictor_(synthesizer.reference_set(), inventory, synthesizer.options()),
       emitted_until_(-kInf) {
@@ -55,16 +61,14 @@ IncrementalSynthesizer::IncrementalSynthesizer(const Synthesizer& synthesizer,
       const int steps = m.context_steps + m.output_steps;
       const double reach = static_cast<double>(steps) * set.window.step_s;
       window_all_steps_ = std::max(window_all_steps_, steps);
-      if (models_[p] == SynthesisModel::kWindow) {
+      if (models_.Uses(p, SynthesisModel::kWindow)) {
         window_reach_s_ = std::max(window_reach_s_, reach);
       }
     }
   }
 }
 
-bool IncrementalSynthesizer::Uses(SynthesisModel model) const {
-  return std::find(models_.begin(), models_.end(), model) != models_.end();
-}
+bool IncrementalSynthesizer::Uses(SynthesisModel model) const { return models_.Uses(model); }
 
 void IncrementalSynthesizer::Push(const Phone& phone) {
   if (finished_) throw DataError("incremental synthesis: phone pushed after Finish()");
@@ -239,25 +243,27 @@ void IncrementalSynthesizer::Frames(std::size_t a, std::size_t na, std::size_t b
     if (count == 0) continue;
     if (Uses(SynthesisModel::kDominance)) {
       put(SynthesisModel::kDominance,
-          predictor_.PredictFrames(SynthesisModel::kDominance, DominancePhones(GridTime(from)),
+          predictor_.VirtualFrames(SynthesisModel::kDominance, DominancePhones(GridTime(from)),
                                    origin, from, count, rate_hz),
           in_first);
     }
     if (Uses(SynthesisModel::kWindow)) {
       put(SynthesisModel::kWindow,
-          predictor_.PredictFrames(SynthesisModel::kWindow, WindowPhones(GridTime(from)), origin,
+          predictor_.VirtualFrames(SynthesisModel::kWindow, WindowPhones(GridTime(from)), origin,
                                    from, count, rate_hz),
           in_first);
     }
   }
   *first = na > 0 ? ComposeTracks(models_, one_of) : NoFrames(rate_hz);
   *second = nb > 0 ? ComposeTracks(models_, two_of) : NoFrames(rate_hz);
+  StopAtLipContact(predictor_.closure(), first);
+  StopAtLipContact(predictor_.closure(), second);
 }
 
 ParamTracks IncrementalSynthesizer::PaperFrames(std::size_t first, std::size_t count) const {
   PhoneSequence tail;
   const bool trimmed = Tail(GridTime(first), &tail);
-  return synthesizer_
+  return virtual_paper_
       .SynthesizeGridFrames(trimmed ? tail : phones_, phones_.phones.front().start_s, first, count)
       .tracks;
 }

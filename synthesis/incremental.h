@@ -87,8 +87,8 @@ class IncrementalSynthesizer {
   // Time of the last emitted frame (-infinity before the first).
   double emitted_until() const { return emitted_until_; }
   const PhoneSequence& phones() const { return phones_; }
-  // The model of each parameter.
-  const std::array<SynthesisModel, kNumLabialParams>& models() const { return models_; }
+  // The models of each parameter and their weights.
+  const ModelMix& models() const { return models_; }
 
  private:
   bool Uses(SynthesisModel model) const;
@@ -115,8 +115,11 @@ class IncrementalSynthesizer {
   double GridTime(std::size_t k) const;
 
   const Synthesizer& synthesizer_;
+  // The same synthesis, LA not stopped at lip contact: every model's frames are combined
+  // virtually, then stopped at contact once (ModelPredictor::Predict's rule).
+  Synthesizer virtual_paper_;
   const Inventory& inventory_;
-  std::array<SynthesisModel, kNumLabialParams> models_{};
+  ModelMix models_;
   ModelPredictor predictor_;  // the dominance and window models, as offline synthesis has them
   double dominance_reach_s_ = 0.0;  // window_s
   double window_reach_s_ = 0.0;     // max (K + L) step over the parameters that use it

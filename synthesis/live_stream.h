@@ -61,10 +61,8 @@ class LiveStream {
   std::size_t final_frames() const { return final_frames_; }
   std::size_t provisional_frames() const { return provisional_frames_; }
   void set_source(std::string source) { source_ = std::move(source); }
-  // The model of each parameter.
-  const std::array<SynthesisModel, kNumLabialParams>& models() const {
-    return incremental_.models();
-  }
+  // The models of each parameter and their weights.
+  const ModelMix& models() const { return incremental_.models(); }
 
  private:
   const Inventory& inventory_;

@@ -190,8 +190,10 @@ class LiveModelsTest : public ::testing::Test {
     refset_->window = FitWindowModel(pointers, std::vector<int>(pointers.size(), -1), 0,
                                      *inventory_, WindowModelOptions{});
     refset_->choice.decided = true;
-    refset_->choice.model = {SynthesisModel::kWindow, SynthesisModel::kPaper,
-                             SynthesisModel::kDominance, SynthesisModel::kPaper};
+    // JA a blend, so that the live stream's mixtures are checked against offline synthesis too.
+    refset_->choice.mix = ModelMix::Single({SynthesisModel::kWindow, SynthesisModel::kPaper,
+                                            SynthesisModel::kDominance, SynthesisModel::kPaper});
+    refset_->choice.mix.weight[3] = {0.6, 0.0, 0.4};
   }
   static void TearDownTestSuite() {
     delete refset_;
@@ -314,9 +316,10 @@ constexpr ModelRequest kEveryRequest[] = {ModelRequest::kPaper, ModelRequest::kD
 TEST_F(LiveModelsTest, AutoMixesTheThreeModels) {
   const Synthesizer synth(*refset_, *inventory_);
   const LiveStream live(synth, *inventory_, ModelRequest::kAuto);
-  EXPECT_EQ(ModelPredictor::Describe(live.models()), "LA window, PR paper, ST dominance, JA paper");
-  EXPECT_EQ(ModelPredictor::Describe(LiveStream(synth, *inventory_).models()),
-            "LA window, PR paper, ST dominance, JA paper")
+  EXPECT_EQ(live.models().Describe(),
+            "LA window, PR paper, ST dominance, JA 0.60 paper + 0.40 window");
+  EXPECT_EQ(LiveStream(synth, *inventory_).models().Describe(),
+            "LA window, PR paper, ST dominance, JA 0.60 paper + 0.40 window")
       << "the default is auto, as labial synth's";
 }
 

@@ -72,8 +72,7 @@ bool ModelPredictor::Has(SynthesisModel model) const {
   return false;
 }
 
-std::array<SynthesisModel, kNumLabialParams> ModelPredictor::Resolve(ModelRequest request) const {
-  std::array<SynthesisModel, kNumLabialParams> models;
+ModelMix ModelPredictor::Resolve(ModelRequest request) const {
   SynthesisModel single;
   if (SingleModel(request, &single)) {
     if (!Has(single)) {
@@ -82,24 +81,21 @@ std::array<SynthesisModel, kNumLabialParams> ModelPredictor::Resolve(ModelReques
           "without it); retrain it with `labial train`",
           ModelRequestName(request), SynthesisModelName(single)));
     }
-    models.fill(single);
-    return models;
+    return ModelMix::Single(single);
   }
+  if (!set_.choice.decided) return ModelMix::Single(SynthesisModel::kPaper);
+  ModelMix mix = set_.choice.mix;
   for (int p = 0; p < kNumLabialParams; ++p) {
-    const SynthesisModel m = set_.choice.decided ? set_.choice.model[p] : SynthesisModel::kPaper;
-    models[p] = Has(m) ? m : SynthesisModel::kPaper;
+    // A set read from a file holds every model its mix uses (ReadReferenceSet checks); one built
+    // in memory without them falls back to the paper's model.
+    bool held = true;
+    for (SynthesisModel m : kAllSynthesisModels) held = held && (!mix.Uses(p, m) || Has(m));
+    if (!held) {
+      mix.weight[p] = {};
+      mix.weight[p][static_cast<int>(SynthesisModel::kPaper)] = 1.0;
+    }
   }
-  return models;
-}
-
-std::string ModelPredictor::Describe(const std::array<SynthesisModel, kNumLabialParams>& models) {
-  std::string out;
-  for (LabialParam p : kAllLabialParams) {
-    if (!out.empty()) out += ", ";
-    out +=
-        fmt::format("{} {}", LabialParamName(p), SynthesisModelName(models[static_cast<int>(p)]));
-  }
-  return out;
+  return mix;
 }
 
 ParamTracks ModelPredictor::Predict(SynthesisModel model, const PhoneSequence& phones,
@@ -110,43 +106,47 @@ ParamTracks ModelPredictor::Predict(SynthesisModel model, const PhoneSequence& p
 ParamTracks ModelPredictor::PredictFrames(SynthesisModel model, const PhoneSequence& phones,
                                           double start_s, std::size_t first_frame,
                                           std::size_t num_frames, double rate_hz) const {
-  ParamTracks tracks;
+  ParamTracks tracks = VirtualFrames(model, phones, start_s, first_frame, num_frames, rate_hz);
+  StopAtLipContact(set_.closure, &tracks);
+  return tracks;
+}
+
+ParamTracks ModelPredictor::VirtualFrames(SynthesisModel model, const PhoneSequence& phones,
+                                          double start_s, std::size_t first_frame,
+                                          std::size_t num_frames, double rate_hz) const {
   switch (model) {
     case SynthesisModel::kPaper: {
       SynthesisOptions o = synthesis_;
       o.rate_hz = rate_hz;
+      o.stop_at_lip_contact = false;
       return Synthesizer(set_, inventory_, o)
           .SynthesizeGridFrames(phones, start_s, first_frame, num_frames)
           .tracks;
     }
     case SynthesisModel::kDominance:
       if (dominance_ == nullptr) break;
-      tracks = dominance_->PredictFrames(phones, start_s, first_frame, num_frames, rate_hz);
-      StopAtLipContact(set_.closure, &tracks);
-      return tracks;
+      return dominance_->PredictFrames(phones, start_s, first_frame, num_frames, rate_hz);
     case SynthesisModel::kWindow:
       if (window_ == nullptr) break;
-      tracks = window_->PredictFrames(phones, start_s, first_frame, num_frames, rate_hz);
-      StopAtLipContact(set_.closure, &tracks);
-      return tracks;
+      return window_->PredictFrames(phones, start_s, first_frame, num_frames, rate_hz);
   }
   throw UsageError(fmt::format("the reference set holds no {} model", SynthesisModelName(model)));
 }
 
 ParamTracks ModelPredictor::Predict(ModelRequest request, const PhoneSequence& phones,
                                     double start_s, std::size_t num_frames, double rate_hz) const {
-  const std::array<SynthesisModel, kNumLabialParams> models = Resolve(request);
+  const ModelMix mix = Resolve(request);
   std::array<ParamTracks, kNumSynthesisModels> tracks;
   std::array<const ParamTracks*, kNumSynthesisModels> pointers{};
   for (SynthesisModel m : kAllSynthesisModels) {
-    bool used = false;
-    for (SynthesisModel u : models) used = used || u == m;
-    if (!used) continue;
+    if (!mix.Uses(m)) continue;
     const int mi = static_cast<int>(m);
-    tracks[mi] = Predict(m, phones, start_s, num_frames, rate_hz);
+    tracks[mi] = VirtualFrames(m, phones, start_s, 0, num_frames, rate_hz);
     pointers[mi] = &tracks[mi];
   }
-  return ComposeTracks(models, pointers);
+  ParamTracks out = ComposeTracks(mix, pointers);
+  StopAtLipContact(set_.closure, &out);
+  return out;
 }
 
 void StopAtLipContact(const ClosureMeasure& closure, ParamTracks* tracks) {
@@ -158,23 +158,36 @@ void StopAtLipContact(const ClosureMeasure& closure, ParamTracks* tracks) {
   }
 }
 
-ParamTracks ComposeTracks(const std::array<SynthesisModel, kNumLabialParams>& models,
+ParamTracks ComposeTracks(const ModelMix& mix,
                           const std::array<const ParamTracks*, kNumSynthesisModels>& tracks) {
   ParamTracks out;
   for (int p = 0; p < kNumLabialParams; ++p) {
-    const ParamTracks* t = tracks[static_cast<int>(models[p])];
-    if (t == nullptr) throw UsageError("ComposeTracks: a chosen model's tracks are missing");
-    if (out.values.size() == 0) {
-      out.rate_hz = t->rate_hz;
-      out.start_s = t->start_s;
-      out.values = Eigen::MatrixXd::Constant(t->values.rows(), kNumLabialParams,
-                                             std::numeric_limits<double>::quiet_NaN());
+    bool first = true;
+    for (SynthesisModel m : kAllSynthesisModels) {
+      if (!mix.Uses(p, m)) continue;
+      const ParamTracks* t = tracks[static_cast<int>(m)];
+      if (t == nullptr) throw UsageError("ComposeTracks: a chosen model's tracks are missing");
+      if (out.values.size() == 0) {
+        out.rate_hz = t->rate_hz;
+        out.start_s = t->start_s;
+        out.values = Eigen::MatrixXd::Constant(t->values.rows(), kNumLabialParams,
+                                               std::numeric_limits<double>::quiet_NaN());
+      }
+      if (t->values.rows() != out.values.rows()) {
+        throw UsageError("ComposeTracks: the models' tracks are on different grids");
+      }
+      const double w = mix.weight[p][static_cast<int>(m)];
+      if (first) {
+        out.available[p] = t->available[p];
+        // Weight 1: the model's values exactly.
+        out.values.col(p) = w == 1.0 ? Eigen::VectorXd(t->values.col(p)) : w * t->values.col(p);
+        first = false;
+      } else {
+        out.available[p] = out.available[p] && t->available[p];
+        out.values.col(p) += w * t->values.col(p);
+      }
     }
-    if (t->values.rows() != out.values.rows()) {
-      throw UsageError("ComposeTracks: the models' tracks are on different grids");
-    }
-    out.available[p] = t->available[p];
-    out.values.col(p) = t->values.col(p);
+    if (first) throw UsageError("ComposeTracks: a parameter has no model of weight above 0");
   }
   return out;
 }
@@ -193,20 +206,31 @@ PhoneSequence ScalePhones(const PhoneSequence& phones, double speech_rate) {
 ParamTracks SynthesizeWithModel(const ModelPredictor& predictor, ModelRequest request,
                                 const SynthesisOptions& options, const PhoneSequence& phones,
                                 const SynthesisResult& paper, std::string* description) {
-  const std::array<SynthesisModel, kNumLabialParams> models = predictor.Resolve(request);
-  if (description != nullptr) *description = ModelPredictor::Describe(models);
+  const ModelMix mix = predictor.Resolve(request);
+  if (description != nullptr) *description = mix.Describe();
   std::array<ParamTracks, kNumSynthesisModels> others;
   std::array<const ParamTracks*, kNumSynthesisModels> tracks{};
-  tracks[static_cast<int>(SynthesisModel::kPaper)] = &paper.tracks;
+  const std::size_t n = paper.tracks.num_frames();
+  const double start = paper.tracks.start_s, rate = paper.tracks.rate_hz;
+  // The paper's tracks stopped at contact serve wherever they are not blended on LA (stopping
+  // touches LA only, and stopping twice is stopping once).
+  const double paper_la = mix.weight[static_cast<int>(LabialParam::kLA)][0];
+  if (paper_la > 0.0 && paper_la < 1.0) {
+    others[0] = predictor.VirtualFrames(SynthesisModel::kPaper, phones, start, 0, n, rate);
+    tracks[0] = &others[0];
+  } else {
+    tracks[0] = &paper.tracks;
+  }
   const PhoneSequence scaled = ScalePhones(phones, options.speech_rate);
-  for (SynthesisModel m : models) {
+  for (SynthesisModel m : {SynthesisModel::kDominance, SynthesisModel::kWindow}) {
     const int mi = static_cast<int>(m);
-    if (tracks[mi] != nullptr) continue;
-    others[mi] = predictor.Predict(m, scaled, paper.tracks.start_s, paper.tracks.num_frames(),
-                                   paper.tracks.rate_hz);
+    if (!mix.Uses(m)) continue;
+    others[mi] = predictor.VirtualFrames(m, scaled, start, 0, n, rate);
     tracks[mi] = &others[mi];
   }
-  return ComposeTracks(models, tracks);
+  ParamTracks out = ComposeTracks(mix, tracks);
+  StopAtLipContact(predictor.closure(), &out);
+  return out;
 }
 
 }  // namespace labial

@@ -2,9 +2,11 @@
 #define LABIAL_SYNTHESIS_MODEL_CHOICE_H_
 
 // The three synthesis models of a reference set behind one interface, and `auto`: per parameter,
-// the model of least cross-validated error on the training split (ReferenceSet::choice, decided
-// by `labial train`, synthesis/model_selection.h). Sets without the dominance or window model
-// (older sets, format < 3) still synthesise with the paper's model, and auto is the paper's.
+// the weighted sum of the models' predictions whose weights (on the simplex) gave the least
+// cross-validated error on the training split (ReferenceSet::choice, fitted by `labial train`,
+// synthesis/model_selection.h). Sets without the dominance or window model (older sets, format
+// < 3) still synthesise with the paper's model, and auto is the paper's; in format-3 sets auto
+// is one model per parameter.
 
 #include <array>
 #include <cstddef>
@@ -37,11 +39,12 @@ class ModelPredictor {
                  const SynthesisOptions& synthesis = {});
 
   bool Has(SynthesisModel model) const;
-  // The model of each parameter under `request`: auto takes the set's choice (the paper's model
-  // where none was decided). Throws UsageError naming the model when the set does not hold it.
-  std::array<SynthesisModel, kNumLabialParams> Resolve(ModelRequest request) const;
-  // "LA paper, PR window, ST paper, JA dominance".
-  static std::string Describe(const std::array<SynthesisModel, kNumLabialParams>& models);
+  // The speaker's closure, where every model's LA stops (ReferenceSet::closure).
+  const ClosureMeasure& closure() const { return set_.closure; }
+  // The models of each parameter under `request`, with their weights: a single model with weight
+  // 1, or auto's mix (the set's ModelChoice; the paper's model where none was decided). Throws
+  // UsageError naming the model when the set does not hold it.
+  ModelMix Resolve(ModelRequest request) const;
 
   // One model on the grid start_s + k / rate_hz, k < num_frames (the phones' times as given:
   // SynthesisOptions::speech_rate is applied by the paper's model only; ScalePhones for the
@@ -50,10 +53,15 @@ class ModelPredictor {
                       std::size_t num_frames, double rate_hz) const;
   // Frames first_frame .. first_frame + num_frames - 1 of that grid, the values Predict gives
   // them bit for bit, at the cost of those frames (the live stream, synthesis/incremental.h).
-  // Every model's LA stops at lip contact (StopAtLipContact; the paper's in its synthesizer).
+  // Every model's LA stops at lip contact: StopAtLipContact of VirtualFrames.
   ParamTracks PredictFrames(SynthesisModel model, const PhoneSequence& phones, double start_s,
                             std::size_t first_frame, std::size_t num_frames, double rate_hz) const;
-  // The request's tracks: each parameter from its resolved model.
+  // The same frames with LA not stopped at lip contact (the model's virtual trajectory, whose
+  // closures aim beyond contact): what auto's blends combine, stopping the sum at contact once.
+  ParamTracks VirtualFrames(SynthesisModel model, const PhoneSequence& phones, double start_s,
+                            std::size_t first_frame, std::size_t num_frames, double rate_hz) const;
+  // The request's tracks: each parameter the weighted sum of its resolved models' virtual values,
+  // LA then stopped at lip contact (for a single model: PredictFrames' values exactly).
   ParamTracks Predict(ModelRequest request, const PhoneSequence& phones, double start_s,
                       std::size_t num_frames, double rate_hz) const;
 
@@ -65,23 +73,27 @@ class ModelPredictor {
   std::unique_ptr<WindowModel> window_;
 };
 
-// Lip contact as a physical limit on the models that predict frames directly (dominance, window):
-// LA never below the speaker's closure measured in training (`closure.la_mm`; nothing when it is
-// not measured). The paper's synthesizer applies the same limit to its spline's knots.
+// Lip contact as a physical limit, on every model's output and on auto's blends: LA never below
+// the speaker's closure measured in training (`closure.la_mm`; nothing when it is not measured).
+// The paper's synthesizer applies the same rule to its frames (SynthesisOptions::
+// stop_at_lip_contact).
 void StopAtLipContact(const ClosureMeasure& closure, ParamTracks* tracks);
 
-// Each parameter's column from the tracks of its model (tracks[SynthesisModel], same grid).
-ParamTracks ComposeTracks(const std::array<SynthesisModel, kNumLabialParams>& models,
+// Each parameter's column: the weighted sum of its models' columns (tracks[SynthesisModel], same
+// grid; a model of weight 0 is not read, one of weight 1 alone is copied exactly). Nothing is
+// stopped at lip contact here: give virtual tracks and stop the result (StopAtLipContact).
+ParamTracks ComposeTracks(const ModelMix& mix,
                           const std::array<const ParamTracks*, kNumSynthesisModels>& tracks);
 
 // The phones with their times scaled about the first phone's start by 1 / speech_rate (as the
 // paper's synthesizer does), for the models that take times as given.
 PhoneSequence ScalePhones(const PhoneSequence& phones, double speech_rate);
 
-// What `labial synth --model` writes: the tracks of `request`, each parameter from its resolved
-// model, on the grid of the paper's synthesis `paper` of `phones` (the paper's tracks as they are
-// where that model is used; the others predicted with the phones scaled by the speech rate, as
-// the paper's model scales them). `description` (may be null) receives Describe() of the models.
+// What `labial synth --model` writes: the tracks of `request` (ModelPredictor::Predict's rule), on
+// the grid of the paper's synthesis `paper` of `phones` (the paper's tracks as they are where that
+// model is used alone, or virtually again where LA blends it; the others predicted with the phones
+// scaled by the speech rate, as the paper's model scales them). `description` (may be null)
+// receives the mix's Describe().
 ParamTracks SynthesizeWithModel(const ModelPredictor& predictor, ModelRequest request,
                                 const SynthesisOptions& options, const PhoneSequence& phones,
                                 const SynthesisResult& paper, std::string* description);

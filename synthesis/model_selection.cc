@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <mutex>
 
@@ -10,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "core/numerics/simplex_least_squares.h"
 #include "core/parallel.h"
 #include "synthesis/model_choice.h"
 
@@ -47,7 +49,7 @@ void AddItem(const Synthesizer& synthesizer, const TrainingItem& item, Pool* poo
 }  // namespace
 
 bool ModelSelectionOptions::Check() const {
-  if (folds < 2 || threads < 0) return false;
+  if (folds < 2 || threads < 0 || !(closure_tolerance_mm > 0.0)) return false;
   if (other_models && (!dominance.Check() || !window.Check())) return false;
   for (const std::vector<double>* v : {&adopt_spread_percent, &paradigmatic_scale, &stiffness}) {
     for (double a : *v) {
@@ -70,6 +72,7 @@ std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
                                             {"context_vowel_targets", list(context_vowel_targets)},
                                             {"other_models", other_models ? "1" : "0"}};
   if (!other_models) return out;
+  out["closure_tolerance_mm"] = fmt::format("{:.17g}", closure_tolerance_mm);
   for (const auto& [k, v] : dominance.ToMap()) out["dominance." + k] = v;
   for (const auto& [k, v] : window.ToMap()) out["window." + k] = v;
   return out;
@@ -103,12 +106,13 @@ std::string ModelSelectionSummary::BriefReport() const {
         LabialParamName(p), c.Name(), c.rmse_percent[pi], no_adaptation_rmse_percent[pi], by_adopt);
   }
   if (choice.decided) {
-    out += "  auto, held-out RMSE % (paper / dominance / window):";
+    out += "  auto, held-out RMSE % (paper / dominance / window -> auto):";
     for (LabialParam p : kAllLabialParams) {
-      const auto& cv = choice.cv_rmse_percent[static_cast<int>(p)];
-      out +=
-          fmt::format(" {} {} ({:.2f} / {:.2f} / {:.2f});", LabialParamName(p),
-                      SynthesisModelName(choice.model[static_cast<int>(p)]), cv[0], cv[1], cv[2]);
+      const int pi = static_cast<int>(p);
+      const auto& cv = choice.cv_rmse_percent[pi];
+      out += fmt::format(" {} {} ({:.2f} / {:.2f} / {:.2f} -> {:.2f});", LabialParamName(p),
+                         choice.mix.Describe(pi), cv[0], cv[1], cv[2],
+                         choice.auto_cv_rmse_percent[pi]);
     }
     out += "\n";
   }
@@ -339,19 +343,29 @@ struct SelectionContext {
   std::size_t num_folds() const { return static_cast<std::size_t>(options.folds); }
 };
 
+// Per item of the folds (Folds::items), a model's held-out predictions on the item's own grid
+// (empty for an item never held out): what auto's weights are fitted to.
+using HeldOutTracks = std::vector<ParamTracks>;
+
 // The pooled held-out errors over every fold.
 struct CrossValidation {
   // pools[a][s]: adopt candidate a under setting s (s == num_settings(): the ablation).
   std::vector<std::vector<Pool>> pools;
-  // The dominance model's, fitted on each fold's training items (with other_models).
+  // The dominance model's, fitted on each fold's training items (with other_models), and its
+  // held-out predictions (LA not stopped at lip contact).
   Pool dominance;
+  HeldOutTracks dominance_held_out;
+  // sets[a][fold]: the reference set trained without the fold under adopt candidate a.
+  std::vector<std::vector<ReferenceSet>> sets;
 };
 
-// One job's output: its errors under every setting, and the fold's dominance errors (only in
-// the fold's first-adopt job).
+// One job's output: its errors under every setting and its reference set, and the fold's
+// dominance errors and predictions (only in the fold's first-adopt job).
 struct FoldJobResult {
   std::vector<Pool> pools;
+  ReferenceSet set;
   Pool dominance;
+  std::vector<std::pair<std::size_t, ParamTracks>> dominance_held_out;  // (item, prediction)
 };
 
 // Job `job` of the cross-validation, fold job % folds under adopt candidate job / folds: trains on
@@ -364,9 +378,11 @@ FoldJobResult RunFoldJob(const SelectionContext& cx, std::size_t job, SigmoidFit
   const std::vector<const TrainingItem*>& items = cx.folds.items;
   std::vector<TrainingItem> train;
   std::vector<const TrainingItem*> held_out;
+  std::vector<std::size_t> held_out_index;
   for (std::size_t k = 0; k < items.size(); ++k) {
     if (cx.folds.fold_of[k] == fold) {
       held_out.push_back(items[k]);
+      held_out_index.push_back(k);
     } else {
       train.push_back(*items[k]);
     }
@@ -396,13 +412,17 @@ FoldJobResult RunFoldJob(const SelectionContext& cx, std::size_t job, SigmoidFit
   if (cx.options.other_models && a == 0) {
     CohenMassaroOptions co = cx.options.dominance;
     const CohenMassaroModel dominance = CohenMassaroModel::Fit(train, set, cx.inventory, co);
-    for (const TrainingItem* item : held_out) {
-      const ParamTracks& m = item->params;
-      ParamTracks predicted = dominance.Predict(item->phones, m.start_s, m.num_frames(), m.rate_hz);
+    for (std::size_t i = 0; i < held_out.size(); ++i) {
+      const ParamTracks& m = held_out[i]->params;
+      ParamTracks predicted =
+          dominance.Predict(held_out[i]->phones, m.start_s, m.num_frames(), m.rate_hz);
+      // Its virtual LA for auto's weights, its LA stopped at contact for its own error.
+      result.dominance_held_out.emplace_back(held_out_index[i], predicted);
       StopAtLipContact(set.closure, &predicted);
       AddTracks(predicted, m, &result.dominance);
     }
   }
+  result.set = std::move(set);
   return result;
 }
 
@@ -431,11 +451,65 @@ CrossValidation CrossValidate(const SelectionContext& cx, Progress* progress) {
     }
   }
   // The dominance errors in fold order (the fold's first-adopt job holds them).
+  cv.dominance_held_out.assign(cx.folds.items.size(), ParamTracks{});
   for (std::size_t fold = 0; fold < cx.num_folds(); ++fold) {
     AddPool(results[fold].dominance, &cv.dominance);
+    for (auto& [k, tracks] : results[fold].dominance_held_out) {
+      cv.dominance_held_out[k] = std::move(tracks);
+    }
+  }
+  cv.sets.assign(cx.grid.adopts.size(), std::vector<ReferenceSet>(cx.num_folds()));
+  for (std::size_t job = 0; job < num_jobs; ++job) {
+    cv.sets[job / cx.num_folds()][job % cx.num_folds()] = std::move(results[job].set);
   }
   ReportFinish(progress);
   return cv;
+}
+
+// The paper's held-out predictions at each parameter's chosen candidate (summary.chosen), LA not
+// stopped at lip contact: every fold's sentences synthesised again with the fold's set of the
+// chosen adopt threshold under the chosen setting (the synthesis the candidate's held-out error
+// was measured on, stopped there), once per distinct (adopt, setting) pair, the folds in
+// parallel.
+HeldOutTracks PaperHeldOut(const SelectionContext& cx, const CrossValidation& cv,
+                           const ModelSelectionSummary& summary) {
+  const std::size_t num_settings = cx.grid.num_settings();
+  const std::vector<const TrainingItem*>& items = cx.folds.items;
+  HeldOutTracks out(items.size());
+  ParallelFor(cx.num_folds(), cx.options.threads, [&](std::size_t fold) {
+    std::vector<bool> done(kNumLabialParams, false);
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      if (done[p]) continue;
+      const std::size_t candidate = summary.chosen[p];
+      const std::size_t a = candidate / num_settings, s = candidate % num_settings;
+      SynthesisOptions so = SettingOptions(cx.synthesis, cx.grid, s);
+      so.stop_at_lip_contact = false;
+      for (std::size_t k = 0; k < items.size(); ++k) {
+        if (cx.folds.fold_of[k] != static_cast<int>(fold)) continue;
+        const TrainingItem& item = *items[k];
+        const ParamTracks& m = item.params;
+        if (m.num_frames() == 0 || item.phones.num_phonemes() == 0) continue;
+        so.rate_hz = m.rate_hz;
+        const ParamTracks predicted = Synthesizer(cv.sets[a][fold], cx.inventory, so)
+                                          .SynthesizeOnGrid(item.phones, m.start_s, m.num_frames())
+                                          .tracks;
+        ParamTracks& tr = out[k];
+        if (tr.values.size() == 0) {
+          tr.rate_hz = predicted.rate_hz;
+          tr.start_s = predicted.start_s;
+          tr.values = Eigen::MatrixXd::Constant(predicted.values.rows(), kNumLabialParams, kNaN);
+        }
+        // Every parameter chosen at the same candidate takes this synthesis's column.
+        for (int q = p; q < kNumLabialParams; ++q) {
+          if (summary.chosen[q] != candidate) continue;
+          tr.values.col(q) = predicted.values.col(q);
+          tr.available[q] = predicted.available[q];
+        }
+      }
+      for (int q = p; q < kNumLabialParams; ++q) done[q] = done[q] || summary.chosen[q] == candidate;
+    }
+  });
+  return out;
 }
 
 // The summary's candidates (adopt-major, then the settings in grid order) with their held-out
@@ -504,10 +578,11 @@ FinalChoice ChooseCandidates(const SelectionContext& cx, ModelSelectionSummary* 
 }
 
 // The final dominance fit (on every training item, with the final set's statistics) and the
-// window model (its own cross-validation on the same folds, into summary->window): independent,
-// so side by side when the options allow two threads, one after the other with --threads 1.
+// window model (its own cross-validation on the same folds, into summary->window; its held-out
+// predictions into *window_held_out): independent, so side by side when the options allow two
+// threads, one after the other with --threads 1.
 void FitFinalOtherModels(const SelectionContext& cx, Progress* progress, ReferenceSet* set,
-                         ModelSelectionSummary* summary) {
+                         ModelSelectionSummary* summary, HeldOutTracks* window_held_out) {
   ReportStart(progress, "other models", 1);
   DominanceModelData dominance_data;
   WindowModelData window_data;
@@ -520,7 +595,7 @@ void FitFinalOtherModels(const SelectionContext& cx, Progress* progress, Referen
               .ToData();
     } else {
       window_data = FitWindowModel(cx.folds.items, cx.folds.fold_of, cx.options.folds, cx.inventory,
-                                   window, &summary->window);
+                                   window, &summary->window, window_held_out);
     }
   });
   set->dominance = std::move(dominance_data);
@@ -528,19 +603,126 @@ void FitFinalOtherModels(const SelectionContext& cx, Progress* progress, Referen
   ReportFinish(progress);
 }
 
-// Auto's choice, into *out (ReferenceSet::choice): per parameter the model of least pooled held-out
-// RMSE, the paper's at its chosen candidate, the dominance model's over the folds, the window
-// model's at its chosen K, L, lambda. Ties (and NaN figures) go to the earlier model, the paper's
-// first.
+// One candidate's figures: the bilabials whose lowest stopped LA is within `tolerance` of contact
+// (the evaluation's "bilabials within 1 mm"), and the sum over the frames of (Stop(x . w) - y)^2.
+struct StackScore {
+  std::size_t held = 0;
+  double sse = std::numeric_limits<double>::infinity();
+  // More bilabials held first (closure is salient: a blend must not open lips that one of its
+  // models closes), then less error.
+  bool BetterThan(const StackScore& o) const {
+    return held != o.held ? held > o.held : sse < o.sse;
+  }
+};
+
+// Stop(x . w), Stop(v) = max(v, contact).
+double StackedValue(const StackFrame& f, const Eigen::VectorXd& w) {
+  double v = 0.0;
+  for (Eigen::Index i = 0; i < w.size(); ++i) v += w[i] * f.x[static_cast<std::size_t>(i)];
+  if (std::isfinite(f.contact) && v < f.contact) v = f.contact;
+  return v;
+}
+
+StackScore ScoreStack(const std::vector<StackFrame>& frames,
+                      const std::vector<StackClosure>& closures, double tolerance,
+                      const Eigen::VectorXd& w) {
+  StackScore score;
+  score.sse = 0.0;
+  for (const StackFrame& f : frames) {
+    const double e = StackedValue(f, w) - f.y;
+    score.sse += e * e;
+  }
+  for (const StackClosure& c : closures) {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (std::size_t j = c.begin; j < c.end; ++j) {
+      lowest = std::min(lowest, StackedValue(frames[j], w));
+    }
+    if (lowest - frames[c.begin].contact <= tolerance) ++score.held;
+  }
+  return score;
+}
+
+}  // namespace
+
+Eigen::VectorXd FitStackWeights(const std::vector<StackFrame>& frames,
+                                const std::vector<StackClosure>& closures, double tolerance,
+                                Eigen::Index k) {
+  Eigen::VectorXd best;
+  StackScore best_score;
+  const auto consider = [&](const Eigen::VectorXd& w) {
+    const StackScore score = ScoreStack(frames, closures, tolerance, w);
+    if (best.size() == 0 || score.BetterThan(best_score)) best_score = score, best = w;
+  };
+  for (Eigen::Index i = 0; i < k; ++i) consider(Eigen::VectorXd::Unit(k, i));
+  std::vector<bool> stopped(frames.size(), false);
+  bool any_contact = false;
+  for (const StackFrame& f : frames) any_contact = any_contact || std::isfinite(f.contact);
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(k, k);
+    Eigen::VectorXd cross = Eigen::VectorXd::Zero(k);
+    Eigen::VectorXd x(k);
+    std::size_t used = 0;
+    for (std::size_t j = 0; j < frames.size(); ++j) {
+      if (stopped[j]) continue;
+      for (Eigen::Index i = 0; i < k; ++i) x[i] = frames[j].x[static_cast<std::size_t>(i)];
+      gram.noalias() += x * x.transpose();
+      cross += frames[j].y * x;
+      ++used;
+    }
+    if (used == 0) break;
+    const Eigen::VectorXd w = SimplexLeastSquares(gram, cross);
+    consider(w);
+    bool changed = false;
+    for (std::size_t j = 0; j < frames.size(); ++j) {
+      double v = 0.0;
+      for (Eigen::Index i = 0; i < k; ++i) v += w[i] * frames[j].x[static_cast<std::size_t>(i)];
+      const bool now = std::isfinite(frames[j].contact) && v <= frames[j].contact;
+      changed = changed || now != stopped[j];
+      stopped[j] = now;
+    }
+    if (!changed) break;
+  }
+  if (any_contact && k > 1) {
+    // The grid: every w with entries in multiples of 1/20 summing to 1.
+    constexpr int kSteps = 20;
+    Eigen::VectorXd w(k);
+    const std::function<void(Eigen::Index, int)> walk = [&](Eigen::Index i, int left) {
+      if (i == k - 1) {
+        w[i] = static_cast<double>(left) / kSteps;
+        consider(w);
+        return;
+      }
+      for (int n = 0; n <= left; ++n) {
+        w[i] = static_cast<double>(n) / kSteps;
+        walk(i + 1, left - n);
+      }
+    };
+    walk(0, kSteps);
+  }
+  return best;
+}
+
+namespace {
+
+// Auto's weights, into *out (ReferenceSet::choice): per parameter, the convex combination of the
+// models' held-out predictions of least pooled squared error over every held-out frame that all
+// the parameter's models predict (stacked regression, Wolpert 1992, Breiman 1996, with weights on
+// the simplex), the blend's LA stopped at the fold's lip contact as synthesis stops it (FitStack).
+// The models: the paper's at its chosen candidate, the dominance model as fitted on each fold,
+// the window model at its chosen K, L, lambda; their predictions virtual (`held_out`, LA not
+// stopped). Each model's own held-out RMSE (its pool) is reported beside.
 void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
                   const ModelSelectionSummary& summary, const WindowModelData& window,
+                  const std::array<const HeldOutTracks*, kNumSynthesisModels>& held_out,
                   ModelChoice* out) {
   ModelChoice& choice = *out;
   choice.decided = true;
   choice.method = fmt::format(
-      "least pooled held-out RMSE over the {} training sentences ({}-fold cross-validation; "
-      "the paper's model at its chosen settings, the window model at its chosen K, L, lambda)",
+      "weights of least pooled held-out squared error over the {} training sentences ({}-fold "
+      "cross-validation; the paper's model at its chosen settings, the window model at its chosen "
+      "K, L, lambda)",
       cx.folds.sentences, cx.options.folds);
+  const std::vector<const TrainingItem*>& items = cx.folds.items;
   for (int p = 0; p < kNumLabialParams; ++p) {
     auto& rmse = choice.cv_rmse_percent[p];
     rmse[static_cast<int>(SynthesisModel::kPaper)] =
@@ -550,11 +732,65 @@ void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
     rmse[static_cast<int>(SynthesisModel::kWindow)] =
         window.params[p].fitted && std::isfinite(cx.span[p]) ? 100.0 * window_mm / cx.span[p]
                                                              : kNaN;
-    choice.model[p] = SynthesisModel::kPaper;
+    // The models that take part: those with a held-out figure and predictions.
+    std::vector<int> models;
     for (SynthesisModel m : kAllSynthesisModels) {
-      const double r = rmse[static_cast<int>(m)], b = rmse[static_cast<int>(choice.model[p])];
-      if (std::isfinite(r) && (!std::isfinite(b) || r < b - 1e-12)) choice.model[p] = m;
+      const int mi = static_cast<int>(m);
+      if (std::isfinite(rmse[mi]) && held_out[mi] != nullptr) models.push_back(mi);
     }
+    std::vector<StackFrame> frames;
+    std::vector<StackClosure> closures;
+    for (std::size_t item = 0; item < items.size() && !models.empty(); ++item) {
+      const int fold = cx.folds.fold_of[item];
+      if (fold < 0) continue;
+      const ParamTracks& measured = items[item]->params;
+      const double contact = p == static_cast<int>(LabialParam::kLA)
+                                 ? cv.sets[0][static_cast<std::size_t>(fold)].closure.la_mm
+                                 : kNaN;
+      std::vector<double> times;  // of the item's frames in `frames`
+      const std::size_t first = frames.size();
+      for (Eigen::Index f = 0; f < measured.values.rows(); ++f) {
+        StackFrame frame;
+        frame.y = measured.values(f, p);
+        frame.contact = contact;
+        bool ok = measured.available[p] && std::isfinite(frame.y);
+        for (std::size_t i = 0; ok && i < models.size(); ++i) {
+          const ParamTracks& t = (*held_out[models[i]])[item];
+          ok = t.available[p] && f < t.values.rows() && std::isfinite(t.values(f, p));
+          if (ok) frame.x[i] = t.values(f, p);
+        }
+        if (!ok) continue;
+        frames.push_back(frame);
+        times.push_back(measured.time(static_cast<std::size_t>(f)));
+      }
+      if (!std::isfinite(contact)) continue;
+      // The item's bilabials, by their frames (as the evaluation counts them).
+      for (const Phone& ph : items[item]->phones.phones) {
+        const Phoneme* phoneme = ph.pause ? nullptr : cx.inventory.Find(ph.symbol);
+        if (phoneme == nullptr || phoneme->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
+        const auto from = std::lower_bound(times.begin(), times.end(), ph.start_s);
+        const auto to = std::upper_bound(times.begin(), times.end(), ph.end_s);
+        if (from >= to) continue;
+        closures.push_back({first + static_cast<std::size_t>(from - times.begin()),
+                            first + static_cast<std::size_t>(to - times.begin())});
+      }
+    }
+    choice.mix.weight[p] = {};
+    if (frames.empty()) {
+      // Nothing to weigh: the paper's model.
+      choice.mix.weight[p][static_cast<int>(SynthesisModel::kPaper)] = 1.0;
+      choice.auto_cv_rmse_percent[p] = rmse[static_cast<int>(SynthesisModel::kPaper)];
+      continue;
+    }
+    const Eigen::VectorXd w = FitStackWeights(frames, closures, cx.options.closure_tolerance_mm,
+                                              static_cast<Eigen::Index>(models.size()));
+    for (std::size_t i = 0; i < models.size(); ++i) {
+      choice.mix.weight[p][models[i]] = w[static_cast<Eigen::Index>(i)];
+    }
+    const double mse =
+        ScoreStack(frames, {}, 0.0, w).sse / static_cast<double>(frames.size());
+    choice.auto_cv_rmse_percent[p] =
+        std::isfinite(cx.span[p]) ? 100.0 * std::sqrt(mse) / cx.span[p] : kNaN;
   }
 }
 
@@ -593,8 +829,13 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   set.synthesis = final_choice.synthesis;
   set.closure = MeasureClosure(cx.folds.items, inventory);
   if (options.other_models) {
-    FitFinalOtherModels(cx, progress, &set, &summary);
-    ChooseModels(cx, cv, summary, set.window, &set.choice);
+    HeldOutTracks window_held_out;
+    FitFinalOtherModels(cx, progress, &set, &summary, &window_held_out);
+    const HeldOutTracks paper_held_out = PaperHeldOut(cx, cv, summary);
+    ChooseModels(cx, cv, summary, set.window,
+                 {&paper_held_out, &cv.dominance_held_out,
+                  set.window.fitted ? &window_held_out : nullptr},
+                 &set.choice);
     summary.choice = set.choice;
   }
   summary.time_s =

@@ -14,13 +14,18 @@
 // parameter's range over the training items): synthesis treats the parameters independently, and
 // so does training except that ST follows the phonemes that constrain PR (ST-on-PR), which the
 // selection does not model. The final set is then trained on every training item with the chosen
-// adopt thresholds, and carries the chosen synthesis settings (ReferenceSet::synthesis).
+// adopt thresholds, and carries the chosen synthesis settings (ReferenceSet::synthesis). With
+// other_models, the dominance and window models are fitted too, and auto's weights are fitted to
+// the three models' held-out predictions on the same folds (ModelSelectionOptions::other_models).
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "core/phonetics/inventory.h"
 #include "core/progress.h"
@@ -50,8 +55,9 @@ struct ModelSelectionOptions {
   // any number.
   int threads = 0;
   // The other two models (ReferenceSet::dominance, ::window) fitted beside the paper's, on the
-  // same folds, and the per-parameter choice of `auto` (ReferenceSet::choice): the model of least
-  // pooled held-out RMSE (the paper's model for its best candidate; ties go to the paper's).
+  // same folds, and auto's weights (ReferenceSet::choice): per parameter, the convex combination
+  // of the three models' held-out predictions (the paper's model at its best candidate) of least
+  // pooled squared error (stacking; ties go to fewer models, then to the paper's).
   bool other_models = true;
   // At most 4000 training frames per parameter for the dominance fits (5 of them: one per fold
   // and the final one), half the evaluation's default: the training time.
@@ -61,6 +67,10 @@ struct ModelSelectionOptions {
     return o;
   }();
   WindowModelOptions window;
+  // Auto's LA weights hold, on the held-out sentences, as many bilabials within this of the
+  // closure (mm, > 0; the evaluation's closure tolerance) as the best of the candidates does,
+  // before they minimise the error.
+  double closure_tolerance_mm = 1.0;
   bool Check() const;
   // Every option that can change the choice, one "name" -> "value" each (threads cannot): the
   // selection's part of a training run's fingerprint.
@@ -108,6 +118,34 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& items,
                                      const ReferenceSetMetadata& metadata, Progress* progress,
                                      TrainingSummary* training_summary,
                                      ModelSelectionSummary* summary);
+
+// One held-out frame of one parameter, for auto's weights: the models' virtual predictions (LA
+// not stopped at lip contact; the first k entries used), the measured value, and where the
+// blend stops (the fold's lip contact for LA; NaN: nowhere).
+struct StackFrame {
+  std::array<double, kNumSynthesisModels> x{};
+  double y = 0.0;
+  double contact = std::numeric_limits<double>::quiet_NaN();
+};
+
+// A held-out bilabial (a phoneme whose prior LA target is a closure): its frames, [begin, end) in
+// the parameter's StackFrame list (all with the same contact).
+struct StackClosure {
+  std::size_t begin = 0, end = 0;
+};
+
+// Auto's weights of one parameter over k <= kNumSynthesisModels models: on the simplex, the best
+// for the blend Stop(x . w), Stop(v) = max(v, contact): most bilabials whose lowest stopped value
+// is within `tolerance` of contact (closure is salient: a blend must not open lips that one of
+// its models closes), then least sum of (Stop(x . w) - y)^2. Without a contact (PR, ST, JA) it is
+// the least squares over the simplex, exact (SimplexLeastSquares). With one (LA), frames whose
+// blend is stopped have an error the weights do not change, locally: the least squares is solved
+// again without them until that set no longer changes (at most 20 times); these, the k single
+// models and the simplex grid of step 1/20 are the candidates. So the result is never worse, on
+// these frames, than the best single model (also stopped at contact).
+Eigen::VectorXd FitStackWeights(const std::vector<StackFrame>& frames,
+                                const std::vector<StackClosure>& closures, double tolerance,
+                                Eigen::Index k);
 
 // The other two models without cross-validation (the window model's first K, middle L and lambda),
 // the closure and an undecided choice (auto = paper), for a set trained without selection. Items of

@@ -68,6 +68,7 @@ TEST(ModelSelectionOptions, ToMapChangesWithEachOptionButThreads) {
       {"window.step_s", [](ModelSelectionOptions& o) { o.window.step_s = 0.03; }},
       {"dominance.max_frames", [](ModelSelectionOptions& o) { o.dominance.max_frames = 10; }},
       {"dominance.lip_contact", [](ModelSelectionOptions& o) { o.dominance.lip_contact = false; }},
+      {"closure_tolerance_mm", [](ModelSelectionOptions& o) { o.closure_tolerance_mm = 0.5; }},
   };
   for (const auto& [name, change] : changes) {
     ModelSelectionOptions options;
@@ -163,6 +164,8 @@ TEST(ModelSelection, ResultDoesNotDependOnTheNumberOfThreads) {
   }
   EXPECT_GT(finite, 0);
   EXPECT_EQ(summaries[0].chosen, summaries[1].chosen);
+  EXPECT_EQ(summaries[0].choice.mix.weight, summaries[1].choice.mix.weight);
+  EXPECT_EQ(summaries[0].choice.auto_cv_rmse_percent, summaries[1].choice.auto_cv_rmse_percent);
 }
 
 // The goal "the test split is never seen by training", for the whole reference set: with the test
@@ -197,9 +200,12 @@ TEST(ModelSelection, GarbageTestTracksGiveTheSameReferenceSetBitForBit) {
     for (int m = 0; m < kNumSynthesisModels; ++m) {
       EXPECT_TRUE(std::isfinite(clean.choice.cv_rmse_percent[p][m])) << p << " " << m;
     }
-    // The choice is the least cross-validated error.
+    // Auto's weights are on the simplex, and every single model is one of its vertices: the
+    // weights' held-out error is at most the best single model's.
     const auto& cv = clean.choice.cv_rmse_percent[p];
-    EXPECT_EQ(cv[static_cast<int>(clean.choice.model[p])], *std::min_element(cv.begin(), cv.end()));
+    EXPECT_TRUE(clean.choice.mix.Valid());
+    EXPECT_LE(clean.choice.auto_cv_rmse_percent[p], *std::min_element(cv.begin(), cv.end()) + 1e-9)
+        << LabialParamName(static_cast<LabialParam>(p));
   }
   int garbage = 0;
   std::mt19937 noise(99);
@@ -218,6 +224,50 @@ TEST(ModelSelection, GarbageTestTracksGiveTheSameReferenceSetBitForBit) {
   const std::string a = ReadFile(dir / "clean.h5"), b = ReadFile(dir / "garbage.h5");
   EXPECT_FALSE(a.empty());
   EXPECT_TRUE(a == b) << "the test split changed the reference set";
+}
+
+// Auto's weights: where two models err independently their mean beats either (least squares on
+// the simplex); on LA, a blend that would open lips one model closes is refused, and the blend
+// is stopped at contact before its error is counted.
+TEST(ModelSelection, StackWeightsBlendWhereErrorsDifferAndKeepClosuresHeld) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<StackFrame> frames;
+  for (int f = 0; f < 2000; ++f) {
+    StackFrame x;
+    x.y = 5.0 + 3.0 * std::sin(0.05 * f);
+    x.x[0] = x.y + noise(rng);
+    x.x[1] = x.y + noise(rng);
+    frames.push_back(x);
+  }
+  const Eigen::VectorXd w = FitStackWeights(frames, {}, 1.0, 2);
+  EXPECT_NEAR(w[0], 0.5, 0.05);
+  EXPECT_NEAR(w.sum(), 1.0, 1e-12);
+
+  // LA: contact at 0; 40 bilabials of 10 frames at contact. Model 0 closes them (its virtual
+  // trajectory 3 mm beyond contact) but is noisy elsewhere (SD 4 mm); model 1 is exact elsewhere
+  // but stays 2.5 mm open at every closure. The least stopped squared error is near w1 = 0.78,
+  // which leaves every closure 5.5 w1 - 3 = 1.3 mm open: beyond the 1 mm tolerance.
+  std::vector<StackFrame> la;
+  std::vector<StackClosure> closures;
+  for (int b = 0; b < 40; ++b) {
+    for (int f = 0; f < 30; ++f) {
+      StackFrame x;
+      x.contact = 0.0;
+      const bool closed = f >= 10 && f < 20;
+      x.y = closed ? 0.0 : 8.0;
+      x.x[0] = closed ? -3.0 : 8.0 + 4.0 * noise(rng);
+      x.x[1] = closed ? 2.5 : 8.0;
+      la.push_back(x);
+    }
+    closures.push_back({la.size() - 20, la.size() - 10});
+  }
+  const Eigen::VectorXd v = FitStackWeights(la, closures, 1.0, 2);
+  EXPECT_NEAR(v.sum(), 1.0, 1e-12);
+  // Every closure held: the blend reaches within 1 mm of contact, 2.5 w1 - 3 w0 <= 1.
+  EXPECT_LE(2.5 * v[1] - 3.0 * v[0], 1.0 + 1e-12) << v.transpose();
+  // And it still uses model 1 as far as the closures allow (w1 <= 0.727; the grid's 0.70).
+  EXPECT_GE(v[1], 0.65) << v.transpose();
 }
 
 TEST(ModelSelection, TooFewSentencesForTheFoldsIsADataError) {

@@ -11,6 +11,7 @@
 #include <fmt/ranges.h>
 
 #include "core/error.h"
+#include "core/numerics/simplex_least_squares.h"
 #include "synthesis/pchip.h"
 
 namespace labial {
@@ -125,6 +126,7 @@ std::map<std::string, std::string> SynthesisOptions::ToMap() const {
       {"fallback_rate_per_s", d(fallback_rate_per_s)},
       {"junction_blend", d(junction_blend)},
       {"knot_spacing_s", d(knot_spacing_s)},
+      {"stop_at_lip_contact", b(stop_at_lip_contact)},
   };
   for (const LabialParam param : kAllLabialParams) {
     out[std::string("rest_mm.") + LabialParamName(param)] = d(rest_mm[static_cast<int>(param)]);
@@ -166,40 +168,9 @@ std::vector<double> BarycentricWeights(
     target[r] = vowel[dims[r]] / scale[dims[r]];
     for (int c = 0; c < k; ++c) x(r, c) = anchors[c][dims[r]] / scale[dims[r]];
   }
-  double best = std::numeric_limits<double>::infinity();
-  std::vector<double> best_w;
-  int best_support = k + 1;
-  for (int mask = 1; mask < (1 << k); ++mask) {
-    std::vector<int> support;
-    for (int c = 0; c < k; ++c) {
-      if (mask & (1 << c)) support.push_back(c);
-    }
-    const int s = static_cast<int>(support.size());
-    // KKT system of min |X_S w - x|^2 subject to 1^T w = 1.
-    Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(s + 1, s + 1);
-    Eigen::VectorXd rhs(s + 1);
-    for (int i = 0; i < s; ++i) {
-      for (int j = 0; j < s; ++j) kkt(i, j) = 2.0 * x.col(support[i]).dot(x.col(support[j]));
-      kkt(i, s) = kkt(s, i) = 1.0;
-      rhs[i] = 2.0 * x.col(support[i]).dot(target);
-    }
-    rhs[s] = 1.0;
-    const Eigen::VectorXd sol = kkt.completeOrthogonalDecomposition().solve(rhs);
-    Eigen::VectorXd w = sol.head(s);
-    if ((w.array() < -1e-12).any() || std::abs(w.sum() - 1.0) > 1e-6) continue;
-    w = w.cwiseMax(0.0);
-    w /= w.sum();
-    Eigen::VectorXd full = Eigen::VectorXd::Zero(k);
-    for (int i = 0; i < s; ++i) full[support[i]] = w[i];
-    const double cost = (x * full - target).squaredNorm();
-    if (cost < best - 1e-12 || (cost < best + 1e-12 && s < best_support)) {
-      best = cost;
-      best_support = s;
-      best_w.assign(full.data(), full.data() + k);
-    }
-  }
-  if (best_w.empty()) return std::vector<double>(k, 1.0 / k);
-  return best_w;
+  const Eigen::VectorXd w =
+      SimplexLeastSquares(x.transpose() * x, x.transpose() * target);
+  return std::vector<double>(w.data(), w.data() + k);
 }
 
 std::array<double, kNumLabialParams> MeasureRestPosture(const std::vector<TrainingItem>& items,
@@ -884,18 +855,20 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline, d
   std::vector<double> knot_values;
   knot_values.reserve(static_cast<std::size_t>(last_knot - window_knot + 1));
   for (long m = window_knot; m <= last_knot; ++m) knot_values.push_back(curve(m * h));
-  // Lip contact is a physical limit: LA never below the speaker's closure (measured in training).
-  // Sigmoids into a closure may carry asymptotes beyond contact (a virtual target), and the
-  // amplitude adaptation may shift them further; PCHIP keeps the curve within its knots.
-  if (param == LabialParam::kLA && Finite(refset_.closure.la_mm)) {
-    for (double& v : knot_values) v = std::max(v, refset_.closure.la_mm);
-  }
   const UniformPchip spline(static_cast<double>(first_knot) * h, h,
                             static_cast<std::size_t>(window_knot - first_knot),
                             std::move(knot_values));
+  // Lip contact is a physical limit: LA never below the speaker's closure (measured in training).
+  // Sigmoids into a closure may carry asymptotes beyond contact (a virtual target), and the
+  // amplitude adaptation may shift them further: the lips stop where they meet, frame by frame
+  // (StopAtLipContact's rule, so that every model and auto's blends stop alike).
+  const double contact = param == LabialParam::kLA && options_.stop_at_lip_contact
+                             ? refset_.closure.la_mm
+                             : kNaN;
   for (std::size_t f = first_frame; f < grid_frames; ++f) {
-    result->tracks.values(static_cast<Eigen::Index>(f - first_frame), pi) =
-        spline.Evaluate(grid_start_s + static_cast<double>(f) / options_.rate_hz);
+    double v = spline.Evaluate(grid_start_s + static_cast<double>(f) / options_.rate_hz);
+    if (Finite(contact) && v < contact) v = contact;
+    result->tracks.values(static_cast<Eigen::Index>(f - first_frame), pi) = v;
   }
 }
 

@@ -19,7 +19,7 @@
 //  5. amplitude adaptation (Eq. 2, synthesis/amplitude_adaptation.h);
 //  6. a spline through the concatenated sigmoids, sampled at any rate; LA never below the
 //     speaker's closure (ReferenceSet::closure, measured in training), lip contact being a
-//     physical limit.
+//     physical limit (SynthesisOptions::stop_at_lip_contact).
 //
 // Concatenation: sigmoid i of a parameter rules the time from the centre of its first phoneme
 // (tmin) to the centre of its last (tmax); before the first transition and after the last the
@@ -110,6 +110,11 @@ struct SynthesisOptions {
   // shape-preserving cubic (Fritsch-Carlson PCHIP) interpolates them, so the output never
   // overshoots (LA never goes below a closure) and every frame depends only on nearby knots.
   double knot_spacing_s = 0.01;
+  // Lip contact as a physical limit: every output frame's LA at least the speaker's closure
+  // (ReferenceSet::closure). false: the virtual trajectory, whose LA may pass the closure (the
+  // sigmoids into a closure aim beyond contact); auto's blends of several models are stopped at
+  // contact once combined (synthesis/model_choice.h).
+  bool stop_at_lip_contact = true;
   bool Check() const;
   // Every option as "name" -> value text (exact doubles): what a result's stamp records, so that
   // a change to any of them is seen.

@@ -273,6 +273,15 @@ TEST_F(SynthesizerTest, LipContactStopsLaAtTheSpeakersClosure) {
     EXPECT_GE(r.tracks.values.col(0).minCoeff(), 0.5) << adaptation;
     EXPECT_NEAR(At(r.tracks, LabialParam::kLA, 0.21), 0.5, 1e-9) << adaptation;  // at contact
     EXPECT_GT(At(r.tracks, LabialParam::kLA, 0.075), 14.0) << adaptation;  // the vowels untouched
+    // The virtual trajectory passes contact; the stopped one is it, frame by frame, at least the
+    // closure (what auto's blends rely on: synthesis/model_choice.h).
+    SynthesisOptions free = options;
+    free.stop_at_lip_contact = false;
+    const ParamTracks v = Synthesizer(refset_, inventory_, free).Synthesize(phones).tracks;
+    EXPECT_LT(v.values.col(0).minCoeff(), 0.4) << adaptation;  // beyond the 0.5 mm contact
+    for (Eigen::Index f = 0; f < v.values.rows(); ++f) {
+      EXPECT_EQ(r.tracks.values(f, 0), std::max(v.values(f, 0), 0.5)) << f;
+    }
   }
 }
 
@@ -411,6 +420,7 @@ TEST(SynthesisOptions, ToMapChangesWithEachOption) {
       {"fallback_rate_per_s", [](SynthesisOptions& o) { o.fallback_rate_per_s = 30; }},
       {"junction_blend", [](SynthesisOptions& o) { o.junction_blend = 0.5; }},
       {"knot_spacing_s", [](SynthesisOptions& o) { o.knot_spacing_s = 0.02; }},
+      {"stop_at_lip_contact", [](SynthesisOptions& o) { o.stop_at_lip_contact = false; }},
   };
   for (const auto& [name, change] : changes) {
     SynthesisOptions options;

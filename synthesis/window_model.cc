@@ -527,6 +527,49 @@ std::array<std::size_t, kNumLabialParams> ChooseCandidates(
   return chosen;
 }
 
+// The held-out predictions of fold `fold`'s items at each parameter's chosen candidate, from the
+// model trained without the fold, on each item's own grid, into (*out)[i] for item i (the
+// evaluation of EvaluateFold for that candidate, kept per frame).
+void PredictHeldOut(const FitContext& cx, const std::vector<Normal>& groups,
+                    const WindowModelSummary& summary, int fold, std::vector<ParamTracks>* out) {
+  const Normal train = Combine(groups, fold);
+  const int m_cells = cx.layout.max_context + cx.max_output;
+  Eigen::MatrixXd filter, table;
+  std::vector<WindowFeatures::Cell> cells;
+  for (std::size_t i = 0; i < cx.items.size(); ++i) {
+    if (cx.fold_of[i] != fold) continue;
+    const ParamTracks& measured = cx.items[i]->params;
+    ParamTracks& tr = (*out)[i];
+    tr.rate_hz = measured.rate_hz;
+    tr.start_s = measured.start_s;
+    tr.values = Eigen::MatrixXd::Constant(measured.values.rows(), kNumLabialParams, kNaN);
+  }
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    if (!cx.modelled[p]) continue;
+    const WindowCandidate& c = summary.candidates[summary.chosen[p]];
+    const Eigen::MatrixXd w = Solve(train, cx.layout, c.context_steps, c.ridge)
+                                  .middleCols(cx.Column(p, -c.output_steps), 2 * c.output_steps + 1);
+    double bias = 0.0;
+    ComposeFilter(w, c.context_steps, c.output_steps, cx.layout.features, &filter, &bias);
+    table = filter * cx.features.Static().transpose();
+    for (std::size_t i = 0; i < cx.items.size(); ++i) {
+      if (cx.fold_of[i] != fold) continue;
+      const TrainingItem& item = *cx.items[i];
+      ParamTracks& tr = (*out)[i];
+      tr.available[p] = true;
+      for (std::size_t f = 0; f < item.params.num_frames(); ++f) {
+        const double t = item.params.time(f);
+        cells.clear();
+        for (int m = -m_cells; m <= m_cells; ++m) {
+          cells.push_back(cx.features.At(item.phones.phones, t + m * cx.options.step_s));
+        }
+        const double y = FilterValue(filter, table, bias, cells.data(), m_cells);
+        tr.values(static_cast<Eigen::Index>(f), p) = std::clamp(y, train.lo[p], train.hi[p]);
+      }
+    }
+  }
+}
+
 // Step 3: the final model of each modelled parameter on every item, at its chosen candidate.
 // Throws DataError when no frame gives a training window.
 WindowModelData FitFinal(const FitContext& cx, const std::vector<Normal>& groups,
@@ -566,7 +609,8 @@ WindowModelData FitFinal(const FitContext& cx, const std::vector<Normal>& groups
 WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
                                const std::vector<int>& fold_of, int folds,
                                const Inventory& inventory, const WindowModelOptions& options,
-                               WindowModelSummary* summary_out) {
+                               WindowModelSummary* summary_out,
+                               std::vector<ParamTracks>* held_out) {
   if (!options.Check()) throw UsageError("window model options are invalid");
   if (fold_of.size() != items.size()) throw UsageError("window model: one fold per item");
   const auto started = std::chrono::steady_clock::now();
@@ -596,6 +640,14 @@ WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
                       {}};
     summary.candidates.push_back(c);
     summary.chosen.fill(0);
+  }
+  if (held_out != nullptr) {
+    held_out->assign(items.size(), ParamTracks{});
+    if (folds >= 2) {
+      ParallelFor(static_cast<std::size_t>(folds), options.threads, [&](std::size_t f) {
+        PredictHeldOut(cx, groups, summary, static_cast<int>(f), held_out);
+      });
+    }
   }
   WindowModelData data = FitFinal(cx, groups, &summary);
   summary.time_s =

@@ -112,12 +112,16 @@ struct WindowModelSummary {
 // Fits the model on `items`. `fold_of[i]` is the fold in which items[i] is held out (0 ..
 // folds - 1) or -1 (always trained on); with folds >= 2, K, L and lambda are chosen per parameter
 // by the pooled held-out error, then the model is refitted on every item. A parameter is modelled
-// when every item with frames has it. Throws UsageError for invalid options or fold numbers,
-// DataError when no item gives a training window.
+// when every item with frames has it. With `held_out` (and folds >= 2), (*held_out)[i] is item
+// i's prediction by the model trained without its fold, at each parameter's chosen K, L and
+// lambda, on the item's own grid (what the chosen candidate's held-out error was measured on; the
+// stacking of auto, synthesis/model_selection.h); empty for an item never held out. Throws
+// UsageError for invalid options or fold numbers, DataError when no item gives a training window.
 WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
                                const std::vector<int>& fold_of, int folds,
                                const Inventory& inventory, const WindowModelOptions& options,
-                               WindowModelSummary* summary = nullptr);
+                               WindowModelSummary* summary = nullptr,
+                               std::vector<ParamTracks>* held_out = nullptr);
 
 // The folds FitWindowModel and the model selection use: the items' sentences (category sentence,
 // with phonemes and frames) sorted by id and dealt round-robin into `folds`; other items -1. With

@@ -219,14 +219,14 @@ TEST(WindowModel, StoredModelsRoundTripThroughTheReferenceSet) {
   set.window =
       FitWindowModel(train, std::vector<int>(train.size(), -1), 0, inventory, WindowModelOptions());
   set.choice.decided = true;
-  set.choice.model = {SynthesisModel::kWindow, SynthesisModel::kDominance, SynthesisModel::kPaper,
-                      SynthesisModel::kWindow};
+  set.choice.mix = ModelMix::Single({SynthesisModel::kWindow, SynthesisModel::kDominance,
+                                     SynthesisModel::kPaper, SynthesisModel::kWindow});
   labial::testing::TempDir dir;
   WriteReferenceSet(dir / "s.h5", set);
   const ReferenceSet back = ReadReferenceSet(dir / "s.h5");
   ASSERT_TRUE(back.dominance.fitted);
   ASSERT_TRUE(back.window.fitted);
-  EXPECT_EQ(back.choice.model, set.choice.model);
+  EXPECT_EQ(back.choice.mix.weight, set.choice.mix.weight);
   const PhoneSequence phones = speaker.Phones({"a", "p", "u", "i", "m", "a"});
   const double start = phones.phones.front().start_s;
   const ModelPredictor before(set, inventory), after(back, inventory);
@@ -255,7 +255,8 @@ TEST(WindowModel, StoredModelsRoundTripThroughTheReferenceSet) {
   old.window = WindowModelData();
   old.choice = ModelChoice();
   const ModelPredictor legacy(old, inventory);
-  for (SynthesisModel m : legacy.Resolve(ModelRequest::kAuto)) EXPECT_EQ(m, SynthesisModel::kPaper);
+  EXPECT_EQ(legacy.Resolve(ModelRequest::kAuto).weight,
+            ModelMix::Single(SynthesisModel::kPaper).weight);
   EXPECT_THROW(legacy.Resolve(ModelRequest::kWindow), UsageError);
 }
 

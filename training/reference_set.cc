@@ -574,7 +574,9 @@ void WriteModels(const hdf5::Group& root, const ReferenceSet& set) {
   const ModelChoice& c = set.choice;
   g.SetAttribute("columns", std::string("LA PR ST JA"));
   g.SetAttribute("choice_decided", static_cast<std::int64_t>(c.decided ? 1 : 0));
-  g.SetAttribute("choice", ModelList(c.model));
+  std::array<SynthesisModel, kNumLabialParams> main{};
+  for (int p = 0; p < kNumLabialParams; ++p) main[p] = c.mix.Main(p);
+  g.SetAttribute("choice", ModelList(main));
   g.SetAttribute("choice_method", c.method);
   g.SetAttribute("models", std::string("paper dominance window"));
   Eigen::MatrixXd cv(kNumLabialParams, kNumSynthesisModels);
@@ -582,22 +584,47 @@ void WriteModels(const hdf5::Group& root, const ReferenceSet& set) {
     for (int m = 0; m < kNumSynthesisModels; ++m) cv(p, m) = c.cv_rmse_percent[p][m];
   }
   g.WriteMatrix("cv_rmse_percent", cv).SetAttribute("unit", "%");
+  Eigen::MatrixXd weights(kNumLabialParams, kNumSynthesisModels);
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    for (int m = 0; m < kNumSynthesisModels; ++m) weights(p, m) = c.mix.weight[p][m];
+  }
+  g.WriteMatrix("weights", weights);
+  g.WriteVector("auto_cv_rmse_percent", std::vector<double>(c.auto_cv_rmse_percent.begin(),
+                                                            c.auto_cv_rmse_percent.end()))
+      .SetAttribute("unit", "%");
   g.SetAttribute("closure_la_mm", set.closure.la_mm);
   g.SetAttribute("closure_segments", static_cast<std::int64_t>(set.closure.segments));
   WriteDominance(g, set.dominance);
   WriteWindow(g, set.window);
 }
 
-void ReadModels(const hdf5::Group& root, ReferenceSet* set) {
+void ReadModels(const hdf5::Group& root, int format_version, ReferenceSet* set) {
   hdf5::Group g = root.OpenGroup("models");
   ModelChoice& c = set->choice;
   c.decided = g.ReadIntAttribute("choice_decided") != 0;
   const std::vector<std::string> names = SplitSpaces(g.ReadStringAttribute("choice"));
   if (names.size() != kNumLabialParams) g.Fail("choice needs 4 model names (LA PR ST JA)");
+  std::array<SynthesisModel, kNumLabialParams> main{};
   for (int p = 0; p < kNumLabialParams; ++p) {
-    if (!ParseSynthesisModel(names[p], &c.model[p])) {
+    if (!ParseSynthesisModel(names[p], &main[p])) {
       g.Fail(fmt::format("choice: '{}' is not paper, dominance or window", names[p]));
     }
+  }
+  if (format_version >= 4) {
+    const Eigen::MatrixXd weights = g.ReadMatrix("weights");
+    if (weights.rows() != kNumLabialParams || weights.cols() != kNumSynthesisModels) {
+      g.Fail("weights must be 4 x 3 (parameters by models)");
+    }
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      for (int m = 0; m < kNumSynthesisModels; ++m) c.mix.weight[p][m] = weights(p, m);
+    }
+    if (!c.mix.Valid()) g.Fail("weights: each row must be >= 0 and sum to 1");
+    const std::vector<double> auto_cv = g.ReadVector("auto_cv_rmse_percent");
+    if (auto_cv.size() != kNumLabialParams) g.Fail("auto_cv_rmse_percent needs 4 values");
+    std::copy(auto_cv.begin(), auto_cv.end(), c.auto_cv_rmse_percent.begin());
+  } else {
+    // Format 3: auto's choice alone, with weight 1.
+    c.mix = ModelMix::Single(main);
   }
   c.method = g.ReadStringAttribute("choice_method");
   const Eigen::MatrixXd cv = g.ReadMatrix("cv_rmse_percent");
@@ -615,10 +642,11 @@ void ReadModels(const hdf5::Group& root, ReferenceSet* set) {
   const std::array<bool, kNumSynthesisModels> present = {true, set->dominance.fitted,
                                                          set->window.fitted};
   for (int p = 0; p < kNumLabialParams; ++p) {
-    if (!present[static_cast<int>(c.model[p])]) {
-      g.Fail(fmt::format("choice of {} is {}, which the set does not hold",
-                         LabialParamName(static_cast<LabialParam>(p)),
-                         SynthesisModelName(c.model[p])));
+    for (SynthesisModel m : kAllSynthesisModels) {
+      if (c.mix.Uses(p, m) && !present[static_cast<int>(m)]) {
+        g.Fail(fmt::format("auto's {} uses the {} model, which the set does not hold",
+                           LabialParamName(static_cast<LabialParam>(p)), SynthesisModelName(m)));
+      }
     }
   }
 }
@@ -645,6 +673,69 @@ bool ParseSynthesisModel(const std::string& text, SynthesisModel* model) {
     }
   }
   return false;
+}
+
+ModelMix ModelMix::Single(SynthesisModel model) {
+  ModelMix mix;
+  for (auto& w : mix.weight) w[static_cast<int>(model)] = 1.0;
+  return mix;
+}
+
+ModelMix ModelMix::Single(const std::array<SynthesisModel, kNumLabialParams>& models) {
+  ModelMix mix;
+  for (int p = 0; p < kNumLabialParams; ++p) mix.weight[p][static_cast<int>(models[p])] = 1.0;
+  return mix;
+}
+
+bool ModelMix::Uses(int p, SynthesisModel model) const {
+  return weight[p][static_cast<int>(model)] > 0.0;
+}
+
+bool ModelMix::Uses(SynthesisModel model) const {
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    if (Uses(p, model)) return true;
+  }
+  return false;
+}
+
+SynthesisModel ModelMix::Main(int p) const {
+  SynthesisModel best = SynthesisModel::kPaper;
+  for (SynthesisModel m : kAllSynthesisModels) {
+    if (weight[p][static_cast<int>(m)] > weight[p][static_cast<int>(best)]) best = m;
+  }
+  return best;
+}
+
+std::string ModelMix::Describe(int p) const {
+  if (weight[p][static_cast<int>(Main(p))] == 1.0) return SynthesisModelName(Main(p));
+  std::string out;
+  for (SynthesisModel m : kAllSynthesisModels) {
+    if (!Uses(p, m)) continue;
+    out += fmt::format("{}{:.2f} {}", out.empty() ? "" : " + ", weight[p][static_cast<int>(m)],
+                       SynthesisModelName(m));
+  }
+  return out;
+}
+
+std::string ModelMix::Describe() const {
+  std::string out;
+  for (LabialParam param : kAllLabialParams) {
+    if (!out.empty()) out += ", ";
+    out += fmt::format("{} {}", LabialParamName(param), Describe(static_cast<int>(param)));
+  }
+  return out;
+}
+
+bool ModelMix::Valid() const {
+  for (const auto& w : weight) {
+    double sum = 0.0;
+    for (double x : w) {
+      if (!std::isfinite(x) || x < 0.0) return false;
+      sum += x;
+    }
+    if (std::abs(sum - 1.0) > 1e-9) return false;
+  }
+  return true;
 }
 
 std::string ReferenceKey::PhonemeString() const { return Join(phonemes, " "); }
@@ -854,7 +945,7 @@ ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
     }
     st.method = g.ReadStringAttribute("method");
   }
-  if (m.format_version >= 3) ReadModels(file, &set);
+  if (m.format_version >= 3) ReadModels(file, m.format_version, &set);
   std::sort(set.phoneme_stats.begin(), set.phoneme_stats.end(),
             [](const PhonemeStats& a, const PhonemeStats& b) {
               if (a.param != b.param) return static_cast<int>(a.param) < static_cast<int>(b.param);

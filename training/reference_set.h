@@ -266,13 +266,36 @@ struct WindowModelData {
   std::string method;  // how K, L and lambda were chosen
 };
 
-// Which model synthesises each parameter under `--model auto`, and why: each model's
-// cross-validated RMSE on the training split (% of range; NaN: not measured).
+// The models that synthesise each parameter and their weights (each >= 0, a parameter's summing
+// to 1): one model with weight 1 (`--model paper|dominance|window`), or auto's convex combination
+// of the models' predictions (ModelChoice). A parameter's value is the weighted sum of its
+// models' values; a model of weight 0 is not run.
+struct ModelMix {
+  std::array<std::array<double, kNumSynthesisModels>, kNumLabialParams> weight{};
+
+  // Every parameter from `model` alone; each parameter from its own model alone.
+  static ModelMix Single(SynthesisModel model);
+  static ModelMix Single(const std::array<SynthesisModel, kNumLabialParams>& models);
+  // Whether parameter p (or any parameter) gives `model` a weight above 0.
+  bool Uses(int p, SynthesisModel model) const;
+  bool Uses(SynthesisModel model) const;
+  // Parameter p's model of largest weight (ties: the earlier model, the paper's first).
+  SynthesisModel Main(int p) const;
+  // Parameter p's models: "paper", or "0.62 paper + 0.38 dominance".
+  std::string Describe(int p) const;
+  // "LA paper, PR 0.62 paper + 0.38 dominance, ST dominance, JA paper".
+  std::string Describe() const;
+  // Every weight finite and >= 0, each parameter's summing to 1 (within 1e-9).
+  bool Valid() const;
+};
+
+// What synthesises each parameter under `--model auto`, and why: each model's cross-validated
+// RMSE on the training split (% of range; NaN: not measured), and the weights of the models'
+// predictions that minimise the pooled held-out squared error (stacking; synthesis/
+// model_selection.h), with that combination's held-out RMSE.
 struct ModelChoice {
   bool decided = false;  // false: auto is the paper's model everywhere (older sets, no selection)
-  std::array<SynthesisModel, kNumLabialParams> model = {
-      SynthesisModel::kPaper, SynthesisModel::kPaper, SynthesisModel::kPaper,
-      SynthesisModel::kPaper};
+  ModelMix mix = ModelMix::Single(SynthesisModel::kPaper);
   std::array<std::array<double, kNumSynthesisModels>, kNumLabialParams> cv_rmse_percent = {{
       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
        std::numeric_limits<double>::quiet_NaN()},
@@ -283,6 +306,9 @@ struct ModelChoice {
       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
        std::numeric_limits<double>::quiet_NaN()},
   }};
+  std::array<double, kNumLabialParams> auto_cv_rmse_percent = {
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   std::string method;
 };
 
@@ -296,9 +322,10 @@ struct ClosureMeasure {
 
 struct ReferenceSet {
   // 2: pause transitions ("_" keys), per-parameter adopt thresholds, /synthesis. 3: /models (the
-  // dominance and window models, the per-parameter choice, the closure). Older files are read as
-  // they are (no /synthesis group in format 1; no /models before 3: auto is the paper's model).
-  static constexpr int kFormatVersion = 3;
+  // dominance and window models, the per-parameter choice, the closure). 4: auto's weights per
+  // parameter and model (/models/weights). Older files are read as they are (no /synthesis group
+  // in format 1; no /models before 3: auto is the paper's model; in 3, auto's choice has weight 1).
+  static constexpr int kFormatVersion = 4;
 
   ReferenceSetMetadata metadata;
   std::array<ParamRange, kNumLabialParams> ranges;

@@ -369,9 +369,11 @@ ReferenceSet SetWithModels() {
   w.params[1].max_mm = 9.0;
   w.params[1].weights = Eigen::MatrixXd::Constant(3 * 2 + 1, 1, 0.5);
   set.choice.decided = true;
-  set.choice.model = {SynthesisModel::kPaper, SynthesisModel::kWindow, SynthesisModel::kPaper,
-                      SynthesisModel::kDominance};
+  set.choice.mix = ModelMix::Single({SynthesisModel::kPaper, SynthesisModel::kWindow,
+                                     SynthesisModel::kPaper, SynthesisModel::kDominance});
+  set.choice.mix.weight[2] = {0.7, 0.3, 0.0};
   set.choice.cv_rmse_percent[1] = {7.0, 6.5, 6.1};
+  set.choice.auto_cv_rmse_percent = {5.0, 6.0, 5.5, 4.5};
   set.choice.method = "least pooled held-out RMSE";
   return set;
 }
@@ -381,7 +383,7 @@ TEST(ReferenceSet, ModelsRoundTrip) {
   const ReferenceSet set = SetWithModels();
   WriteReferenceSet(dir / "m.h5", set);
   const ReferenceSet back = ReadReferenceSet(dir / "m.h5");
-  EXPECT_EQ(back.metadata.format_version, 3);
+  EXPECT_EQ(back.metadata.format_version, 4);
   EXPECT_DOUBLE_EQ(back.closure.la_mm, 0.25);
   EXPECT_EQ(back.closure.segments, 41u);
   ASSERT_TRUE(back.dominance.fitted);
@@ -395,7 +397,10 @@ TEST(ReferenceSet, ModelsRoundTrip) {
   EXPECT_EQ(back.window.features, set.window.features);
   EXPECT_FALSE(back.window.params[0].fitted);
   EXPECT_EQ(back.window.params[1].weights, set.window.params[1].weights);
-  EXPECT_EQ(back.choice.model, set.choice.model);
+  EXPECT_EQ(back.choice.mix.weight, set.choice.mix.weight);
+  EXPECT_EQ(back.choice.mix.Describe(),
+            "LA paper, PR window, ST 0.70 paper + 0.30 dominance, JA dominance");
+  EXPECT_EQ(back.choice.auto_cv_rmse_percent, set.choice.auto_cv_rmse_percent);
   EXPECT_DOUBLE_EQ(back.choice.cv_rmse_percent[1][2], 6.1);
   EXPECT_TRUE(std::isnan(back.choice.cv_rmse_percent[0][0]));
 }
@@ -412,6 +417,47 @@ TEST(ReferenceSet, AChoiceOfAMissingModelIsADataError) {
     EXPECT_NE(std::string(e.what()).find("/models"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("window"), std::string::npos) << e.what();
   }
+}
+
+// Auto's weights must be a convex combination: a row that does not sum to 1 is refused by name.
+TEST(ReferenceSet, AutoWeightsOffTheSimplexAreADataError) {
+  testing::TempDir dir;
+  ReferenceSet set = SetWithModels();
+  set.choice.mix.weight[2] = {0.7, 0.7, 0.0};
+  WriteReferenceSet(dir / "m.h5", set);
+  try {
+    ReadReferenceSet(dir / "m.h5");
+    FAIL() << "read weights that sum to 1.4";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("weights"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/models"), std::string::npos) << e.what();
+  }
+}
+
+// A format-3 set (auto's choice without weights, as labial wrote them before) reads with each
+// parameter's chosen model at weight 1. The older file is made with h5py from a new one.
+TEST(ReferenceSet, FormatThreeSetsGiveTheChosenModelWeightOne) {
+  std::string probe;
+  if (!fs::exists("/usr/bin/python3") ||
+      testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &probe) != 0) {
+    GTEST_SKIP() << "h5py (python3-h5py) is not installed";
+  }
+  testing::TempDir dir;
+  WriteReferenceSet(dir / "m.h5", SetWithModels());
+  std::string out;
+  ASSERT_EQ(testing::RunCommand("/usr/bin/python3 -c \"import h5py,sys; f=h5py.File(sys.argv[1],"
+                                "'r+'); del f['models/weights']; del f['models/auto_cv_rmse_percent'];"
+                                " f.attrs['format_version']=3\" " +
+                                    (dir / "m.h5").string(),
+                                &out),
+            0)
+      << out;
+  const ReferenceSet back = ReadReferenceSet(dir / "m.h5");
+  EXPECT_EQ(back.metadata.format_version, 3);
+  EXPECT_TRUE(back.choice.decided);
+  // The "choice" attribute names each parameter's main model: ST's 0.7 paper.
+  EXPECT_EQ(back.choice.mix.Describe(), "LA paper, PR window, ST paper, JA dominance");
+  EXPECT_TRUE(std::isnan(back.choice.auto_cv_rmse_percent[0]));
 }
 
 // A format-2 set (no /models, as labial wrote them before) reads with no other model and an
@@ -452,9 +498,11 @@ TEST(ReferenceSet, ModelsReadableWithH5py) {
   const std::string script =
       "import h5py,sys\n"
       "f=h5py.File(sys.argv[1],'r')\n"
-      "assert f.attrs['format_version']==3\n"
+      "assert f.attrs['format_version']==4\n"
       "m=f['models']\n"
       "assert m.attrs['choice']=='paper window paper dominance', m.attrs['choice']\n"
+      "assert m['weights'].shape==(4,3) and list(m['weights'][2])==[0.7,0.3,0.0]\n"
+      "assert list(m['auto_cv_rmse_percent'][...])==[5.0,6.0,5.5,4.5]\n"
       "assert m['cv_rmse_percent'].shape==(4,3)\n"
       "assert abs(m['cv_rmse_percent'][1,2]-6.1)<1e-12\n"
       "assert abs(m.attrs['closure_la_mm']-0.25)<1e-12\n"

@@ -282,7 +282,7 @@ int Main(int argc, char** argv) {
     return 2;
   }
   const ModelPredictor predictor(refset, inventory, synth.options());
-  std::printf("models: %s\n", ModelPredictor::Describe(predictor.Resolve(model)).c_str());
+  std::printf("models: %s\n", predictor.Resolve(model).Describe().c_str());
 
   // 1. CPU in process, against the offline synthesis of the same phones (labial synth --model).
   double offline_cpu = 1e300;
