@@ -19,6 +19,16 @@ def test_reference_set_holds_what_train_wrote(trained):
     assert len(refset.statistics["mean_mm"]) == stats
     assert len(refset.vowels) == vowels
     assert refset.models["paper"]["sigmoids"] == sigmoids
+    # auto's weights per parameter, as the file's /models/weights: on the simplex.
+    with h5py.File(path, "r") as f:
+        weights = f["models/weights"][...]
+    for i, p in enumerate(["LA", "PR", "ST", "JA"]):
+        w = refset.models["auto"][p]["weights"]
+        assert [w["paper"], w["dominance"], w["window"]] == list(weights[i]), p
+        assert min(weights[i]) >= 0 and abs(sum(weights[i]) - 1) < 1e-9, p
+        assert refset.models["auto"][p]["model"] == ["paper", "dominance", "window"][
+            int(np.argmax(weights[i]))
+        ], p
     assert refset.language == "fr" and refset.speaker == "spk_lookahead"
     assert refset.params == ["LA", "PR", "ST", "JA"]
     for p, r in refset.ranges.items():
