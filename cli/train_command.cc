@@ -81,8 +81,8 @@ void ShowModels(const ReferenceSet& set) {
   }
   std::printf("auto:     %s\n", AutoDescription(set).c_str());
   if (!set.choice.decided) return;
-  std::printf("          %s\n  %-4s %9s %10s %8s %6s   %s\n", set.choice.method.c_str(), "", "paper",
-              "dominance", "window", "auto",
+  std::printf("          %s\n  %-4s %9s %10s %8s %6s   %s\n", set.choice.method.c_str(), "",
+              "paper", "dominance", "window", "auto",
               "(cross-validated RMSE % of range; then auto's weights of paper, dominance, window)");
   for (LabialParam p : kAllLabialParams) {
     const int pi = static_cast<int>(p);

@@ -207,7 +207,8 @@ TEST(Evaluation, EveryStoredModelSideBySide) {
   std::size_t frames = 0;
   while (std::getline(lines, line)) {
     const std::vector<std::string> cells = split(line);
-    const double expected = 0.25 * std::stod(cells[paper_ja]) + 0.75 * std::stod(cells[dominance_ja]);
+    const double expected =
+        0.25 * std::stod(cells[paper_ja]) + 0.75 * std::stod(cells[dominance_ja]);
     EXPECT_NEAR(std::stod(cells[auto_ja]), expected, 1.5e-4) << line;
     ++frames;
   }

@@ -506,7 +506,8 @@ HeldOutTracks PaperHeldOut(const SelectionContext& cx, const CrossValidation& cv
           tr.available[q] = predicted.available[q];
         }
       }
-      for (int q = p; q < kNumLabialParams; ++q) done[q] = done[q] || summary.chosen[q] == candidate;
+      for (int q = p; q < kNumLabialParams; ++q)
+        done[q] = done[q] || summary.chosen[q] == candidate;
     }
   });
   return out;
@@ -767,7 +768,8 @@ void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
       // The item's bilabials, by their frames (as the evaluation counts them).
       for (const Phone& ph : items[item]->phones.phones) {
         const Phoneme* phoneme = ph.pause ? nullptr : cx.inventory.Find(ph.symbol);
-        if (phoneme == nullptr || phoneme->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
+        if (phoneme == nullptr || phoneme->Target(LabialParam::kLA) != TargetHint::kClosed)
+          continue;
         const auto from = std::lower_bound(times.begin(), times.end(), ph.start_s);
         const auto to = std::upper_bound(times.begin(), times.end(), ph.end_s);
         if (from >= to) continue;
@@ -787,8 +789,7 @@ void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
     for (std::size_t i = 0; i < models.size(); ++i) {
       choice.mix.weight[p][models[i]] = w[static_cast<Eigen::Index>(i)];
     }
-    const double mse =
-        ScoreStack(frames, {}, 0.0, w).sse / static_cast<double>(frames.size());
+    const double mse = ScoreStack(frames, {}, 0.0, w).sse / static_cast<double>(frames.size());
     choice.auto_cv_rmse_percent[p] =
         std::isfinite(cx.span[p]) ? 100.0 * std::sqrt(mse) / cx.span[p] : kNaN;
   }
@@ -832,10 +833,10 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
     HeldOutTracks window_held_out;
     FitFinalOtherModels(cx, progress, &set, &summary, &window_held_out);
     const HeldOutTracks paper_held_out = PaperHeldOut(cx, cv, summary);
-    ChooseModels(cx, cv, summary, set.window,
-                 {&paper_held_out, &cv.dominance_held_out,
-                  set.window.fitted ? &window_held_out : nullptr},
-                 &set.choice);
+    ChooseModels(
+        cx, cv, summary, set.window,
+        {&paper_held_out, &cv.dominance_held_out, set.window.fitted ? &window_held_out : nullptr},
+        &set.choice);
     summary.choice = set.choice;
   }
   summary.time_s =

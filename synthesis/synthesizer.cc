@@ -168,8 +168,7 @@ std::vector<double> BarycentricWeights(
     target[r] = vowel[dims[r]] / scale[dims[r]];
     for (int c = 0; c < k; ++c) x(r, c) = anchors[c][dims[r]] / scale[dims[r]];
   }
-  const Eigen::VectorXd w =
-      SimplexLeastSquares(x.transpose() * x, x.transpose() * target);
+  const Eigen::VectorXd w = SimplexLeastSquares(x.transpose() * x, x.transpose() * target);
   return std::vector<double>(w.data(), w.data() + k);
 }
 
@@ -862,9 +861,8 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline, d
   // Sigmoids into a closure may carry asymptotes beyond contact (a virtual target), and the
   // amplitude adaptation may shift them further: the lips stop where they meet, frame by frame
   // (StopAtLipContact's rule, so that every model and auto's blends stop alike).
-  const double contact = param == LabialParam::kLA && options_.stop_at_lip_contact
-                             ? refset_.closure.la_mm
-                             : kNaN;
+  const double contact =
+      param == LabialParam::kLA && options_.stop_at_lip_contact ? refset_.closure.la_mm : kNaN;
   for (std::size_t f = first_frame; f < grid_frames; ++f) {
     double v = spline.Evaluate(grid_start_s + static_cast<double>(f) / options_.rate_hz);
     if (Finite(contact) && v < contact) v = contact;

@@ -547,8 +547,9 @@ void PredictHeldOut(const FitContext& cx, const std::vector<Normal>& groups,
   for (int p = 0; p < kNumLabialParams; ++p) {
     if (!cx.modelled[p]) continue;
     const WindowCandidate& c = summary.candidates[summary.chosen[p]];
-    const Eigen::MatrixXd w = Solve(train, cx.layout, c.context_steps, c.ridge)
-                                  .middleCols(cx.Column(p, -c.output_steps), 2 * c.output_steps + 1);
+    const Eigen::MatrixXd w =
+        Solve(train, cx.layout, c.context_steps, c.ridge)
+            .middleCols(cx.Column(p, -c.output_steps), 2 * c.output_steps + 1);
     double bias = 0.0;
     ComposeFilter(w, c.context_steps, c.output_steps, cx.layout.features, &filter, &bias);
     table = filter * cx.features.Static().transpose();

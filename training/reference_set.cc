@@ -589,8 +589,8 @@ void WriteModels(const hdf5::Group& root, const ReferenceSet& set) {
     for (int m = 0; m < kNumSynthesisModels; ++m) weights(p, m) = c.mix.weight[p][m];
   }
   g.WriteMatrix("weights", weights);
-  g.WriteVector("auto_cv_rmse_percent", std::vector<double>(c.auto_cv_rmse_percent.begin(),
-                                                            c.auto_cv_rmse_percent.end()))
+  g.WriteVector("auto_cv_rmse_percent",
+                std::vector<double>(c.auto_cv_rmse_percent.begin(), c.auto_cv_rmse_percent.end()))
       .SetAttribute("unit", "%");
   g.SetAttribute("closure_la_mm", set.closure.la_mm);
   g.SetAttribute("closure_segments", static_cast<std::int64_t>(set.closure.segments));

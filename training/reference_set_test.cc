@@ -16,6 +16,36 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Whether Debian's python3 with h5py is here (the tests that read or edit files with it).
+bool HaveH5py() {
+  std::string probe;
+  return fs::exists("/usr/bin/python3") &&
+         testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &probe) == 0;
+}
+
+// Runs `code` on the HDF5 file at `path` opened with h5py as f (read-write): how the tests make
+// files as older labials wrote them. Returns python's exit status; its output into *out.
+int EditWithH5py(const fs::path& path, const std::string& code, std::string* out) {
+  return testing::RunCommand(
+      "/usr/bin/python3 -c \"import h5py,sys; f=h5py.File(sys.argv[1],'r+'); " + code + "\" " +
+          path.string(),
+      out);
+}
+
+// The error that reading `set` back from a file gives (a DataError's text; empty, and a failure,
+// when it reads).
+std::string ReadBackError(const ReferenceSet& set) {
+  testing::TempDir dir;
+  WriteReferenceSet(dir / "m.h5", set);
+  try {
+    ReadReferenceSet(dir / "m.h5");
+  } catch (const DataError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "the set was read back";
+  return "";
+}
+
 ReferenceSet SampleSet() {
   ReferenceSet set;
   set.metadata.speaker = "spk01";
@@ -314,11 +344,7 @@ TEST(ReferenceSet, FailedWriteLeavesThePreviousFile) {
 }
 
 TEST(ReferenceSet, ReadableWithH5py) {
-  std::string probe;
-  if (!fs::exists("/usr/bin/python3") ||
-      testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &probe) != 0) {
-    GTEST_SKIP() << "h5py (python3-h5py) is not installed";
-  }
+  if (!HaveH5py()) GTEST_SKIP() << "h5py (python3-h5py) is not installed";
   testing::TempDir dir;
   const fs::path path = dir / "speaker.h5";
   WriteReferenceSet(path, SampleSet());
@@ -406,50 +432,33 @@ TEST(ReferenceSet, ModelsRoundTrip) {
 }
 
 TEST(ReferenceSet, AChoiceOfAMissingModelIsADataError) {
-  testing::TempDir dir;
   ReferenceSet set = SetWithModels();
   set.window = WindowModelData();  // the choice still names the window model for PR
-  WriteReferenceSet(dir / "m.h5", set);
-  try {
-    ReadReferenceSet(dir / "m.h5");
-    FAIL() << "read a choice of a model the set does not hold";
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("/models"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("window"), std::string::npos) << e.what();
-  }
+  const std::string error = ReadBackError(set);
+  EXPECT_NE(error.find("/models"), std::string::npos) << error;
+  EXPECT_NE(error.find("window"), std::string::npos) << error;
 }
 
 // Auto's weights must be a convex combination: a row that does not sum to 1 is refused by name.
 TEST(ReferenceSet, AutoWeightsOffTheSimplexAreADataError) {
-  testing::TempDir dir;
   ReferenceSet set = SetWithModels();
-  set.choice.mix.weight[2] = {0.7, 0.7, 0.0};
-  WriteReferenceSet(dir / "m.h5", set);
-  try {
-    ReadReferenceSet(dir / "m.h5");
-    FAIL() << "read weights that sum to 1.4";
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("weights"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("/models"), std::string::npos) << e.what();
-  }
+  set.choice.mix.weight[2] = {0.7, 0.7, 0.0};  // ST's sum 1.4
+  const std::string error = ReadBackError(set);
+  EXPECT_NE(error.find("weights"), std::string::npos) << error;
+  EXPECT_NE(error.find("/models"), std::string::npos) << error;
 }
 
 // A format-3 set (auto's choice without weights, as labial wrote them before) reads with each
 // parameter's chosen model at weight 1. The older file is made with h5py from a new one.
 TEST(ReferenceSet, FormatThreeSetsGiveTheChosenModelWeightOne) {
-  std::string probe;
-  if (!fs::exists("/usr/bin/python3") ||
-      testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &probe) != 0) {
-    GTEST_SKIP() << "h5py (python3-h5py) is not installed";
-  }
+  if (!HaveH5py()) GTEST_SKIP() << "h5py (python3-h5py) is not installed";
   testing::TempDir dir;
   WriteReferenceSet(dir / "m.h5", SetWithModels());
   std::string out;
-  ASSERT_EQ(testing::RunCommand("/usr/bin/python3 -c \"import h5py,sys; f=h5py.File(sys.argv[1],"
-                                "'r+'); del f['models/weights']; del f['models/auto_cv_rmse_percent'];"
-                                " f.attrs['format_version']=3\" " +
-                                    (dir / "m.h5").string(),
-                                &out),
+  ASSERT_EQ(EditWithH5py(dir / "m.h5",
+                         "del f['models/weights']; del f['models/auto_cv_rmse_percent']; "
+                         "f.attrs['format_version']=3",
+                         &out),
             0)
       << out;
   const ReferenceSet back = ReadReferenceSet(dir / "m.h5");
@@ -463,19 +472,11 @@ TEST(ReferenceSet, FormatThreeSetsGiveTheChosenModelWeightOne) {
 // A format-2 set (no /models, as labial wrote them before) reads with no other model and an
 // undecided choice. The older file is made with h5py from a new one.
 TEST(ReferenceSet, FormatTwoSetsHaveNoOtherModels) {
-  std::string probe;
-  if (!fs::exists("/usr/bin/python3") ||
-      testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &probe) != 0) {
-    GTEST_SKIP() << "h5py (python3-h5py) is not installed";
-  }
+  if (!HaveH5py()) GTEST_SKIP() << "h5py (python3-h5py) is not installed";
   testing::TempDir dir;
   WriteReferenceSet(dir / "m.h5", SetWithModels());
   std::string out;
-  ASSERT_EQ(testing::RunCommand("/usr/bin/python3 -c \"import h5py,sys; f=h5py.File(sys.argv[1],"
-                                "'r+'); del f['models']; f.attrs['format_version']=2\" " +
-                                    (dir / "m.h5").string(),
-                                &out),
-            0)
+  ASSERT_EQ(EditWithH5py(dir / "m.h5", "del f['models']; f.attrs['format_version']=2", &out), 0)
       << out;
   const ReferenceSet back = ReadReferenceSet(dir / "m.h5");
   EXPECT_EQ(back.metadata.format_version, 2);
@@ -487,11 +488,7 @@ TEST(ReferenceSet, FormatTwoSetsHaveNoOtherModels) {
 }
 
 TEST(ReferenceSet, ModelsReadableWithH5py) {
-  std::string probe;
-  if (!fs::exists("/usr/bin/python3") ||
-      testing::RunCommand("/usr/bin/python3 -c 'import h5py'", &probe) != 0) {
-    GTEST_SKIP() << "h5py (python3-h5py) is not installed";
-  }
+  if (!HaveH5py()) GTEST_SKIP() << "h5py (python3-h5py) is not installed";
   testing::TempDir dir;
   const fs::path path = dir / "speaker.h5";
   WriteReferenceSet(path, SetWithModels());

@@ -18,7 +18,8 @@ double SimplexLeastSquaresCost(const Eigen::MatrixXd& gram, const Eigen::VectorX
 Eigen::VectorXd SimplexLeastSquares(const Eigen::MatrixXd& gram, const Eigen::VectorXd& cross) {
   const Eigen::Index k = cross.size();
   if (k == 0 || k > 16 || gram.rows() != k || gram.cols() != k) {
-    throw std::invalid_argument("SimplexLeastSquares: G must be k x k and c of size k, 1 <= k <= 16");
+    throw std::invalid_argument(
+        "SimplexLeastSquares: G must be k x k and c of size k, 1 <= k <= 16");
   }
   if (!gram.allFinite() || !cross.allFinite()) {
     throw std::invalid_argument("SimplexLeastSquares: G and c must be finite");
