@@ -610,6 +610,14 @@ void ReadModels(const hdf5::Group& root, int format_version, ReferenceSet* set) 
       g.Fail(fmt::format("choice: '{}' is not paper, dominance or window", names[p]));
     }
   }
+  c.method = g.ReadStringAttribute("choice_method");
+  const Eigen::MatrixXd cv = g.ReadMatrix("cv_rmse_percent");
+  if (cv.rows() != kNumLabialParams || cv.cols() != kNumSynthesisModels) {
+    g.Fail("cv_rmse_percent must be 4 x 3 (parameters by models)");
+  }
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    for (int m = 0; m < kNumSynthesisModels; ++m) c.cv_rmse_percent[p][m] = cv(p, m);
+  }
   if (format_version >= 4) {
     const Eigen::MatrixXd weights = g.ReadMatrix("weights");
     if (weights.rows() != kNumLabialParams || weights.cols() != kNumSynthesisModels) {
@@ -623,16 +631,11 @@ void ReadModels(const hdf5::Group& root, int format_version, ReferenceSet* set) 
     if (auto_cv.size() != kNumLabialParams) g.Fail("auto_cv_rmse_percent needs 4 values");
     std::copy(auto_cv.begin(), auto_cv.end(), c.auto_cv_rmse_percent.begin());
   } else {
-    // Format 3: auto's choice alone, with weight 1.
+    // Format 3: auto's choice alone, with weight 1, and so its held-out error.
     c.mix = ModelMix::Single(main);
-  }
-  c.method = g.ReadStringAttribute("choice_method");
-  const Eigen::MatrixXd cv = g.ReadMatrix("cv_rmse_percent");
-  if (cv.rows() != kNumLabialParams || cv.cols() != kNumSynthesisModels) {
-    g.Fail("cv_rmse_percent must be 4 x 3 (parameters by models)");
-  }
-  for (int p = 0; p < kNumLabialParams; ++p) {
-    for (int m = 0; m < kNumSynthesisModels; ++m) c.cv_rmse_percent[p][m] = cv(p, m);
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      c.auto_cv_rmse_percent[p] = c.cv_rmse_percent[p][static_cast<int>(main[p])];
+    }
   }
   set->closure.la_mm = g.ReadDoubleAttribute("closure_la_mm");
   set->closure.segments =

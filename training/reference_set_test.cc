@@ -466,6 +466,8 @@ TEST(ReferenceSet, FormatThreeSetsGiveTheChosenModelWeightOne) {
   EXPECT_TRUE(back.choice.decided);
   // The "choice" attribute names each parameter's main model: ST's 0.7 paper.
   EXPECT_EQ(back.choice.mix.Describe(), "LA paper, PR window, ST paper, JA dominance");
+  // Auto was the chosen model: its held-out error (PR's window, 6.1 %; LA's not measured).
+  EXPECT_DOUBLE_EQ(back.choice.auto_cv_rmse_percent[1], 6.1);
   EXPECT_TRUE(std::isnan(back.choice.auto_cv_rmse_percent[0]));
 }
 
