@@ -705,13 +705,61 @@ Eigen::VectorXd FitStackWeights(const std::vector<StackFrame>& frames,
 
 namespace {
 
+// Parameter p's held-out frames for auto's weights (FitStackWeights): every frame of the folds'
+// sentences that the measured track and each of `models`' virtual predictions have, with the
+// fold's lip contact on LA; and, on LA, the sentences' bilabials by those frames (as the
+// evaluation counts them).
+void StackInputs(const SelectionContext& cx, const CrossValidation& cv,
+                 const std::array<const HeldOutTracks*, kNumSynthesisModels>& held_out,
+                 const std::vector<int>& models, int p, std::vector<StackFrame>* frames,
+                 std::vector<StackClosure>* closures) {
+  const std::vector<const TrainingItem*>& items = cx.folds.items;
+  for (std::size_t item = 0; item < items.size() && !models.empty(); ++item) {
+    const int fold = cx.folds.fold_of[item];
+    if (fold < 0) continue;
+    const ParamTracks& measured = items[item]->params;
+    const double contact = p == static_cast<int>(LabialParam::kLA)
+                               ? cv.sets[0][static_cast<std::size_t>(fold)].closure.la_mm
+                               : kNaN;
+    std::vector<double> times;  // of the item's frames in *frames
+    const std::size_t first = frames->size();
+    for (Eigen::Index f = 0; f < measured.values.rows(); ++f) {
+      StackFrame frame;
+      frame.y = measured.values(f, p);
+      frame.contact = contact;
+      bool ok = measured.available[p] && std::isfinite(frame.y);
+      for (std::size_t i = 0; ok && i < models.size(); ++i) {
+        const ParamTracks& t = (*held_out[models[i]])[item];
+        ok = t.available[p] && f < t.values.rows() && std::isfinite(t.values(f, p));
+        if (ok) frame.x[i] = t.values(f, p);
+      }
+      if (!ok) continue;
+      frames->push_back(frame);
+      times.push_back(measured.time(static_cast<std::size_t>(f)));
+    }
+    if (!std::isfinite(contact)) continue;
+    for (const Phone& ph : items[item]->phones.phones) {
+      const Phoneme* phoneme = ph.pause ? nullptr : cx.inventory.Find(ph.symbol);
+      if (phoneme == nullptr || phoneme->Target(LabialParam::kLA) != TargetHint::kClosed) {
+        continue;
+      }
+      const auto from = std::lower_bound(times.begin(), times.end(), ph.start_s);
+      const auto to = std::upper_bound(times.begin(), times.end(), ph.end_s);
+      if (from >= to) continue;
+      closures->push_back({first + static_cast<std::size_t>(from - times.begin()),
+                           first + static_cast<std::size_t>(to - times.begin())});
+    }
+  }
+}
+
 // Auto's weights, into *out (ReferenceSet::choice): per parameter, the convex combination of the
 // models' held-out predictions of least pooled squared error over every held-out frame that all
 // the parameter's models predict (stacked regression, Wolpert 1992, Breiman 1996, with weights on
-// the simplex), the blend's LA stopped at the fold's lip contact as synthesis stops it (FitStack).
-// The models: the paper's at its chosen candidate, the dominance model as fitted on each fold,
-// the window model at its chosen K, L, lambda; their predictions virtual (`held_out`, LA not
-// stopped). Each model's own held-out RMSE (its pool) is reported beside.
+// the simplex), the blend's LA stopped at the fold's lip contact as synthesis stops it, and its
+// bilabials held first (FitStackWeights). The models: the paper's at its chosen candidate, the
+// dominance model as fitted on each fold, the window model at its chosen K, L, lambda; their
+// predictions virtual (`held_out`, LA not stopped). Each model's own held-out RMSE (its pool) is
+// reported beside.
 void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
                   const ModelSelectionSummary& summary, const WindowModelData& window,
                   const std::array<const HeldOutTracks*, kNumSynthesisModels>& held_out,
@@ -723,7 +771,6 @@ void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
       "cross-validation; the paper's model at its chosen settings, the window model at its chosen "
       "K, L, lambda)",
       cx.folds.sentences, cx.options.folds);
-  const std::vector<const TrainingItem*>& items = cx.folds.items;
   for (int p = 0; p < kNumLabialParams; ++p) {
     auto& rmse = choice.cv_rmse_percent[p];
     rmse[static_cast<int>(SynthesisModel::kPaper)] =
@@ -741,42 +788,7 @@ void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
     }
     std::vector<StackFrame> frames;
     std::vector<StackClosure> closures;
-    for (std::size_t item = 0; item < items.size() && !models.empty(); ++item) {
-      const int fold = cx.folds.fold_of[item];
-      if (fold < 0) continue;
-      const ParamTracks& measured = items[item]->params;
-      const double contact = p == static_cast<int>(LabialParam::kLA)
-                                 ? cv.sets[0][static_cast<std::size_t>(fold)].closure.la_mm
-                                 : kNaN;
-      std::vector<double> times;  // of the item's frames in `frames`
-      const std::size_t first = frames.size();
-      for (Eigen::Index f = 0; f < measured.values.rows(); ++f) {
-        StackFrame frame;
-        frame.y = measured.values(f, p);
-        frame.contact = contact;
-        bool ok = measured.available[p] && std::isfinite(frame.y);
-        for (std::size_t i = 0; ok && i < models.size(); ++i) {
-          const ParamTracks& t = (*held_out[models[i]])[item];
-          ok = t.available[p] && f < t.values.rows() && std::isfinite(t.values(f, p));
-          if (ok) frame.x[i] = t.values(f, p);
-        }
-        if (!ok) continue;
-        frames.push_back(frame);
-        times.push_back(measured.time(static_cast<std::size_t>(f)));
-      }
-      if (!std::isfinite(contact)) continue;
-      // The item's bilabials, by their frames (as the evaluation counts them).
-      for (const Phone& ph : items[item]->phones.phones) {
-        const Phoneme* phoneme = ph.pause ? nullptr : cx.inventory.Find(ph.symbol);
-        if (phoneme == nullptr || phoneme->Target(LabialParam::kLA) != TargetHint::kClosed)
-          continue;
-        const auto from = std::lower_bound(times.begin(), times.end(), ph.start_s);
-        const auto to = std::upper_bound(times.begin(), times.end(), ph.end_s);
-        if (from >= to) continue;
-        closures.push_back({first + static_cast<std::size_t>(from - times.begin()),
-                            first + static_cast<std::size_t>(to - times.begin())});
-      }
-    }
+    StackInputs(cx, cv, held_out, models, p, &frames, &closures);
     choice.mix.weight[p] = {};
     if (frames.empty()) {
       // Nothing to weigh: the paper's model.
