@@ -91,6 +91,46 @@ nlohmann::json ScoresJson(const ModelScores& s) {
   return j;
 }
 
+// Per parameter: auto's models (the main one, the mix, the weights) and the held-out RMSE of
+// each model and of auto.
+nlohmann::json AutoJson(const ModelChoice& choice, const ModelMix& mix) {
+  const auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  nlohmann::json out = nlohmann::json::object();
+  for (LabialParam p : kAllLabialParams) {
+    const int pi = static_cast<int>(p);
+    nlohmann::json cv, weights;
+    for (SynthesisModel m : kAllSynthesisModels) {
+      cv[SynthesisModelName(m)] = num(choice.cv_rmse_percent[pi][static_cast<int>(m)]);
+      weights[SynthesisModelName(m)] = mix.weight[pi][static_cast<int>(m)];
+    }
+    cv["auto"] = num(choice.auto_cv_rmse_percent[pi]);
+    out[LabialParamName(p)] = {{"model", SynthesisModelName(mix.Main(pi))},
+                               {"uses", mix.Describe(pi)},
+                               {"weights", weights},
+                               {"cv_rmse_percent", cv}};
+  }
+  return out;
+}
+
+// One object per test item: its scores under every model that ran, and its files.
+nlohmann::json ItemsJson(const EvaluationSummary& s) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const ItemEvaluation& it : s.items) {
+    nlohmann::json e = ScoresJson(it.labial);
+    e["id"] = it.id;
+    e["duration_s"] = it.duration_s;
+    e["fallbacks"] = it.fallbacks;
+    if (s.has_baseline) e["baseline"] = ScoresJson(it.baseline);
+    if (s.has_window) e["window"] = ScoresJson(it.window);
+    if (s.has_auto) e["auto"] = ScoresJson(it.automatic);
+    if (s.has_ablation) e["ablation"] = ScoresJson(it.ablation);
+    if (!it.plot.empty()) e["plot"] = it.plot;
+    if (!it.tracks_csv.empty()) e["tracks_csv"] = it.tracks_csv;
+    out.push_back(e);
+  }
+  return out;
+}
+
 std::string Cell(double x, const char* format) {
   return std::isfinite(x) ? fmt::format(fmt::runtime(format), x) : std::string("-");
 }
@@ -387,25 +427,7 @@ std::string EvaluationSummary::Json() const {
   if (has_window) j["closed_frames_held"]["window"] = held(held_window);
   if (has_auto) j["closed_frames_held"]["auto"] = held(held_auto);
   if (has_ablation) j["closed_frames_held"]["ablation"] = held(held_ablation);
-  j["auto"] = nlohmann::json::object();
-  for (LabialParam p : kAllLabialParams) {
-    const int pi = static_cast<int>(p);
-    nlohmann::json cv;
-    for (SynthesisModel m : kAllSynthesisModels) {
-      const double x = choice.cv_rmse_percent[pi][static_cast<int>(m)];
-      cv[SynthesisModelName(m)] = std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
-    }
-    const double a = choice.auto_cv_rmse_percent[pi];
-    cv["auto"] = std::isfinite(a) ? nlohmann::json(a) : nlohmann::json();
-    nlohmann::json weights;
-    for (SynthesisModel m : kAllSynthesisModels) {
-      weights[SynthesisModelName(m)] = auto_models.weight[pi][static_cast<int>(m)];
-    }
-    j["auto"][LabialParamName(p)] = {{"model", SynthesisModelName(auto_models.Main(pi))},
-                                     {"uses", auto_models.Describe(pi)},
-                                     {"weights", weights},
-                                     {"cv_rmse_percent", cv}};
-  }
+  j["auto"] = AutoJson(choice, auto_models);
   j["auto_decided"] = choice.decided;
   j["baseline_from_reference_set"] = baseline_from_set;
   for (LabialParam p : kAllLabialParams) {
@@ -416,20 +438,7 @@ std::string EvaluationSummary::Json() const {
   j["test_items"] = test_items;
   j["time_s"] = time_s;
   if (has_baseline && !baseline_from_set) j["baseline_fit_time_s"] = baseline_fit.time_s;
-  j["items"] = nlohmann::json::array();
-  for (const ItemEvaluation& it : items) {
-    nlohmann::json e = ScoresJson(it.labial);
-    e["id"] = it.id;
-    e["duration_s"] = it.duration_s;
-    e["fallbacks"] = it.fallbacks;
-    if (has_baseline) e["baseline"] = ScoresJson(it.baseline);
-    if (has_window) e["window"] = ScoresJson(it.window);
-    if (has_auto) e["auto"] = ScoresJson(it.automatic);
-    if (has_ablation) e["ablation"] = ScoresJson(it.ablation);
-    if (!it.plot.empty()) e["plot"] = it.plot;
-    if (!it.tracks_csv.empty()) e["tracks_csv"] = it.tracks_csv;
-    j["items"].push_back(e);
-  }
+  j["items"] = ItemsJson(*this);
   return j.dump(2) + "\n";
 }
 
