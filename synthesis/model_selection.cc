@@ -579,11 +579,13 @@ FinalChoice ChooseCandidates(const SelectionContext& cx, ModelSelectionSummary* 
 }
 
 // The final dominance fit (on every training item, with the final set's statistics) and the
-// window model (its own cross-validation on the same folds, into summary->window; its held-out
-// predictions into *window_held_out): independent, so side by side when the options allow two
-// threads, one after the other with --threads 1.
-void FitFinalOtherModels(const SelectionContext& cx, Progress* progress, ReferenceSet* set,
-                         ModelSelectionSummary* summary, HeldOutTracks* window_held_out) {
+// window model (its own cross-validation on the same folds, its held-out LA stopped at each
+// fold's closure, into summary->window; its held-out predictions into *window_held_out):
+// independent, so side by side when the options allow two threads, one after the other with
+// --threads 1.
+void FitFinalOtherModels(const SelectionContext& cx, const CrossValidation& cv, Progress* progress,
+                         ReferenceSet* set, ModelSelectionSummary* summary,
+                         HeldOutTracks* window_held_out) {
   ReportStart(progress, "other models", 1);
   DominanceModelData dominance_data;
   WindowModelData window_data;
@@ -595,8 +597,11 @@ void FitFinalOtherModels(const SelectionContext& cx, Progress* progress, Referen
           CohenMassaroModel::Fit(Copies(cx.folds.items), *set, cx.inventory, cx.options.dominance)
               .ToData();
     } else {
+      // Each fold's closure, from its own training items (the fold's sets'), for its held-out LA.
+      std::vector<double> contact;
+      for (const ReferenceSet& fold_set : cv.sets[0]) contact.push_back(fold_set.closure.la_mm);
       window_data = FitWindowModel(cx.folds.items, cx.folds.fold_of, cx.options.folds, cx.inventory,
-                                   window, &summary->window, window_held_out);
+                                   window, &summary->window, window_held_out, contact);
     }
   });
   set->dominance = std::move(dominance_data);
@@ -843,7 +848,7 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   set.closure = MeasureClosure(cx.folds.items, inventory);
   if (options.other_models) {
     HeldOutTracks window_held_out;
-    FitFinalOtherModels(cx, progress, &set, &summary, &window_held_out);
+    FitFinalOtherModels(cx, cv, progress, &set, &summary, &window_held_out);
     const HeldOutTracks paper_held_out = PaperHeldOut(cx, cv, summary);
     ChooseModels(
         cx, cv, summary, set.window,

@@ -294,6 +294,7 @@ struct FitContext {
   int folds = 0;
   const WindowModelOptions& options;
   const WindowFeatures& features;
+  const std::vector<double>& fold_contact_mm;  // per fold, or empty
   Layout layout;
   int max_output = 0;
   std::array<bool, kNumLabialParams> modelled{};
@@ -427,6 +428,9 @@ std::vector<WindowCandidate> EvaluateFold(const FitContext& cx, const std::vecto
                                           int fold) {
   const Normal train = Combine(groups, fold);
   const std::vector<HeldOutFrame> held = HeldOut(cx, fold);
+  // The held-out LA stops at the fold's lip contact, as synthesis stops it.
+  const double contact =
+      cx.fold_contact_mm.empty() ? kNaN : cx.fold_contact_mm[static_cast<std::size_t>(fold)];
   const int m_cells = cx.layout.max_context + cx.max_output;
   std::vector<WindowCandidate> out;
   Eigen::MatrixXd filter, table;
@@ -456,6 +460,7 @@ std::vector<WindowCandidate> EvaluateFold(const FitContext& cx, const std::vecto
             if (!std::isfinite(h.measured[p])) continue;
             double y = FilterValue(filter, table, bias, h.cells.data(), m_cells);
             y = std::clamp(y, train.lo[p], train.hi[p]);
+            if (p == static_cast<int>(LabialParam::kLA) && y < contact) y = contact;
             c.sse_mm2[p] += (y - h.measured[p]) * (y - h.measured[p]);
             ++c.frames[p];
           }
@@ -470,8 +475,9 @@ std::vector<WindowCandidate> EvaluateFold(const FitContext& cx, const std::vecto
 // every item with frames and phonemes has). Throws DataError when no item has both.
 FitContext MakeContext(const std::vector<const TrainingItem*>& items,
                        const std::vector<int>& fold_of, int folds,
-                       const WindowModelOptions& options, const WindowFeatures& features) {
-  FitContext cx{items, fold_of, folds, options, features, {}, 0, {}};
+                       const WindowModelOptions& options, const WindowFeatures& features,
+                       const std::vector<double>& fold_contact_mm) {
+  FitContext cx{items, fold_of, folds, options, features, fold_contact_mm, {}, 0, {}};
   cx.layout.features = features.Size();
   cx.layout.max_context =
       *std::max_element(options.context_steps.begin(), options.context_steps.end());
@@ -610,8 +616,8 @@ WindowModelData FitFinal(const FitContext& cx, const std::vector<Normal>& groups
 WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
                                const std::vector<int>& fold_of, int folds,
                                const Inventory& inventory, const WindowModelOptions& options,
-                               WindowModelSummary* summary_out,
-                               std::vector<ParamTracks>* held_out) {
+                               WindowModelSummary* summary_out, std::vector<ParamTracks>* held_out,
+                               const std::vector<double>& fold_contact_mm) {
   if (!options.Check()) throw UsageError("window model options are invalid");
   if (fold_of.size() != items.size()) throw UsageError("window model: one fold per item");
   const auto started = std::chrono::steady_clock::now();
@@ -622,7 +628,10 @@ WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
     }
   }
   const WindowFeatures features(inventory);
-  const FitContext cx = MakeContext(items, fold_of, folds, options, features);
+  if (!fold_contact_mm.empty() && fold_contact_mm.size() != static_cast<std::size_t>(folds)) {
+    throw UsageError("window model: one lip contact per fold");
+  }
+  const FitContext cx = MakeContext(items, fold_of, folds, options, features, fold_contact_mm);
 
   // Step 1: every group's normal equations, once; the folds' trainings are sums of them.
   const std::vector<Normal> groups = Accumulate(cx);

@@ -115,13 +115,17 @@ struct WindowModelSummary {
 // when every item with frames has it. With `held_out` (and folds >= 2), (*held_out)[i] is item
 // i's prediction by the model trained without its fold, at each parameter's chosen K, L and
 // lambda, on the item's own grid (what the chosen candidate's held-out error was measured on; the
-// stacking of auto, synthesis/model_selection.h); empty for an item never held out. Throws
-// UsageError for invalid options or fold numbers, DataError when no item gives a training window.
+// stacking of auto, synthesis/model_selection.h; LA not stopped at lip contact); empty for an item
+// never held out. `fold_contact_mm`, empty or one per fold: the speaker's closure measured on
+// each fold's training items, where the held-out LA stops before its error is counted, as
+// synthesis stops every model's LA at lip contact (NaN: not stopped). Throws UsageError for
+// invalid options, fold numbers or contacts, DataError when no item gives a training window.
 WindowModelData FitWindowModel(const std::vector<const TrainingItem*>& items,
                                const std::vector<int>& fold_of, int folds,
                                const Inventory& inventory, const WindowModelOptions& options,
                                WindowModelSummary* summary = nullptr,
-                               std::vector<ParamTracks>* held_out = nullptr);
+                               std::vector<ParamTracks>* held_out = nullptr,
+                               const std::vector<double>& fold_contact_mm = {});
 
 // The folds FitWindowModel and the model selection use: the items' sentences (category sentence,
 // with phonemes and frames) sorted by id and dealt round-robin into `folds`; other items -1. With

@@ -157,6 +157,46 @@ TEST(WindowModel, LearnsCoarticulationAndPredictsHeldOutSentences) {
   }
 }
 
+// The held-out LA stops at each fold's lip contact before its error is counted, as synthesis stops
+// it; nothing else changes. With a contact far above every lip opening, each held-out LA frame is
+// scored at the contact itself; the other parameters' errors are the same to the bit. The held-out
+// predictions (for auto's weights) stay virtual.
+TEST(WindowModel, HeldOutLaStopsAtEachFoldsLipContact) {
+  const Inventory inventory = Inventory::Load("fr");
+  testing::SyntheticSpeaker speaker(inventory);
+  std::mt19937 rng(11);
+  const std::vector<TrainingItem> items = speaker.Corpus(9, 0, &rng);
+  const std::vector<const TrainingItem*> train = TrainSplit(items);
+  WindowModelOptions options;
+  options.context_steps = {2};
+  options.output_steps = {0};
+  options.ridge = {1e-3};
+  const std::vector<int> folds = ItemFolds(train, 3);
+  WindowModelSummary free, stopped;
+  std::vector<ParamTracks> free_held, stopped_held;
+  FitWindowModel(train, folds, 3, inventory, options, &free, &free_held);
+  FitWindowModel(train, folds, 3, inventory, options, &stopped, &stopped_held, {1e3, 1e3, 1e3});
+  ASSERT_EQ(free.candidates.size(), 1u);
+  const WindowCandidate &a = free.candidates[0], &b = stopped.candidates[0];
+  double expected = 0.0;  // sum over the held-out frames of (1000 - measured LA)^2
+  for (std::size_t i = 0; i < train.size(); ++i) {
+    if (folds[i] < 0) continue;
+    for (Eigen::Index f = 0; f < train[i]->params.values.rows(); ++f) {
+      const double m = train[i]->params.values(f, 0);
+      if (std::isfinite(m)) expected += (1e3 - m) * (1e3 - m);
+    }
+  }
+  EXPECT_NEAR(b.sse_mm2[0], expected, 1e-9 * expected);
+  EXPECT_GT(b.sse_mm2[0], 100.0 * a.sse_mm2[0]);
+  for (int p = 1; p < kNumLabialParams; ++p) EXPECT_EQ(b.sse_mm2[p], a.sse_mm2[p]) << p;
+  ASSERT_EQ(free_held.size(), stopped_held.size());
+  for (std::size_t i = 0; i < free_held.size(); ++i) {
+    EXPECT_TRUE(free_held[i].values == stopped_held[i].values) << i;
+  }
+  EXPECT_THROW(FitWindowModel(train, folds, 3, inventory, options, nullptr, nullptr, {0.0}),
+               UsageError);
+}
+
 // The averaged window is one filter over time: at the training step it equals the explicit mean
 // of the 2L + 1 windows that cover a frame, and it is the same function of time on any grid.
 TEST(WindowModel, AveragesOverlappingWindowsOnAnyGrid) {
