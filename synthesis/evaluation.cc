@@ -627,8 +627,9 @@ SynthesisResult PredictItem(const ItemPredictors& m, const EvaluationSummary& su
     s[kWindow].tracks = m.predictor.Predict(SynthesisModel::kWindow, item.phones, t0, n, rate);
   }
   if (summary.has_auto) {
-    // As `labial synth --model auto` (the models' virtual tracks blended, stopped at contact).
-    s[kAuto].tracks = m.predictor.Predict(ModelRequest::kAuto, item.phones, t0, n, rate);
+    // What `labial synth --model auto` writes, from the paper's synthesis above.
+    s[kAuto].tracks =
+        SynthesizeWithModel(m.predictor, ModelRequest::kAuto, on_rate, item.phones, r, nullptr);
   }
   return r;
 }

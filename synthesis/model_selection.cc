@@ -6,6 +6,7 @@
 #include <functional>
 #include <limits>
 #include <mutex>
+#include <set>
 
 #include <fmt/format.h>
 
@@ -475,12 +476,10 @@ HeldOutTracks PaperHeldOut(const SelectionContext& cx, const CrossValidation& cv
                            const ModelSelectionSummary& summary) {
   const std::size_t num_settings = cx.grid.num_settings();
   const std::vector<const TrainingItem*>& items = cx.folds.items;
+  const std::set<std::size_t> candidates(summary.chosen.begin(), summary.chosen.end());
   HeldOutTracks out(items.size());
   ParallelFor(cx.num_folds(), cx.options.threads, [&](std::size_t fold) {
-    std::vector<bool> done(kNumLabialParams, false);
-    for (int p = 0; p < kNumLabialParams; ++p) {
-      if (done[p]) continue;
-      const std::size_t candidate = summary.chosen[p];
+    for (const std::size_t candidate : candidates) {
       const std::size_t a = candidate / num_settings, s = candidate % num_settings;
       SynthesisOptions so = SettingOptions(cx.synthesis, cx.grid, s);
       so.stop_at_lip_contact = false;
@@ -499,15 +498,13 @@ HeldOutTracks PaperHeldOut(const SelectionContext& cx, const CrossValidation& cv
           tr.start_s = predicted.start_s;
           tr.values = Eigen::MatrixXd::Constant(predicted.values.rows(), kNumLabialParams, kNaN);
         }
-        // Every parameter chosen at the same candidate takes this synthesis's column.
-        for (int q = p; q < kNumLabialParams; ++q) {
+        // Every parameter chosen at this candidate takes this synthesis's column.
+        for (int q = 0; q < kNumLabialParams; ++q) {
           if (summary.chosen[q] != candidate) continue;
           tr.values.col(q) = predicted.values.col(q);
           tr.available[q] = predicted.available[q];
         }
       }
-      for (int q = p; q < kNumLabialParams; ++q)
-        done[q] = done[q] || summary.chosen[q] == candidate;
     }
   });
   return out;
@@ -621,12 +618,17 @@ struct StackScore {
   }
 };
 
-// Stop(x . w), Stop(v) = max(v, contact).
-double StackedValue(const StackFrame& f, const Eigen::VectorXd& w) {
+// x . w, the blend before it stops at contact.
+double BlendedValue(const StackFrame& f, const Eigen::VectorXd& w) {
   double v = 0.0;
   for (Eigen::Index i = 0; i < w.size(); ++i) v += w[i] * f.x[static_cast<std::size_t>(i)];
-  if (std::isfinite(f.contact) && v < f.contact) v = f.contact;
   return v;
+}
+
+// Stop(x . w), Stop(v) = max(v, contact).
+double StackedValue(const StackFrame& f, const Eigen::VectorXd& w) {
+  const double v = BlendedValue(f, w);
+  return std::isfinite(f.contact) && v < f.contact ? f.contact : v;
 }
 
 StackScore ScoreStack(const std::vector<StackFrame>& frames,
@@ -680,9 +682,8 @@ Eigen::VectorXd FitStackWeights(const std::vector<StackFrame>& frames,
     consider(w);
     bool changed = false;
     for (std::size_t j = 0; j < frames.size(); ++j) {
-      double v = 0.0;
-      for (Eigen::Index i = 0; i < k; ++i) v += w[i] * frames[j].x[static_cast<std::size_t>(i)];
-      const bool now = std::isfinite(frames[j].contact) && v <= frames[j].contact;
+      const bool now =
+          std::isfinite(frames[j].contact) && BlendedValue(frames[j], w) <= frames[j].contact;
       changed = changed || now != stopped[j];
       stopped[j] = now;
     }

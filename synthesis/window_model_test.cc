@@ -40,6 +40,15 @@ std::array<double, kNumLabialParams> TestRmse(const std::vector<TrainingItem>& i
   return out;
 }
 
+// Options of one candidate: context K, output L, ridge lambda.
+WindowModelOptions OneCandidate(int k, int l, double ridge) {
+  WindowModelOptions options;
+  options.context_steps = {k};
+  options.output_steps = {l};
+  options.ridge = {ridge};
+  return options;
+}
+
 TEST(WindowModelOptions, DefaultsAreValid) { EXPECT_TRUE(WindowModelOptions().Check()); }
 
 TEST(WindowModelOptions, RejectsEmptyCandidatesAndNonPositiveRidge) {
@@ -167,10 +176,7 @@ TEST(WindowModel, HeldOutLaStopsAtEachFoldsLipContact) {
   std::mt19937 rng(11);
   const std::vector<TrainingItem> items = speaker.Corpus(9, 0, &rng);
   const std::vector<const TrainingItem*> train = TrainSplit(items);
-  WindowModelOptions options;
-  options.context_steps = {2};
-  options.output_steps = {0};
-  options.ridge = {1e-3};
+  const WindowModelOptions options = OneCandidate(2, 0, 1e-3);
   const std::vector<int> folds = ItemFolds(train, 3);
   WindowModelSummary free, stopped;
   std::vector<ParamTracks> free_held, stopped_held;
@@ -205,10 +211,7 @@ TEST(WindowModel, AveragesOverlappingWindowsOnAnyGrid) {
   std::mt19937 rng(5);
   const std::vector<TrainingItem> items = speaker.Corpus(4, 0, &rng);
   const std::vector<const TrainingItem*> train = TrainSplit(items);
-  WindowModelOptions options;
-  options.context_steps = {2};
-  options.output_steps = {2};
-  options.ridge = {1e-3};
+  const WindowModelOptions options = OneCandidate(2, 2, 1e-3);
   const WindowModelData data =
       FitWindowModel(train, std::vector<int>(train.size(), -1), 0, inventory, options);
   const WindowParamModel& m = data.params[1];  // PR
