@@ -12,11 +12,13 @@
 namespace labial {
 namespace {
 
-// One term weight * |constant + sum_k coefficients[k] * s[index[k]]|.
+// One term weight * |constant + sum_k coefficients[k] * s[index[k]]|, or with `one_sided`
+// weight * max(0, constant + ...) (a unary term only).
 struct Term {
   double weight = 0.0;
   double constant = 0.0;
   std::vector<std::pair<int, double>> coefficients;  // (shift index, coefficient)
+  bool one_sided = false;
 };
 
 std::vector<Term> BuildTerms(const AmplitudeProblem& problem, double ridge) {
@@ -56,10 +58,10 @@ std::vector<Term> BuildTerms(const AmplitudeProblem& problem, double ridge) {
       terms.push_back(std::move(t));
     }
     if (start.a2 > 0.0 && start.has_target) {
-      terms.push_back({start.a2, s.start_value - start.target, {{i, 1.0}}});
+      terms.push_back({start.a2, s.start_value - start.target, {{i, 1.0}}, start.target_is_limit});
     }
     if (end.a3 > 0.0 && end.has_target) {
-      terms.push_back({end.a3, s.end_value - end.target, {{i, 1.0}}});
+      terms.push_back({end.a3, s.end_value - end.target, {{i, 1.0}}, end.target_is_limit});
     }
     if (ridge > 0.0) terms.push_back({ridge, 0.0, {{i, 1.0}}});
   }
@@ -72,9 +74,14 @@ double Residual(const Term& t, const double* s) {
   return r;
 }
 
+// The term's cost of a residual r: |r|, or max(0, r) for a one-sided term.
+double TermCost(const Term& t, double r) {
+  return t.weight * (t.one_sided ? std::max(0.0, r) : std::abs(r));
+}
+
 double ExactCost(const std::vector<Term>& terms, const double* s) {
   double cost = 0.0;
-  for (const Term& t : terms) cost += t.weight * std::abs(Residual(t, s));
+  for (const Term& t : terms) cost += TermCost(t, Residual(t, s));
   return cost;
 }
 
@@ -112,6 +119,11 @@ struct ConvexPwl {
   void AddAbs(double weight, double at) {  // weight * |s - at|
     left_slope -= weight;
     Insert(at, 2.0 * weight);
+  }
+  // weight * max(0, s - at) when rising, weight * max(0, at - s) when not.
+  void AddHinge(double weight, double at, bool rising) {
+    if (!rising) left_slope -= weight;
+    Insert(at, weight);
   }
   void AddBox(double bound, double big) {  // big * (max(0, -bound - s) + max(0, s - bound))
     left_slope -= big;
@@ -228,7 +240,11 @@ bool SolveChain(const std::vector<Term>& terms, int m, double bound, std::vector
     if (t.coefficients.size() != 1) continue;
     const auto [i, a] = t.coefficients[0];
     if (a == 0.0) continue;
-    unary[i].AddAbs(t.weight * std::abs(a), -t.constant / a);
+    if (t.one_sided) {
+      unary[i].AddHinge(t.weight * std::abs(a), -t.constant / a, a > 0.0);
+    } else {
+      unary[i].AddAbs(t.weight * std::abs(a), -t.constant / a);
+    }
   }
   // Forward: F_{k+1}(x) = u_{k+1}(x) + min_t F_k(t) + w |t - (x - d)|.
   std::vector<std::pair<double, double>> clamps;
@@ -271,8 +287,12 @@ double NloptObjective(unsigned /*n*/, const double* x, double* grad, void* data)
   double cost = 0.0;
   for (const Term& t : *d->terms) {
     const double r = Residual(t, x);
-    cost += d->smooth ? t.weight * (std::sqrt(r * r + d->eps * d->eps) - d->eps)
-                      : t.weight * std::abs(r);
+    if (!d->smooth) {
+      cost += TermCost(t, r);
+      continue;
+    }
+    const double abs_r = std::sqrt(r * r + d->eps * d->eps) - d->eps;
+    cost += t.weight * (t.one_sided ? 0.5 * (abs_r + r) : abs_r);
   }
   (void)grad;  // derivative-free algorithms only
   return cost;
@@ -367,7 +387,9 @@ AmplitudeAdaptationSummary AdaptAmplitudes(const AmplitudeProblem& problem,
     }
     const unsigned m = static_cast<unsigned>(vars.size());
     std::vector<double> x(m, 0.0);
-    if (m == 1) {
+    const bool one_sided =
+        std::any_of(sub.begin(), sub.end(), [](const Term& t) { return t.one_sided; });
+    if (m == 1 && !one_sided) {
       x[0] = SolveOneShift(sub, options.max_shift_mm);
       ++summary.evaluations;
     } else if (options.algorithm == AmplitudeAlgorithm::kExactChain &&

@@ -15,6 +15,10 @@ namespace labial {
 // + sum_i a3(e_i) |E_i + s_i - T(e_i)|                                 (paradigmatic: ends)
 // + ridge * sum_i |s_i|
 //
+// A node whose target is a limit (AmplitudeNode::target_is_limit) has one-sided paradigmatic terms
+// max(0, . - T(n)) instead: the sigmoids into and out of a closure aim beyond lip contact, and
+// that virtual depth is not pulled back to the contact value.
+//
 // where B_i = Sig_i(tmin), E_i = Sig_i(tmax) are the sigmoid's values at the two ends of its
 // window, b_i and e_i its first and last phoneme (nodes), and T(n) the reference value of a
 // phoneme: the isolated-vowel mean for vowels (the paper), the phoneme's trained mean for
@@ -29,6 +33,9 @@ struct AmplitudeNode {
   double a3 = 0.0;      // weight of sigmoid ends on this phoneme
   double target = 0.0;  // T(n), mm; ignored when has_target is false
   bool has_target = false;
+  // The target is a physical limit that the virtual movement may pass (LA at a closure: lip
+  // contact): only values above it cost, a2 max(0, B + s - T) and a3 max(0, E + s - T).
+  bool target_is_limit = false;
 };
 
 struct AmplitudeSigmoid {

@@ -93,8 +93,8 @@ std::vector<double> ExactOptimum(const AmplitudeProblem& problem, double ridge, 
 }
 
 // A chain of n sigmoids over n + 1 phonemes, vowels and closures alternating, with random values
-// and weights (seeded).
-AmplitudeProblem RandomChain(int n, std::mt19937* rng) {
+// and weights (seeded); with `closure_limits`, the closures' targets are limits (lip contact).
+AmplitudeProblem RandomChain(int n, std::mt19937* rng, bool closure_limits = false) {
   std::uniform_real_distribution<double> value(-10.0, 10.0), weight(0.2, 2.0);
   AmplitudeProblem p;
   for (int k = 0; k <= n; ++k) {
@@ -105,6 +105,7 @@ AmplitudeProblem RandomChain(int n, std::mt19937* rng) {
     node.a3 = weight(*rng);
     node.has_target = true;
     node.target = value(*rng);
+    node.target_is_limit = closure_limits && !vowel;
     p.nodes.push_back(node);
   }
   for (int i = 0; i < n; ++i) p.sigmoids.push_back({value(*rng), value(*rng), i, i + 1});
@@ -149,6 +150,57 @@ TEST(AmplitudeAdaptation, MatchesExactOptimumOnSmallChains) {
             << "n=" << n << " trial=" << trial << " " << s.termination;
         EXPECT_LE(s.final_cost, s.initial_cost);
         for (int i = 0; i < n; ++i) EXPECT_NEAR(s.shifts[i], exact[i], 2e-3) << "n=" << n;
+      }
+    }
+  }
+}
+
+// A closure's target as a limit: the virtual sigmoids into and out of /p/ end beyond contact
+// (0 mm); only a value above it costs.
+TEST(AmplitudeAdaptation, ALimitTargetCostsOnlyAboveIt) {
+  AmplitudeProblem p;
+  p.nodes = {{0.0, 1.0, 0.0, 10.0, true}, {1.0, 2.0, 2.0, 0.0, true}, {0.0, 1.0, 1.0, 10.0, true}};
+  p.sigmoids = {{10.0, -3.0, 0, 1}, {-3.0, 10.0, 1, 2}};
+  AmplitudeAdaptationOptions options;
+  options.ridge = 0.0;
+  // Two-sided, 3 mm below the closure's target costs 2 * 3 at each end and is pulled up.
+  EXPECT_DOUBLE_EQ(AmplitudeCost(p, {0.0, 0.0}, 0.0), 12.0);
+  const AmplitudeAdaptationSummary pulled = AdaptAmplitudes(p, options);
+  EXPECT_GT(pulled.shifts[0], 1.0);
+  EXPECT_GT(pulled.shifts[1], 1.0);
+  // As a limit, the same values cost nothing and stay where the references put them.
+  p.nodes[1].target_is_limit = true;
+  EXPECT_DOUBLE_EQ(AmplitudeCost(p, {0.0, 0.0}, 0.0), 0.0);
+  EXPECT_DOUBLE_EQ(AmplitudeCost(p, {4.0, 4.0}, 0.0), 2.0 * 1.0 + 2.0 * 1.0 + 4.0 + 4.0);
+  const AmplitudeAdaptationSummary kept = AdaptAmplitudes(p, options);
+  EXPECT_DOUBLE_EQ(kept.final_cost, 0.0);
+  EXPECT_DOUBLE_EQ(kept.shifts[0], 0.0);
+  EXPECT_DOUBLE_EQ(kept.shifts[1], 0.0);
+  // Above the limit, it is pulled down to it, as a two-sided target would be.
+  p.sigmoids = {{10.0, 3.0, 0, 1}, {3.0, 10.0, 1, 2}};
+  const AmplitudeAdaptationSummary lowered = AdaptAmplitudes(p, options);
+  EXPECT_NEAR(lowered.shifts[0], -3.0, 1e-9);
+  EXPECT_NEAR(lowered.shifts[1], -3.0, 1e-9);
+}
+
+TEST(AmplitudeAdaptation, MatchesExactOptimumWithLimitTargets) {
+  for (AmplitudeAlgorithm algorithm :
+       {AmplitudeAlgorithm::kExactChain, AmplitudeAlgorithm::kBobyqa}) {
+    std::mt19937 rng(61);
+    for (int n = 1; n <= 3; ++n) {
+      for (int trial = 0; trial < 30; ++trial) {
+        const AmplitudeProblem p = RandomChain(n, &rng, /*closure_limits=*/true);
+        AmplitudeAdaptationOptions options;
+        options.algorithm = algorithm;
+        options.smoothing_mm = 1e-4;
+        options.shift_tolerance_mm = 1e-7;
+        const AmplitudeAdaptationSummary s = AdaptAmplitudes(p, options);
+        const double exact_cost =
+            AmplitudeCost(p, ExactOptimum(p, options.ridge, options.max_shift_mm), options.ridge);
+        const double tolerance = algorithm == AmplitudeAlgorithm::kExactChain ? 1e-9 : 1e-4;
+        ASSERT_LE(s.final_cost, exact_cost + tolerance * (1.0 + exact_cost))
+            << "n=" << n << " trial=" << trial << " " << s.termination;
+        EXPECT_LE(s.final_cost, s.initial_cost);
       }
     }
   }

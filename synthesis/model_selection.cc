@@ -120,33 +120,6 @@ std::string ModelSelectionSummary::BriefReport() const {
   return out;
 }
 
-ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
-                              const Inventory& inventory) {
-  std::vector<double> lowest;
-  for (const TrainingItem* item : items) {
-    const ParamTracks& tr = item->params;
-    if (!tr.available[0] || tr.num_frames() == 0) continue;
-    for (const Phone& p : item->phones.phones) {
-      const Phoneme* ph = p.pause ? nullptr : inventory.Find(p.symbol);
-      if (ph == nullptr || ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
-      double low = std::numeric_limits<double>::infinity();
-      for (std::size_t f = 0; f < tr.num_frames(); ++f) {
-        const double t = tr.time(f), v = tr.values(static_cast<Eigen::Index>(f), 0);
-        if (t >= p.start_s - 1e-9 && t <= p.end_s + 1e-9 && std::isfinite(v))
-          low = std::min(low, v);
-      }
-      if (std::isfinite(low)) lowest.push_back(low);
-    }
-  }
-  ClosureMeasure c;
-  c.segments = lowest.size();
-  if (lowest.empty()) return c;
-  std::sort(lowest.begin(), lowest.end());
-  const std::size_t n = lowest.size();
-  c.la_mm = n % 2 == 1 ? lowest[n / 2] : 0.5 * (lowest[n / 2 - 1] + lowest[n / 2]);
-  return c;
-}
-
 namespace {
 
 // The training items of `all` (the train split when training.train_split_only).
@@ -173,7 +146,6 @@ void FitOtherModels(const std::vector<TrainingItem>& all_items, const Inventory&
                     const TrainingOptions& training, const ModelSelectionOptions& options,
                     ReferenceSet* set) {
   const std::vector<const TrainingItem*> items = TrainingItemsOf(all_items, training);
-  set->closure = MeasureClosure(items, inventory);
   set->choice = ModelChoice();
   set->choice.method = "no cross-validation: auto is the paper's model";
   if (!options.other_models) return;
@@ -393,13 +365,10 @@ FoldJobResult RunFoldJob(const SelectionContext& cx, std::size_t job, SigmoidFit
   o.release_spread_percent = cx.grid.release;
   o.adopt_spread_percent = cx.grid.adopts[a];
   o.param_adopt_spread_percent.fill(kNaN);
+  // The fold's set measures its closure from its own training items (TrainReferenceSet), so that
+  // the held-out synthesis stops at lip contact as the final set's will.
   ReferenceSet set =
       TrainReferenceSet(train, cx.inventory, o, cx.metadata, nullptr, nullptr, cache);
-  // The fold's closure, from its own training items, so that the held-out synthesis stops at lip
-  // contact as the final set's will.
-  std::vector<const TrainingItem*> train_items;
-  for (const TrainingItem& item : train) train_items.push_back(&item);
-  set.closure = MeasureClosure(train_items, cx.inventory);
   FoldJobResult result;
   result.pools.resize(cx.grid.num_settings() + 1);
   for (std::size_t s = 0; s <= cx.grid.num_settings(); ++s) {
@@ -846,7 +815,6 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   ReferenceSet set = TrainReferenceSet(all_items, inventory, final_choice.training, metadata,
                                        progress, training_summary);
   set.synthesis = final_choice.synthesis;
-  set.closure = MeasureClosure(cx.folds.items, inventory);
   if (options.other_models) {
     HeldOutTracks window_held_out;
     FitFinalOtherModels(cx, cv, progress, &set, &summary, &window_held_out);

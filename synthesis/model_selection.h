@@ -147,17 +147,13 @@ Eigen::VectorXd FitStackWeights(const std::vector<StackFrame>& frames,
                                 const std::vector<StackClosure>& closures, double tolerance,
                                 Eigen::Index k);
 
-// The other two models without cross-validation (the window model's first K, middle L and lambda),
-// the closure and an undecided choice (auto = paper), for a set trained without selection. Items of
+// The other two models without cross-validation (the window model's first K, middle L and lambda)
+// and an undecided choice (auto = paper), for a set trained without selection (its closure is
+// measured by TrainReferenceSet). Items of
 // the test split are skipped when training.train_split_only.
 void FitOtherModels(const std::vector<TrainingItem>& items, const Inventory& inventory,
                     const TrainingOptions& training, const ModelSelectionOptions& options,
                     ReferenceSet* set);
-
-// The speaker's closure (ReferenceSet::closure) measured on `items`: the median over the segments
-// of the phonemes whose prior target on LA is a closure of the lowest LA in the segment.
-ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
-                              const Inventory& inventory);
 
 // What `labial train` and `labial run` do: TrainWithModelSelection when the items hold at least
 // `options.folds` training sentences, else (too few to hold out, said in the log) TrainReferenceSet

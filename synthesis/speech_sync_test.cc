@@ -31,7 +31,8 @@ double ClosureValue(const ReferenceSet& refset, const Inventory& inventory) {
 
 // Each bilabial's closure: the minimum of LA over its neighbourhood, from the centre of the phoneme
 // before it to the centre of the phoneme after it (from its own start after a pause, to its own end
-// before one: the lips rest near closure in a pause).
+// before one: the lips rest near closure in a pause). Stopped at lip contact, the minimum is a
+// plateau; its time is the plateau's frame nearest the bilabial's centre.
 struct Closure {
   double start_s, end_s;  // the bilabial's interval, espeak-ng's timing
   double at_s, la_mm;     // the minimum of LA around it
@@ -53,6 +54,15 @@ std::vector<Closure> BilabialClosures(const PhoneSequence& phones, const ParamTr
       const double t = tracks.time(f);
       const double v = tracks.values(static_cast<Eigen::Index>(f), 0);
       if (t >= from && t <= to && v < c.la_mm) c = {b.start_s, b.end_s, t, v};
+    }
+    const double centre = 0.5 * (b.start_s + b.end_s);
+    for (std::size_t f = 0; f < tracks.num_frames(); ++f) {
+      const double t = tracks.time(f);
+      const double v = tracks.values(static_cast<Eigen::Index>(f), 0);
+      if (t >= from && t <= to && v <= c.la_mm + 1e-9 &&
+          std::abs(t - centre) < std::abs(c.at_s - centre)) {
+        c.at_s = t;
+      }
     }
     out.push_back(c);
   }

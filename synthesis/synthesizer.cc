@@ -631,7 +631,8 @@ std::vector<std::size_t> Synthesizer::TransitionNodes(const std::vector<Phone>& 
 
 // Eq. 2's node of one phone: its weights (a1 junction, a2 start, a3 end) and reference value. A
 // phrase-boundary pause decouples the phrases (a1 = 0) and pulls to the rest posture; a vowel's
-// target is its isolated-vowel mean (or its mean in context), a consonant's its trained mean.
+// target is its isolated-vowel mean (or its mean in context), a consonant's its trained mean, and
+// on LA a closure's the speaker's closure as a limit.
 AmplitudeNode Synthesizer::MakeAmplitudeNode(const Phone& p, LabialParam param, double paradigmatic,
                                              bool context_targets) const {
   AmplitudeNode node;
@@ -675,6 +676,15 @@ AmplitudeNode Synthesizer::MakeAmplitudeNode(const Phone& p, LabialParam param, 
         node.target = Hyper(param, s->all.centre_mean_mm);
         node.has_target = true;
       }
+    }
+    // A closure's target is lip contact, which the virtual movement into and out of it passes
+    // (whether the output is then stopped at contact or not: the same virtual trajectory).
+    const Phoneme* phoneme = inventory_.Find(p.symbol);
+    if (param == LabialParam::kLA && phoneme != nullptr &&
+        phoneme->Target(LabialParam::kLA) == TargetHint::kClosed && Finite(refset_.closure.la_mm)) {
+      node.target = refset_.closure.la_mm;
+      node.has_target = true;
+      node.target_is_limit = true;
     }
   }
   node.a2 *= paradigmatic;

@@ -16,7 +16,10 @@
 //     the anchors alone does not for a vowel outside their simplex, e.g. a nasal vowel);
 //  4. temporal adaptation (t0 kept at its relative position between the end of the first phoneme
 //     and the onset of the last; RelativeT0::Absolute);
-//  5. amplitude adaptation (Eq. 2, synthesis/amplitude_adaptation.h);
+//  5. amplitude adaptation (Eq. 2, synthesis/amplitude_adaptation.h); on LA, a closure's target
+//     is the speaker's closure as a limit (AmplitudeNode::target_is_limit): the references into
+//     and out of a closure are virtual movements aimed beyond contact (training's lip contact),
+//     and that depth is not pulled back to the contact value;
 //  6. a spline through the concatenated sigmoids, sampled at any rate; LA never below the
 //     speaker's closure (ReferenceSet::closure, measured in training), lip contact being a
 //     physical limit (SynthesisOptions::stop_at_lip_contact).

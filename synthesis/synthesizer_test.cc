@@ -285,6 +285,35 @@ TEST_F(SynthesizerTest, LipContactStopsLaAtTheSpeakersClosure) {
   }
 }
 
+// The references into and out of /p/ aim 4.5 mm beyond contact (virtual, as training fits them).
+// With the speaker's closure, Eq. 2 takes it as a limit and leaves that depth: the closure is held
+// as recorded. Without a measured closure, /p/'s target (its trained mean, 0 mm) pulls the
+// sigmoids up by the depth, and the lips part sooner.
+TEST_F(SynthesizerTest, AClosuresTargetIsALimitTheVirtualMovementPasses) {
+  AddSigmoid(LabialParam::kLA, "a p", 16.0, -4.0, 80.0, 0.0, 0.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "p a", -4.0, 16.0, 80.0, 0.0, 0.0, 0.0);
+  const PhoneSequence phones = Phones({{"a", 0.15}, {"p", 0.12}, {"a", 0.15}});
+  const SynthesisResult pulled = Synthesizer(refset_, inventory_).Synthesize(phones);
+  refset_.closure.la_mm = 0.5;
+  refset_.closure.segments = 3;
+  const SynthesisResult held = Synthesizer(refset_, inventory_).Synthesize(phones);
+  for (const TransitionProvenance& t : held.transitions) {
+    if (t.param == LabialParam::kLA) EXPECT_LT(std::abs(t.shift_mm), 0.1) << t.key;  // vowels only
+  }
+  double pulled_up = 0.0;
+  for (const TransitionProvenance& t : pulled.transitions) {
+    if (t.param == LabialParam::kLA) pulled_up = std::max(pulled_up, t.shift_mm);
+  }
+  EXPECT_GT(pulled_up, 1.0);
+  // Frames within 1 mm of the closure: more of them when the depth is kept.
+  auto closed = [](const ParamTracks& tr, double closure) {
+    int n = 0;
+    for (Eigen::Index f = 0; f < tr.values.rows(); ++f) n += tr.values(f, 0) <= closure + 1.0;
+    return n;
+  };
+  EXPECT_GT(closed(held.tracks, 0.5), closed(pulled.tracks, 0.5));
+}
+
 TEST_F(SynthesizerTest, AmplitudeAdaptationRemovesJunctionJumps) {
   // Recorded in other contexts: /a p/ ends at 3 mm, /p a/ starts at 0 mm, and /a/ here would
   // start 2 mm above its isolated value.

@@ -74,15 +74,20 @@ struct Solved {
 
 Solved Solve(const std::vector<double>& t, const std::vector<double>& v, const double start[4],
              bool hold_c_t0, double lo_c, double hi_c, double lo_t0, double hi_t0,
-             double loss_scale_mm, const SigmoidFitOptions& options) {
+             double loss_scale_mm, double floor, double lo_level,
+             const SigmoidFitOptions& options) {
   Solved out;
   std::copy(start, start + 4, out.p);
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   for (std::size_t i = 0; i < t.size(); ++i) {
-    problem.AddResidualBlock(internal::SigmoidResidual::Create(t[i], v[i]),
+    problem.AddResidualBlock(internal::SigmoidResidual::Create(t[i], v[i], floor),
                              MakeLoss(options.loss, loss_scale_mm), out.p);
+  }
+  if (std::isfinite(lo_level)) {
+    problem.SetParameterLowerBound(out.p, 0, lo_level);
+    problem.SetParameterLowerBound(out.p, 1, lo_level);
   }
   if (hold_c_t0) {
     problem.SetManifold(out.p, new ceres::SubsetManifold(4, {2, 3}));
@@ -107,10 +112,11 @@ Solved Solve(const std::vector<double>& t, const std::vector<double>& v, const d
   return out;
 }
 
-double Rms(const std::vector<double>& t, const std::vector<double>& v, const Sigmoid& s) {
+double Rms(const std::vector<double>& t, const std::vector<double>& v, const Sigmoid& s,
+           double floor) {
   double sum = 0.0;
   for (std::size_t i = 0; i < t.size(); ++i) {
-    const double r = s.Eval(t[i]) - v[i];
+    const double r = std::max(s.Eval(t[i]), floor) - v[i];
     sum += r * r;
   }
   return std::sqrt(sum / static_cast<double>(t.size()));
@@ -162,7 +168,7 @@ bool SigmoidFitOptions::Check() const {
          max_iterations > 0 && max_rms_percent > 0.0 && min_samples >= 4 &&
          max_gap_fraction >= 0.0 && max_gap_fraction < 1.0 && flat_amplitude_percent >= 0.0 &&
          flat_c_per_s >= min_c_per_s && flat_c_per_s <= max_c_per_s && t0_edge_fraction >= 0.0 &&
-         t0_edge_fraction < 0.5;
+         t0_edge_fraction < 0.5 && max_virtual_percent >= 0.0;
 }
 
 SigmoidFit FitSigmoid(const TransitionSamples& samples, double range_mm,
@@ -221,17 +227,22 @@ SigmoidFit FitSigmoid(const TransitionSamples& samples, double range_mm,
 
   const double loss_scale = options.loss_scale_percent / 100.0 * range_mm;
   const double flat_mm = options.flat_amplitude_percent / 100.0 * range_mm;
+  const double floor = samples.floor_mm;
+  const double lo_level = floor - options.max_virtual_percent / 100.0 * range_mm;
   bool flat = std::abs(vf0 - vi0) < flat_mm;
   Solved solved;
   if (!flat) {
     const double start[4] = {vi0, vf0, c0, t_mid};
     solved = Solve(t, v, start, false, options.min_c_per_s, options.max_c_per_s, w0, w1, loss_scale,
-                   options);
+                   floor, lo_level, options);
     if (solved.usable && std::abs(solved.p[1] - solved.p[0]) < flat_mm) flat = true;
   }
   if (flat) {
+    // A flat transition at contact stays at the floor: nothing tells a depth beyond it.
     const double start[4] = {vi0, vf0, options.flat_c_per_s, 0.5 * (w0 + w1)};
-    solved = Solve(t, v, start, true, 0, 0, 0, 0, loss_scale, options);
+    solved =
+        Solve(t, v, start, true, 0, 0, 0, 0, loss_scale, -std::numeric_limits<double>::infinity(),
+              -std::numeric_limits<double>::infinity(), options);
   }
   fit.iterations = solved.iterations;
   fit.flat = flat;
@@ -240,7 +251,7 @@ SigmoidFit FitSigmoid(const TransitionSamples& samples, double range_mm,
     return fit;
   }
   fit.sigmoid = Sigmoid{solved.p[0], solved.p[1], solved.p[2], solved.p[3]};
-  fit.rms_mm = Rms(t, v, fit.sigmoid);
+  fit.rms_mm = Rms(t, v, fit.sigmoid, floor);
   fit.rms_percent = 100.0 * fit.rms_mm / range_mm;
   if (fit.rms_percent > options.max_rms_percent) {
     fit.reason = fmt::format("RMS fit error {:.2f} % of range > {:.2f} %", fit.rms_percent,

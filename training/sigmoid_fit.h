@@ -6,6 +6,7 @@
 // key.
 
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,10 @@ struct SigmoidFitOptions {
   // A non-flat fit whose t0 ends within this fraction of the window's length of either bound is
   // rejected: the movement is not inside the transition window.
   double t0_edge_fraction = 0.01;
+  // With a floor (TransitionSamples::floor_mm), how far below it the fitted virtual levels Vi and
+  // Vf may lie, % of range (>= 0): the samples at contact say only that the movement aims at or
+  // beyond it, so the depth is bounded.
+  double max_virtual_percent = 25.0;
 
   bool Check() const;
 };
@@ -49,6 +54,10 @@ struct TransitionSamples {
   std::vector<double> v;
   double window_begin_s = 0.0;  // t0 is bounded to [window_begin_s, window_end_s]
   double window_end_s = 0.0;
+  // A physical limit the measured values cannot pass (LA at lip contact: the speaker's closure),
+  // mm; -infinity for none. The samples are then of max(sigmoid, floor): the fitted sigmoid is the
+  // virtual movement, which may aim beyond contact, and its fit error is that of the stopped one.
+  double floor_mm = -std::numeric_limits<double>::infinity();
 };
 
 struct SigmoidFit {

@@ -1,6 +1,8 @@
 #include "training/sigmoid_fit.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -57,7 +59,8 @@ TEST(SigmoidResidual, GradientCheckerAcceptsAnalyticJacobian) {
   numeric.ridders_relative_initial_step_size = 1e-4;
   for (int trial = 0; trial < 50; ++trial) {
     const double t = 0.5 + 0.2 * u(rng), v = 5.0 * u(rng);
-    std::unique_ptr<ceres::CostFunction> cost(internal::SigmoidResidual::Create(t, v));
+    std::unique_ptr<ceres::CostFunction> cost(
+        internal::SigmoidResidual::Create(t, v, -std::numeric_limits<double>::infinity()));
     double p[4] = {3.0 * u(rng), 8.0 + 3.0 * u(rng), 60.0 + 50.0 * u(rng), 0.5 + 0.05 * u(rng)};
     const double* params[1] = {p};
     const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
@@ -72,7 +75,7 @@ TEST(SigmoidResidual, GradientCheckerRejectsWrongJacobian) {
   class Wrong final : public ceres::SizedCostFunction<1, 4> {
    public:
     bool Evaluate(double const* const* p, double* r, double** j) const override {
-      internal::SigmoidResidual good(0.52, 3.0);
+      internal::SigmoidResidual good(0.52, 3.0, -std::numeric_limits<double>::infinity());
       if (!good.Evaluate(p, r, j)) return false;
       if (j != nullptr && j[0] != nullptr) j[0][2] *= 1.1;
       return true;
@@ -106,6 +109,42 @@ TEST(FitSigmoid, RecoversParametersUnderNoise) {
     EXPECT_LT(fit.rms_mm, 0.15);  // the noise level
     EXPECT_NEAR(fit.rms_percent, 100.0 * fit.rms_mm / range, 1e-9);
   }
+}
+
+// A release from a closure whose virtual movement starts beyond lip contact (0 mm): the samples
+// are max(Sig, 0). With the floor, the fit recovers the virtual sigmoid, which the stopped samples
+// fit better; fitted as they are, the levels stay at contact.
+TEST(FitSigmoid, AFloorFitsTheVirtualMovementThatContactStops) {
+  std::mt19937 rng(13);
+  const double range = 20.0, w0 = 0.1, w1 = 0.3;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Sigmoid truth{-3.0 - 0.2 * trial, 10.0, 60.0 + 4.0 * trial, 0.19 + 0.002 * trial};
+    TransitionSamples samples = Generate(truth, w0, w1, 120.0, 0.0, &rng);
+    std::normal_distribution<double> noise(0.0, 0.05);
+    for (double& v : samples.v) v = std::max(v, 0.0) + noise(rng);
+    const SigmoidFit plain = FitSigmoid(samples, range, SigmoidFitOptions());
+    samples.floor_mm = 0.0;
+    const SigmoidFit virtual_fit = FitSigmoid(samples, range, SigmoidFitOptions());
+    ASSERT_TRUE(plain.accepted) << plain.reason;
+    ASSERT_TRUE(virtual_fit.accepted) << virtual_fit.reason;
+    // The depth beyond contact is the least determined level (the samples there are stopped).
+    EXPECT_NEAR(virtual_fit.sigmoid.vi, truth.vi, 1.5) << trial;
+    EXPECT_GT(plain.sigmoid.vi, -1.0) << trial;
+    EXPECT_NEAR(virtual_fit.sigmoid.vf, truth.vf, 0.2) << trial;
+    EXPECT_NEAR(virtual_fit.sigmoid.c, truth.c, 0.3 * truth.c) << trial;
+    EXPECT_NEAR(virtual_fit.sigmoid.t0, truth.t0, 0.006) << trial;
+    EXPECT_LT(virtual_fit.rms_mm, 0.08) << trial;  // the noise level, stopped at contact
+    EXPECT_GT(plain.rms_mm, 1.5 * virtual_fit.rms_mm) << trial;
+  }
+  // The virtual depth is bounded (SigmoidFitOptions::max_virtual_percent of range below it).
+  SigmoidFitOptions shallow;
+  shallow.max_virtual_percent = 5.0;
+  TransitionSamples samples = Generate({-8.0, 10.0, 60.0, 0.2}, w0, w1, 120.0, 0.0, &rng);
+  for (double& v : samples.v) v = std::max(v, 0.0);
+  samples.floor_mm = 0.0;
+  const SigmoidFit bounded = FitSigmoid(samples, range, shallow);
+  ASSERT_TRUE(bounded.accepted) << bounded.reason;
+  EXPECT_GE(bounded.sigmoid.vi, -1.0 - 1e-9);
 }
 
 TEST(FitSigmoid, RobustLossResistsOutliers) {

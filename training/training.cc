@@ -179,6 +179,7 @@ std::map<std::string, std::string> TrainingOptions::ToMap() const {
       {"fit.flat_amplitude_percent", d(fit.flat_amplitude_percent)},
       {"fit.flat_c_per_s", d(fit.flat_c_per_s)},
       {"fit.t0_edge_fraction", d(fit.t0_edge_fraction)},
+      {"fit.max_virtual_percent", d(fit.max_virtual_percent)},
       {"train_split_only", train_split_only ? "true" : "false"},
       {"refine_constraints", refine_constraints ? "true" : "false"},
       {"release_spread_percent", d(release_spread_percent)},
@@ -190,6 +191,7 @@ std::map<std::string, std::string> TrainingOptions::ToMap() const {
       {"adopt_spread_percent.ST", d(AdoptSpreadPercent(LabialParam::kST))},
       {"adopt_spread_percent.JA", d(AdoptSpreadPercent(LabialParam::kJA))},
       {"min_occurrences", fmt::format("{}", min_occurrences)},
+      {"lip_contact", lip_contact ? "true" : "false"},
       {"use_st_on_pr", use_st_on_pr ? "true" : "false"},
       {"st_on_pr_max_correlation", d(st_on_pr_max_correlation)},
       {"range_low_percentile", d(range_low_percentile)},
@@ -655,6 +657,9 @@ std::vector<FitJob> CollectTransitions(const std::vector<const TrainingItem*>& i
         job.last_duration_s = b.duration_s();
         job.samples.window_begin_s = job.record.window_begin_s;
         job.samples.window_end_s = job.record.window_end_s;
+        if (p == LabialParam::kLA && options.lip_contact && std::isfinite(set.closure.la_mm)) {
+          job.samples.floor_mm = set.closure.la_mm;
+        }
         auto [f0, f1] = FrameRange(item.params, job.record.window_begin_s, job.record.window_end_s);
         for (Eigen::Index f = f0; f <= f1; ++f) {
           job.samples.t.push_back(item.params.time(static_cast<std::size_t>(f)));
@@ -682,8 +687,12 @@ void FitTransitions(std::vector<FitJob>* jobs_io, const ReferenceSet& set,
     } else if (cache == nullptr) {
       job.fit = FitSigmoid(job.samples, span, options.fit);
     } else {
-      const SigmoidFitCache::Key key{job.record.item_id, Index(job.record.key.param),
-                                     job.record.window_begin_s, job.record.window_end_s, span};
+      const SigmoidFitCache::Key key{job.record.item_id,
+                                     Index(job.record.key.param),
+                                     job.record.window_begin_s,
+                                     job.record.window_end_s,
+                                     span,
+                                     job.samples.floor_mm};
       if (std::optional<SigmoidFit> kept = cache->Find(key)) {
         job.fit = *std::move(kept);
       } else {
@@ -742,6 +751,33 @@ void MergeByKey(std::vector<FitJob>* jobs, ReferenceSet* set_out, TrainingSummar
 
 }  // namespace
 
+ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
+                              const Inventory& inventory) {
+  std::vector<double> lowest;
+  for (const TrainingItem* item : items) {
+    const ParamTracks& tr = item->params;
+    if (!tr.available[0] || tr.num_frames() == 0) continue;
+    for (const Phone& p : item->phones.phones) {
+      const Phoneme* ph = p.pause ? nullptr : inventory.Find(p.symbol);
+      if (ph == nullptr || ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
+      double low = std::numeric_limits<double>::infinity();
+      for (std::size_t f = 0; f < tr.num_frames(); ++f) {
+        const double t = tr.time(f), v = tr.values(static_cast<Eigen::Index>(f), 0);
+        if (t >= p.start_s - 1e-9 && t <= p.end_s + 1e-9 && std::isfinite(v))
+          low = std::min(low, v);
+      }
+      if (std::isfinite(low)) lowest.push_back(low);
+    }
+  }
+  ClosureMeasure c;
+  c.segments = lowest.size();
+  if (lowest.empty()) return c;
+  std::sort(lowest.begin(), lowest.end());
+  const std::size_t n = lowest.size();
+  c.la_mm = n % 2 == 1 ? lowest[n / 2] : 0.5 * (lowest[n / 2 - 1] + lowest[n / 2]);
+  return c;
+}
+
 ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
                                const Inventory& inventory, const TrainingOptions& options,
                                const ReferenceSetMetadata& metadata, Progress* progress,
@@ -769,6 +805,7 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
   MeasurePhonemes(items, inventory, options, &set);
   set.constraints = RefineConstraints(set, inventory, options);
   set.constraints.st_on_pr = FitStOnPr(items, set.ranges, options);
+  set.closure = MeasureClosure(items, inventory);
   std::vector<FitJob> jobs = CollectTransitions(items, set, options);
   FitTransitions(&jobs, set, options, cache, progress);
   MergeByKey(&jobs, &set, &summary);

@@ -88,6 +88,11 @@ struct TrainingOptions {
   std::size_t min_occurrences = 3;
   // ST on PR: used when enabled and the correlation r(ST, PR) <= this (stretching falls as
   // protrusion rises).
+  // Lip contact: LA's sigmoids are fitted as the virtual movement that contact stops at the
+  // speaker's closure (TransitionSamples::floor_mm; the closure measured from the same items,
+  // MeasureClosure), so that a closure held after its phoneme and its late release are learnt.
+  // false: fitted to the stopped values as they are.
+  bool lip_contact = true;
   bool use_st_on_pr = true;
   double st_on_pr_max_correlation = -0.3;
 
@@ -168,6 +173,11 @@ struct TrainingSummary {
 // is copied into the set (training options are filled in here). Throws DataError naming the item
 // for an item whose phones use a symbol missing from the inventory, whose tracks have no frames or
 // a non-positive rate, or when no item is left to train on. `progress` may be null.
+// The speaker's closure (ReferenceSet::closure) measured on `items`: the median over the segments
+// of the phonemes whose prior target on LA is a closure of the lowest LA in the segment.
+ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
+                              const Inventory& inventory);
+
 ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& items, const Inventory& inventory,
                                const TrainingOptions& options, const ReferenceSetMetadata& metadata,
                                Progress* progress, TrainingSummary* summary);
@@ -184,6 +194,7 @@ class SigmoidFitCache {
     int param = 0;
     double window_begin_s = 0.0, window_end_s = 0.0;
     double range_mm = 0.0;
+    double floor_mm = 0.0;  // TransitionSamples::floor_mm
     auto operator<=>(const Key&) const = default;
   };
   // The kept fit, or null (then the caller fits and Put()s).
