@@ -35,6 +35,7 @@ struct TrainFlags {
   std::string loss = RobustLossName(SigmoidFitOptions().loss);
   double loss_scale_percent = SigmoidFitOptions().loss_scale_percent;
   bool no_refine = false;
+  bool lip_contact = false;
   bool no_st_on_pr = false;
   double adopt_percent = TrainingOptions().adopt_spread_percent;
   double release_percent = TrainingOptions().release_spread_percent;
@@ -120,6 +121,9 @@ void AddTrainFlags(CLI::App* sub, TrainFlags* f) {
       ->capture_default_str();
   sub->add_flag("--no-refine", f->no_refine,
                 "Use the phonetic prior as it is (no refinement by the speaker's data)");
+  sub->add_flag("--lip-contact", f->lip_contact,
+                "Fit LA as the movement that lip contact stops at the speaker's closure (virtual "
+                "closures beyond contact), not as measured");
   sub->add_flag("--no-st-on-pr", f->no_st_on_pr, "Do not make ST follow PR-constraining phonemes");
   sub->add_option("--adopt", f->adopt_percent,
                   "A neutral phoneme with a centre spread at most this % of range constrains")
@@ -158,6 +162,7 @@ TrainingOptions TrainingOptionsFromFlags(const TrainFlags& f) {
   }
   options.fit.loss_scale_percent = f.loss_scale_percent;
   options.refine_constraints = !f.no_refine;
+  options.lip_contact = f.lip_contact;
   options.use_st_on_pr = !f.no_st_on_pr;
   options.adopt_spread_percent = f.adopt_percent;
   options.release_spread_percent = f.release_percent;

@@ -131,25 +131,28 @@ TEST(AmplitudeAdaptation, CostIsEquationTwo) {
   EXPECT_DOUBLE_EQ(AmplitudeCost(p, {1.0, -2.0}, 0.0), 2 * 4.0 + 0.0 + 2.0 + 0.0);
 }
 
+// With and without closures whose targets are limits (one-sided terms).
 TEST(AmplitudeAdaptation, MatchesExactOptimumOnSmallChains) {
-  for (AmplitudeAlgorithm algorithm :
-       {AmplitudeAlgorithm::kExactChain, AmplitudeAlgorithm::kBobyqa}) {
-    std::mt19937 rng(59);
-    for (int n = 1; n <= 3; ++n) {
-      for (int trial = 0; trial < 30; ++trial) {
-        const AmplitudeProblem p = RandomChain(n, &rng);
-        AmplitudeAdaptationOptions options;
-        options.algorithm = algorithm;
-        options.smoothing_mm = 1e-4;
-        options.shift_tolerance_mm = 1e-7;
-        const AmplitudeAdaptationSummary s = AdaptAmplitudes(p, options);
-        const std::vector<double> exact = ExactOptimum(p, options.ridge, options.max_shift_mm);
-        const double exact_cost = AmplitudeCost(p, exact, options.ridge);
-        const double tolerance = algorithm == AmplitudeAlgorithm::kExactChain ? 1e-9 : 1e-4;
-        ASSERT_LE(s.final_cost, exact_cost + tolerance * (1.0 + exact_cost))
-            << "n=" << n << " trial=" << trial << " " << s.termination;
-        EXPECT_LE(s.final_cost, s.initial_cost);
-        for (int i = 0; i < n; ++i) EXPECT_NEAR(s.shifts[i], exact[i], 2e-3) << "n=" << n;
+  for (const bool limits : {false, true}) {
+    for (AmplitudeAlgorithm algorithm :
+         {AmplitudeAlgorithm::kExactChain, AmplitudeAlgorithm::kBobyqa}) {
+      std::mt19937 rng(limits ? 61 : 59);
+      for (int n = 1; n <= 3; ++n) {
+        for (int trial = 0; trial < 30; ++trial) {
+          const AmplitudeProblem p = RandomChain(n, &rng, limits);
+          AmplitudeAdaptationOptions options;
+          options.algorithm = algorithm;
+          options.smoothing_mm = 1e-4;
+          options.shift_tolerance_mm = 1e-7;
+          const AmplitudeAdaptationSummary s = AdaptAmplitudes(p, options);
+          const std::vector<double> exact = ExactOptimum(p, options.ridge, options.max_shift_mm);
+          const double exact_cost = AmplitudeCost(p, exact, options.ridge);
+          const double tolerance = algorithm == AmplitudeAlgorithm::kExactChain ? 1e-9 : 1e-4;
+          ASSERT_LE(s.final_cost, exact_cost + tolerance * (1.0 + exact_cost))
+              << "n=" << n << " trial=" << trial << " " << s.termination;
+          EXPECT_LE(s.final_cost, s.initial_cost);
+          for (int i = 0; i < n; ++i) EXPECT_NEAR(s.shifts[i], exact[i], 2e-3) << "n=" << n;
+        }
       }
     }
   }
@@ -181,29 +184,6 @@ TEST(AmplitudeAdaptation, ALimitTargetCostsOnlyAboveIt) {
   const AmplitudeAdaptationSummary lowered = AdaptAmplitudes(p, options);
   EXPECT_NEAR(lowered.shifts[0], -3.0, 1e-9);
   EXPECT_NEAR(lowered.shifts[1], -3.0, 1e-9);
-}
-
-TEST(AmplitudeAdaptation, MatchesExactOptimumWithLimitTargets) {
-  for (AmplitudeAlgorithm algorithm :
-       {AmplitudeAlgorithm::kExactChain, AmplitudeAlgorithm::kBobyqa}) {
-    std::mt19937 rng(61);
-    for (int n = 1; n <= 3; ++n) {
-      for (int trial = 0; trial < 30; ++trial) {
-        const AmplitudeProblem p = RandomChain(n, &rng, /*closure_limits=*/true);
-        AmplitudeAdaptationOptions options;
-        options.algorithm = algorithm;
-        options.smoothing_mm = 1e-4;
-        options.shift_tolerance_mm = 1e-7;
-        const AmplitudeAdaptationSummary s = AdaptAmplitudes(p, options);
-        const double exact_cost =
-            AmplitudeCost(p, ExactOptimum(p, options.ridge, options.max_shift_mm), options.ridge);
-        const double tolerance = algorithm == AmplitudeAlgorithm::kExactChain ? 1e-9 : 1e-4;
-        ASSERT_LE(s.final_cost, exact_cost + tolerance * (1.0 + exact_cost))
-            << "n=" << n << " trial=" << trial << " " << s.termination;
-        EXPECT_LE(s.final_cost, s.initial_cost);
-      }
-    }
-  }
 }
 
 TEST(AmplitudeAdaptation, ExactChainIsOptimalOnLongChains) {

@@ -273,6 +273,9 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
     const double v = std::strtod(reach->second.c_str(), &end);
     if (end != reach->second.c_str() && std::isfinite(v) && v >= 0.0) pause_reach_s_ = v;
   }
+  auto contact = refset_.metadata.training_options.find("lip_contact");
+  virtual_closures_ = contact != refset_.metadata.training_options.end() &&
+                      contact->second == "true" && Finite(refset_.closure.la_mm);
   std::array<double, kNumLabialParams> scale{};
   for (int p = 0; p < kNumLabialParams; ++p) {
     const double span = refset_.ranges[p].span_mm();
@@ -632,7 +635,7 @@ std::vector<std::size_t> Synthesizer::TransitionNodes(const std::vector<Phone>& 
 // Eq. 2's node of one phone: its weights (a1 junction, a2 start, a3 end) and reference value. A
 // phrase-boundary pause decouples the phrases (a1 = 0) and pulls to the rest posture; a vowel's
 // target is its isolated-vowel mean (or its mean in context), a consonant's its trained mean, and
-// on LA a closure's the speaker's closure as a limit.
+// on LA, for a set trained with lip contact, a closure's the speaker's closure as a limit.
 AmplitudeNode Synthesizer::MakeAmplitudeNode(const Phone& p, LabialParam param, double paradigmatic,
                                              bool context_targets) const {
   AmplitudeNode node;
@@ -680,8 +683,8 @@ AmplitudeNode Synthesizer::MakeAmplitudeNode(const Phone& p, LabialParam param, 
     // A closure's target is lip contact, which the virtual movement into and out of it passes
     // (whether the output is then stopped at contact or not: the same virtual trajectory).
     const Phoneme* phoneme = inventory_.Find(p.symbol);
-    if (param == LabialParam::kLA && phoneme != nullptr &&
-        phoneme->Target(LabialParam::kLA) == TargetHint::kClosed && Finite(refset_.closure.la_mm)) {
+    if (param == LabialParam::kLA && virtual_closures_ && phoneme != nullptr &&
+        phoneme->Target(LabialParam::kLA) == TargetHint::kClosed) {
       node.target = refset_.closure.la_mm;
       node.has_target = true;
       node.target_is_limit = true;

@@ -16,10 +16,10 @@
 //     the anchors alone does not for a vowel outside their simplex, e.g. a nasal vowel);
 //  4. temporal adaptation (t0 kept at its relative position between the end of the first phoneme
 //     and the onset of the last; RelativeT0::Absolute);
-//  5. amplitude adaptation (Eq. 2, synthesis/amplitude_adaptation.h); on LA, a closure's target
-//     is the speaker's closure as a limit (AmplitudeNode::target_is_limit): the references into
-//     and out of a closure are virtual movements aimed beyond contact (training's lip contact),
-//     and that depth is not pulled back to the contact value;
+//  5. amplitude adaptation (Eq. 2, synthesis/amplitude_adaptation.h); for a set trained with lip
+//     contact (TrainingOptions::lip_contact), whose references into and out of a closure are
+//     virtual movements aimed beyond contact, a closure's LA target is the speaker's closure as a
+//     limit (AmplitudeNode::target_is_limit), so that depth is not pulled back to contact;
 //  6. a spline through the concatenated sigmoids, sampled at any rate; LA never below the
 //     speaker's closure (ReferenceSet::closure, measured in training), lip contact being a
 //     physical limit (SynthesisOptions::stop_at_lip_contact).
@@ -287,6 +287,9 @@ class Synthesizer {
   std::array<double, kNumLabialParams> neutral_{};
   std::array<double, kNumLabialParams> rest_{};
   double pause_reach_s_ = 0.5;  // the reference set's training option (PauseAnchor)
+  // The set's LA references are virtual movements stopped at lip contact (its training option
+  // lip_contact): a closure's Eq. 2 target is then a limit.
+  bool virtual_closures_ = false;
   // A fallback sigmoid's rate and t0, learnt from the set's recorded references per parameter and
   // kind of transition (FallbackBucket).
   struct FallbackShape {

@@ -285,17 +285,18 @@ TEST_F(SynthesizerTest, LipContactStopsLaAtTheSpeakersClosure) {
   }
 }
 
-// The references into and out of /p/ aim 4.5 mm beyond contact (virtual, as training fits them).
-// With the speaker's closure, Eq. 2 takes it as a limit and leaves that depth: the closure is held
-// as recorded. Without a measured closure, /p/'s target (its trained mean, 0 mm) pulls the
-// sigmoids up by the depth, and the lips part sooner.
+// The references into and out of /p/ aim 4.5 mm beyond contact (virtual, as training with lip
+// contact fits them). For such a set, Eq. 2 takes the speaker's closure as a limit and leaves that
+// depth: the closure is held as recorded. For a set fitted as measured, /p/'s target (the closure)
+// pulls the sigmoids up by the depth, and the lips part sooner.
 TEST_F(SynthesizerTest, AClosuresTargetIsALimitTheVirtualMovementPasses) {
   AddSigmoid(LabialParam::kLA, "a p", 16.0, -4.0, 80.0, 0.0, 0.0, 0.0);
   AddSigmoid(LabialParam::kLA, "p a", -4.0, 16.0, 80.0, 0.0, 0.0, 0.0);
   const PhoneSequence phones = Phones({{"a", 0.15}, {"p", 0.12}, {"a", 0.15}});
-  const SynthesisResult pulled = Synthesizer(refset_, inventory_).Synthesize(phones);
   refset_.closure.la_mm = 0.5;
   refset_.closure.segments = 3;
+  const SynthesisResult pulled = Synthesizer(refset_, inventory_).Synthesize(phones);
+  refset_.metadata.training_options["lip_contact"] = "true";
   const SynthesisResult held = Synthesizer(refset_, inventory_).Synthesize(phones);
   for (const TransitionProvenance& t : held.transitions) {
     if (t.param == LabialParam::kLA) EXPECT_LT(std::abs(t.shift_mm), 0.1) << t.key;  // vowels only

@@ -91,8 +91,10 @@ struct TrainingOptions {
   // Lip contact: LA's sigmoids are fitted as the virtual movement that contact stops at the
   // speaker's closure (TransitionSamples::floor_mm; the closure measured from the same items,
   // MeasureClosure), so that a closure held after its phoneme and its late release are learnt.
-  // false: fitted to the stopped values as they are.
-  bool lip_contact = true;
+  // Off by default: on the 12-run matrix of three speaker models (70 training sentences each) it
+  // holds more closed frames on 11 runs at the same RMSE, but on the demo's 4 training sentences
+  // it is worse on both seeds (training/REFSET.md, "Lip contact").
+  bool lip_contact = false;
   bool use_st_on_pr = true;
   double st_on_pr_max_correlation = -0.3;
 

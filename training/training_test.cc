@@ -18,14 +18,16 @@ namespace {
 constexpr LabialParam LA = LabialParam::kLA, PR = LabialParam::kPR, ST = LabialParam::kST,
                       JA = LabialParam::kJA;
 
-// A small inventory built in code: vowels a i u y, consonants p k t.
-Inventory TestInventory() {
+// A small inventory built in code: vowels a i u y, consonants p k t; with `closed_p`, /p/'s LA
+// target is a closure (what measures the speaker's closure).
+Inventory TestInventory(bool closed_p = false) {
   Inventory inv;
   auto add = [&](const char* s, PhonemeClass cls, std::set<LabialParam> constrains) {
     Phoneme p;
     p.symbol = s;
     p.phoneme_class = cls;
     for (LabialParam q : constrains) p.prior[static_cast<int>(q)].constrains = true;
+    if (closed_p && p.symbol == "p") p.prior[static_cast<int>(LA)].target = TargetHint::kClosed;
     inv.Add(p);
   };
   add("a", PhonemeClass::kVowel, {LA, PR, ST, JA});
@@ -261,6 +263,43 @@ TEST(TrainReferenceSet, RecoversGeneratingSigmoids) {
   EXPECT_EQ(summary.vowel_items, 12u);
   EXPECT_NE(summary.BriefReport().find("PR:"), std::string::npos) << summary.BriefReport();
   EXPECT_EQ(set.metadata.training_options.at("fit.loss"), "huber");
+}
+
+// Lip contact: the corpus's lips stopped at 3 mm, 3 mm above where its LA into /p/ aims (0 mm).
+// Training measures that closure and fits LA as the movement stopped there: the reference into
+// /p/ keeps its aim beyond contact. Fitted as measured (lip_contact off), it ends at contact.
+TEST(TrainReferenceSet, MeasuresTheClosureAndFitsLaAsTheMovementStoppedThere) {
+  std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 17);
+  for (TrainingItem& item : items) {
+    for (Eigen::Index f = 0; f < item.params.values.rows(); ++f) {
+      double& la = item.params.values(f, 0);
+      if (std::isfinite(la)) la = std::max(la, 3.0);
+    }
+  }
+  TrainingOptions stopped;
+  stopped.lip_contact = true;
+  const TrainingOptions as_measured;  // the default
+  const Inventory inventory = TestInventory(/*closed_p=*/true);
+  const ReferenceSet a = TrainReferenceSet(items, inventory, stopped, Meta(), nullptr, nullptr);
+  const ReferenceSet b = TrainReferenceSet(items, inventory, as_measured, Meta(), nullptr, nullptr);
+  EXPECT_NEAR(a.closure.la_mm, 3.0, 1e-9);
+  EXPECT_GT(a.closure.segments, 0u);
+  EXPECT_EQ(a.metadata.training_options.at("lip_contact"), "true");
+  EXPECT_EQ(b.metadata.training_options.at("lip_contact"), "false");
+  const ReferenceSigmoid* virtual_ap = a.Find(LA, "a p");
+  const ReferenceSigmoid* measured_ap = b.Find(LA, "a p");
+  ASSERT_NE(virtual_ap, nullptr);
+  ASSERT_NE(measured_ap, nullptr);
+  EXPECT_NEAR(virtual_ap->vf, 0.0, 0.5);
+  EXPECT_GT(measured_ap->vf, 1.0);  // bent towards the plateau
+  EXPECT_LT(virtual_ap->rms_mm, measured_ap->rms_mm);
+  // The other parameters are not stopped: their references are the same.
+  const ReferenceSigmoid* iky_a = a.Find(PR, "i k y");
+  const ReferenceSigmoid* iky_b = b.Find(PR, "i k y");
+  ASSERT_NE(iky_a, nullptr);
+  ASSERT_NE(iky_b, nullptr);
+  EXPECT_EQ(iky_a->vf, iky_b->vf);
+  EXPECT_EQ(iky_a->c, iky_b->c);
 }
 
 // Trainings of the same items under other adopt thresholds share their fits through a

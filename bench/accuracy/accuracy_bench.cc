@@ -16,14 +16,15 @@
 //
 //   accuracy_bench [--models ta,ohman,gestural] [--strategies look_ahead,time_locked]
 //                  [--seeds 1,2] [--closures speaker|0|10,...] [--work DIR] [--out FILE.md]
-//                  [--labial PATH] [--reuse]
+//                  [--labial PATH] [--reuse] [--train-args ARGS]
 //
 // Speakers: ta is spk_lookahead (look-ahead) and spk_timelocked (time-locked), the shipped ta
 // speakers; ohman is spk_ohman and gestural spk_gestural, with --strategy for the time-locked
 // runs. --closures: the lip markers' distance at closure (`speaker`: the speaker file's). The
 // work folder (default: a temporary one, removed) keeps every run's corpus, reference set,
 // evaluation and the programs' outputs; with --reuse, a run whose `labial evaluate` output is
-// already there is read again instead of run (to rebuild the matrix).
+// already there is read again instead of run (to rebuild the matrix). --train-args: further
+// arguments of every `labial train` (e.g. "--lip-contact"), split at spaces by the shell.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -51,7 +52,8 @@ struct Options {
   fs::path work;
   fs::path out;
   std::string labial = LABIAL_PROGRAM;
-  bool reuse = false;  // a run whose evaluate.log is in the work folder is read, not run again
+  bool reuse = false;      // a run whose evaluate.log is in the work folder is read, not run again
+  std::string train_args;  // further arguments of `labial train` (e.g. --lip-contact)
 };
 
 std::vector<std::string> SplitList(const std::string& s) {
@@ -166,8 +168,8 @@ RunResult RunOne(const Options& o, const RunKey& k) {
   if (k.closure != "speaker") sim += " --closure-mm " + k.closure;
   const std::vector<std::pair<std::string, std::string>> steps = {
       {"simulate", sim},
-      {"train",
-       fmt::format("{} train {} --out {}", Quote(o.labial), Quote(manifest), Quote(refset))},
+      {"train", fmt::format("{} train {} --out {}{}", Quote(o.labial), Quote(manifest),
+                            Quote(refset), o.train_args.empty() ? "" : " " + o.train_args)},
       {"evaluate", fmt::format("{} evaluate --refset {} --manifest {} --split test --no-plots "
                                "--out {}",
                                Quote(o.labial), Quote(refset), Quote(manifest),
@@ -323,11 +325,13 @@ Options ParseOptions(int argc, char** argv) {
       o.labial = value();
     } else if (a == "--reuse") {
       o.reuse = true;
+    } else if (a == "--train-args") {
+      o.train_args = value();
     } else {
       std::fprintf(stderr,
                    "usage: accuracy_bench [--models ta,ohman,gestural] [--strategies "
                    "look_ahead,time_locked] [--seeds 1,2] [--closures speaker,0,10] [--work DIR] "
-                   "[--out FILE.md] [--labial PATH] [--reuse]\n");
+                   "[--out FILE.md] [--labial PATH] [--reuse] [--train-args \"--lip-contact\"]\n");
       std::exit(2);
     }
   }
