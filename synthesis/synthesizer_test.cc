@@ -299,7 +299,9 @@ TEST_F(SynthesizerTest, AClosuresTargetIsALimitTheVirtualMovementPasses) {
   refset_.metadata.training_options["lip_contact"] = "true";
   const SynthesisResult held = Synthesizer(refset_, inventory_).Synthesize(phones);
   for (const TransitionProvenance& t : held.transitions) {
-    if (t.param == LabialParam::kLA) EXPECT_LT(std::abs(t.shift_mm), 0.1) << t.key;  // vowels only
+    if (t.param == LabialParam::kLA) {
+      EXPECT_LT(std::abs(t.shift_mm), 0.1) << t.key;  // the vowels' pull only
+    }
   }
   double pulled_up = 0.0;
   for (const TransitionProvenance& t : pulled.transitions) {
