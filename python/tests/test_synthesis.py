@@ -180,8 +180,9 @@ def test_synthesize_releases_the_gil(refset_path, corpus):
     # One long call: the sentence 40 times over.
     phones = [(a + k * span, b + k * span, p) for k in range(40) for a, b, p in sentence]
     assert runs_beside(lambda: synthesizer.synthesize(phones))
-    # And the check tells: sorting a long list holds the GIL all along.
-    numbers = [float((k * 7919) % 1000003) for k in range(2_000_000)]
+    # And the check tells: sorting a long list holds the GIL all along (2 million numbers sorted
+    # in 0.18 s on an idle machine, under the 0.2 s that runs_beside needs; 6 million take longer).
+    numbers = [float((k * 7919) % 1000003) for k in range(6_000_000)]
     assert not runs_beside(lambda: sorted(numbers))
 
 
