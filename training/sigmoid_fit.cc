@@ -240,9 +240,8 @@ SigmoidFit FitSigmoid(const TransitionSamples& samples, double range_mm,
   if (flat) {
     // A flat transition at contact stays at the floor: nothing tells a depth beyond it.
     const double start[4] = {vi0, vf0, options.flat_c_per_s, 0.5 * (w0 + w1)};
-    solved =
-        Solve(t, v, start, true, 0, 0, 0, 0, loss_scale, -std::numeric_limits<double>::infinity(),
-              -std::numeric_limits<double>::infinity(), options);
+    constexpr double kNoFloor = -std::numeric_limits<double>::infinity();
+    solved = Solve(t, v, start, true, 0, 0, 0, 0, loss_scale, kNoFloor, kNoFloor, options);
   }
   fit.iterations = solved.iterations;
   fit.flat = flat;

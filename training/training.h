@@ -86,8 +86,6 @@ struct TrainingOptions {
   // The adopt threshold of one parameter (the per-parameter one when set).
   double AdoptSpreadPercent(LabialParam param) const;
   std::size_t min_occurrences = 3;
-  // ST on PR: used when enabled and the correlation r(ST, PR) <= this (stretching falls as
-  // protrusion rises).
   // Lip contact: LA's sigmoids are fitted as the virtual movement that contact stops at the
   // speaker's closure (TransitionSamples::floor_mm; the closure measured from the same items,
   // MeasureClosure), so that a closure held after its phoneme and its late release are learnt.
@@ -95,6 +93,8 @@ struct TrainingOptions {
   // holds more closed frames on 11 runs at the same RMSE, but on the demo's 4 training sentences
   // it is worse on both seeds (training/REFSET.md, "Lip contact").
   bool lip_contact = false;
+  // ST on PR: used when enabled and the correlation r(ST, PR) <= this (stretching falls as
+  // protrusion rises).
   bool use_st_on_pr = true;
   double st_on_pr_max_correlation = -0.3;
 
@@ -171,24 +171,25 @@ struct TrainingSummary {
   std::map<std::string, std::size_t> RejectionReasons(LabialParam param) const;
 };
 
-// Trains the reference set. `inventory` is that of the items' phones (core/phonetics); `metadata`
-// is copied into the set (training options are filled in here). Throws DataError naming the item
-// for an item whose phones use a symbol missing from the inventory, whose tracks have no frames or
-// a non-positive rate, or when no item is left to train on. `progress` may be null.
 // The speaker's closure (ReferenceSet::closure) measured on `items`: the median over the segments
 // of the phonemes whose prior target on LA is a closure of the lowest LA in the segment.
 ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
                               const Inventory& inventory);
 
+// Trains the reference set. `inventory` is that of the items' phones (core/phonetics); `metadata`
+// is copied into the set (training options are filled in here). Throws DataError naming the item
+// for an item whose phones use a symbol missing from the inventory, whose tracks have no frames or
+// a non-positive rate, or when no item is left to train on. `progress` may be null. The set's
+// closure is measured on the items it trains on (MeasureClosure).
 ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& items, const Inventory& inventory,
                                const TrainingOptions& options, const ReferenceSetMetadata& metadata,
                                Progress* progress, TrainingSummary* summary);
 
 // Sigmoid fits kept between trainings of the same items under other options (the adopt
 // candidates of a cross-validation): a fit depends only on the item, the parameter, the
-// transition's window, the parameter's range and the fit options, so a training that meets the
-// same transition takes the kept fit, the very one it would compute. Thread-safe. A cache serves
-// one set of items and one FitOptions: make a new one otherwise.
+// transition's window, the parameter's range, its floor (lip contact) and the fit options, so a
+// training that meets the same transition takes the kept fit, the very one it would compute.
+// Thread-safe. A cache serves one set of items and one FitOptions: make a new one otherwise.
 class SigmoidFitCache {
  public:
   struct Key {

@@ -331,7 +331,7 @@ Options ParseOptions(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: accuracy_bench [--models ta,ohman,gestural] [--strategies "
                    "look_ahead,time_locked] [--seeds 1,2] [--closures speaker,0,10] [--work DIR] "
-                   "[--out FILE.md] [--labial PATH] [--reuse] [--train-args \"--lip-contact\"]\n");
+                   "[--out FILE.md] [--labial PATH] [--reuse] [--train-args ARGS]\n");
       std::exit(2);
     }
   }
