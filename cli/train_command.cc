@@ -80,6 +80,17 @@ void ShowModels(const ReferenceSet& set) {
     std::printf("closure:  LA %.2f mm (median lowest LA over %zu training bilabial segments)\n",
                 set.closure.la_mm, set.closure.segments);
   }
+  const ContactTiming& contact = set.closure.timing;
+  if (!contact.empty() && contact.onset.count("*") && contact.release.count("*")) {
+    const ContactTiming::Median& on = contact.onset.at("*");
+    const ContactTiming::Median& off = contact.release.at("*");
+    std::printf(
+        "contact:  the lips meet %+.0f ms from a bilabial's start and part %+.0f ms from its end "
+        "(medians over %zu bilabials; by neighbour: %zu onset, %zu release keys); they close at "
+        "up to %.0f mm/s and open at up to %.0f mm/s\n",
+        1000.0 * on.s, 1000.0 * off.s, on.count, contact.onset.size(), contact.release.size(),
+        contact.closing_mm_per_s, contact.opening_mm_per_s);
+  }
   std::printf("auto:     %s\n", AutoDescription(set).c_str());
   if (!set.choice.decided) return;
   std::printf("          %s\n  %-4s %9s %10s %8s %6s   %s\n", set.choice.method.c_str(), "",

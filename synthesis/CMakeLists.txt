@@ -5,6 +5,7 @@ labial_add_library(NAME labial_synthesis
   SRCS
     amplitude_adaptation.h amplitude_adaptation.cc
     pchip.h pchip.cc
+    lip_contact.h lip_contact.cc
     synthesizer.h synthesizer.cc
     incremental.h incremental.cc
     live_stream.h live_stream.cc

@@ -618,9 +618,9 @@ SynthesisResult PredictItem(const ItemPredictors& m, const EvaluationSummary& su
       s[kBaseline].tracks =
           m.predictor.Predict(SynthesisModel::kDominance, item.phones, t0, n, rate);
     } else {
-      // Fitted here: stopped at lip contact as the reference set's models are (ModelPredictor).
+      // Fitted here: at lip contact as the reference set's models are (ModelPredictor).
       s[kBaseline].tracks = m.fitted_baseline.Predict(item.phones, t0, n, rate);
-      StopAtLipContact(m.refset.closure, &s[kBaseline].tracks);
+      ApplyLipContact(m.refset.closure, item.phones, m.inventory, &s[kBaseline].tracks);
     }
   }
   if (summary.has_window) {

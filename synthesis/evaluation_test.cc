@@ -218,8 +218,9 @@ TEST(Evaluation, EveryStoredModelSideBySide) {
 }
 
 // Lip contact is a physical limit for every model, not only the paper's: what the dominance and
-// window models predict below the speaker's closure is stopped there, wherever they predict
-// (ModelPredictor, the live stream, model selection's folds), and nothing else changes.
+// window models predict below the speaker's closure is stopped there, and while the lips are in
+// contact around a bilabial (the timing training measured) LA is at the closure, wherever they
+// predict (ModelPredictor, the live stream, model selection's folds); nothing else changes.
 TEST(ModelPredictor, EveryModelStopsLaAtTheSpeakersClosure) {
   const Inventory inventory = Inventory::Load("fr");
   std::vector<TrainingItem> items;
@@ -229,26 +230,56 @@ TEST(ModelPredictor, EveryModelStopsLaAtTheSpeakersClosure) {
   const ModelPredictor predictor(refset, inventory);
   const CohenMassaroModel dominance = CohenMassaroModel::FromData(refset.dominance);
   const WindowModel window(refset.window, inventory);
+  ASSERT_FALSE(refset.closure.timing.empty());
+  const ContactTiming& timing = refset.closure.timing;
+  ASSERT_TRUE(std::isfinite(timing.closing_mm_per_s) && std::isfinite(timing.opening_mm_per_s));
   double raw_min = 1e300;
+  std::size_t free = 0, in_contact = 0, opened = 0, bounded = 0;
   for (const TrainingItem& item : items) {
     const ParamTracks& m = item.params;
     const std::size_t n = m.num_frames();
+    const std::vector<ContactHold> holds = ContactHolds(refset.closure, item.phones, inventory);
     for (SynthesisModel model : {SynthesisModel::kDominance, SynthesisModel::kWindow}) {
       const ParamTracks raw = model == SynthesisModel::kDominance
                                   ? dominance.Predict(item.phones, m.start_s, n, m.rate_hz)
                                   : window.Predict(item.phones, m.start_s, n, m.rate_hz);
       const ParamTracks held = predictor.Predict(model, item.phones, m.start_s, n, m.rate_hz);
+      double raw_speed = 0.0, held_speed = 0.0;
       for (std::size_t f = 0; f < n; ++f) {
         const Eigen::Index i = static_cast<Eigen::Index>(f);
-        raw_min = std::min(raw_min, raw.values(i, 0));
-        EXPECT_GE(held.values(i, 0), closure) << SynthesisModelName(model) << " " << item.id;
-        EXPECT_EQ(held.values(i, 0), std::max(raw.values(i, 0), closure));
+        const double opening = ContactOpening(holds, held.time(f));
+        const double r = raw.values(i, 0), h = held.values(i, 0);
+        raw_min = std::min(raw_min, r);
+        EXPECT_GE(h, closure) << SynthesisModelName(model) << " " << item.id;
+        if (!std::isfinite(opening)) {
+          EXPECT_EQ(h, std::max(r, closure));
+          ++free;
+        } else if (opening == 0.0) {
+          EXPECT_EQ(h, closure);
+          ++in_contact;
+          opened += r > closure + 0.5;
+        } else {
+          EXPECT_EQ(h, std::clamp(r, closure, closure + opening));
+          bounded += r > closure + opening;
+        }
+        if (f > 0) {
+          raw_speed = std::max(raw_speed, std::abs(r - raw.values(i - 1, 0)) * m.rate_hz);
+          held_speed = std::max(held_speed, std::abs(h - held.values(i - 1, 0)) * m.rate_hz);
+        }
         for (int p = 1; p < kNumLabialParams; ++p) EXPECT_EQ(held.values(i, p), raw.values(i, p));
       }
+      // No snap: the lips move no faster than the model or the speaker's own lips.
+      EXPECT_LE(held_speed,
+                std::max({raw_speed, timing.closing_mm_per_s, timing.opening_mm_per_s}) + 1e-9);
     }
   }
-  // The models do predict beyond contact here, so the limit is exercised.
+  // The models do predict beyond contact here, open the lips during some contacts and faster
+  // than the speaker around them, so every rule is exercised.
   EXPECT_LT(raw_min, closure - 0.1);
+  EXPECT_GT(free, 100u);
+  EXPECT_GT(in_contact, 20u);
+  EXPECT_GT(opened, 0u);
+  EXPECT_GT(bounded, 0u);
   // Without a measured closure, nothing is changed; a missing frame stays missing.
   ParamTracks t;
   t.rate_hz = 100;

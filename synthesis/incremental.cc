@@ -53,6 +53,17 @@ IncrementalSynthesizer::IncrementalSynthesizer(const Synthesizer& synthesizer,
   const ReferenceSet& set = synthesizer.reference_set();
   models_ = predictor_.Resolve(request);
   if (Uses(SynthesisModel::kDominance)) dominance_reach_s_ = set.dominance.window_s;
+  if (!set.closure.timing.empty() && set.ranges[0].available) {
+    // A contact's bound reaches (the largest opening LA can have) / closing speed before it (and
+    // as far after it at the opening speed); the largest opening is taken as twice the range.
+    const ContactTiming& t = set.closure.timing;
+    double earliest = 0.0;
+    for (const auto* table : {&t.onset, &t.release}) {
+      for (const auto& [key, m] : *table) earliest = std::min(earliest, m.s);
+    }
+    const double span = 2.0 * (set.ranges[0].max_mm - set.ranges[0].min_mm);
+    contact_reach_s_ = -earliest + span / std::min(t.closing_mm_per_s, t.opening_mm_per_s);
+  }
   if (Uses(SynthesisModel::kWindow)) {
     for (int p = 0; p < kNumLabialParams; ++p) {
       const WindowParamModel& m = set.window.params[p];
@@ -89,9 +100,9 @@ void IncrementalSynthesizer::Push(const Phone& phone) {
     std::size_t& first = first_constraining_[static_cast<int>(param)];
     if (first == kNone && Constrains(phone, param)) first = k;
   }
-  if (Uses(SynthesisModel::kDominance) || Uses(SynthesisModel::kWindow)) {
-    // As ScalePhones (which SynthesizeWithModel applies for these models): unchanged at speech
-    // rate 1, else scaled about the first phone's start.
+  {
+    // As ScalePhones (which SynthesizeWithModel applies for the other models and for lip contact):
+    // unchanged at speech rate 1, else scaled about the first phone's start.
     Phone scaled = phone;
     const double rate = synthesizer_.options().speech_rate;
     if (rate != 1.0) {
@@ -150,6 +161,9 @@ double IncrementalSynthesizer::FinalUntil() const {
   if (Uses(SynthesisModel::kWindow)) {
     until = std::min(until, EarliestNextStart() - window_reach_s_ - kMarginS);
   }
+  // Lip contact: a phone pushed later moves the release of a bilabial before it, or starts a
+  // contact of its own, at most contact_reach_s_ before its start, with what that bounds.
+  until = std::min(until, EarliestNextStart() - contact_reach_s_ - kMarginS);
   return until;
 }
 
@@ -256,8 +270,11 @@ void IncrementalSynthesizer::Frames(std::size_t a, std::size_t na, std::size_t b
   }
   *first = na > 0 ? ComposeTracks(models_, one_of) : NoFrames(rate_hz);
   *second = nb > 0 ? ComposeTracks(models_, two_of) : NoFrames(rate_hz);
-  StopAtLipContact(predictor_.closure(), first);
-  StopAtLipContact(predictor_.closure(), second);
+  // Lip contact once, on the blends, as SynthesizeWithModel applies it (its paper-alone LA is at
+  // contact by the same rule, on the same scaled phones).
+  const PhoneSequence scaled{phones_.language, scaled_};
+  ApplyLipContactOnGrid(predictor_.closure(), scaled, inventory_, origin, a, first);
+  ApplyLipContactOnGrid(predictor_.closure(), scaled, inventory_, origin, b, second);
 }
 
 ParamTracks IncrementalSynthesizer::PaperFrames(std::size_t first, std::size_t count) const {

@@ -124,9 +124,11 @@ class IncrementalSynthesizer {
   double dominance_reach_s_ = 0.0;  // window_s
   double window_reach_s_ = 0.0;     // max (K + L) step over the parameters that use it
   int window_all_steps_ = 0;        // max K + L over every fitted parameter (what Predict reads)
-  PhoneSequence phones_;            // as pushed
-  std::vector<Phone> scaled_;       // on the output clock (speech rate), for the other models
-  std::vector<double> centres_;     // of scaled_
+  // How long before a phone's start lip contact may change a frame, s (ContactTiming).
+  double contact_reach_s_ = 0.0;
+  PhoneSequence phones_;         // as pushed
+  std::vector<Phone> scaled_;    // on the output clock (speech rate), for the other models
+  std::vector<double> centres_;  // of scaled_
   static constexpr std::size_t kNone = static_cast<std::size_t>(-1);
   std::size_t first_phoneme_ = kNone;
   // Per parameter the first phone that constrains it (the paper's Tail).

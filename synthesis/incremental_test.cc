@@ -34,6 +34,9 @@ Inventory* IncrementalTest::inventory_ = nullptr;
 ReferenceSet* IncrementalTest::refset_ = nullptr;
 
 TEST_F(IncrementalTest, EqualsOfflineOnceLookaheadReachesThePhraseEnd) {
+  // The set knows its speaker's lip contact, so that the sentence's bilabials are held at contact
+  // in both syntheses.
+  ASSERT_FALSE(refset_->closure.timing.empty());
   const Synthesizer synth(*refset_, *inventory_);
   const PhoneSequence seq = Sentence();
   const SynthesisResult offline = synth.Synthesize(seq);

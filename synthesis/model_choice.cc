@@ -107,7 +107,11 @@ ParamTracks ModelPredictor::PredictFrames(SynthesisModel model, const PhoneSeque
                                           double start_s, std::size_t first_frame,
                                           std::size_t num_frames, double rate_hz) const {
   ParamTracks tracks = VirtualFrames(model, phones, start_s, first_frame, num_frames, rate_hz);
-  StopAtLipContact(set_.closure, &tracks);
+  // On the model's clock: the paper's model applies the speech rate.
+  ApplyLipContactOnGrid(
+      set_.closure,
+      model == SynthesisModel::kPaper ? ScalePhones(phones, synthesis_.speech_rate) : phones,
+      inventory_, start_s, first_frame, &tracks);
   return tracks;
 }
 
@@ -145,17 +149,11 @@ ParamTracks ModelPredictor::Predict(ModelRequest request, const PhoneSequence& p
     pointers[mi] = &tracks[mi];
   }
   ParamTracks out = ComposeTracks(mix, pointers);
-  StopAtLipContact(set_.closure, &out);
+  ApplyLipContact(
+      set_.closure,
+      mix.Uses(SynthesisModel::kPaper) ? ScalePhones(phones, synthesis_.speech_rate) : phones,
+      inventory_, &out);
   return out;
-}
-
-void StopAtLipContact(const ClosureMeasure& closure, ParamTracks* tracks) {
-  const int la = static_cast<int>(LabialParam::kLA);
-  if (!std::isfinite(closure.la_mm) || !tracks->available[la]) return;
-  for (Eigen::Index f = 0; f < tracks->values.rows(); ++f) {
-    double& v = tracks->values(f, la);
-    if (v < closure.la_mm) v = closure.la_mm;  // NaN (no prediction) stays NaN
-  }
 }
 
 ParamTracks ComposeTracks(const ModelMix& mix,
@@ -192,17 +190,6 @@ ParamTracks ComposeTracks(const ModelMix& mix,
   return out;
 }
 
-PhoneSequence ScalePhones(const PhoneSequence& phones, double speech_rate) {
-  PhoneSequence out = phones;
-  if (phones.phones.empty() || speech_rate == 1.0) return out;
-  const double origin = phones.phones.front().start_s;
-  for (Phone& p : out.phones) {
-    p.start_s = origin + (p.start_s - origin) / speech_rate;
-    p.end_s = origin + (p.end_s - origin) / speech_rate;
-  }
-  return out;
-}
-
 ParamTracks SynthesizeWithModel(const ModelPredictor& predictor, ModelRequest request,
                                 const SynthesisOptions& options, const PhoneSequence& phones,
                                 const SynthesisResult& paper, std::string* description) {
@@ -212,8 +199,8 @@ ParamTracks SynthesizeWithModel(const ModelPredictor& predictor, ModelRequest re
   std::array<const ParamTracks*, kNumSynthesisModels> tracks{};
   const std::size_t n = paper.tracks.num_frames();
   const double start = paper.tracks.start_s, rate = paper.tracks.rate_hz;
-  // The paper's tracks stopped at contact serve wherever they are not blended on LA (stopping
-  // touches LA only, and stopping twice is stopping once).
+  // The paper's tracks, at lip contact already, serve wherever they are not blended on LA
+  // (contact touches LA only, and applying it twice is applying it once).
   const double paper_la = mix.weight[static_cast<int>(LabialParam::kLA)][0];
   if (paper_la > 0.0 && paper_la < 1.0) {
     others[0] = predictor.VirtualFrames(SynthesisModel::kPaper, phones, start, 0, n, rate);
@@ -229,7 +216,7 @@ ParamTracks SynthesizeWithModel(const ModelPredictor& predictor, ModelRequest re
     tracks[mi] = &others[mi];
   }
   ParamTracks out = ComposeTracks(mix, tracks);
-  StopAtLipContact(predictor.closure(), &out);
+  ApplyLipContact(predictor.closure(), scaled, predictor.inventory(), &out);
   return out;
 }
 

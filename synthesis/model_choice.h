@@ -16,6 +16,7 @@
 #include "core/phonetics/inventory.h"
 #include "core/tracks.h"
 #include "synthesis/cohen_massaro.h"
+#include "synthesis/lip_contact.h"
 #include "synthesis/synthesizer.h"
 #include "synthesis/window_model.h"
 #include "training/reference_set.h"
@@ -41,6 +42,7 @@ class ModelPredictor {
   bool Has(SynthesisModel model) const;
   // The speaker's closure, where every model's LA stops (ReferenceSet::closure).
   const ClosureMeasure& closure() const { return set_.closure; }
+  const Inventory& inventory() const { return inventory_; }
   // The models of each parameter under `request`, with their weights: a single model with weight
   // 1, or auto's mix (the set's ModelChoice; the paper's model where none was decided). Throws
   // UsageError naming the model when the set does not hold it.
@@ -53,7 +55,7 @@ class ModelPredictor {
                       std::size_t num_frames, double rate_hz) const;
   // Frames first_frame .. first_frame + num_frames - 1 of that grid, the values Predict gives
   // them bit for bit, at the cost of those frames (the live stream, synthesis/incremental.h).
-  // Every model's LA stops at lip contact: StopAtLipContact of VirtualFrames.
+  // Every model's LA meets lip contact: ApplyLipContact of VirtualFrames.
   ParamTracks PredictFrames(SynthesisModel model, const PhoneSequence& phones, double start_s,
                             std::size_t first_frame, std::size_t num_frames, double rate_hz) const;
   // The same frames with LA not stopped at lip contact (the model's virtual trajectory, whose
@@ -61,7 +63,7 @@ class ModelPredictor {
   ParamTracks VirtualFrames(SynthesisModel model, const PhoneSequence& phones, double start_s,
                             std::size_t first_frame, std::size_t num_frames, double rate_hz) const;
   // The request's tracks: each parameter the weighted sum of its resolved models' virtual values,
-  // LA then stopped at lip contact (for a single model: PredictFrames' values exactly).
+  // LA then at lip contact (ApplyLipContact) (for a single model: PredictFrames' values exactly).
   ParamTracks Predict(ModelRequest request, const PhoneSequence& phones, double start_s,
                       std::size_t num_frames, double rate_hz) const;
 
@@ -73,21 +75,12 @@ class ModelPredictor {
   std::unique_ptr<WindowModel> window_;
 };
 
-// Lip contact as a physical limit, on every model's output and on auto's blends: LA never below
-// the speaker's closure measured in training (`closure.la_mm`; nothing when it is not measured).
-// The paper's synthesizer applies the same rule to its frames (SynthesisOptions::
-// stop_at_lip_contact).
-void StopAtLipContact(const ClosureMeasure& closure, ParamTracks* tracks);
-
 // Each parameter's column: the weighted sum of its models' columns (tracks[SynthesisModel], same
 // grid; a model of weight 0 is not read, one of weight 1 alone is copied exactly). Nothing is
-// stopped at lip contact here: give virtual tracks and stop the result (StopAtLipContact).
+// stopped at lip contact here: give virtual tracks and apply contact to the result
+// (ApplyLipContact).
 ParamTracks ComposeTracks(const ModelMix& mix,
                           const std::array<const ParamTracks*, kNumSynthesisModels>& tracks);
-
-// The phones with their times scaled about the first phone's start by 1 / speech_rate (as the
-// paper's synthesizer does), for the models that take times as given.
-PhoneSequence ScalePhones(const PhoneSequence& phones, double speech_rate);
 
 // What `labial synth --model` writes: the tracks of `request` (ModelPredictor::Predict's rule), on
 // the grid of the paper's synthesis `paper` of `phones` (the paper's tracks as they are where that

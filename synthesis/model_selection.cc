@@ -386,9 +386,9 @@ FoldJobResult RunFoldJob(const SelectionContext& cx, std::size_t job, SigmoidFit
       const ParamTracks& m = held_out[i]->params;
       ParamTracks predicted =
           dominance.Predict(held_out[i]->phones, m.start_s, m.num_frames(), m.rate_hz);
-      // Its virtual LA for auto's weights, its LA stopped at contact for its own error.
+      // Its virtual LA for auto's weights, its LA at contact for its own error.
       result.dominance_held_out.emplace_back(held_out_index[i], predicted);
-      StopAtLipContact(set.closure, &predicted);
+      ApplyLipContact(set.closure, held_out[i]->phones, cx.inventory, &predicted);
       AddTracks(predicted, m, &result.dominance);
     }
   }
@@ -594,10 +594,10 @@ double BlendedValue(const StackFrame& f, const Eigen::VectorXd& w) {
   return v;
 }
 
-// Stop(x . w), Stop(v) = max(v, contact).
+// Stop(x . w), Stop(v) = ContactValue(v, contact, opening).
 double StackedValue(const StackFrame& f, const Eigen::VectorXd& w) {
   const double v = BlendedValue(f, w);
-  return std::isfinite(f.contact) && v < f.contact ? f.contact : v;
+  return std::isfinite(f.contact) ? ContactValue(v, f.contact, f.opening) : v;
 }
 
 StackScore ScoreStack(const std::vector<StackFrame>& frames,
@@ -651,8 +651,9 @@ Eigen::VectorXd FitStackWeights(const std::vector<StackFrame>& frames,
     consider(w);
     bool changed = false;
     for (std::size_t j = 0; j < frames.size(); ++j) {
-      const bool now =
-          std::isfinite(frames[j].contact) && BlendedValue(frames[j], w) <= frames[j].contact;
+      const StackFrame& f = frames[j];
+      const double v = BlendedValue(f, w);
+      const bool now = std::isfinite(f.contact) && (v <= f.contact || v >= f.contact + f.opening);
       changed = changed || now != stopped[j];
       stopped[j] = now;
     }
@@ -693,15 +694,20 @@ void StackInputs(const SelectionContext& cx, const CrossValidation& cv,
     const int fold = cx.folds.fold_of[item];
     if (fold < 0) continue;
     const ParamTracks& measured = items[item]->params;
-    const double contact = p == static_cast<int>(LabialParam::kLA)
-                               ? cv.sets[0][static_cast<std::size_t>(fold)].closure.la_mm
-                               : kNaN;
+    const ClosureMeasure& closure = cv.sets[0][static_cast<std::size_t>(fold)].closure;
+    const double contact = p == static_cast<int>(LabialParam::kLA) ? closure.la_mm : kNaN;
+    const std::vector<ContactHold> holds =
+        std::isfinite(contact) ? ContactHolds(closure, items[item]->phones, cx.inventory)
+                               : std::vector<ContactHold>();
     std::vector<double> times;  // of the item's frames in *frames
     const std::size_t first = frames->size();
     for (Eigen::Index f = 0; f < measured.values.rows(); ++f) {
       StackFrame frame;
       frame.y = measured.values(f, p);
       frame.contact = contact;
+      if (!holds.empty()) {
+        frame.opening = ContactOpening(holds, measured.time(static_cast<std::size_t>(f)));
+      }
       bool ok = measured.available[p] && std::isfinite(frame.y);
       for (std::size_t i = 0; ok && i < models.size(); ++i) {
         const ParamTracks& t = (*held_out[models[i]])[item];

@@ -120,12 +120,14 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& items,
                                      ModelSelectionSummary* summary);
 
 // One held-out frame of one parameter, for auto's weights: the models' virtual predictions (LA
-// not stopped at lip contact; the first k entries used), the measured value, and where the
-// blend stops (the fold's lip contact for LA; NaN: nowhere).
+// not at lip contact; the first k entries used), the measured value, and where the blend meets
+// contact (the fold's closure for LA; NaN: nowhere) with the most it may open there
+// (ContactOpening of the fold's contact timing; +infinity: unbounded).
 struct StackFrame {
   std::array<double, kNumSynthesisModels> x{};
   double y = 0.0;
   double contact = std::numeric_limits<double>::quiet_NaN();
+  double opening = std::numeric_limits<double>::infinity();
 };
 
 // A held-out bilabial (a phoneme whose prior LA target is a closure): its frames, [begin, end) in
@@ -135,14 +137,15 @@ struct StackClosure {
 };
 
 // Auto's weights of one parameter over k <= kNumSynthesisModels models: on the simplex, the best
-// for the blend Stop(x . w), Stop(v) = max(v, contact): most bilabials whose lowest stopped value
-// is within `tolerance` of contact (closure is salient: a blend must not open lips that one of
-// its models closes), then least sum of (Stop(x . w) - y)^2. Without a contact (PR, ST, JA) it is
-// the least squares over the simplex, exact (SimplexLeastSquares). With one (LA), frames whose
-// blend is stopped have an error the weights do not change, locally: the least squares is solved
-// again without them until that set no longer changes (at most 20 times); these, the k single
-// models and the simplex grid of step 1/20 are the candidates. So the result is never worse, on
-// these frames, than the best single model (also stopped at contact).
+// for the blend Stop(x . w), Stop(v) = ContactValue(v, contact, opening) (lip_contact.h: v
+// between contact and contact + opening): most bilabials whose lowest stopped value is within
+// `tolerance` of contact (closure is salient: a blend must not open lips that one of its models
+// closes), then least sum of (Stop(x . w) - y)^2. Without a contact (PR, ST, JA) it is the least
+// squares over the simplex, exact (SimplexLeastSquares). With one (LA), frames whose blend is
+// bounded have an error the weights do not change, locally: the least squares is solved again
+// without them until that set no longer changes (at most 20 times); these, the k single models
+// and the simplex grid of step 1/20 are the candidates. So the result is never worse, on these
+// frames, than the best single model (also at contact).
 Eigen::VectorXd FitStackWeights(const std::vector<StackFrame>& frames,
                                 const std::vector<StackClosure>& closures, double tolerance,
                                 Eigen::Index k);

@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/numerics/simplex_least_squares.h"
+#include "synthesis/lip_contact.h"
 #include "synthesis/pchip.h"
 
 namespace labial {
@@ -810,7 +811,8 @@ std::vector<double> Synthesizer::JunctionBlends(const std::vector<Piece>& pieces
 
 // One parameter: its transitions (steps 2-4), the amplitude adaptation (step 5), the concatenated
 // curve sampled at the knots and interpolated on the grid (step 6).
-void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline, double grid_start_s,
+void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
+                                  const std::vector<ContactHold>& holds, double grid_start_s,
                                   std::size_t first_frame, std::size_t num_frames,
                                   SynthesisResult* result) const {
   const int pi = static_cast<int>(param);
@@ -870,15 +872,17 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline, d
   const UniformPchip spline(static_cast<double>(first_knot) * h, h,
                             static_cast<std::size_t>(window_knot - first_knot),
                             std::move(knot_values));
-  // Lip contact is a physical limit: LA never below the speaker's closure (measured in training).
-  // Sigmoids into a closure may carry asymptotes beyond contact (a virtual target), and the
-  // amplitude adaptation may shift them further: the lips stop where they meet, frame by frame
-  // (StopAtLipContact's rule, so that every model and auto's blends stop alike).
+  // Lip contact is a physical limit: LA never below the speaker's closure (measured in training),
+  // and at it while the lips are in contact around a bilabial. Sigmoids into a closure may carry
+  // asymptotes beyond contact (a virtual target), and the amplitude adaptation may shift them
+  // further: the lips stop where they meet, frame by frame (ApplyLipContact's rule, so that every
+  // model and auto's blends meet alike).
   const double contact =
       param == LabialParam::kLA && options_.stop_at_lip_contact ? refset_.closure.la_mm : kNaN;
   for (std::size_t f = first_frame; f < grid_frames; ++f) {
-    double v = spline.Evaluate(grid_start_s + static_cast<double>(f) / options_.rate_hz);
-    if (Finite(contact) && v < contact) v = contact;
+    const double t = grid_start_s + static_cast<double>(f) / options_.rate_hz;
+    double v = spline.Evaluate(t);
+    if (Finite(contact)) v = ContactValue(v, contact, ContactOpening(holds, t));
     result->tracks.values(static_cast<Eigen::Index>(f - first_frame), pi) = v;
   }
 }
@@ -895,6 +899,12 @@ SynthesisResult Synthesizer::SynthesizeGridFrames(const PhoneSequence& input, do
   const double grid_end_s =
       grid_start_s + static_cast<double>(first_frame + num_frames - 1) / options_.rate_hz;
   const Timeline timeline = MakeTimeline(input, grid_start_s, grid_end_s);
+  // The lips' contact around the bilabials, on the output clock as ScalePhones puts the phones
+  // (so that auto's blends and the live stream place it alike).
+  const std::vector<ContactHold> holds =
+      options_.stop_at_lip_contact
+          ? ContactHolds(refset_.closure, ScalePhones(input, options_.speech_rate), inventory_)
+          : std::vector<ContactHold>();
 
   SynthesisResult result;
   result.units = Segment(PhoneSequence{input.language, timeline.phones});
@@ -914,9 +924,20 @@ SynthesisResult Synthesizer::SynthesizeGridFrames(const PhoneSequence& input, do
       tracks.available[static_cast<int>(param)] = false;
       continue;
     }
-    SynthesizeParam(param, timeline, grid_start_s, first_frame, num_frames, &result);
+    SynthesizeParam(param, timeline, holds, grid_start_s, first_frame, num_frames, &result);
   }
   return result;
+}
+
+PhoneSequence ScalePhones(const PhoneSequence& phones, double speech_rate) {
+  PhoneSequence out = phones;
+  if (phones.phones.empty() || speech_rate == 1.0) return out;
+  const double origin = phones.phones.front().start_s;
+  for (Phone& p : out.phones) {
+    p.start_s = origin + (p.start_s - origin) / speech_rate;
+    p.end_s = origin + (p.end_s - origin) / speech_rate;
+  }
+  return out;
 }
 
 }  // namespace labial

@@ -41,6 +41,7 @@
 #include "core/phonetics/inventory.h"
 #include "core/tracks.h"
 #include "synthesis/amplitude_adaptation.h"
+#include "synthesis/lip_contact.h"
 #include "training/reference_set.h"
 #include "training/training.h"
 
@@ -254,7 +255,8 @@ class Synthesizer {
   // The steps of SynthesizeOnGrid, in order.
   void CheckPhones(const std::vector<Phone>& phones) const;
   Timeline MakeTimeline(const PhoneSequence& input, double grid_start_s, double grid_end_s) const;
-  void SynthesizeParam(LabialParam param, const Timeline& timeline, double grid_start_s,
+  void SynthesizeParam(LabialParam param, const Timeline& timeline,
+                       const std::vector<ContactHold>& holds, double grid_start_s,
                        std::size_t first_frame, std::size_t num_frames,
                        SynthesisResult* result) const;
   std::vector<std::size_t> TransitionNodes(const std::vector<Phone>& phones,
@@ -301,6 +303,10 @@ class Synthesizer {
   static int FallbackBucket(const ReferenceKey& key);
   std::array<std::array<FallbackShape, kFallbackBuckets>, kNumLabialParams> fallback_{};
 };
+
+// The phones with their times scaled about the first phone's start by 1 / speech_rate (as the
+// paper's synthesizer does), for the models that take times as given.
+PhoneSequence ScalePhones(const PhoneSequence& phones, double speech_rate);
 
 }  // namespace labial
 

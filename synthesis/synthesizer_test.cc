@@ -317,6 +317,57 @@ TEST_F(SynthesizerTest, AClosuresTargetIsALimitTheVirtualMovementPasses) {
   EXPECT_GT(closed(held.tracks, 0.5), closed(pulled.tracks, 0.5));
 }
 
+// The lips meet for the time training measured around a bilabial: here from 20 ms before /p/
+// starts to 30 ms after it ends (by its neighbours' classes), when the sigmoids alone would only
+// touch the closure at the centre of /p/. Around the contact LA approaches and leaves the closure
+// no faster than the speaker's lips (200 and 150 mm/s here); the other parameters and the frames
+// far from it do not change.
+TEST_F(SynthesizerTest, TheLipsMeetForTheContactTimingTrainingMeasured) {
+  AddSigmoid(LabialParam::kLA, "a p", 16.0, 0.5, 40.0, 0.0, 0.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "p a", 0.5, 16.0, 40.0, 0.0, 0.0, 0.0);
+  const PhoneSequence phones = Phones({{"a", 0.2}, {"p", 0.1}, {"a", 0.2}});
+  refset_.closure.la_mm = 0.5;
+  refset_.closure.segments = 3;
+  const SynthesisResult free = Synthesizer(refset_, inventory_).Synthesize(phones);
+  ContactTiming& timing = refset_.closure.timing;
+  timing.onset = {{"*", {-0.01, 3}}, {"*vowel", {-0.02, 3}}};
+  timing.release = {{"*", {0.0, 3}}, {"*vowel", {0.03, 3}}};
+  timing.closing_mm_per_s = 200.0;
+  timing.opening_mm_per_s = 150.0;
+  const SynthesisResult met = Synthesizer(refset_, inventory_).Synthesize(phones);
+  const double from = phones.phones[1].start_s - 0.02, to = phones.phones[1].end_s + 0.03;
+  const ParamTracks& a = free.tracks;
+  const ParamTracks& b = met.tracks;
+  ASSERT_EQ(a.num_frames(), b.num_frames());
+  std::size_t held = 0, opened = 0, slowed = 0, unchanged = 0;
+  double speed_a = 0.0, speed_b = 0.0;
+  for (std::size_t f = 0; f < b.num_frames(); ++f) {
+    const Eigen::Index i = static_cast<Eigen::Index>(f);
+    const double t = b.time(f), va = a.values(i, 0), vb = b.values(i, 0);
+    if (t >= from && t <= to) {
+      EXPECT_EQ(vb, 0.5) << t;
+      ++held;
+      opened += va > 1.5;
+    } else {
+      const double bound = 0.5 + (t < from ? 200.0 * (from - t) : 150.0 * (t - to));
+      EXPECT_EQ(vb, std::min(va, bound)) << t;
+      slowed += va > bound;
+      unchanged += vb == va;
+    }
+    for (int p = 1; p < kNumLabialParams; ++p) EXPECT_EQ(b.values(i, p), a.values(i, p));
+    if (f > 0) {
+      speed_a = std::max(speed_a, std::abs(va - a.values(i - 1, 0)) * 120.0);
+      speed_b = std::max(speed_b, std::abs(vb - b.values(i - 1, 0)) * 120.0);
+    }
+  }
+  EXPECT_GE(held, 17u);   // 150 ms at 120 Hz
+  EXPECT_GT(opened, 4u);  // the sigmoids alone open the lips within the contact
+  EXPECT_GT(slowed, 2u);
+  EXPECT_GT(unchanged, 20u);
+  // No snap: no faster than the sigmoids or the speaker's lips.
+  EXPECT_LE(speed_b, std::max(speed_a, 200.0) + 1e-9);
+}
+
 TEST_F(SynthesizerTest, AmplitudeAdaptationRemovesJunctionJumps) {
   // Recorded in other contexts: /a p/ ends at 3 mm, /p a/ starts at 0 mm, and /a/ here would
   // start 2 mm above its isolated value.

@@ -281,8 +281,10 @@ TEST(WindowModel, StoredModelsRoundTripThroughTheReferenceSet) {
     EXPECT_EQ(std::memcmp(a.values.data(), b.values.data(), sizeof(double) * a.values.size()), 0)
         << ModelRequestName(r);
   }
-  // The dominance model from the set predicts as the fitted one.
-  const ParamTracks fitted = dominance.Predict(phones, start, 90, 120.0);
+  // The dominance model from the set predicts as the fitted one (at lip contact, as every model's
+  // prediction is).
+  ParamTracks fitted = dominance.Predict(phones, start, 90, 120.0);
+  ApplyLipContact(back.closure, phones, inventory, &fitted);
   const ParamTracks stored = after.Predict(SynthesisModel::kDominance, phones, start, 90, 120.0);
   EXPECT_TRUE(fitted.values.isApprox(stored.values, 0.0) || fitted.values == stored.values);
   // auto takes each parameter from its chosen model.

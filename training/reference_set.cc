@@ -569,6 +569,46 @@ void ReadWindow(const hdf5::Group& models, WindowModelData* w) {
   }
 }
 
+// A contact timing table: the medians (s, with the keys as an attribute) and the counts, in key
+// order; nothing for an empty table (no bilabial measured).
+void WriteContactTable(const hdf5::Group& g, const std::string& name,
+                       const std::map<std::string, ContactTiming::Median>& table) {
+  if (table.empty()) return;
+  std::vector<std::string> keys;
+  std::vector<double> medians;
+  std::vector<std::int64_t> counts;
+  for (const auto& [key, m] : table) {
+    keys.push_back(key);
+    medians.push_back(m.s);
+    counts.push_back(static_cast<std::int64_t>(m.count));
+  }
+  const hdf5::Dataset d = g.WriteVector(name + "_s", medians);
+  d.SetAttribute("keys", keys);
+  d.SetAttribute("unit", "s");
+  g.WriteVector(name + "_count", counts);
+}
+
+std::map<std::string, ContactTiming::Median> ReadContactTable(const hdf5::Group& g,
+                                                              const std::string& name) {
+  std::map<std::string, ContactTiming::Median> table;
+  if (!g.HasDataset(name + "_s")) return table;
+  const std::vector<double> medians = g.ReadVector(name + "_s");
+  const std::vector<std::int64_t> counts = g.ReadIntVector(name + "_count");
+  const std::vector<std::string> keys =
+      g.OpenDataset(name + "_s").ReadStringVectorAttribute("keys");
+  if (keys.size() != medians.size() || counts.size() != medians.size()) {
+    g.Fail(fmt::format("{}: {} keys, {} medians and {} counts (one each per key)", name,
+                       keys.size(), medians.size(), counts.size()));
+  }
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (!std::isfinite(medians[i]) || counts[i] < 1) {
+      g.Fail(fmt::format("{}: key '{}' needs a finite median and a count >= 1", name, keys[i]));
+    }
+    table[keys[i]] = {medians[i], static_cast<std::size_t>(counts[i])};
+  }
+  return table;
+}
+
 void WriteModels(const hdf5::Group& root, const ReferenceSet& set) {
   hdf5::Group g = root.CreateGroup("models");
   const ModelChoice& c = set.choice;
@@ -594,6 +634,10 @@ void WriteModels(const hdf5::Group& root, const ReferenceSet& set) {
       .SetAttribute("unit", "%");
   g.SetAttribute("closure_la_mm", set.closure.la_mm);
   g.SetAttribute("closure_segments", static_cast<std::int64_t>(set.closure.segments));
+  WriteContactTable(g, "contact_onset", set.closure.timing.onset);
+  WriteContactTable(g, "contact_release", set.closure.timing.release);
+  g.SetAttribute("contact_closing_mm_per_s", set.closure.timing.closing_mm_per_s);
+  g.SetAttribute("contact_opening_mm_per_s", set.closure.timing.opening_mm_per_s);
   WriteDominance(g, set.dominance);
   WriteWindow(g, set.window);
 }
@@ -640,6 +684,16 @@ void ReadModels(const hdf5::Group& root, int format_version, ReferenceSet* set) 
   set->closure.la_mm = g.ReadDoubleAttribute("closure_la_mm");
   set->closure.segments =
       static_cast<std::size_t>(std::max<std::int64_t>(0, g.ReadIntAttribute("closure_segments")));
+  if (format_version >= 5) {
+    set->closure.timing.onset = ReadContactTable(g, "contact_onset");
+    set->closure.timing.release = ReadContactTable(g, "contact_release");
+    ContactTiming& t = set->closure.timing;
+    t.closing_mm_per_s = g.ReadDoubleAttribute("contact_closing_mm_per_s");
+    t.opening_mm_per_s = g.ReadDoubleAttribute("contact_opening_mm_per_s");
+    if (!(t.closing_mm_per_s > 0.0) || !(t.opening_mm_per_s > 0.0)) {
+      g.Fail("contact_closing_mm_per_s and contact_opening_mm_per_s must be > 0");
+    }
+  }
   ReadDominance(g, &set->dominance);
   ReadWindow(g, &set->window);
   const std::array<bool, kNumSynthesisModels> present = {true, set->dominance.fitted,
@@ -955,6 +1009,16 @@ ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
               return a.phoneme < b.phoneme;
             });
   return set;
+}
+
+double ContactTiming::Lookup(const std::map<std::string, Median>& table, const std::string& symbol,
+                             const std::string& class_key) {
+  for (const std::string* key : {&symbol, &class_key}) {
+    const auto it = table.find(*key);
+    if (it != table.end()) return it->second.s;
+  }
+  const auto all = table.find("*");
+  return all == table.end() ? 0.0 : all->second.s;
 }
 
 }  // namespace labial

@@ -312,20 +312,51 @@ struct ModelChoice {
   std::string method;
 };
 
+// When the lips are in contact around a bilabial, measured in training: in each training bilabial
+// whose lowest LA is within ContactTiming::kContactMm of the closure, the contact is the run of
+// frames within that of the closure around the lowest one. Its first frame is timed from the
+// bilabial's start, its last from the bilabial's end; the median of each, by the phone before
+// (onset) and after (release) the bilabial. And how fast the speaker's lips close and open: the
+// 99.9th percentile of LA's falling and rising speeds between consecutive training frames.
+struct ContactTiming {
+  // A frame is in contact within this of the closure, mm (the evaluation's closed frames).
+  static constexpr double kContactMm = 0.5;
+  // The speeds' percentile (robust to a tracking glitch, near the fastest movement otherwise).
+  static constexpr double kSpeedPercentile = 99.9;
+  struct Median {
+    double s = 0.0;         // median offset, seconds (negative: before the boundary)
+    std::size_t count = 0;  // bilabials measured
+  };
+  // By key: the neighbour's symbol; its class ("*vowel", "*semivowel", "*consonant", "*pause":
+  // a pause or the edge of the item); "*", every bilabial.
+  std::map<std::string, Median> onset, release;
+  double closing_mm_per_s = std::numeric_limits<double>::infinity();
+  double opening_mm_per_s = std::numeric_limits<double>::infinity();
+
+  bool empty() const { return onset.empty() || release.empty(); }
+  // The most specific measured key of a neighbour: its symbol, its class, then every bilabial
+  // (leave-one-out on the training bilabials of the 12-run matrix: the symbol's median whenever
+  // it was measured predicts a held-out contact best). 0 when empty.
+  static double Lookup(const std::map<std::string, Median>& table, const std::string& symbol,
+                       const std::string& class_key);
+};
+
 // The speaker's closure, measured in training: the median over the training segments of the
 // phonemes whose prior target on LA is a closure (/p b m/) of the lowest LA in the segment, mm;
 // NaN when not measured (older sets, no bilabial).
 struct ClosureMeasure {
   double la_mm = std::numeric_limits<double>::quiet_NaN();
   std::size_t segments = 0;
+  ContactTiming timing;  // empty: not measured (sets of format < 5)
 };
 
 struct ReferenceSet {
   // 2: pause transitions ("_" keys), per-parameter adopt thresholds, /synthesis. 3: /models (the
   // dominance and window models, the per-parameter choice, the closure). 4: auto's weights per
-  // parameter and model (/models/weights). Older files are read as they are (no /synthesis group
-  // in format 1; no /models before 3: auto is the paper's model; in 3, auto's choice has weight 1).
-  static constexpr int kFormatVersion = 4;
+  // parameter and model (/models/weights). 5: the lips' contact timing (/models/contact_*). Older
+  // files are read as they are (no /synthesis group in format 1; no /models before 3: auto is the
+  // paper's model; in 3, auto's choice has weight 1).
+  static constexpr int kFormatVersion = 5;
 
   ReferenceSetMetadata metadata;
   std::array<ParamRange, kNumLabialParams> ranges;

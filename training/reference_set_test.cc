@@ -370,10 +370,16 @@ TEST(ReferenceSet, ReadableWithH5py) {
   EXPECT_NE(out.find("ok"), std::string::npos) << out;
 }
 
-// The set's other two models, auto's choice and the closure (format 3), read back and with h5py.
+// The set's other two models, auto's choice, the closure (format 3) and its contact timing
+// (format 5), read back and with h5py.
 ReferenceSet SetWithModels() {
   ReferenceSet set = SampleSet();
-  set.closure = ClosureMeasure{0.25, 41};
+  set.closure.la_mm = 0.25;
+  set.closure.segments = 41;
+  set.closure.timing.onset = {{"*", {-0.004, 41}}, {"*vowel", {0.002, 30}}, {"a", {0.006, 12}}};
+  set.closure.timing.release = {{"*", {0.03, 41}}, {"*pause", {0.2, 3}}};
+  set.closure.timing.closing_mm_per_s = 480.0;
+  set.closure.timing.opening_mm_per_s = 250.0;
   DominanceModelData& d = set.dominance;
   d.fitted = true;
   d.exponent = 1.0;
@@ -409,9 +415,19 @@ TEST(ReferenceSet, ModelsRoundTrip) {
   const ReferenceSet set = SetWithModels();
   WriteReferenceSet(dir / "m.h5", set);
   const ReferenceSet back = ReadReferenceSet(dir / "m.h5");
-  EXPECT_EQ(back.metadata.format_version, 4);
+  EXPECT_EQ(back.metadata.format_version, 5);
   EXPECT_DOUBLE_EQ(back.closure.la_mm, 0.25);
   EXPECT_EQ(back.closure.segments, 41u);
+  ASSERT_EQ(back.closure.timing.onset.size(), 3u);
+  EXPECT_DOUBLE_EQ(back.closure.timing.onset.at("a").s, 0.006);
+  EXPECT_EQ(back.closure.timing.onset.at("a").count, 12u);
+  EXPECT_DOUBLE_EQ(back.closure.timing.release.at("*pause").s, 0.2);
+  EXPECT_DOUBLE_EQ(back.closure.timing.closing_mm_per_s, 480.0);
+  EXPECT_DOUBLE_EQ(back.closure.timing.opening_mm_per_s, 250.0);
+  // The most specific key measured: the symbol, its class, every bilabial.
+  EXPECT_DOUBLE_EQ(ContactTiming::Lookup(back.closure.timing.onset, "a", "*vowel"), 0.006);
+  EXPECT_DOUBLE_EQ(ContactTiming::Lookup(back.closure.timing.onset, "i", "*vowel"), 0.002);
+  EXPECT_DOUBLE_EQ(ContactTiming::Lookup(back.closure.timing.onset, "R", "*consonant"), -0.004);
   ASSERT_TRUE(back.dominance.fitted);
   EXPECT_EQ(back.dominance.available, set.dominance.available);
   ASSERT_EQ(back.dominance.phonemes[0].size(), 2u);
@@ -497,7 +513,7 @@ TEST(ReferenceSet, ModelsReadableWithH5py) {
   const std::string script =
       "import h5py,sys\n"
       "f=h5py.File(sys.argv[1],'r')\n"
-      "assert f.attrs['format_version']==4\n"
+      "assert f.attrs['format_version']==5\n"
       "m=f['models']\n"
       "assert m.attrs['choice']=='paper window paper dominance', m.attrs['choice']\n"
       "assert m['weights'].shape==(4,3) and list(m['weights'][2])==[0.7,0.3,0.0]\n"
@@ -505,6 +521,12 @@ TEST(ReferenceSet, ModelsReadableWithH5py) {
       "assert m['cv_rmse_percent'].shape==(4,3)\n"
       "assert abs(m['cv_rmse_percent'][1,2]-6.1)<1e-12\n"
       "assert abs(m.attrs['closure_la_mm']-0.25)<1e-12\n"
+      "o=m['contact_onset_s']\n"
+      "assert list(o.attrs['keys'])==['*','*vowel','a'], list(o.attrs['keys'])\n"
+      "assert list(o[...])==[-0.004,0.002,0.006] and "
+      "list(m['contact_onset_count'][...])==[41,30,12]\n"
+      "assert list(m['contact_release_s'].attrs['keys'])==['*','*pause']\n"
+      "assert m.attrs['contact_closing_mm_per_s']==480.0\n"
       "d=m['dominance/LA']\n"
       "assert list(d['phoneme'].asstr()[...])==['_','p']\n"
       "assert list(d['resistant'][...])==[0,1]\n"

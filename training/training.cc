@@ -749,7 +749,68 @@ void MergeByKey(std::vector<FitJob>* jobs, ReferenceSet* set_out, TrainingSummar
   }
 }
 
+double Median(std::vector<double> values) { return Percentile(std::move(values), 50.0); }
+
 }  // namespace
+
+std::pair<std::string, std::string> ContactNeighbourKeys(const Phone* phone,
+                                                         const Inventory& inventory) {
+  const Phoneme* ph = phone == nullptr || phone->pause ? nullptr : inventory.Find(phone->symbol);
+  if (ph == nullptr) return {std::string(kPauseSymbol), "*pause"};
+  return {ph->symbol, ph->is_vowel() ? "*vowel" : ph->is_semivowel() ? "*semivowel" : "*consonant"};
+}
+
+ContactTiming MeasureContactTiming(const std::vector<const TrainingItem*>& items,
+                                   const Inventory& inventory, double closure_mm) {
+  std::map<std::string, std::vector<double>> onsets, releases;
+  std::vector<double> closing, opening;  // mm/s between consecutive frames
+  for (const TrainingItem* item : items) {
+    const ParamTracks& tr = item->params;
+    if (!tr.available[0] || tr.num_frames() == 0) continue;
+    for (Eigen::Index f = 1; f < tr.values.rows(); ++f) {
+      const double d = (tr.values(f, 0) - tr.values(f - 1, 0)) * tr.rate_hz;
+      if (d < 0.0) closing.push_back(-d);
+      if (d > 0.0) opening.push_back(d);  // NaN in neither
+    }
+    const std::vector<Phone>& phones = item->phones.phones;
+    const auto in_contact = [&](std::size_t f) {
+      const double v = tr.values(static_cast<Eigen::Index>(f), 0);
+      return std::isfinite(v) && std::abs(v - closure_mm) <= ContactTiming::kContactMm;
+    };
+    for (std::size_t k = 0; k < phones.size(); ++k) {
+      const Phone& p = phones[k];
+      const Phoneme* ph = p.pause ? nullptr : inventory.Find(p.symbol);
+      if (ph == nullptr || ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
+      std::size_t lowest = tr.num_frames();
+      for (std::size_t f = 0; f < tr.num_frames(); ++f) {
+        const double t = tr.time(f), v = tr.values(static_cast<Eigen::Index>(f), 0);
+        if (t < p.start_s - 1e-9 || t > p.end_s + 1e-9 || !std::isfinite(v)) continue;
+        if (lowest == tr.num_frames() || v < tr.values(static_cast<Eigen::Index>(lowest), 0))
+          lowest = f;
+      }
+      if (lowest == tr.num_frames() || !in_contact(lowest)) continue;
+      std::size_t first = lowest, last = lowest;
+      while (first > 0 && in_contact(first - 1)) --first;
+      while (last + 1 < tr.num_frames() && in_contact(last + 1)) ++last;
+      const auto [before, before_class] =
+          ContactNeighbourKeys(k > 0 ? &phones[k - 1] : nullptr, inventory);
+      const auto [after, after_class] =
+          ContactNeighbourKeys(k + 1 < phones.size() ? &phones[k + 1] : nullptr, inventory);
+      for (const std::string& key : {before, before_class, std::string("*")})
+        onsets[key].push_back(tr.time(first) - p.start_s);
+      for (const std::string& key : {after, after_class, std::string("*")})
+        releases[key].push_back(tr.time(last) - p.end_s);
+    }
+  }
+  ContactTiming timing;
+  for (auto& [key, v] : onsets) timing.onset[key] = {Median(v), v.size()};
+  for (auto& [key, v] : releases) timing.release[key] = {Median(v), v.size()};
+  if (!closing.empty())
+    timing.closing_mm_per_s = Percentile(std::move(closing), ContactTiming::kSpeedPercentile);
+  if (!opening.empty())
+    timing.opening_mm_per_s = Percentile(std::move(opening), ContactTiming::kSpeedPercentile);
+  return timing;
+}
 
 ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
                               const Inventory& inventory) {
@@ -772,9 +833,8 @@ ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
   ClosureMeasure c;
   c.segments = lowest.size();
   if (lowest.empty()) return c;
-  std::sort(lowest.begin(), lowest.end());
-  const std::size_t n = lowest.size();
-  c.la_mm = n % 2 == 1 ? lowest[n / 2] : 0.5 * (lowest[n / 2 - 1] + lowest[n / 2]);
+  c.la_mm = Median(std::move(lowest));
+  c.timing = MeasureContactTiming(items, inventory, c.la_mm);
   return c;
 }
 

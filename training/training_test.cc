@@ -302,6 +302,71 @@ TEST(TrainReferenceSet, MeasuresTheClosureAndFitsLaAsTheMovementStoppedThere) {
   EXPECT_EQ(iky_a->c, iky_b->c);
 }
 
+// The contact's timing: the lips (LA at 2 mm, open at 10) meet from the bilabial's start plus an
+// offset that depends on the phone before it, and part at its end plus one that depends on the
+// phone after it. Each median is found by the neighbour's symbol, by its class and over every
+// bilabial; a bilabial whose lowest LA is not at the closure has no contact.
+TEST(MeasureContactTiming, MediansByTheNeighbourItsClassAndEveryBilabial) {
+  const Inventory inventory = Inventory::Load("fr");
+  // (before, bilabial, after, onset, release, closed): times in 10 ms frames.
+  struct Case {
+    const char* before;
+    const char* after;
+    int onset, release;
+    bool closed;
+  };
+  const std::vector<Case> cases = {{"a", "a", 1, 2, true},
+                                   {"a", "i", 2, 4, true},
+                                   {"a", "i", 3, 3, true},
+                                   {"R", "_", -4, 20, true},
+                                   {"u", "a", 9, 9, false}};
+  std::vector<const TrainingItem*> items;
+  std::vector<TrainingItem> store(cases.size());
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const Case& c = cases[k];
+    TrainingItem& item = store[k];
+    item.id = fmt::format("item{}", k);
+    // 0.30 s before, 0.10 s bilabial from 0.30, 0.40 s after.
+    const auto phone = [](const char* symbol, double a, double b) {
+      Phone p;
+      p.symbol = symbol;
+      p.pause = std::string(symbol) == "_";
+      p.start_s = a;
+      p.end_s = b;
+      return p;
+    };
+    item.phones.phones = {phone(c.before, 0.0, 0.3), phone("p", 0.3, 0.4),
+                          phone(c.after, 0.4, 0.8)};
+    item.params.rate_hz = 100.0;
+    item.params.values = Eigen::MatrixXd::Constant(81, kNumLabialParams, 10.0);
+    for (int f = 30 + c.onset; f <= 40 + c.release; ++f) item.params.values(f, 0) = 2.0;
+    if (!c.closed) item.params.values.col(0).array() += 1.0;  // its lowest is 3 mm
+    items.push_back(&item);
+  }
+  const ContactTiming t = MeasureContactTiming(items, inventory, 2.0);
+  ASSERT_FALSE(t.empty());
+  EXPECT_EQ(t.onset.at("*").count, 4u);
+  EXPECT_NEAR(t.onset.at("a").s, 0.02, 1e-9);  // 1, 2, 3 frames
+  EXPECT_EQ(t.onset.at("a").count, 3u);
+  EXPECT_NEAR(t.onset.at("*vowel").s, 0.02, 1e-9);
+  EXPECT_NEAR(t.onset.at("R").s, -0.04, 1e-9);
+  EXPECT_NEAR(t.onset.at("*consonant").s, -0.04, 1e-9);
+  EXPECT_NEAR(t.onset.at("*").s, 0.015, 1e-9);  // -4, 1, 2, 3
+  EXPECT_EQ(t.onset.count("u"), 0u);            // not closed
+  EXPECT_NEAR(t.release.at("i").s, 0.035, 1e-9);
+  EXPECT_NEAR(t.release.at("_").s, 0.20, 1e-9);
+  EXPECT_NEAR(t.release.at("*pause").s, 0.20, 1e-9);
+  EXPECT_NEAR(t.release.at("*").s, 0.035, 1e-9);  // 2, 3, 4, 20
+  // The most specific key measured.
+  EXPECT_NEAR(ContactTiming::Lookup(t.release, "i", "*vowel"), 0.035, 1e-9);
+  EXPECT_NEAR(ContactTiming::Lookup(t.release, "o", "*vowel"), 0.03, 1e-9);  // 2, 3, 4
+  EXPECT_NEAR(ContactTiming::Lookup(t.release, "j", "*semivowel"), 0.035, 1e-9);
+  // The closure of these items is measured with its timing.
+  const ClosureMeasure closure = MeasureClosure(items, inventory);
+  EXPECT_NEAR(closure.la_mm, 2.0, 1e-12);
+  EXPECT_EQ(closure.timing.onset.at("*").count, 4u);
+}
+
 // Trainings of the same items under other adopt thresholds share their fits through a
 // SigmoidFitCache, and give the very reference set they give without it.
 TEST(TrainReferenceSet, FitCacheGivesTheSameSetAndServesTheNextTraining) {

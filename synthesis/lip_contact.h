@@ -1,0 +1,68 @@
+#ifndef LABIAL_SYNTHESIS_LIP_CONTACT_H_
+#define LABIAL_SYNTHESIS_LIP_CONTACT_H_
+
+// Lip contact, the physical limit that no synthesis model knows, applied to every model's output
+// and once to auto's blends, on LA:
+//
+//   1. Contact: around each bilabial (a phoneme whose prior LA target is a closure), the lips are
+//      in contact from its start plus the contact onset that training measured for the phone
+//      before it to its end plus the release measured for the phone after it
+//      (ClosureMeasure::timing, ContactTiming::Lookup). There LA is the speaker's closure. Around
+//      a contact the lips open no faster than the speaker's own lips closed and opened in
+//      training (ContactTiming's speeds): LA is at most closure + closing speed x the time left
+//      before the contact, and closure + opening speed x the time since it. The models' closures
+//      open too soon or too late where their units end at phoneme centres; the contact's own
+//      timing is the speaker's.
+//   2. The stop: LA never below the closure (closures aim beyond contact).
+//
+// Both are bounds on LA, so applying them twice is applying them once. Sets without a measured
+// closure or timing (older sets) get the stop or nothing.
+
+#include <cstddef>
+#include <vector>
+
+#include "core/phonetics/inventory.h"
+#include "core/tracks.h"
+#include "training/reference_set.h"
+
+namespace labial {
+
+// One bilabial's contact, seconds, and how fast the lips may approach and leave it, mm/s.
+struct ContactHold {
+  double start_s = 0.0;
+  double end_s = 0.0;
+  double closing_mm_per_s = 0.0;
+  double opening_mm_per_s = 0.0;
+};
+
+// The contacts of `phones` (in their order; none without a measured closure and timing).
+std::vector<ContactHold> ContactHolds(const ClosureMeasure& closure, const PhoneSequence& phones,
+                                      const Inventory& inventory);
+
+// How far above the closure LA may be at time t, mm: 0 within a contact, growing at the closing
+// speed before one and at the opening speed after one; +infinity without contacts.
+double ContactOpening(const std::vector<ContactHold>& holds, double t);
+
+// One frame's LA under contact: min(v, closure + opening), never below the closure (NaN stays
+// NaN).
+inline double ContactValue(double v, double closure_mm, double opening_mm) {
+  if (v > closure_mm + opening_mm) v = closure_mm + opening_mm;
+  return v < closure_mm ? closure_mm : v;
+}
+
+// The contacts, then the stop, on LA of `tracks`, frame f at tracks->time(f).
+void ApplyLipContact(const ClosureMeasure& closure, const PhoneSequence& phones,
+                     const Inventory& inventory, ParamTracks* tracks);
+// The same for frames first_frame.. of the grid grid_start_s + k / rate: frame f at
+// grid_start_s + (first_frame + f) / rate, as the whole grid times it (bit for bit).
+void ApplyLipContactOnGrid(const ClosureMeasure& closure, const PhoneSequence& phones,
+                           const Inventory& inventory, double grid_start_s, std::size_t first_frame,
+                           ParamTracks* tracks);
+
+// The stop alone: LA never below the speaker's closure measured in training (`closure.la_mm`;
+// nothing when it is not measured).
+void StopAtLipContact(const ClosureMeasure& closure, ParamTracks* tracks);
+
+}  // namespace labial
+
+#endif  // LABIAL_SYNTHESIS_LIP_CONTACT_H_
