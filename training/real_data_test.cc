@@ -1,6 +1,7 @@
 // Training on real EMA recordings with their own phone labels in their own language: the Haskins
 // IEEE F01 sample (English, ARPAbet) and the EMU demo bundle (German, SAMPA). Evidence that
 // sigmoids describe real lip and jaw movements.
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 
@@ -87,6 +88,25 @@ TEST(TrainingOnRealEma, HaskinsF01LipAndJawTransitionsAreSigmoids) {
   ASSERT_NE(b_er, nullptr);
   EXPECT_GT(b_er->vf - b_er->vi, 0.2 * t.set.ranges[0].span_mm());
   EXPECT_EQ(t.set.metadata.language, "en");
+  // The lips' contact on real lips: measured around the sentence's bilabials (/B/, /M/, /P/),
+  // its edges near the segments' and the lips' speeds those of speech (a glitch would give
+  // metres per second).
+  const ContactTiming& contact = t.set.closure.timing;
+  ASSERT_FALSE(contact.empty());
+  const ContactTiming::Median& onset = contact.onset.at("*");
+  const ContactTiming::Median& release = contact.release.at("*");
+  std::printf(
+      "en contact: %zu bilabials, onset %+.0f ms, release %+.0f ms; closing %.0f, "
+      "opening %.0f mm/s\n",
+      onset.count, 1000.0 * onset.s, 1000.0 * release.s, contact.closing_mm_per_s,
+      contact.opening_mm_per_s);
+  EXPECT_GE(onset.count, 2u);
+  EXPECT_LT(std::abs(onset.s), 0.1);
+  EXPECT_LT(std::abs(release.s), 0.1);
+  for (const double speed : {contact.closing_mm_per_s, contact.opening_mm_per_s}) {
+    EXPECT_GT(speed, 20.0);
+    EXPECT_LT(speed, 1000.0);
+  }
 }
 
 TEST(TrainingOnRealEma, EmuGermanLipAndJawTransitionsAreSigmoids) {

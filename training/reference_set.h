@@ -313,13 +313,15 @@ struct ModelChoice {
 };
 
 // When the lips are in contact around a bilabial, measured in training: in each training bilabial
-// whose lowest LA is within ContactTiming::kContactMm of the closure, the contact is the run of
-// frames within that of the closure around the lowest one. Its first frame is timed from the
+// whose lowest LA is at most ContactTiming::kContactMm above the closure, the contact is the run
+// of frames at most that above it around the lowest one (real lips press on below the median
+// closure while they touch). Its first frame is timed from the
 // bilabial's start, its last from the bilabial's end; the median of each, by the phone before
 // (onset) and after (release) the bilabial. And how fast the speaker's lips close and open: the
 // 99.9th percentile of LA's falling and rising speeds between consecutive training frames.
 struct ContactTiming {
-  // A frame is in contact within this of the closure, mm (the evaluation's closed frames).
+  // A frame is in contact at most this above the closure, mm (the evaluation's closed frames'
+  // tolerance).
   static constexpr double kContactMm = 0.5;
   // The speeds' percentile (robust to a tracking glitch, near the fastest movement otherwise).
   static constexpr double kSpeedPercentile = 99.9;

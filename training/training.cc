@@ -775,7 +775,8 @@ ContactTiming MeasureContactTiming(const std::vector<const TrainingItem*>& items
     const std::vector<Phone>& phones = item->phones.phones;
     const auto in_contact = [&](std::size_t f) {
       const double v = tr.values(static_cast<Eigen::Index>(f), 0);
-      return std::isfinite(v) && std::abs(v - closure_mm) <= ContactTiming::kContactMm;
+      // At or below: real lips press on beyond the median closure while in contact.
+      return std::isfinite(v) && v <= closure_mm + ContactTiming::kContactMm;
     };
     for (std::size_t k = 0; k < phones.size(); ++k) {
       const Phone& p = phones[k];
