@@ -315,10 +315,10 @@ struct ModelChoice {
 // When the lips are in contact around a bilabial, measured in training: in each training bilabial
 // whose lowest LA is at most ContactTiming::kContactMm above the closure, the contact is the run
 // of frames at most that above it around the lowest one (real lips press on below the median
-// closure while they touch). Its first frame is timed from the
-// bilabial's start, its last from the bilabial's end; the median of each, by the phone before
-// (onset) and after (release) the bilabial. And how fast the speaker's lips close and open: the
-// 99.9th percentile of LA's falling and rising speeds between consecutive training frames.
+// closure while they touch). Its first frame is timed from the bilabial's start, its last from
+// the bilabial's end; the median of each, by the phone before (onset) and after (release) the
+// bilabial. And how fast the speaker's lips close and open: the 99.9th percentile of LA's falling
+// and rising speeds between consecutive training frames.
 struct ContactTiming {
   // A frame is in contact at most this above the closure, mm (the evaluation's closed frames'
   // tolerance).
@@ -332,6 +332,7 @@ struct ContactTiming {
   // By key: the neighbour's symbol; its class ("*vowel", "*semivowel", "*consonant", "*pause":
   // a pause or the edge of the item); "*", every bilabial.
   std::map<std::string, Median> onset, release;
+  // mm/s; +infinity when not measured (no bound around a contact).
   double closing_mm_per_s = std::numeric_limits<double>::infinity();
   double opening_mm_per_s = std::numeric_limits<double>::infinity();
 

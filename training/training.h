@@ -178,12 +178,12 @@ struct TrainingSummary {
 ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
                               const Inventory& inventory);
 // The lips' contact around those segments (ContactTiming), at the closure `closure_mm`.
+ContactTiming MeasureContactTiming(const std::vector<const TrainingItem*>& items,
+                                   const Inventory& inventory, double closure_mm);
 // A bilabial's neighbour (nullptr: the item's edge) as ContactTiming keys it: its symbol ("_" for
 // a pause or the edge) and its class ("*vowel", "*semivowel", "*consonant", "*pause").
 std::pair<std::string, std::string> ContactNeighbourKeys(const Phone* phone,
                                                          const Inventory& inventory);
-ContactTiming MeasureContactTiming(const std::vector<const TrainingItem*>& items,
-                                   const Inventory& inventory, double closure_mm);
 
 // Trains the reference set. `inventory` is that of the items' phones (core/phonetics); `metadata`
 // is copied into the set (training options are filled in here). Throws DataError naming the item
