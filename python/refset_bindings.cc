@@ -159,6 +159,30 @@ py::dict Constraints(const ReferenceSetHandle& h) {
   return d;
 }
 
+// The speaker's closure and the lips' contact timing (format 5; contact None before).
+py::dict Closure(const ReferenceSetHandle& h) {
+  const ClosureMeasure& c = h.set->closure;
+  py::dict d;
+  d["la_mm"] = c.la_mm;
+  d["segments"] = c.segments;
+  if (c.timing.empty()) {
+    d["contact"] = py::none();
+    return d;
+  }
+  const auto table = [](const std::map<std::string, ContactTiming::Median>& t) {
+    py::dict out;
+    for (const auto& [key, m] : t) out[py::str(key)] = py::make_tuple(m.s, m.count);
+    return out;
+  };
+  py::dict contact;
+  contact["onset_s"] = table(c.timing.onset);
+  contact["release_s"] = table(c.timing.release);
+  contact["closing_mm_per_s"] = c.timing.closing_mm_per_s;
+  contact["opening_mm_per_s"] = c.timing.opening_mm_per_s;
+  d["contact"] = contact;
+  return d;
+}
+
 // The paper's model: the reference sigmoids and the Eq. 2 settings training chose.
 py::dict PaperModel(const ReferenceSet& set) {
   const SynthesisSettings& s = set.synthesis;
@@ -358,6 +382,12 @@ void BindReferenceSet(py::module_& m) {
                              "The constraint table (entries) and the ST-on-PR dependency.")
       .def_property_readonly("models", &Models,
                              "The synthesis models the set holds: name -> their settings.")
+      .def_property_readonly(
+          "closure", &Closure,
+          "The speaker's closure (la_mm, over `segments` training bilabials) and the lips' "
+          "contact (None in sets before format 5): onset_s and release_s map a neighbour's "
+          "symbol, class (*vowel, *semivowel, *consonant, *pause) or * to (median offset s, "
+          "bilabials), closing_mm_per_s and opening_mm_per_s the lips' speeds.")
       .def("__len__", [](const ReferenceSetHandle& h) { return h.set->sigmoids.size(); })
       .def("__repr__", [](const ReferenceSetHandle& h) {
         return fmt::format("<labial.ReferenceSet {} speaker={} language={} sigmoids={}>",

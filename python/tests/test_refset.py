@@ -29,6 +29,21 @@ def test_reference_set_holds_what_train_wrote(trained):
         assert refset.models["auto"][p]["model"] == ["paper", "dominance", "window"][
             int(np.argmax(weights[i]))
         ], p
+    # The closure and the lips' contact, as the file's /models holds them.
+    with h5py.File(path, "r") as f:
+        m = f["models"]
+        closure = refset.closure
+        assert closure["la_mm"] == m.attrs["closure_la_mm"]
+        contact = closure["contact"]
+        assert contact["closing_mm_per_s"] == m.attrs["contact_closing_mm_per_s"] > 0
+        keys = list(m["contact_release_s"].attrs["keys"])
+        assert sorted(contact["release_s"]) == sorted(keys)
+        for key, median, count in zip(
+            keys, m["contact_release_s"][...], m["contact_release_count"][...]
+        ):
+            assert contact["release_s"][key] == (median, count), key
+        # Every bilabial at contact is one of the closure's segments.
+        assert 0 < contact["onset_s"]["*"][1] <= closure["segments"]
     assert refset.language == "fr" and refset.speaker == "spk_lookahead"
     assert refset.params == ["LA", "PR", "ST", "JA"]
     for p, r in refset.ranges.items():
