@@ -61,8 +61,14 @@ IncrementalSynthesizer::IncrementalSynthesizer(const Synthesizer& synthesizer,
     for (const auto* table : {&t.onset, &t.release}) {
       for (const auto& [key, m] : *table) earliest = std::min(earliest, m.s);
     }
+    double farthest = 0.0;
+    for (const auto* table : {&t.onset, &t.release}) {
+      for (const auto& [key, m] : *table) farthest = std::max(farthest, std::abs(m.s));
+    }
     const double span = 2.0 * (set.ranges[0].max_mm - set.ranges[0].min_mm);
-    contact_reach_s_ = -earliest + span / std::min(t.closing_mm_per_s, t.opening_mm_per_s);
+    const double ramp = span / std::min(t.closing_mm_per_s, t.opening_mm_per_s);
+    contact_reach_s_ = -earliest + ramp;
+    contact_window_s_ = farthest + ramp;
   }
   if (Uses(SynthesisModel::kWindow)) {
     for (int p = 0; p < kNumLabialParams; ++p) {
@@ -272,9 +278,29 @@ void IncrementalSynthesizer::Frames(std::size_t a, std::size_t na, std::size_t b
   *second = nb > 0 ? ComposeTracks(models_, two_of) : NoFrames(rate_hz);
   // Lip contact once, on the blends, as SynthesizeWithModel applies it (its paper-alone LA is at
   // contact by the same rule, on the same scaled phones).
-  const PhoneSequence scaled{phones_.language, scaled_};
-  ApplyLipContactOnGrid(predictor_.closure(), scaled, inventory_, origin, a, first);
-  ApplyLipContactOnGrid(predictor_.closure(), scaled, inventory_, origin, b, second);
+  const PhoneSequence near =
+      ContactPhones(GridTime(na > 0 ? a : b), GridTime(nb > 0 ? b + nb - 1 : a + na - 1));
+  ApplyLipContactOnGrid(predictor_.closure(), near, inventory_, origin, a, first);
+  ApplyLipContactOnGrid(predictor_.closure(), near, inventory_, origin, b, second);
+}
+
+PhoneSequence IncrementalSynthesizer::ContactPhones(double from_s, double to_s) const {
+  // A bilabial farther than contact_window_s_ from every frame bounds none of them (its bound
+  // there is above twice LA's range), whatever its neighbours' keys: the phones from one before
+  // the first that ends after from_s - window to one after the last that starts before to_s +
+  // window, so that those within keep their neighbours (so the CPU per call does not grow with
+  // the stream).
+  PhoneSequence out;
+  out.language = phones_.language;
+  if (predictor_.closure().timing.empty() || scaled_.empty()) return out;
+  const double lo = from_s - contact_window_s_ - kMarginS, hi = to_s + contact_window_s_ + kMarginS;
+  const auto begin = std::partition_point(scaled_.begin(), scaled_.end(),
+                                          [&](const Phone& p) { return p.end_s < lo; });
+  const auto end =
+      std::partition_point(begin, scaled_.end(), [&](const Phone& p) { return p.start_s <= hi; });
+  out.phones.assign(begin == scaled_.begin() ? begin : begin - 1,
+                    end == scaled_.end() ? end : end + 1);
+  return out;
 }
 
 ParamTracks IncrementalSynthesizer::PaperFrames(std::size_t first, std::size_t count) const {

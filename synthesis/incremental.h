@@ -104,6 +104,8 @@ class IncrementalSynthesizer {
   void Frames(std::size_t a, std::size_t na, std::size_t b, std::size_t nb, ParamTracks* first,
               ParamTracks* second) const;
   ParamTracks PaperFrames(std::size_t first, std::size_t count) const;
+  // The scaled phones whose lip contact can bound frames in [from_s, to_s] (with a neighbour).
+  PhoneSequence ContactPhones(double from_s, double to_s) const;
   // The scaled phones from the one that holds (window) or reaches (dominance) the time `t` on.
   PhoneSequence DominancePhones(double t) const;
   PhoneSequence WindowPhones(double t) const;
@@ -124,8 +126,10 @@ class IncrementalSynthesizer {
   double dominance_reach_s_ = 0.0;  // window_s
   double window_reach_s_ = 0.0;     // max (K + L) step over the parameters that use it
   int window_all_steps_ = 0;        // max K + L over every fitted parameter (what Predict reads)
-  // How long before a phone's start lip contact may change a frame, s (ContactTiming).
+  // How long before a phone's start lip contact may change a frame, s (ContactTiming), and how far
+  // from a bilabial its contact may bound one.
   double contact_reach_s_ = 0.0;
+  double contact_window_s_ = 0.0;
   PhoneSequence phones_;         // as pushed
   std::vector<Phone> scaled_;    // on the output clock (speech rate), for the other models
   std::vector<double> centres_;  // of scaled_

@@ -27,6 +27,22 @@ class IncrementalTest : public ::testing::Test {
     return speaker.Phones({"_", "b", "O", "Z", "u", "R", "_", "m", "a", "d",
                            "a", "m", "_", "l", "a", "p", "l", "y", "i", "_"});
   }
+  // The sentence n times over (one pause between), so that a stream is longer than what lip
+  // contact reaches.
+  static PhoneSequence Sentences(int n) {
+    PhoneSequence out = Sentence();
+    const PhoneSequence one = out;
+    for (int i = 1; i < n; ++i) {
+      const double shift = out.phones.back().end_s - one.phones.front().end_s;
+      for (std::size_t k = 1; k < one.phones.size(); ++k) {
+        Phone p = one.phones[k];
+        p.start_s += shift;
+        p.end_s += shift;
+        out.phones.push_back(p);
+      }
+    }
+    return out;
+  }
   static Inventory* inventory_;
   static ReferenceSet* refset_;
 };
@@ -38,32 +54,35 @@ TEST_F(IncrementalTest, EqualsOfflineOnceLookaheadReachesThePhraseEnd) {
   // in both syntheses.
   ASSERT_FALSE(refset_->closure.timing.empty());
   const Synthesizer synth(*refset_, *inventory_);
-  const PhoneSequence seq = Sentence();
-  const SynthesisResult offline = synth.Synthesize(seq);
-  IncrementalSynthesizer live(synth, *inventory_, ModelRequest::kPaper);
-  std::size_t pushed = 0;
-  Eigen::MatrixXd emitted(0, kNumLabialParams);
-  // The head's clock advances by 25 ms; before each call the phones known reach past the next
-  // phrase-boundary pause after the clock (the look-ahead covers the phrase's transitions).
-  for (double clock = 0.0; clock < seq.phones.back().end_s + 0.05; clock += 0.025) {
-    while (pushed < seq.phones.size()) {
-      bool covered = false;
-      for (std::size_t k = 0; k < pushed; ++k) {
-        const Phone& p = seq.phones[k];
-        covered = covered || (p.pause && k > 0 && 0.5 * (p.start_s + p.end_s) - 0.03 > clock);
+  for (const int repeats : {1, 4}) {
+    SCOPED_TRACE(repeats);
+    const PhoneSequence seq = Sentences(repeats);
+    const SynthesisResult offline = synth.Synthesize(seq);
+    IncrementalSynthesizer live(synth, *inventory_, ModelRequest::kPaper);
+    std::size_t pushed = 0;
+    Eigen::MatrixXd emitted(0, kNumLabialParams);
+    // The head's clock advances by 25 ms; before each call the phones known reach past the next
+    // phrase-boundary pause after the clock (the look-ahead covers the phrase's transitions).
+    for (double clock = 0.0; clock < seq.phones.back().end_s + 0.05; clock += 0.025) {
+      while (pushed < seq.phones.size()) {
+        bool covered = false;
+        for (std::size_t k = 0; k < pushed; ++k) {
+          const Phone& p = seq.phones[k];
+          covered = covered || (p.pause && k > 0 && 0.5 * (p.start_s + p.end_s) - 0.03 > clock);
+        }
+        if (covered) break;
+        live.Push(seq.phones[pushed++]);
       }
-      if (covered) break;
-      live.Push(seq.phones[pushed++]);
+      if (pushed == seq.phones.size()) live.Finish();
+      ASSERT_LE(clock, live.FinalUntil());
+      const ParamTracks chunk = live.EmitUntil(clock);
+      const Eigen::Index old = emitted.rows();
+      emitted.conservativeResize(old + chunk.values.rows(), kNumLabialParams);
+      if (chunk.values.rows() > 0) emitted.bottomRows(chunk.values.rows()) = chunk.values;
     }
-    if (pushed == seq.phones.size()) live.Finish();
-    ASSERT_LE(clock, live.FinalUntil());
-    const ParamTracks chunk = live.EmitUntil(clock);
-    const Eigen::Index old = emitted.rows();
-    emitted.conservativeResize(old + chunk.values.rows(), kNumLabialParams);
-    if (chunk.values.rows() > 0) emitted.bottomRows(chunk.values.rows()) = chunk.values;
+    ASSERT_EQ(emitted.rows(), offline.tracks.values.rows());
+    EXPECT_LT((emitted - offline.tracks.values).cwiseAbs().maxCoeff(), 1e-12);
   }
-  ASSERT_EQ(emitted.rows(), offline.tracks.values.rows());
-  EXPECT_LT((emitted - offline.tracks.values).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 TEST_F(IncrementalTest, ShortLookaheadGivesFiniteProvisionalFrames) {
