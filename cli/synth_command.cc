@@ -254,8 +254,10 @@ void SetupSynth(CLI::App& app) {
                   "export")
       ->required();
   sub->add_option("--plot", f->plot, "Also plot the trajectories with the phones (PNG)");
-  sub->add_option("--provenance", f->provenance,
-                  "Write each transition's source (recorded, completed, fallback) to this CSV");
+  sub->add_option(
+      "--provenance", f->provenance,
+      "Write each transition's source (recorded, completed, fallback) and each bilabial's lip "
+      "contact to this CSV");
   AddSynthesisFlags(sub, &f->synthesis);
   AddFaceExportFlags(sub, &f->face_export);
   auto speech = std::make_shared<SpeechFlags>();

@@ -22,6 +22,8 @@ std::vector<ContactHold> ContactHolds(const ClosureMeasure& closure, const Phone
     const auto [after, after_class] =
         ContactNeighbourKeys(k + 1 < p.size() ? &p[k + 1] : nullptr, inventory);
     ContactHold h;
+    h.phone = k;
+    h.symbol = p[k].symbol;
     h.start_s = p[k].start_s + ContactTiming::Lookup(closure.timing.onset, before, before_class);
     h.end_s = p[k].end_s + ContactTiming::Lookup(closure.timing.release, after, after_class);
     h.end_s = std::max(h.end_s, h.start_s);

@@ -19,6 +19,7 @@
 // closure or timing (older sets) get the stop or nothing.
 
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "core/phonetics/inventory.h"
@@ -29,6 +30,8 @@ namespace labial {
 
 // One bilabial's contact, seconds, and how fast the lips may approach and leave it, mm/s.
 struct ContactHold {
+  std::size_t phone = 0;  // the bilabial's index in the phones given
+  std::string symbol;
   double start_s = 0.0;
   double end_s = 0.0;
   double closing_mm_per_s = 0.0;

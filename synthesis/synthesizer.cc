@@ -926,6 +926,10 @@ SynthesisResult Synthesizer::SynthesizeGridFrames(const PhoneSequence& input, do
     }
     SynthesizeParam(param, timeline, holds, grid_start_s, first_frame, num_frames, &result);
   }
+  if (refset_.ranges[static_cast<int>(LabialParam::kLA)].available) {
+    result.contacts = holds;
+    result.closure_mm = refset_.closure.la_mm;
+  }
   return result;
 }
 

@@ -162,6 +162,10 @@ struct SynthesisResult {
   ParamTracks tracks;  // at SynthesisOptions::rate_hz over the whole sequence (output clock)
   std::vector<SynthesisUnit> units;
   std::vector<TransitionProvenance> transitions;
+  // LA's lip contacts (ApplyLipContact's rule, on the output clock) and the closure they hold;
+  // none without a measured contact or with SynthesisOptions::stop_at_lip_contact off.
+  std::vector<ContactHold> contacts;
+  double closure_mm = std::numeric_limits<double>::quiet_NaN();
   // Eq. 2 before and after the adaptation, summed over the parameters.
   double adaptation_initial_cost = 0.0;
   double adaptation_final_cost = 0.0;

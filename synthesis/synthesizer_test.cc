@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "synthesis/trajectory_io.h"
 #include "training/training.h"
 
 namespace labial {
@@ -360,6 +361,14 @@ TEST_F(SynthesizerTest, TheLipsMeetForTheContactTimingTrainingMeasured) {
       speed_b = std::max(speed_b, std::abs(vb - b.values(i - 1, 0)) * 120.0);
     }
   }
+  // The contact is in the result and in the provenance.
+  ASSERT_EQ(met.contacts.size(), 1u);
+  EXPECT_EQ(met.contacts[0].phone, 1u);
+  EXPECT_NEAR(met.contacts[0].start_s, from, 1e-12);
+  EXPECT_NEAR(met.contacts[0].end_s, to, 1e-12);
+  EXPECT_NE(ProvenanceCsv(met).find("LA,1,1,LA:p,contact,"), std::string::npos)
+      << ProvenanceCsv(met);
+  EXPECT_TRUE(free.contacts.empty());
   EXPECT_GE(held, 17u);   // 150 ms at 120 Hz
   EXPECT_GT(opened, 4u);  // the sigmoids alone open the lips within the contact
   EXPECT_GT(slowed, 2u);

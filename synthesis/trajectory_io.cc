@@ -81,6 +81,15 @@ std::string ProvenanceCsv(const SynthesisResult& result) {
                        SigmoidSourceName(t.source), CsvField(t.detail), t.t_min_s, t.t_max_s,
                        t.sigmoid.vi, t.sigmoid.vf, t.sigmoid.c, t.sigmoid.t0, t.shift_mm);
   }
+  // The lips' contacts: LA held at the closure over [t_min_s, t_max_s] (no sigmoid).
+  for (const ContactHold& h : result.contacts) {
+    out += fmt::format("LA,{},{},{},contact,{},{:.4f},{:.4f},{:.4f},{:.4f},,,0.0000\n", h.phone,
+                       h.phone, CsvField("LA:" + h.symbol),
+                       CsvField(fmt::format("lips in contact; then open at up to {:.0f} mm/s, "
+                                            "close at up to {:.0f} mm/s",
+                                            h.opening_mm_per_s, h.closing_mm_per_s)),
+                       h.start_s, h.end_s, result.closure_mm, result.closure_mm);
+  }
   return out;
 }
 

@@ -30,7 +30,8 @@ void WriteTrajectory(const std::filesystem::path& path, const ParamTracks& track
 std::string TrajectoryCsv(const ParamTracks& tracks);
 
 // The per-transition provenance as CSV: param,first_phone,last_phone,key,source,detail,t_min_s,
-// t_max_s,vi,vf,c,t0,shift_mm.
+// t_max_s,vi,vf,c,t0,shift_mm; then a row per lip contact (source "contact", key "LA:p", vi and
+// vf the closure, t_min_s..t_max_s the contact, c and t0 empty).
 std::string ProvenanceCsv(const SynthesisResult& result);
 
 }  // namespace labial
