@@ -238,7 +238,7 @@ TEST(ModelPredictor, EveryModelStopsLaAtTheSpeakersClosure) {
   for (const TrainingItem& item : items) {
     const ParamTracks& m = item.params;
     const std::size_t n = m.num_frames();
-    const std::vector<ContactHold> holds = ContactHolds(refset.closure, item.phones, inventory);
+    const ContactBounds bounds(ContactHolds(refset.closure, item.phones, inventory));
     for (SynthesisModel model : {SynthesisModel::kDominance, SynthesisModel::kWindow}) {
       const ParamTracks raw = model == SynthesisModel::kDominance
                                   ? dominance.Predict(item.phones, m.start_s, n, m.rate_hz)
@@ -247,7 +247,7 @@ TEST(ModelPredictor, EveryModelStopsLaAtTheSpeakersClosure) {
       double raw_speed = 0.0, held_speed = 0.0;
       for (std::size_t f = 0; f < n; ++f) {
         const Eigen::Index i = static_cast<Eigen::Index>(f);
-        const double opening = ContactOpening(holds, held.time(f));
+        const double opening = bounds.Opening(held.time(f));
         const double r = raw.values(i, 0), h = held.values(i, 0);
         raw_min = std::min(raw_min, r);
         EXPECT_GE(h, closure) << SynthesisModelName(model) << " " << item.id;

@@ -57,13 +57,12 @@ IncrementalSynthesizer::IncrementalSynthesizer(const Synthesizer& synthesizer,
     // A contact's bound reaches (the largest opening LA can have) / closing speed before it (and
     // as far after it at the opening speed); the largest opening is taken as twice the range.
     const ContactTiming& t = set.closure.timing;
-    double earliest = 0.0;
+    double earliest = 0.0, farthest = 0.0;
     for (const auto* table : {&t.onset, &t.release}) {
-      for (const auto& [key, m] : *table) earliest = std::min(earliest, m.s);
-    }
-    double farthest = 0.0;
-    for (const auto* table : {&t.onset, &t.release}) {
-      for (const auto& [key, m] : *table) farthest = std::max(farthest, std::abs(m.s));
+      for (const auto& [key, m] : *table) {
+        earliest = std::min(earliest, m.s);
+        farthest = std::max(farthest, std::abs(m.s));
+      }
     }
     const double span = 2.0 * (set.ranges[0].max_mm - set.ranges[0].min_mm);
     const double ramp = span / std::min(t.closing_mm_per_s, t.opening_mm_per_s);

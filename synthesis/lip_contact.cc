@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "training/training.h"
 
@@ -34,13 +35,36 @@ std::vector<ContactHold> ContactHolds(const ClosureMeasure& closure, const Phone
   return holds;
 }
 
-double ContactOpening(const std::vector<ContactHold>& holds, double t) {
+ContactBounds::ContactBounds(const std::vector<ContactHold>& holds) {
+  if (holds.empty()) return;
+  closing_mm_per_s_ = holds.front().closing_mm_per_s;
+  opening_mm_per_s_ = holds.front().opening_mm_per_s;
+  std::vector<std::pair<double, double>> by_start;  // (start, end)
+  by_start.reserve(holds.size());
+  for (const ContactHold& h : holds) by_start.emplace_back(h.start_s, h.end_s);
+  std::sort(by_start.begin(), by_start.end());
+  double latest = -std::numeric_limits<double>::infinity();
+  for (const auto& [start, end] : by_start) {
+    latest = std::max(latest, end);
+    start_s_.push_back(start);
+    max_end_s_.push_back(latest);
+  }
+}
+
+double ContactBounds::Opening(double t) const {
+  // The speeds are the same for every contact, so the least bound is that of the latest end
+  // among the contacts started by t (0 if it is not before t: one of them holds t), or of the
+  // earliest start after t.
   double opening = std::numeric_limits<double>::infinity();
-  for (const ContactHold& h : holds) {
-    const double o = t < h.start_s ? h.closing_mm_per_s * (h.start_s - t)
-                     : t > h.end_s ? h.opening_mm_per_s * (t - h.end_s)
-                                   : 0.0;
-    opening = std::min(opening, o);
+  const std::size_t after = static_cast<std::size_t>(
+      std::upper_bound(start_s_.begin(), start_s_.end(), t) - start_s_.begin());
+  if (after > 0) {
+    const double end = max_end_s_[after - 1];
+    if (t <= end) return 0.0;
+    opening = opening_mm_per_s_ * (t - end);
+  }
+  if (after < start_s_.size()) {
+    opening = std::min(opening, closing_mm_per_s_ * (start_s_[after] - t));
   }
   return opening;
 }
@@ -55,11 +79,11 @@ void ApplyLipContactOnGrid(const ClosureMeasure& closure, const PhoneSequence& p
                            ParamTracks* tracks) {
   const int la = static_cast<int>(LabialParam::kLA);
   if (!std::isfinite(closure.la_mm) || !tracks->available[la]) return;
-  const std::vector<ContactHold> holds = ContactHolds(closure, phones, inventory);
+  const ContactBounds bounds(ContactHolds(closure, phones, inventory));
   for (std::size_t f = 0; f < tracks->num_frames(); ++f) {
     const double t = grid_start_s + static_cast<double>(first_frame + f) / tracks->rate_hz;
     double& v = tracks->values(static_cast<Eigen::Index>(f), la);
-    v = ContactValue(v, closure.la_mm, ContactOpening(holds, t));
+    v = ContactValue(v, closure.la_mm, bounds.Opening(t));
   }
 }
 

@@ -42,9 +42,23 @@ struct ContactHold {
 std::vector<ContactHold> ContactHolds(const ClosureMeasure& closure, const PhoneSequence& phones,
                                       const Inventory& inventory);
 
-// How far above the closure LA may be at time t, mm: 0 within a contact, growing at the closing
-// speed before one and at the opening speed after one; +infinity without contacts.
-double ContactOpening(const std::vector<ContactHold>& holds, double t);
+// The bound that a phone sequence's contacts (ContactHolds, which share their speeds) put on LA,
+// for a frame at any time in O(log n) of the contacts (synthesis asks it at every frame).
+class ContactBounds {
+ public:
+  explicit ContactBounds(const std::vector<ContactHold>& holds);
+  // How far above the closure LA may be at time t, mm: 0 within a contact, growing at the
+  // closing speed before one and at the opening speed after one (the least over the contacts);
+  // +infinity without contacts.
+  double Opening(double t) const;
+
+ private:
+  std::vector<double> start_s_;    // the contacts' starts, sorted
+  std::vector<double> max_end_s_;  // [i]: the latest end of the contacts starting at or before
+                                   // start_s_[i]
+  double closing_mm_per_s_ = 0.0;
+  double opening_mm_per_s_ = 0.0;
+};
 
 // One frame's LA under contact: min(v, closure + opening), never below the closure (NaN stays
 // NaN).

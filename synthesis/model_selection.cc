@@ -696,18 +696,16 @@ void StackInputs(const SelectionContext& cx, const CrossValidation& cv,
     const ParamTracks& measured = items[item]->params;
     const ClosureMeasure& closure = cv.sets[0][static_cast<std::size_t>(fold)].closure;
     const double contact = p == static_cast<int>(LabialParam::kLA) ? closure.la_mm : kNaN;
-    const std::vector<ContactHold> holds =
-        std::isfinite(contact) ? ContactHolds(closure, items[item]->phones, cx.inventory)
-                               : std::vector<ContactHold>();
+    const ContactBounds bounds(std::isfinite(contact)
+                                   ? ContactHolds(closure, items[item]->phones, cx.inventory)
+                                   : std::vector<ContactHold>());
     std::vector<double> times;  // of the item's frames in *frames
     const std::size_t first = frames->size();
     for (Eigen::Index f = 0; f < measured.values.rows(); ++f) {
       StackFrame frame;
       frame.y = measured.values(f, p);
       frame.contact = contact;
-      if (!holds.empty()) {
-        frame.opening = ContactOpening(holds, measured.time(static_cast<std::size_t>(f)));
-      }
+      frame.opening = bounds.Opening(measured.time(static_cast<std::size_t>(f)));
       bool ok = measured.available[p] && std::isfinite(frame.y);
       for (std::size_t i = 0; ok && i < models.size(); ++i) {
         const ParamTracks& t = (*held_out[models[i]])[item];

@@ -122,7 +122,7 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& items,
 // One held-out frame of one parameter, for auto's weights: the models' virtual predictions (LA
 // not at lip contact; the first k entries used), the measured value, and where the blend meets
 // contact (the fold's closure for LA; NaN: nowhere) with the most it may open there
-// (ContactOpening of the fold's contact timing; +infinity: unbounded).
+// (ContactBounds::Opening of the fold's contact timing; +infinity: unbounded).
 struct StackFrame {
   std::array<double, kNumSynthesisModels> x{};
   double y = 0.0;

@@ -812,7 +812,7 @@ std::vector<double> Synthesizer::JunctionBlends(const std::vector<Piece>& pieces
 // One parameter: its transitions (steps 2-4), the amplitude adaptation (step 5), the concatenated
 // curve sampled at the knots and interpolated on the grid (step 6).
 void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
-                                  const std::vector<ContactHold>& holds, double grid_start_s,
+                                  const ContactBounds& contacts, double grid_start_s,
                                   std::size_t first_frame, std::size_t num_frames,
                                   SynthesisResult* result) const {
   const int pi = static_cast<int>(param);
@@ -882,7 +882,7 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
   for (std::size_t f = first_frame; f < grid_frames; ++f) {
     const double t = grid_start_s + static_cast<double>(f) / options_.rate_hz;
     double v = spline.Evaluate(t);
-    if (Finite(contact)) v = ContactValue(v, contact, ContactOpening(holds, t));
+    if (Finite(contact)) v = ContactValue(v, contact, contacts.Opening(t));
     result->tracks.values(static_cast<Eigen::Index>(f - first_frame), pi) = v;
   }
 }
@@ -905,6 +905,7 @@ SynthesisResult Synthesizer::SynthesizeGridFrames(const PhoneSequence& input, do
       options_.stop_at_lip_contact
           ? ContactHolds(refset_.closure, ScalePhones(input, options_.speech_rate), inventory_)
           : std::vector<ContactHold>();
+  const ContactBounds contacts(holds);
 
   SynthesisResult result;
   result.units = Segment(PhoneSequence{input.language, timeline.phones});
@@ -924,7 +925,7 @@ SynthesisResult Synthesizer::SynthesizeGridFrames(const PhoneSequence& input, do
       tracks.available[static_cast<int>(param)] = false;
       continue;
     }
-    SynthesizeParam(param, timeline, holds, grid_start_s, first_frame, num_frames, &result);
+    SynthesizeParam(param, timeline, contacts, grid_start_s, first_frame, num_frames, &result);
   }
   if (refset_.ranges[static_cast<int>(LabialParam::kLA)].available) {
     result.contacts = holds;

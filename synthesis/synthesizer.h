@@ -259,9 +259,8 @@ class Synthesizer {
   // The steps of SynthesizeOnGrid, in order.
   void CheckPhones(const std::vector<Phone>& phones) const;
   Timeline MakeTimeline(const PhoneSequence& input, double grid_start_s, double grid_end_s) const;
-  void SynthesizeParam(LabialParam param, const Timeline& timeline,
-                       const std::vector<ContactHold>& holds, double grid_start_s,
-                       std::size_t first_frame, std::size_t num_frames,
+  void SynthesizeParam(LabialParam param, const Timeline& timeline, const ContactBounds& contacts,
+                       double grid_start_s, std::size_t first_frame, std::size_t num_frames,
                        SynthesisResult* result) const;
   std::vector<std::size_t> TransitionNodes(const std::vector<Phone>& phones,
                                            LabialParam param) const;

@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -375,6 +377,32 @@ TEST_F(SynthesizerTest, TheLipsMeetForTheContactTimingTrainingMeasured) {
   EXPECT_GT(unchanged, 20u);
   // No snap: no faster than the sigmoids or the speaker's lips.
   EXPECT_LE(speed_b, std::max(speed_a, 200.0) + 1e-9);
+}
+
+// ContactBounds answers in O(log n) what the least bound over every contact is, overlapping
+// contacts (a contact that starts before an earlier one ends, one inside another) included.
+TEST(ContactBounds, OpeningIsTheLeastBoundOverEveryContact) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> start(0.0, 3.0), length(0.0, 0.4);
+  for (int round = 0; round < 20; ++round) {
+    std::vector<ContactHold> holds(static_cast<std::size_t>(round % 7));
+    for (ContactHold& h : holds) {
+      h.start_s = start(rng);
+      h.end_s = h.start_s + length(rng);
+      h.closing_mm_per_s = 400.0;
+      h.opening_mm_per_s = 250.0;
+    }
+    const ContactBounds bounds(holds);
+    for (double t = -0.5; t < 4.0; t += 0.00731) {
+      double least = std::numeric_limits<double>::infinity();
+      for (const ContactHold& h : holds) {
+        least = std::min(least, t < h.start_s ? 400.0 * (h.start_s - t)
+                                : t > h.end_s ? 250.0 * (t - h.end_s)
+                                              : 0.0);
+      }
+      ASSERT_EQ(bounds.Opening(t), least) << "round " << round << ", t " << t;
+    }
+  }
 }
 
 TEST_F(SynthesizerTest, AmplitudeAdaptationRemovesJunctionJumps) {

@@ -751,6 +751,25 @@ void MergeByKey(std::vector<FitJob>* jobs, ReferenceSet* set_out, TrainingSummar
 
 double Median(std::vector<double> values) { return Percentile(std::move(values), 50.0); }
 
+// A bilabial: a phoneme whose prior target on LA is a closure.
+bool IsBilabial(const Phone& p, const Inventory& inventory) {
+  const Phoneme* ph = p.pause ? nullptr : inventory.Find(p.symbol);
+  return ph != nullptr && ph->Target(LabialParam::kLA) == TargetHint::kClosed;
+}
+
+// The frame of the lowest finite LA within the phone, tr.num_frames() when none.
+std::size_t LowestLaFrame(const ParamTracks& tr, const Phone& p) {
+  std::size_t lowest = tr.num_frames();
+  for (std::size_t f = 0; f < tr.num_frames(); ++f) {
+    const double t = tr.time(f), v = tr.values(static_cast<Eigen::Index>(f), 0);
+    if (t < p.start_s - 1e-9 || t > p.end_s + 1e-9 || !std::isfinite(v)) continue;
+    if (lowest == tr.num_frames() || v < tr.values(static_cast<Eigen::Index>(lowest), 0)) {
+      lowest = f;
+    }
+  }
+  return lowest;
+}
+
 }  // namespace
 
 std::pair<std::string, std::string> ContactNeighbourKeys(const Phone* phone,
@@ -780,15 +799,8 @@ ContactTiming MeasureContactTiming(const std::vector<const TrainingItem*>& items
     };
     for (std::size_t k = 0; k < phones.size(); ++k) {
       const Phone& p = phones[k];
-      const Phoneme* ph = p.pause ? nullptr : inventory.Find(p.symbol);
-      if (ph == nullptr || ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
-      std::size_t lowest = tr.num_frames();
-      for (std::size_t f = 0; f < tr.num_frames(); ++f) {
-        const double t = tr.time(f), v = tr.values(static_cast<Eigen::Index>(f), 0);
-        if (t < p.start_s - 1e-9 || t > p.end_s + 1e-9 || !std::isfinite(v)) continue;
-        if (lowest == tr.num_frames() || v < tr.values(static_cast<Eigen::Index>(lowest), 0))
-          lowest = f;
-      }
+      if (!IsBilabial(p, inventory)) continue;
+      const std::size_t lowest = LowestLaFrame(tr, p);
       if (lowest == tr.num_frames() || !in_contact(lowest)) continue;
       std::size_t first = lowest, last = lowest;
       while (first > 0 && in_contact(first - 1)) --first;
@@ -820,15 +832,9 @@ ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
     const ParamTracks& tr = item->params;
     if (!tr.available[0] || tr.num_frames() == 0) continue;
     for (const Phone& p : item->phones.phones) {
-      const Phoneme* ph = p.pause ? nullptr : inventory.Find(p.symbol);
-      if (ph == nullptr || ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
-      double low = std::numeric_limits<double>::infinity();
-      for (std::size_t f = 0; f < tr.num_frames(); ++f) {
-        const double t = tr.time(f), v = tr.values(static_cast<Eigen::Index>(f), 0);
-        if (t >= p.start_s - 1e-9 && t <= p.end_s + 1e-9 && std::isfinite(v))
-          low = std::min(low, v);
-      }
-      if (std::isfinite(low)) lowest.push_back(low);
+      if (!IsBilabial(p, inventory)) continue;
+      const std::size_t f = LowestLaFrame(tr, p);
+      if (f < tr.num_frames()) lowest.push_back(tr.values(static_cast<Eigen::Index>(f), 0));
     }
   }
   ClosureMeasure c;
