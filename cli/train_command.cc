@@ -66,6 +66,19 @@ void ShowModels(const ReferenceSet& set) {
                 1000.0 * set.window.step_s);
   }
   std::printf("\n");
+  if (set.synthesis.selected) {
+    // The paper's settings training chose per parameter (NaN: synthesis's default).
+    std::printf("paper:   ");
+    for (LabialParam p : kAllLabialParams) {
+      const int pi = static_cast<int>(p);
+      const SynthesisSettings& st = set.synthesis;
+      std::printf(" %s scale %g stiffness %g %s vowel targets junction %g;", LabialParamName(p),
+                  st.paradigmatic_scale[pi], st.stiffness[pi],
+                  st.context_vowel_targets[pi] == 1 ? "in-context" : "isolated",
+                  st.junction_incoming_weight[pi]);
+    }
+    std::printf("\n         %s\n", set.synthesis.method.c_str());
+  }
   if (set.window.fitted) {
     std::printf("window:  ");
     for (LabialParam p : kAllLabialParams) {
@@ -151,7 +164,8 @@ void AddTrainFlags(CLI::App* sub, TrainFlags* f) {
   sub->add_flag("--no-select", f->no_select,
                 "No cross-validation: train with the given adopt threshold and leave Eq. 2's "
                 "weights as synthesis configures them (default: the adopt threshold and the Eq. 2 "
-                "settings of each parameter, paradigmatic scale, stiffness and vowel targets, are "
+                "settings of each parameter, paradigmatic scale, stiffness and vowel targets, and "
+                "its junction weight are "
                 "chosen on held-out folds of the training sentences)");
   sub->add_option("--folds", f->folds, "Folds of the training sentences for the selection")
       ->capture_default_str();

@@ -57,6 +57,9 @@ bool ModelSelectionOptions::Check() const {
       if (!(a >= 0.0) || !std::isfinite(a)) return false;
     }
   }
+  for (double w : junction_incoming_weight) {
+    if (!(w >= 0.0 && w <= 1.0)) return false;
+  }
   return true;
 }
 
@@ -66,12 +69,14 @@ std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
     for (const auto v : values) out += fmt::format("{:.17g},", static_cast<double>(v));
     return out;
   };
-  std::map<std::string, std::string> out = {{"folds", std::to_string(folds)},
-                                            {"adopt_spread_percent", list(adopt_spread_percent)},
-                                            {"paradigmatic_scale", list(paradigmatic_scale)},
-                                            {"stiffness", list(stiffness)},
-                                            {"context_vowel_targets", list(context_vowel_targets)},
-                                            {"other_models", other_models ? "1" : "0"}};
+  std::map<std::string, std::string> out = {
+      {"folds", std::to_string(folds)},
+      {"adopt_spread_percent", list(adopt_spread_percent)},
+      {"paradigmatic_scale", list(paradigmatic_scale)},
+      {"stiffness", list(stiffness)},
+      {"context_vowel_targets", list(context_vowel_targets)},
+      {"junction_incoming_weight", list(junction_incoming_weight)},
+      {"other_models", other_models ? "1" : "0"}};
   if (!other_models) return out;
   out["closure_tolerance_mm"] = fmt::format("{:.17g}", closure_tolerance_mm);
   for (const auto& [k, v] : dominance.ToMap()) out["dominance." + k] = v;
@@ -80,9 +85,10 @@ std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
 }
 
 std::string SelectionCandidate::Name() const {
-  return fmt::format("adopt {:g} %, paradigmatic scale {:g}, stiffness {:g}, {} vowel targets",
-                     adopt_spread_percent, paradigmatic_scale, stiffness,
-                     context_vowel_targets ? "in-context" : "isolated");
+  return fmt::format(
+      "adopt {:g} %, paradigmatic scale {:g}, stiffness {:g}, {} vowel targets, junction {:g}",
+      adopt_spread_percent, paradigmatic_scale, stiffness,
+      context_vowel_targets ? "in-context" : "isolated", junction_incoming_weight);
 }
 
 std::string ModelSelectionSummary::BriefReport() const {
@@ -98,7 +104,8 @@ std::string ModelSelectionSummary::BriefReport() const {
     std::string by_adopt;
     for (const SelectionCandidate& o : candidates) {
       if (o.paradigmatic_scale == c.paradigmatic_scale && o.stiffness == c.stiffness &&
-          o.context_vowel_targets == c.context_vowel_targets) {
+          o.context_vowel_targets == c.context_vowel_targets &&
+          o.junction_incoming_weight == c.junction_incoming_weight) {
         by_adopt += fmt::format(" {:g}:{:.2f}", o.adopt_spread_percent, o.rmse_percent[pi]);
       }
     }
@@ -231,14 +238,18 @@ std::array<double, kNumLabialParams> ParamSpans(const std::vector<const Training
 struct Setting {
   double scale, stiffness;
   bool context;
+  double incoming;  // junction_incoming_weight
 };
 
 // The candidates: every adopt threshold (training) under every Eq. 2 setting (synthesis).
 struct CandidateGrid {
   std::vector<double> adopts;
-  // Every combination of scale, stiffness and vowel targets; index settings.size() stands for
-  // the ablation (no amplitude adaptation).
+  // Every combination of scale, stiffness, vowel targets and junction weight; index
+  // settings.size() stands for the ablation (no amplitude adaptation).
   std::vector<Setting> settings;
+  // The junction weights, innermost in `settings` (each run of incomings.size() settings differs
+  // in its weight only).
+  std::vector<double> incomings;
   // The release threshold of every training: at least the largest adopt candidate.
   double release = 0.0;
   std::size_t num_settings() const { return settings.size(); }
@@ -258,9 +269,13 @@ CandidateGrid MakeCandidateGrid(const ModelSelectionOptions& options,
   if (stiffnesses.empty()) stiffnesses.push_back(synthesis.adaptation.ridge);
   std::vector<bool> contexts = options.context_vowel_targets;
   if (contexts.empty()) contexts.push_back(synthesis.vowel_targets_from_context);
+  grid.incomings = options.junction_incoming_weight;
+  if (grid.incomings.empty()) grid.incomings.push_back(synthesis.junction_incoming_weight);
   for (double sc : scales) {
     for (double st : stiffnesses) {
-      for (bool cx : contexts) grid.settings.push_back({sc, st, cx});
+      for (bool cx : contexts) {
+        for (double in : grid.incomings) grid.settings.push_back({sc, st, cx, in});
+      }
     }
   }
   grid.release = std::max(training.release_spread_percent,
@@ -286,6 +301,7 @@ SynthesisOptions SettingOptions(const SynthesisOptions& synthesis, const Candida
   for (auto& [symbol, w] : so.phoneme_weights) w.a2 *= st.scale, w.a3 *= st.scale;
   so.adaptation.ridge = st.stiffness;
   so.vowel_targets_from_context = st.context;
+  so.junction_incoming_weight = st.incoming;
   return so;
 }
 
@@ -371,12 +387,29 @@ FoldJobResult RunFoldJob(const SelectionContext& cx, std::size_t job, SigmoidFit
       TrainReferenceSet(train, cx.inventory, o, cx.metadata, nullptr, nullptr, cache);
   FoldJobResult result;
   result.pools.resize(cx.grid.num_settings() + 1);
-  for (std::size_t s = 0; s <= cx.grid.num_settings(); ++s) {
+  // The settings that differ in their junction weight only (consecutive in the grid) from one
+  // synthesis each (Synthesizer::SynthesizeJunctionVariants); then the ablation.
+  const std::size_t num_weights = cx.grid.incomings.size();
+  for (std::size_t s = 0; s < cx.grid.num_settings(); s += num_weights) {
     SynthesisOptions so = SettingOptions(cx.synthesis, cx.grid, s);
     for (const TrainingItem* item : held_out) {
+      const ParamTracks& measured = item->params;
+      if (measured.num_frames() == 0 || item->phones.num_phonemes() == 0) continue;
+      so.rate_hz = measured.rate_hz;
+      const std::vector<ParamTracks> variants =
+          Synthesizer(set, cx.inventory, so)
+              .SynthesizeJunctionVariants(item->phones, measured.start_s, measured.num_frames(),
+                                          cx.grid.incomings);
+      for (std::size_t w = 0; w < num_weights; ++w) {
+        AddTracks(variants[w], measured, &result.pools[s + w]);
+      }
+    }
+  }
+  {
+    SynthesisOptions so = SettingOptions(cx.synthesis, cx.grid, cx.grid.num_settings());
+    for (const TrainingItem* item : held_out) {
       so.rate_hz = item->params.rate_hz;
-      const Synthesizer on_rate(set, cx.inventory, so);
-      AddItem(on_rate, *item, &result.pools[s]);
+      AddItem(Synthesizer(set, cx.inventory, so), *item, &result.pools[cx.grid.num_settings()]);
     }
   }
   if (cx.options.other_models && a == 0) {
@@ -494,6 +527,7 @@ ModelSelectionSummary SummariseCandidates(const SelectionContext& cx, const Cros
       c.paradigmatic_scale = cx.grid.settings[s].scale;
       c.stiffness = cx.grid.settings[s].stiffness;
       c.context_vowel_targets = cx.grid.settings[s].context;
+      c.junction_incoming_weight = cx.grid.settings[s].incoming;
       for (int p = 0; p < kNumLabialParams; ++p) {
         c.rmse_percent[p] = RmsePercent(cv.pools[a][s], p, cx.span);
       }
@@ -525,7 +559,7 @@ FinalChoice ChooseCandidates(const SelectionContext& cx, ModelSelectionSummary* 
   out.synthesis.selected = true;
   out.synthesis.method = fmt::format(
       "{}-fold cross-validation over the {} training sentences (adopt threshold, Eq. 2 "
-      "paradigmatic scale, stiffness and vowel targets per parameter)",
+      "paradigmatic scale, stiffness, vowel targets and junction weight per parameter)",
       cx.options.folds, cx.folds.sentences);
   for (int p = 0; p < kNumLabialParams; ++p) {
     std::size_t best = 0;
@@ -540,6 +574,7 @@ FinalChoice ChooseCandidates(const SelectionContext& cx, ModelSelectionSummary* 
     out.synthesis.paradigmatic_scale[p] = c.paradigmatic_scale;
     out.synthesis.stiffness[p] = c.stiffness;
     out.synthesis.context_vowel_targets[p] = c.context_vowel_targets ? 1 : 0;
+    out.synthesis.junction_incoming_weight[p] = c.junction_incoming_weight;
   }
   return out;
 }

@@ -51,6 +51,9 @@ struct ModelSelectionOptions {
   std::vector<double> paradigmatic_scale = {0.5, 1.0};
   std::vector<double> stiffness = {0.01, 0.3, 1.0, 3.0};
   std::vector<bool> context_vowel_targets = {false, true};
+  // Candidate weights of the incoming sigmoid at a junction's node
+  // (SynthesisOptions::junction_incoming_weight; each in [0, 1]). Empty: synthesis's own.
+  std::vector<double> junction_incoming_weight = {0.5, 0.75, 0.9, 1.0};
   // Threads for the folds' trainings and syntheses (0: one per core); the result is the same for
   // any number.
   int threads = 0;
@@ -83,8 +86,10 @@ struct SelectionCandidate {
   double paradigmatic_scale = 1.0;
   double stiffness = 0.01;
   bool context_vowel_targets = false;
+  double junction_incoming_weight = 0.5;
   std::array<double, kNumLabialParams> rmse_percent{};  // pooled over the held-out sentences
-  std::string Name() const;  // "adopt 10 %, scale 1, stiffness 0.3, isolated targets"
+  // "adopt 10 %, paradigmatic scale 1, stiffness 0.3, isolated vowel targets, junction 0.9".
+  std::string Name() const;
 };
 
 struct ModelSelectionSummary {

@@ -30,9 +30,13 @@ TEST(ModelSelectionOptions, RejectsOneFoldAndNegativeCandidates) {
   o = ModelSelectionOptions();
   o.stiffness = {-1.0};
   EXPECT_FALSE(o.Check());
+  o = ModelSelectionOptions();
+  o.junction_incoming_weight = {0.5, 1.5};
+  EXPECT_FALSE(o.Check());
 }
 
-// 3 folds, 2 adopt thresholds x 2 scales x 2 stiffnesses: small enough for a unit test.
+// 3 folds, 2 adopt thresholds x 2 scales x 2 stiffnesses x 2 junction weights: small enough for a
+// unit test.
 ModelSelectionOptions SmallGrid() {
   ModelSelectionOptions options;
   options.folds = 3;
@@ -40,6 +44,7 @@ ModelSelectionOptions SmallGrid() {
   options.paradigmatic_scale = {0.5, 1.0};
   options.stiffness = {0.01, 1.0};
   options.context_vowel_targets = {false};
+  options.junction_incoming_weight = {0.5, 1.0};
   return options;
 }
 
@@ -63,6 +68,8 @@ TEST(ModelSelectionOptions, ToMapChangesWithEachOptionButThreads) {
       {"paradigmatic_scale", [](ModelSelectionOptions& o) { o.paradigmatic_scale.pop_back(); }},
       {"stiffness", [](ModelSelectionOptions& o) { o.stiffness[0] = 0.02; }},
       {"context_vowel_targets", [](ModelSelectionOptions& o) { o.context_vowel_targets = {true}; }},
+      {"junction_incoming_weight",
+       [](ModelSelectionOptions& o) { o.junction_incoming_weight = {0.5}; }},
       {"other_models", [](ModelSelectionOptions& o) { o.other_models = false; }},
       {"window.ridge", [](ModelSelectionOptions& o) { o.window.ridge = {0.5}; }},
       {"window.step_s", [](ModelSelectionOptions& o) { o.window.step_s = 0.03; }},
@@ -94,7 +101,7 @@ TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
                               Meta(), nullptr, &training_summary, &summary);
   EXPECT_EQ(summary.folds, 3);
   EXPECT_EQ(summary.held_out_items, 9u);  // the 12 - 3 training sentences
-  ASSERT_EQ(summary.candidates.size(), 2u * 2u * 2u);
+  ASSERT_EQ(summary.candidates.size(), 2u * 2u * 2u * 2u);
   EXPECT_TRUE(set.synthesis.selected);
   for (int p = 0; p < kNumLabialParams; ++p) {
     const SelectionCandidate& chosen = summary.candidates[summary.chosen[p]];
@@ -103,6 +110,7 @@ TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
     }
     EXPECT_EQ(set.synthesis.paradigmatic_scale[p], chosen.paradigmatic_scale);
     EXPECT_EQ(set.synthesis.stiffness[p], chosen.stiffness);
+    EXPECT_EQ(set.synthesis.junction_incoming_weight[p], chosen.junction_incoming_weight);
     EXPECT_EQ(set.metadata.training_options.at(std::string("adopt_spread_percent.") +
                                                LabialParamName(static_cast<LabialParam>(p))),
               fmt::format("{}", chosen.adopt_spread_percent));

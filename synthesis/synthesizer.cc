@@ -86,6 +86,7 @@ bool SynthesisOptions::Check() const {
   if (!positive(rate_hz) || !positive(speech_rate) || !positive(hyperarticulation)) return false;
   if (!positive(fallback_rate_per_s) || !positive(knot_spacing_s)) return false;
   if (!(junction_blend >= 0.0 && junction_blend <= 2.0)) return false;
+  if (!(junction_incoming_weight >= 0.0 && junction_incoming_weight <= 1.0)) return false;
   if (!(resistance_spread_percent >= 0.0) || !std::isfinite(resistance_spread_percent)) {
     return false;
   }
@@ -126,6 +127,7 @@ std::map<std::string, std::string> SynthesisOptions::ToMap() const {
       {"phrase_pause_s", d(phrase_pause_s)},
       {"fallback_rate_per_s", d(fallback_rate_per_s)},
       {"junction_blend", d(junction_blend)},
+      {"junction_incoming_weight", d(junction_incoming_weight)},
       {"knot_spacing_s", d(knot_spacing_s)},
       {"stop_at_lip_contact", b(stop_at_lip_contact)},
   };
@@ -752,14 +754,17 @@ namespace {
 
 // The concatenated curve of one parameter: piece i rules [t_min, t_max) of its window; before
 // the first and after the last the value is held. Around a phoneme node where one sigmoid hands
-// over to the next, the two are cross-faded (smoothstep) over `blend[i]` on either side of the
-// node, so that what the amplitude adaptation leaves of a jump becomes a movement within the
-// phoneme instead of a step.
+// over to the next, the two are cross-faded (smoothstep) over 2 blend[i], so that what the
+// amplitude adaptation leaves of a jump becomes a movement within the phoneme instead of a step.
+// The cross-fade gives the node the weight `incoming` on the incoming sigmoid: centred on the
+// node for 0.5, moved later into the outgoing window for more (from node - (1 - skew) blend to
+// node + (1 + skew) blend, skew in [-1, 1]).
 template <typename PieceT>
 class ConcatenatedCurve {
  public:
-  ConcatenatedCurve(const std::vector<PieceT>& pieces, std::vector<double> blend, double single)
-      : pieces_(pieces), blend_(std::move(blend)), single_(single) {}
+  ConcatenatedCurve(const std::vector<PieceT>& pieces, std::vector<double> blend, double incoming,
+                    double single)
+      : pieces_(pieces), blend_(std::move(blend)), skew_(Skew(incoming)), single_(single) {}
 
   double operator()(double t) const {
     if (pieces_.empty()) return single_;
@@ -769,24 +774,35 @@ class ConcatenatedCurve {
     auto it = std::upper_bound(pieces_.begin(), pieces_.end(), t,
                                [](double x, const PieceT& p) { return x < p.t_min; });
     const std::size_t k = static_cast<std::size_t>(it - pieces_.begin()) - 1;
-    if (k >= 1 && blend_[k] > 0.0 && t < pieces_[k].t_min + blend_[k]) return Junction(k, t);
-    if (k + 1 < pieces_.size() && blend_[k + 1] > 0.0 && t >= pieces_[k].t_max - blend_[k + 1]) {
+    if (k >= 1 && blend_[k] > 0.0 && t < pieces_[k].t_min + (1.0 + skew_) * blend_[k]) {
+      return Junction(k, t);
+    }
+    if (k + 1 < pieces_.size() && blend_[k + 1] > 0.0 &&
+        t >= pieces_[k].t_max - (1.0 - skew_) * blend_[k + 1]) {
       return Junction(k + 1, t);
     }
     return Value(k, t);
   }
 
  private:
+  // The skew whose smoothstep gives the outgoing sigmoid 1 - incoming at the node: the inverse
+  // of 3x^2 - 2x^3 at y = 1 - incoming is x = 1/2 - sin(asin(1 - 2y) / 3), and skew = 1 - 2x.
+  static double Skew(double incoming) {
+    const double y = 1.0 - std::clamp(incoming, 0.0, 1.0);
+    return 2.0 * std::sin(std::asin(1.0 - 2.0 * y) / 3.0);
+  }
   double Value(std::size_t i, double t) const { return pieces_[i].sig.Eval(t) + pieces_[i].shift; }
   // Between pieces i - 1 and i.
   double Junction(std::size_t i, double t) const {
-    const double x = std::clamp((t - (pieces_[i].t_min - blend_[i])) / (2.0 * blend_[i]), 0.0, 1.0);
+    const double from = pieces_[i].t_min - (1.0 - skew_) * blend_[i];
+    const double x = std::clamp((t - from) / (2.0 * blend_[i]), 0.0, 1.0);
     const double w = x * x * (3.0 - 2.0 * x);
     return (1.0 - w) * Value(i - 1, t) + w * Value(i, t);
   }
 
   const std::vector<PieceT>& pieces_;
   std::vector<double> blend_;
+  double skew_;
   double single_;
 };
 
@@ -814,7 +830,7 @@ std::vector<double> Synthesizer::JunctionBlends(const std::vector<Piece>& pieces
 void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
                                   const ContactBounds& contacts, double grid_start_s,
                                   std::size_t first_frame, std::size_t num_frames,
-                                  SynthesisResult* result) const {
+                                  SynthesisResult* result, Variants* variants) const {
   const int pi = static_cast<int>(param);
   const std::vector<Phone>& ph = timeline.phones;
   const std::vector<std::size_t> nodes = TransitionNodes(ph, param);
@@ -856,7 +872,10 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
 
   const double single =
       Hyper(param, nodes.empty() ? NeutralValue(param) : PhonemeValue(ph[nodes[0]].symbol, param));
-  const ConcatenatedCurve<Piece> curve(pieces, JunctionBlends(pieces, ph, nodes), single);
+  const double incoming = settings && !std::isnan(chosen.junction_incoming_weight[pi])
+                              ? chosen.junction_incoming_weight[pi]
+                              : options_.junction_incoming_weight;
+  const std::vector<double> blends = JunctionBlends(pieces, ph, nodes);
   // Knots on absolute multiples of h, two beyond each end of the grid (PCHIP's support); of the
   // frames from first_frame on only (SynthesizeGridFrames), from four knots before the first.
   const double h = options_.knot_spacing_s;
@@ -866,12 +885,6 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
   const long last_knot = static_cast<long>(std::ceil(grid_end / h)) + 2;
   const double from = grid_start_s + static_cast<double>(first_frame) / options_.rate_hz;
   const long window_knot = std::max(first_knot, static_cast<long>(std::floor(from / h)) - 4);
-  std::vector<double> knot_values;
-  knot_values.reserve(static_cast<std::size_t>(last_knot - window_knot + 1));
-  for (long m = window_knot; m <= last_knot; ++m) knot_values.push_back(curve(m * h));
-  const UniformPchip spline(static_cast<double>(first_knot) * h, h,
-                            static_cast<std::size_t>(window_knot - first_knot),
-                            std::move(knot_values));
   // Lip contact is a physical limit: LA never below the speaker's closure (measured in training),
   // and at it while the lips are in contact around a bilabial. Sigmoids into a closure may carry
   // asymptotes beyond contact (a virtual target), and the amplitude adaptation may shift them
@@ -879,11 +892,28 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
   // model and auto's blends meet alike).
   const double contact =
       param == LabialParam::kLA && options_.stop_at_lip_contact ? refset_.closure.la_mm : kNaN;
-  for (std::size_t f = first_frame; f < grid_frames; ++f) {
-    const double t = grid_start_s + static_cast<double>(f) / options_.rate_hz;
-    double v = spline.Evaluate(t);
-    if (Finite(contact)) v = ContactValue(v, contact, contacts.Opening(t));
-    result->tracks.values(static_cast<Eigen::Index>(f - first_frame), pi) = v;
+  // The concatenated curve under one junction weight, sampled at the knots, interpolated on the
+  // grid into `tracks`.
+  const auto sample = [&](double weight, ParamTracks* tracks) {
+    const ConcatenatedCurve<Piece> curve(pieces, blends, weight, single);
+    std::vector<double> knot_values;
+    knot_values.reserve(static_cast<std::size_t>(last_knot - window_knot + 1));
+    for (long m = window_knot; m <= last_knot; ++m) knot_values.push_back(curve(m * h));
+    const UniformPchip spline(static_cast<double>(first_knot) * h, h,
+                              static_cast<std::size_t>(window_knot - first_knot),
+                              std::move(knot_values));
+    for (std::size_t f = first_frame; f < grid_frames; ++f) {
+      const double t = grid_start_s + static_cast<double>(f) / options_.rate_hz;
+      double v = spline.Evaluate(t);
+      if (Finite(contact)) v = ContactValue(v, contact, contacts.Opening(t));
+      tracks->values(static_cast<Eigen::Index>(f - first_frame), pi) = v;
+    }
+  };
+  sample(incoming, &result->tracks);
+  if (variants != nullptr) {
+    for (std::size_t k = 0; k < variants->incoming_weights.size(); ++k) {
+      sample(variants->incoming_weights[k], &variants->tracks[k]);
+    }
   }
 }
 
@@ -895,6 +925,26 @@ SynthesisResult Synthesizer::SynthesizeOnGrid(const PhoneSequence& input, double
 SynthesisResult Synthesizer::SynthesizeGridFrames(const PhoneSequence& input, double grid_start_s,
                                                   std::size_t first_frame,
                                                   std::size_t num_frames) const {
+  return SynthesizeFrames(input, grid_start_s, first_frame, num_frames, nullptr);
+}
+
+std::vector<ParamTracks> Synthesizer::SynthesizeJunctionVariants(
+    const PhoneSequence& input, double grid_start_s, std::size_t num_frames,
+    const std::vector<double>& incoming_weights) const {
+  std::vector<ParamTracks> tracks(incoming_weights.size());
+  Variants variants{incoming_weights, tracks};
+  const SynthesisResult result = SynthesizeFrames(input, grid_start_s, 0, num_frames, &variants);
+  for (ParamTracks& t : tracks) {
+    t.rate_hz = result.tracks.rate_hz;
+    t.start_s = result.tracks.start_s;
+    std::copy(std::begin(result.tracks.available), std::end(result.tracks.available), t.available);
+  }
+  return tracks;
+}
+
+SynthesisResult Synthesizer::SynthesizeFrames(const PhoneSequence& input, double grid_start_s,
+                                              std::size_t first_frame, std::size_t num_frames,
+                                              Variants* variants) const {
   CheckPhones(input.phones);
   const double grid_end_s =
       grid_start_s + static_cast<double>(first_frame + num_frames - 1) / options_.rate_hz;
@@ -920,12 +970,16 @@ SynthesisResult Synthesizer::SynthesizeGridFrames(const PhoneSequence& input, do
                        : grid_start_s + static_cast<double>(first_frame) / options_.rate_hz;
   tracks.values =
       Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(num_frames), kNumLabialParams, kNaN);
+  if (variants != nullptr) {
+    for (ParamTracks& t : variants->tracks) t.values = tracks.values;
+  }
   for (LabialParam param : kAllLabialParams) {
     if (!refset_.ranges[static_cast<int>(param)].available) {
       tracks.available[static_cast<int>(param)] = false;
       continue;
     }
-    SynthesizeParam(param, timeline, contacts, grid_start_s, first_frame, num_frames, &result);
+    SynthesizeParam(param, timeline, contacts, grid_start_s, first_frame, num_frames, &result,
+                    variants);
   }
   if (refset_.ranges[static_cast<int>(LabialParam::kLA)].available) {
     result.contacts = holds;

@@ -110,6 +110,11 @@ struct SynthesisOptions {
   // Cross-fade at the junction of two sigmoids on a phoneme, as a fraction of half the phoneme's
   // duration on either side of its centre (0: the sigmoids switch at the centre; in [0, 2]).
   double junction_blend = 1.0;
+  // The weight of the incoming sigmoid at the phoneme node of a junction, in [0, 1]: 0.5 centres
+  // the cross-fade on the node (both sigmoids alike there); more moves it later, into the
+  // outgoing sigmoid's window (1: the incoming sigmoid rules up to the node). The reference set's
+  // synthesis settings may choose it per parameter (cross-validation).
+  double junction_incoming_weight = 0.5;
   // Spline knot spacing, s (> 0): the concatenated sigmoids are sampled at this spacing and a
   // shape-preserving cubic (Fritsch-Carlson PCHIP) interpolates them, so the output never
   // overshoots (LA never goes below a closure) and every frame depends only on nearby knots.
@@ -232,6 +237,15 @@ class Synthesizer {
   SynthesisResult SynthesizeGridFrames(const PhoneSequence& phones, double grid_start_s,
                                        std::size_t first_frame, std::size_t num_frames) const;
 
+  // SynthesizeOnGrid's tracks under each of `incoming_weights` in place of the junction weight
+  // (SynthesisOptions::junction_incoming_weight and the reference set's choice), one per weight,
+  // each equal to what a synthesizer with that weight gives: the weight acts after the amplitude
+  // adaptation, so the transitions and their adaptation are computed once (the model
+  // selection's candidates, synthesis/model_selection.h).
+  std::vector<ParamTracks> SynthesizeJunctionVariants(
+      const PhoneSequence& phones, double grid_start_s, std::size_t num_frames,
+      const std::vector<double>& incoming_weights) const;
+
   // The sigmoid of one key: retrieved, completed, or from statistics (step 3 above).
   ResolvedSigmoid Resolve(const ReferenceKey& key) const;
 
@@ -259,9 +273,17 @@ class Synthesizer {
   // The steps of SynthesizeOnGrid, in order.
   void CheckPhones(const std::vector<Phone>& phones) const;
   Timeline MakeTimeline(const PhoneSequence& input, double grid_start_s, double grid_end_s) const;
+  // Junction weights whose tracks are wanted beside the synthesis (SynthesizeJunctionVariants).
+  struct Variants {
+    const std::vector<double>& incoming_weights;
+    std::vector<ParamTracks>& tracks;  // one per weight, sized and shaped as the result's
+  };
+  SynthesisResult SynthesizeFrames(const PhoneSequence& phones, double grid_start_s,
+                                   std::size_t first_frame, std::size_t num_frames,
+                                   Variants* variants) const;
   void SynthesizeParam(LabialParam param, const Timeline& timeline, const ContactBounds& contacts,
                        double grid_start_s, std::size_t first_frame, std::size_t num_frames,
-                       SynthesisResult* result) const;
+                       SynthesisResult* result, Variants* variants) const;
   std::vector<std::size_t> TransitionNodes(const std::vector<Phone>& phones,
                                            LabialParam param) const;
   AmplitudeNode MakeAmplitudeNode(const Phone& phone, LabialParam param, double paradigmatic,

@@ -459,6 +459,99 @@ TEST_F(SynthesizerTest, JunctionBlendTurnsAJumpIntoAMovementWithinThePhoneme) {
   EXPECT_FALSE(bad.Check());
 }
 
+// The junction weight moves the cross-fade: at the node (the centre of /p/, on a knot and a frame)
+// the incoming sigmoid has that weight, the outgoing one the rest; 0.5 is the centred
+// cross-fade; at 1 the frames before the node are the incoming sigmoid's alone. A reference
+// set's chosen weight applies, and the variants of one synthesis equal the syntheses.
+TEST_F(SynthesizerTest, JunctionWeightGivesTheNodeToTheIncomingSigmoid) {
+  AddSigmoid(LabialParam::kLA, "a p", 18.0, 3.0, 80.0, 0.0, 0.0, 0.0);
+  AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
+  const PhoneSequence seq = Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}});
+  SynthesisOptions o;
+  o.amplitude_adaptation = false;
+  o.stop_at_lip_contact = false;
+  const SynthesisResult centred = Synthesizer(refset_, inventory_, o).Synthesize(seq);
+  const TransitionProvenance* in = nullptr;
+  const TransitionProvenance* out = nullptr;
+  for (const TransitionProvenance& t : centred.transitions) {
+    if (t.param != LabialParam::kLA) continue;
+    if (t.first_phone == 0 && t.last_phone == 1) in = &t;
+    if (t.first_phone == 1 && t.last_phone == 2) out = &t;
+  }
+  ASSERT_NE(in, nullptr);
+  ASSERT_NE(out, nullptr);
+  const double node = 0.2;
+  const double incoming = in->sigmoid.Eval(node), outgoing = out->sigmoid.Eval(node);
+  ASSERT_GT(incoming - outgoing, 2.5);  // a jump of 3 mm for the junction to decide
+  EXPECT_NEAR(At(centred.tracks, LabialParam::kLA, node), 0.5 * (incoming + outgoing), 1e-9);
+  SynthesisOptions hard = o;
+  hard.junction_blend = 0.0;
+  const SynthesisResult switched = Synthesizer(refset_, inventory_, hard).Synthesize(seq);
+  // The larger of the two frame-to-frame steps either side of the node.
+  const auto NodeStep = [&](const ParamTracks& tr) {
+    const double dt = 1.0 / 120.0;
+    const double v = At(tr, LabialParam::kLA, node);
+    return std::max(std::abs(v - At(tr, LabialParam::kLA, node - dt)),
+                    std::abs(At(tr, LabialParam::kLA, node + dt) - v));
+  };
+  ASSERT_GT(NodeStep(switched.tracks), 2.0);
+  std::vector<double> weights;
+  for (const double w : {0.75, 0.9, 1.0}) {
+    o.junction_incoming_weight = w;
+    weights.push_back(w);
+    const SynthesisResult r = Synthesizer(refset_, inventory_, o).Synthesize(seq);
+    EXPECT_NEAR(At(r.tracks, LabialParam::kLA, node), w * incoming + (1.0 - w) * outgoing, 1e-9)
+        << "weight " << w;
+    // Still a movement, not the switch's step at the node; the phonemes' outer parts as before.
+    EXPECT_LT(NodeStep(r.tracks), 0.5 * NodeStep(switched.tracks)) << "weight " << w;
+    EXPECT_NEAR(At(r.tracks, LabialParam::kLA, 0.05), At(switched.tracks, LabialParam::kLA, 0.05),
+                1e-9);
+    EXPECT_NEAR(At(r.tracks, LabialParam::kLA, 0.35), At(switched.tracks, LabialParam::kLA, 0.35),
+                1e-9);
+    if (w == 1.0) {
+      // Up to the node, the incoming sigmoid alone (less the spline's two knots of support).
+      for (double t = 0.1; t <= node - 0.02 + 1e-9; t += 1.0 / 120.0) {
+        EXPECT_NEAR(At(r.tracks, LabialParam::kLA, t), At(switched.tracks, LabialParam::kLA, t),
+                    1e-9)
+            << t;
+      }
+    }
+  }
+  SynthesisOptions soft = o;
+  soft.junction_incoming_weight = 0.5;
+  const Synthesizer one(refset_, inventory_, soft);
+  const std::vector<ParamTracks> variants =
+      one.SynthesizeJunctionVariants(seq, 0.0, centred.tracks.num_frames(), weights);
+  ASSERT_EQ(variants.size(), weights.size());
+  for (std::size_t k = 0; k < weights.size(); ++k) {
+    SynthesisOptions alone = soft;
+    alone.junction_incoming_weight = weights[k];
+    const ParamTracks expected = Synthesizer(refset_, inventory_, alone).Synthesize(seq).tracks;
+    EXPECT_EQ(variants[k].start_s, expected.start_s);
+    EXPECT_EQ(variants[k].rate_hz, expected.rate_hz);
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      EXPECT_EQ(variants[k].available[p], expected.available[p]);
+    }
+    ASSERT_EQ(variants[k].values.rows(), expected.values.rows());
+    for (Eigen::Index f = 0; f < expected.values.rows(); ++f) {
+      for (int p = 0; p < kNumLabialParams; ++p) {
+        const double a = variants[k].values(f, p), b = expected.values(f, p);
+        EXPECT_TRUE(a == b || (std::isnan(a) && std::isnan(b)))
+            << "weight " << weights[k] << ", frame " << f << ", parameter " << p;
+      }
+    }
+  }
+  // The reference set's choice for LA applies over the options' own weight.
+  refset_.synthesis.junction_incoming_weight[0] = 1.0;
+  const SynthesisResult chosen = Synthesizer(refset_, inventory_, soft).Synthesize(seq);
+  EXPECT_NEAR(At(chosen.tracks, LabialParam::kLA, node), incoming, 1e-9);
+  SynthesisOptions bad;
+  bad.junction_incoming_weight = 1.5;
+  EXPECT_FALSE(bad.Check());
+  bad.junction_incoming_weight = -0.1;
+  EXPECT_FALSE(bad.Check());
+}
+
 TEST_F(SynthesizerTest, SpeechRateAndHyperarticulation) {
   AddSigmoid(LabialParam::kLA, "a p", 16.0, 0.0, 80.0, 0.0, 0.0, 0.0);
   AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
@@ -539,6 +632,7 @@ TEST(SynthesisOptions, ToMapChangesWithEachOption) {
       {"rest_mm", [](SynthesisOptions& o) { o.rest_mm[2] = 1.0; }},
       {"fallback_rate_per_s", [](SynthesisOptions& o) { o.fallback_rate_per_s = 30; }},
       {"junction_blend", [](SynthesisOptions& o) { o.junction_blend = 0.5; }},
+      {"junction_incoming_weight", [](SynthesisOptions& o) { o.junction_incoming_weight = 0.9; }},
       {"knot_spacing_s", [](SynthesisOptions& o) { o.knot_spacing_s = 0.02; }},
       {"stop_at_lip_contact", [](SynthesisOptions& o) { o.stop_at_lip_contact = false; }},
   };

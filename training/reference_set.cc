@@ -906,6 +906,9 @@ void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& se
       g.SetAttribute("context_vowel_targets",
                      std::vector<std::int64_t>(st.context_vowel_targets.begin(),
                                                st.context_vowel_targets.end()));
+      g.SetAttribute("junction_incoming_weight",
+                     std::vector<double>(st.junction_incoming_weight.begin(),
+                                         st.junction_incoming_weight.end()));
       g.SetAttribute("columns", std::string("LA PR ST JA"));
       g.SetAttribute("method", st.method);
     }
@@ -999,6 +1002,24 @@ ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
       }
       st.stiffness[p] = stiffness[p];
       st.context_vowel_targets[p] = static_cast<int>(context[p]);
+    }
+    // Format 6: the junction weights (before: synthesis's own).
+    if (m.format_version >= 6) {
+      const std::vector<double> incoming = g.ReadDoubleVectorAttribute("junction_incoming_weight");
+      if (incoming.size() != kNumLabialParams) {
+        throw DataError(path, "/synthesis",
+                        fmt::format("junction_incoming_weight has {} values, expected 4 (LA PR ST "
+                                    "JA)",
+                                    incoming.size()));
+      }
+      for (int p = 0; p < kNumLabialParams; ++p) {
+        if (!std::isnan(incoming[p]) && !(incoming[p] >= 0.0 && incoming[p] <= 1.0)) {
+          throw DataError(path, "/synthesis",
+                          fmt::format("junction_incoming_weight[{}] = {} is not NaN or in [0, 1]",
+                                      p, incoming[p]));
+        }
+        st.junction_incoming_weight[p] = incoming[p];
+      }
     }
     st.method = g.ReadStringAttribute("method");
   }

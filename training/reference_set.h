@@ -208,6 +208,11 @@ struct SynthesisSettings {
   // Paradigmatic target of a vowel: 1 its mean over its training contexts, 0 its isolated-vowel
   // mean (the paper), -1 synthesis's own choice (SynthesisOptions::vowel_targets_from_context).
   std::array<int, kNumLabialParams> context_vowel_targets = {-1, -1, -1, -1};
+  // The weight of the incoming sigmoid's end in a junction's node value, in [0, 1]; NaN:
+  // synthesis's own (SynthesisOptions::junction_incoming_weight).
+  std::array<double, kNumLabialParams> junction_incoming_weight = {
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   std::string method;  // how they were chosen, e.g. "4-fold cross-validation, 70 sentences"
 };
 
@@ -356,10 +361,12 @@ struct ClosureMeasure {
 struct ReferenceSet {
   // 2: pause transitions ("_" keys), per-parameter adopt thresholds, /synthesis. 3: /models (the
   // dominance and window models, the per-parameter choice, the closure). 4: auto's weights per
-  // parameter and model (/models/weights). 5: the lips' contact timing (/models/contact_*). Older
+  // parameter and model (/models/weights). 5: the lips' contact timing (/models/contact_*). 6: the
+  // junction weights
+  // (/synthesis junction_incoming_weight). Older
   // files are read as they are (no /synthesis group in format 1; no /models before 3: auto is the
   // paper's model; in 3, auto's choice has weight 1).
-  static constexpr int kFormatVersion = 5;
+  static constexpr int kFormatVersion = 6;
 
   ReferenceSetMetadata metadata;
   std::array<ParamRange, kNumLabialParams> ranges;

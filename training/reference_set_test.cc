@@ -315,6 +315,7 @@ TEST(ReferenceSet, SynthesisSettingsRoundTrip) {
   set.synthesis.paradigmatic_scale = {0.0, 0.5, 1.0, 2.0};
   set.synthesis.stiffness = {0.01, std::nan(""), 1.0, 0.3};
   set.synthesis.context_vowel_targets = {-1, 0, 1, 1};
+  set.synthesis.junction_incoming_weight = {0.5, std::nan(""), 0.9, 1.0};
   set.synthesis.method = "4-fold cross-validation";
   WriteReferenceSet(dir / "s.h5", set);
   const ReferenceSet back = ReadReferenceSet(dir / "s.h5");
@@ -324,6 +325,10 @@ TEST(ReferenceSet, SynthesisSettingsRoundTrip) {
   EXPECT_TRUE(std::isnan(back.synthesis.stiffness[1]));
   EXPECT_DOUBLE_EQ(back.synthesis.stiffness[3], 0.3);
   EXPECT_EQ(back.synthesis.context_vowel_targets, set.synthesis.context_vowel_targets);
+  EXPECT_DOUBLE_EQ(back.synthesis.junction_incoming_weight[0], 0.5);
+  EXPECT_TRUE(std::isnan(back.synthesis.junction_incoming_weight[1]));
+  EXPECT_DOUBLE_EQ(back.synthesis.junction_incoming_weight[2], 0.9);
+  EXPECT_DOUBLE_EQ(back.synthesis.junction_incoming_weight[3], 1.0);
   EXPECT_EQ(back.synthesis.method, "4-fold cross-validation");
 }
 
@@ -415,7 +420,7 @@ TEST(ReferenceSet, ModelsRoundTrip) {
   const ReferenceSet set = SetWithModels();
   WriteReferenceSet(dir / "m.h5", set);
   const ReferenceSet back = ReadReferenceSet(dir / "m.h5");
-  EXPECT_EQ(back.metadata.format_version, 5);
+  EXPECT_EQ(back.metadata.format_version, 6);
   EXPECT_DOUBLE_EQ(back.closure.la_mm, 0.25);
   EXPECT_EQ(back.closure.segments, 41u);
   ASSERT_EQ(back.closure.timing.onset.size(), 3u);
@@ -513,7 +518,7 @@ TEST(ReferenceSet, ModelsReadableWithH5py) {
   const std::string script =
       "import h5py,sys\n"
       "f=h5py.File(sys.argv[1],'r')\n"
-      "assert f.attrs['format_version']==5\n"
+      "assert f.attrs['format_version']==6\n"
       "m=f['models']\n"
       "assert m.attrs['choice']=='paper window paper dominance', m.attrs['choice']\n"
       "assert m['weights'].shape==(4,3) and list(m['weights'][2])==[0.7,0.3,0.0]\n"
