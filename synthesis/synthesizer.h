@@ -26,7 +26,9 @@
 //
 // Concatenation: sigmoid i of a parameter rules the time from the centre of its first phoneme
 // (tmin) to the centre of its last (tmax); before the first transition and after the last the
-// value is held. A pause longer than SynthesisOptions::phrase_pause_s is a phrase boundary: it
+// value is held. Where two meet on a phoneme they are cross-faded, the node taking
+// SynthesisOptions::junction_incoming_weight of the incoming sigmoid (chosen per parameter by
+// cross-validation in training). A pause longer than SynthesisOptions::phrase_pause_s is a phrase boundary: it
 // constrains every parameter towards the speaker's rest value (the statistics of the pause symbol
 // "_" when the reference set has them, else the parameter's mean posture), and it decouples the
 // amplitude adaptation of the phrases on either side. Shorter pauses are neutral.
