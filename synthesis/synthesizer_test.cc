@@ -55,6 +55,13 @@ class SynthesizerTest : public ::testing::Test {
     st.all.min_mm = st.all.max_mm = value;
     refset_.phoneme_stats.push_back(st);
   }
+  // /a p a/ whose LA references, recorded in other contexts, disagree by 3 mm at the centre of
+  // /p/ (0.2 s): /a p/ ends at 3 mm, /p a/ starts at 0 mm.
+  PhoneSequence JumpAtP() {
+    AddSigmoid(LabialParam::kLA, "a p", 18.0, 3.0, 80.0, 0.0, 0.0, 0.0);
+    AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
+    return Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}});
+  }
   void AddSigmoid(LabialParam param, const std::string& phonemes, double vi, double vf,
                   double c = 60.0, double fraction = 0.5, double offset = 0.0, double gap = 0.05) {
     ReferenceSigmoid r;
@@ -408,9 +415,7 @@ TEST(ContactBounds, OpeningIsTheLeastBoundOverEveryContact) {
 TEST_F(SynthesizerTest, AmplitudeAdaptationRemovesJunctionJumps) {
   // Recorded in other contexts: /a p/ ends at 3 mm, /p a/ starts at 0 mm, and /a/ here would
   // start 2 mm above its isolated value.
-  AddSigmoid(LabialParam::kLA, "a p", 18.0, 3.0, 80.0, 0.0, 0.0, 0.0);
-  AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
-  const PhoneSequence seq = Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}});
+  const PhoneSequence seq = JumpAtP();
   SynthesisOptions hard;  // sigmoids switch at the centre: the adaptation alone at work
   hard.junction_blend = 0.0;
   const Synthesizer adapted(refset_, inventory_, hard);
@@ -432,9 +437,7 @@ TEST_F(SynthesizerTest, AmplitudeAdaptationRemovesJunctionJumps) {
 // between two frames, the value at the centre between the two sigmoids', and the phoneme's
 // outer parts as before.
 TEST_F(SynthesizerTest, JunctionBlendTurnsAJumpIntoAMovementWithinThePhoneme) {
-  AddSigmoid(LabialParam::kLA, "a p", 18.0, 3.0, 80.0, 0.0, 0.0, 0.0);
-  AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
-  const PhoneSequence seq = Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}});
+  const PhoneSequence seq = JumpAtP();
   SynthesisOptions o;
   o.amplitude_adaptation = false;
   o.junction_blend = 0.0;
@@ -464,9 +467,7 @@ TEST_F(SynthesizerTest, JunctionBlendTurnsAJumpIntoAMovementWithinThePhoneme) {
 // cross-fade; at 1 the frames before the node are the incoming sigmoid's alone. A reference
 // set's chosen weight applies, and the variants of one synthesis equal the syntheses.
 TEST_F(SynthesizerTest, JunctionWeightGivesTheNodeToTheIncomingSigmoid) {
-  AddSigmoid(LabialParam::kLA, "a p", 18.0, 3.0, 80.0, 0.0, 0.0, 0.0);
-  AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.0, 0.0);
-  const PhoneSequence seq = Phones({{"a", 0.15}, {"p", 0.1}, {"a", 0.15}});
+  const PhoneSequence seq = JumpAtP();
   SynthesisOptions o;
   o.amplitude_adaptation = false;
   o.stop_at_lip_contact = false;
