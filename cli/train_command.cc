@@ -72,10 +72,10 @@ void ShowModels(const ReferenceSet& set) {
     for (LabialParam p : kAllLabialParams) {
       const int pi = static_cast<int>(p);
       const SynthesisSettings& st = set.synthesis;
-      std::printf(" %s scale %g stiffness %g %s vowel targets junction %g;", LabialParamName(p),
-                  st.paradigmatic_scale[pi], st.stiffness[pi],
+      std::printf(" %s scale %g stiffness %g %s vowel targets junction %g blend %g;",
+                  LabialParamName(p), st.paradigmatic_scale[pi], st.stiffness[pi],
                   st.context_vowel_targets[pi] == 1 ? "in-context" : "isolated",
-                  st.junction_incoming_weight[pi]);
+                  st.junction_incoming_weight[pi], st.junction_blend[pi]);
     }
     std::printf("\n         %s\n", set.synthesis.method.c_str());
   }

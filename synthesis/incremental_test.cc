@@ -53,9 +53,18 @@ TEST_F(IncrementalTest, EqualsOfflineOnceLookaheadReachesThePhraseEnd) {
   // The set knows its speaker's lip contact, so that the sentence's bilabials are held at contact
   // in both syntheses.
   ASSERT_FALSE(refset_->closure.timing.empty());
-  const Synthesizer synth(*refset_, *inventory_);
-  for (const int repeats : {1, 4}) {
-    SCOPED_TRACE(repeats);
+  // As synthesis defaults, and with the widest cross-fade given to the incoming sigmoid (whose
+  // reach before a pause must not depend on the pause's anchor, which moves once the next phone
+  // is known).
+  SynthesisOptions wide;
+  wide.junction_incoming_weight = 1.0;
+  wide.junction_blend = 2.0;
+  for (const auto& [repeats, options] :
+       std::vector<std::pair<int, SynthesisOptions>>{{1, {}}, {4, {}}, {1, wide}, {4, wide}}) {
+    SCOPED_TRACE(::testing::Message()
+                 << repeats << " x, junction weight " << options.junction_incoming_weight
+                 << ", width " << options.junction_blend);
+    const Synthesizer synth(*refset_, *inventory_, options);
     const PhoneSequence seq = Sentences(repeats);
     const SynthesisResult offline = synth.Synthesize(seq);
     IncrementalSynthesizer live(synth, *inventory_, ModelRequest::kPaper);
@@ -83,6 +92,44 @@ TEST_F(IncrementalTest, EqualsOfflineOnceLookaheadReachesThePhraseEnd) {
     ASSERT_EQ(emitted.rows(), offline.tracks.values.rows());
     EXPECT_LT((emitted - offline.tracks.values).cwiseAbs().maxCoeff(), 1e-12);
   }
+}
+
+// A long vowel before a short phrase-boundary pause: the cross-fade at the vowel, as wide as it
+// may be and given to the incoming sigmoid, reaches towards the pause. While the pause ends the
+// phones known its anchor is its end, once the next phrase arrives its centre; the frames final
+// before that must not move (the cross-fade is bounded by the pause's start, not its anchor).
+TEST_F(IncrementalTest, TheJunctionBeforeAPhrasePauseIsFinalBeforeTheNextPhraseArrives) {
+  SynthesisOptions wide;
+  wide.junction_incoming_weight = 1.0;
+  wide.junction_blend = 2.0;
+  wide.use_reference_set_settings = false;
+  const Synthesizer synth(*refset_, *inventory_, wide);
+  PhoneSequence seq;
+  seq.language = "fr";
+  double t = 0.0;
+  for (const auto& [symbol, duration] : std::vector<std::pair<std::string, double>>{
+           {"_", 0.2}, {"p", 0.08}, {"a", 0.3}, {"_", 0.16}, {"p", 0.08}, {"a", 0.3}, {"_", 0.2}}) {
+    Phone p;
+    p.symbol = symbol;
+    p.pause = symbol == "_";
+    p.start_s = t;
+    p.end_s = t += duration;
+    seq.phones.push_back(p);
+  }
+  const SynthesisResult offline = synth.Synthesize(seq);
+  IncrementalSynthesizer live(synth, *inventory_, ModelRequest::kPaper);
+  for (std::size_t k = 0; k < 4; ++k) live.Push(seq.phones[k]);  // up to the short pause
+  // Final well past the vowel's centre (0.43 s), into the cross-fade.
+  ASSERT_GT(live.FinalUntil(), 0.5);
+  const ParamTracks first = live.EmitUntil(live.FinalUntil());
+  ASSERT_GT(first.values.rows(), 60);
+  for (std::size_t k = 4; k < seq.phones.size(); ++k) live.Push(seq.phones[k]);
+  live.Finish();
+  const ParamTracks rest = live.EmitUntil(1e9);
+  Eigen::MatrixXd emitted(first.values.rows() + rest.values.rows(), kNumLabialParams);
+  emitted << first.values, rest.values;
+  ASSERT_EQ(emitted.rows(), offline.tracks.values.rows());
+  EXPECT_EQ((emitted - offline.tracks.values).cwiseAbs().maxCoeff(), 0.0);
 }
 
 TEST_F(IncrementalTest, ShortLookaheadGivesFiniteProvisionalFrames) {

@@ -60,6 +60,9 @@ bool ModelSelectionOptions::Check() const {
   for (double w : junction_incoming_weight) {
     if (!(w >= 0.0 && w <= 1.0)) return false;
   }
+  for (double b : junction_blend) {
+    if (!(b >= 0.0 && b <= 2.0)) return false;
+  }
   return true;
 }
 
@@ -76,6 +79,7 @@ std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
       {"stiffness", list(stiffness)},
       {"context_vowel_targets", list(context_vowel_targets)},
       {"junction_incoming_weight", list(junction_incoming_weight)},
+      {"junction_blend", list(junction_blend)},
       {"other_models", other_models ? "1" : "0"}};
   if (!other_models) return out;
   out["closure_tolerance_mm"] = fmt::format("{:.17g}", closure_tolerance_mm);
@@ -86,9 +90,10 @@ std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
 
 std::string SelectionCandidate::Name() const {
   return fmt::format(
-      "adopt {:g} %, paradigmatic scale {:g}, stiffness {:g}, {} vowel targets, junction {:g}",
+      "adopt {:g} %, paradigmatic scale {:g}, stiffness {:g}, {} vowel targets, junction {:g} "
+      "blend {:g}",
       adopt_spread_percent, paradigmatic_scale, stiffness,
-      context_vowel_targets ? "in-context" : "isolated", junction_incoming_weight);
+      context_vowel_targets ? "in-context" : "isolated", junction_incoming_weight, junction_blend);
 }
 
 std::string ModelSelectionSummary::BriefReport() const {
@@ -105,7 +110,8 @@ std::string ModelSelectionSummary::BriefReport() const {
     for (const SelectionCandidate& o : candidates) {
       if (o.paradigmatic_scale == c.paradigmatic_scale && o.stiffness == c.stiffness &&
           o.context_vowel_targets == c.context_vowel_targets &&
-          o.junction_incoming_weight == c.junction_incoming_weight) {
+          o.junction_incoming_weight == c.junction_incoming_weight &&
+          o.junction_blend == c.junction_blend) {
         by_adopt += fmt::format(" {:g}:{:.2f}", o.adopt_spread_percent, o.rmse_percent[pi]);
       }
     }
@@ -238,18 +244,18 @@ std::array<double, kNumLabialParams> ParamSpans(const std::vector<const Training
 struct Setting {
   double scale, stiffness;
   bool context;
-  double incoming;  // junction_incoming_weight
+  JunctionShape junction;
 };
 
 // The candidates: every adopt threshold (training) under every Eq. 2 setting (synthesis).
 struct CandidateGrid {
   std::vector<double> adopts;
-  // Every combination of scale, stiffness, vowel targets and junction weight; index
-  // settings.size() stands for the ablation (no amplitude adaptation).
+  // Every combination of scale, stiffness, vowel targets and junction; index settings.size()
+  // stands for the ablation (no amplitude adaptation).
   std::vector<Setting> settings;
-  // The junction weights, innermost in `settings` (each run of incomings.size() settings differs
-  // in its weight only).
-  std::vector<double> incomings;
+  // Every combination of junction weight and width, innermost in `settings` (each run of
+  // junctions.size() settings differs in its junction only).
+  std::vector<JunctionShape> junctions;
   // The release threshold of every training: at least the largest adopt candidate.
   double release = 0.0;
   std::size_t num_settings() const { return settings.size(); }
@@ -269,12 +275,17 @@ CandidateGrid MakeCandidateGrid(const ModelSelectionOptions& options,
   if (stiffnesses.empty()) stiffnesses.push_back(synthesis.adaptation.ridge);
   std::vector<bool> contexts = options.context_vowel_targets;
   if (contexts.empty()) contexts.push_back(synthesis.vowel_targets_from_context);
-  grid.incomings = options.junction_incoming_weight;
-  if (grid.incomings.empty()) grid.incomings.push_back(synthesis.junction_incoming_weight);
+  std::vector<double> weights = options.junction_incoming_weight;
+  if (weights.empty()) weights.push_back(synthesis.junction_incoming_weight);
+  std::vector<double> blends = options.junction_blend;
+  if (blends.empty()) blends.push_back(synthesis.junction_blend);
+  for (double b : blends) {
+    for (double w : weights) grid.junctions.push_back({w, b});
+  }
   for (double sc : scales) {
     for (double st : stiffnesses) {
       for (bool cx : contexts) {
-        for (double in : grid.incomings) grid.settings.push_back({sc, st, cx, in});
+        for (const JunctionShape& j : grid.junctions) grid.settings.push_back({sc, st, cx, j});
       }
     }
   }
@@ -301,7 +312,8 @@ SynthesisOptions SettingOptions(const SynthesisOptions& synthesis, const Candida
   for (auto& [symbol, w] : so.phoneme_weights) w.a2 *= st.scale, w.a3 *= st.scale;
   so.adaptation.ridge = st.stiffness;
   so.vowel_targets_from_context = st.context;
-  so.junction_incoming_weight = st.incoming;
+  so.junction_incoming_weight = st.junction.incoming_weight;
+  so.junction_blend = st.junction.blend;
   return so;
 }
 
@@ -387,10 +399,10 @@ FoldJobResult RunFoldJob(const SelectionContext& cx, std::size_t job, SigmoidFit
       TrainReferenceSet(train, cx.inventory, o, cx.metadata, nullptr, nullptr, cache);
   FoldJobResult result;
   result.pools.resize(cx.grid.num_settings() + 1);
-  // The settings that differ in their junction weight only (consecutive in the grid) from one
-  // synthesis each (Synthesizer::SynthesizeJunctionVariants); then the ablation.
-  const std::size_t num_weights = cx.grid.incomings.size();
-  for (std::size_t s = 0; s < cx.grid.num_settings(); s += num_weights) {
+  // The settings that differ in their junction only (consecutive in the grid) from one synthesis
+  // each (Synthesizer::SynthesizeJunctionVariants); then the ablation.
+  const std::size_t num_junctions = cx.grid.junctions.size();
+  for (std::size_t s = 0; s < cx.grid.num_settings(); s += num_junctions) {
     SynthesisOptions so = SettingOptions(cx.synthesis, cx.grid, s);
     for (const TrainingItem* item : held_out) {
       const ParamTracks& measured = item->params;
@@ -399,8 +411,8 @@ FoldJobResult RunFoldJob(const SelectionContext& cx, std::size_t job, SigmoidFit
       const std::vector<ParamTracks> variants =
           Synthesizer(set, cx.inventory, so)
               .SynthesizeJunctionVariants(item->phones, measured.start_s, measured.num_frames(),
-                                          cx.grid.incomings);
-      for (std::size_t w = 0; w < num_weights; ++w) {
+                                          cx.grid.junctions);
+      for (std::size_t w = 0; w < num_junctions; ++w) {
         AddTracks(variants[w], measured, &result.pools[s + w]);
       }
     }
@@ -527,7 +539,8 @@ ModelSelectionSummary SummariseCandidates(const SelectionContext& cx, const Cros
       c.paradigmatic_scale = cx.grid.settings[s].scale;
       c.stiffness = cx.grid.settings[s].stiffness;
       c.context_vowel_targets = cx.grid.settings[s].context;
-      c.junction_incoming_weight = cx.grid.settings[s].incoming;
+      c.junction_incoming_weight = cx.grid.settings[s].junction.incoming_weight;
+      c.junction_blend = cx.grid.settings[s].junction.blend;
       for (int p = 0; p < kNumLabialParams; ++p) {
         c.rmse_percent[p] = RmsePercent(cv.pools[a][s], p, cx.span);
       }
@@ -559,7 +572,8 @@ FinalChoice ChooseCandidates(const SelectionContext& cx, ModelSelectionSummary* 
   out.synthesis.selected = true;
   out.synthesis.method = fmt::format(
       "{}-fold cross-validation over the {} training sentences (adopt threshold, Eq. 2 "
-      "paradigmatic scale, stiffness, vowel targets and junction weight per parameter)",
+      "paradigmatic scale, stiffness, vowel targets, junction weight and width per "
+      "parameter)",
       cx.options.folds, cx.folds.sentences);
   for (int p = 0; p < kNumLabialParams; ++p) {
     std::size_t best = 0;
@@ -575,6 +589,7 @@ FinalChoice ChooseCandidates(const SelectionContext& cx, ModelSelectionSummary* 
     out.synthesis.stiffness[p] = c.stiffness;
     out.synthesis.context_vowel_targets[p] = c.context_vowel_targets ? 1 : 0;
     out.synthesis.junction_incoming_weight[p] = c.junction_incoming_weight;
+    out.synthesis.junction_blend[p] = c.junction_blend;
   }
   return out;
 }

@@ -51,9 +51,11 @@ struct ModelSelectionOptions {
   std::vector<double> paradigmatic_scale = {0.5, 1.0};
   std::vector<double> stiffness = {0.01, 0.3, 1.0, 3.0};
   std::vector<bool> context_vowel_targets = {false, true};
-  // Candidate weights of the incoming sigmoid at a junction's node
-  // (SynthesisOptions::junction_incoming_weight; each in [0, 1]). Empty: synthesis's own.
+  // Candidate junctions, every combination tried: weights of the incoming sigmoid at the node
+  // (SynthesisOptions::junction_incoming_weight; each in [0, 1]) and cross-fade widths
+  // (SynthesisOptions::junction_blend; each in [0, 2]). Empty: synthesis's own.
   std::vector<double> junction_incoming_weight = {0.5, 0.75, 0.9, 1.0};
+  std::vector<double> junction_blend = {1.0, 2.0};
   // Threads for the folds' trainings and syntheses (0: one per core); the result is the same for
   // any number.
   int threads = 0;
@@ -87,8 +89,10 @@ struct SelectionCandidate {
   double stiffness = 0.01;
   bool context_vowel_targets = false;
   double junction_incoming_weight = 0.5;
+  double junction_blend = 1.0;
   std::array<double, kNumLabialParams> rmse_percent{};  // pooled over the held-out sentences
-  // "adopt 10 %, paradigmatic scale 1, stiffness 0.3, isolated vowel targets, junction 0.9".
+  // "adopt 10 %, paradigmatic scale 1, stiffness 0.3, isolated vowel targets, junction 0.9
+  // blend 2".
   std::string Name() const;
 };
 

@@ -33,10 +33,13 @@ TEST(ModelSelectionOptions, RejectsOneFoldAndNegativeCandidates) {
   o = ModelSelectionOptions();
   o.junction_incoming_weight = {0.5, 1.5};
   EXPECT_FALSE(o.Check());
+  o = ModelSelectionOptions();
+  o.junction_blend = {2.5};
+  EXPECT_FALSE(o.Check());
 }
 
-// 3 folds, 2 adopt thresholds x 2 scales x 2 stiffnesses x 2 junction weights: small enough for a
-// unit test.
+// 3 folds, 2 adopt thresholds x 2 scales x 2 stiffnesses x 2 junction weights x 2 junction widths:
+// small enough for a unit test.
 ModelSelectionOptions SmallGrid() {
   ModelSelectionOptions options;
   options.folds = 3;
@@ -45,6 +48,7 @@ ModelSelectionOptions SmallGrid() {
   options.stiffness = {0.01, 1.0};
   options.context_vowel_targets = {false};
   options.junction_incoming_weight = {0.5, 1.0};
+  options.junction_blend = {1.0, 2.0};
   return options;
 }
 
@@ -70,6 +74,7 @@ TEST(ModelSelectionOptions, ToMapChangesWithEachOptionButThreads) {
       {"context_vowel_targets", [](ModelSelectionOptions& o) { o.context_vowel_targets = {true}; }},
       {"junction_incoming_weight",
        [](ModelSelectionOptions& o) { o.junction_incoming_weight = {0.5}; }},
+      {"junction_blend", [](ModelSelectionOptions& o) { o.junction_blend = {1.0}; }},
       {"other_models", [](ModelSelectionOptions& o) { o.other_models = false; }},
       {"window.ridge", [](ModelSelectionOptions& o) { o.window.ridge = {0.5}; }},
       {"window.step_s", [](ModelSelectionOptions& o) { o.window.step_s = 0.03; }},
@@ -101,7 +106,7 @@ TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
                               Meta(), nullptr, &training_summary, &summary);
   EXPECT_EQ(summary.folds, 3);
   EXPECT_EQ(summary.held_out_items, 9u);  // the 12 - 3 training sentences
-  ASSERT_EQ(summary.candidates.size(), 2u * 2u * 2u * 2u);
+  ASSERT_EQ(summary.candidates.size(), 2u * 2u * 2u * 2u * 2u);
   EXPECT_TRUE(set.synthesis.selected);
   for (int p = 0; p < kNumLabialParams; ++p) {
     const SelectionCandidate& chosen = summary.candidates[summary.chosen[p]];
@@ -111,6 +116,7 @@ TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
     EXPECT_EQ(set.synthesis.paradigmatic_scale[p], chosen.paradigmatic_scale);
     EXPECT_EQ(set.synthesis.stiffness[p], chosen.stiffness);
     EXPECT_EQ(set.synthesis.junction_incoming_weight[p], chosen.junction_incoming_weight);
+    EXPECT_EQ(set.synthesis.junction_blend[p], chosen.junction_blend);
     EXPECT_EQ(set.metadata.training_options.at(std::string("adopt_spread_percent.") +
                                                LabialParamName(static_cast<LabialParam>(p))),
               fmt::format("{}", chosen.adopt_spread_percent));

@@ -808,18 +808,27 @@ class ConcatenatedCurve {
 
 }  // namespace
 
-// The cross-fade half-widths at the junctions: junction_blend x half the phoneme's duration, at
-// most half of either window; never at a pause (the phrases stay independent).
+// The cross-fade half-widths at the junctions: `junction_blend` x half the phoneme's duration, at
+// most half of either window; never at a pause (the phrases stay independent). A window that
+// ends or starts at a pause counts to the pause's edge, not to its anchor: the anchor of a pause
+// that ends the phones known moves when the next phone arrives (PauseAnchor), and the cross-fade
+// before it must not (the live stream's frames are final before the next phrase is known).
 std::vector<double> Synthesizer::JunctionBlends(const std::vector<Piece>& pieces,
                                                 const std::vector<Phone>& ph,
-                                                const std::vector<std::size_t>& nodes) const {
+                                                const std::vector<std::size_t>& nodes,
+                                                double junction_blend) const {
+  // Piece k's window, from nodes[k] to nodes[k + 1].
+  const auto span = [&](std::size_t k) {
+    const Phone& a = ph[nodes[k]];
+    const Phone& b = ph[nodes[k + 1]];
+    return (b.pause ? b.start_s : pieces[k].t_max) - (a.pause ? a.end_s : pieces[k].t_min);
+  };
   std::vector<double> blend(pieces.size(), 0.0);  // blend[i]: half-width at piece i's start
   for (std::size_t i = 1; i < pieces.size(); ++i) {
     const Phone& node = ph[nodes[i]];
-    if (node.pause || options_.junction_blend <= 0.0) continue;
-    blend[i] = std::min({options_.junction_blend * 0.5 * node.duration_s(),
-                         0.5 * (pieces[i - 1].t_max - pieces[i - 1].t_min),
-                         0.5 * (pieces[i].t_max - pieces[i].t_min)});
+    if (node.pause || junction_blend <= 0.0) continue;
+    blend[i] =
+        std::min({junction_blend * 0.5 * node.duration_s(), 0.5 * span(i - 1), 0.5 * span(i)});
     blend[i] = std::max(0.0, blend[i]);
   }
   return blend;
@@ -872,10 +881,12 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
 
   const double single =
       Hyper(param, nodes.empty() ? NeutralValue(param) : PhonemeValue(ph[nodes[0]].symbol, param));
-  const double incoming = settings && !std::isnan(chosen.junction_incoming_weight[pi])
-                              ? chosen.junction_incoming_weight[pi]
-                              : options_.junction_incoming_weight;
-  const std::vector<double> blends = JunctionBlends(pieces, ph, nodes);
+  JunctionShape junction{options_.junction_incoming_weight, options_.junction_blend};
+  if (settings && !std::isnan(chosen.junction_incoming_weight[pi])) {
+    junction.incoming_weight = chosen.junction_incoming_weight[pi];
+  }
+  if (settings && !std::isnan(chosen.junction_blend[pi]))
+    junction.blend = chosen.junction_blend[pi];
   // Knots on absolute multiples of h, two beyond each end of the grid (PCHIP's support); of the
   // frames from first_frame on only (SynthesizeGridFrames), from four knots before the first.
   const double h = options_.knot_spacing_s;
@@ -892,10 +903,11 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
   // model and auto's blends meet alike).
   const double contact =
       param == LabialParam::kLA && options_.stop_at_lip_contact ? refset_.closure.la_mm : kNaN;
-  // The concatenated curve under one junction weight, sampled at the knots, interpolated on the
+  // The concatenated curve under one junction shape, sampled at the knots, interpolated on the
   // grid into `tracks`.
-  const auto sample = [&](double weight, ParamTracks* tracks) {
-    const ConcatenatedCurve<Piece> curve(pieces, blends, weight, single);
+  const auto sample = [&](const JunctionShape& shape, ParamTracks* tracks) {
+    const ConcatenatedCurve<Piece> curve(pieces, JunctionBlends(pieces, ph, nodes, shape.blend),
+                                         shape.incoming_weight, single);
     std::vector<double> knot_values;
     knot_values.reserve(static_cast<std::size_t>(last_knot - window_knot + 1));
     for (long m = window_knot; m <= last_knot; ++m) knot_values.push_back(curve(m * h));
@@ -909,10 +921,10 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
       tracks->values(static_cast<Eigen::Index>(f - first_frame), pi) = v;
     }
   };
-  sample(incoming, &result->tracks);
+  sample(junction, &result->tracks);
   if (variants != nullptr) {
-    for (std::size_t k = 0; k < variants->incoming_weights.size(); ++k) {
-      sample(variants->incoming_weights[k], &variants->tracks[k]);
+    for (std::size_t k = 0; k < variants->junctions.size(); ++k) {
+      sample(variants->junctions[k], &variants->tracks[k]);
     }
   }
 }
@@ -930,9 +942,9 @@ SynthesisResult Synthesizer::SynthesizeGridFrames(const PhoneSequence& input, do
 
 std::vector<ParamTracks> Synthesizer::SynthesizeJunctionVariants(
     const PhoneSequence& input, double grid_start_s, std::size_t num_frames,
-    const std::vector<double>& incoming_weights) const {
-  std::vector<ParamTracks> tracks(incoming_weights.size());
-  Variants variants{incoming_weights, tracks};
+    const std::vector<JunctionShape>& junctions) const {
+  std::vector<ParamTracks> tracks(junctions.size());
+  Variants variants{junctions, tracks};
   const SynthesisResult result = SynthesizeFrames(input, grid_start_s, 0, num_frames, &variants);
   for (ParamTracks& t : tracks) {
     t.rate_hz = result.tracks.rate_hz;

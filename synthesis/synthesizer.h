@@ -28,8 +28,9 @@
 // (tmin) to the centre of its last (tmax); before the first transition and after the last the
 // value is held. Where two meet on a phoneme they are cross-faded, the node taking
 // SynthesisOptions::junction_incoming_weight of the incoming sigmoid (chosen per parameter by
-// cross-validation in training). A pause longer than SynthesisOptions::phrase_pause_s is a phrase boundary: it
-// constrains every parameter towards the speaker's rest value (the statistics of the pause symbol
+// cross-validation in training). A pause longer than SynthesisOptions::phrase_pause_s is a phrase
+// boundary: it constrains every parameter towards the speaker's rest value (the statistics of the
+// pause symbol
 // "_" when the reference set has them, else the parameter's mean posture), and it decouples the
 // amplitude adaptation of the phrases on either side. Shorter pauses are neutral.
 
@@ -110,7 +111,8 @@ struct SynthesisOptions {
   // phonemes inside, and the same pause ends).
   double fallback_rate_per_s = 40.0;
   // Cross-fade at the junction of two sigmoids on a phoneme, as a fraction of half the phoneme's
-  // duration on either side of its centre (0: the sigmoids switch at the centre; in [0, 2]).
+  // duration on either side of its centre (0: the sigmoids switch at the centre; in [0, 2]). The
+  // reference set's synthesis settings may choose it per parameter (cross-validation).
   double junction_blend = 1.0;
   // The weight of the incoming sigmoid at the phoneme node of a junction, in [0, 1]: 0.5 centres
   // the cross-fade on the node (both sigmoids alike there); more moves it later, into the
@@ -130,6 +132,13 @@ struct SynthesisOptions {
   // Every option as "name" -> value text (exact doubles): what a result's stamp records, so that
   // a change to any of them is seen.
   std::map<std::string, std::string> ToMap() const;
+};
+
+// The shape of the cross-fade where two sigmoids meet on a phoneme (SynthesisOptions::
+// junction_blend, ::junction_incoming_weight).
+struct JunctionShape {
+  double incoming_weight = 0.5;
+  double blend = 1.0;
 };
 
 // How a transition's sigmoid was obtained.
@@ -239,14 +248,14 @@ class Synthesizer {
   SynthesisResult SynthesizeGridFrames(const PhoneSequence& phones, double grid_start_s,
                                        std::size_t first_frame, std::size_t num_frames) const;
 
-  // SynthesizeOnGrid's tracks under each of `incoming_weights` in place of the junction weight
-  // (SynthesisOptions::junction_incoming_weight and the reference set's choice), one per weight,
-  // each equal to what a synthesizer with that weight gives: the weight acts after the amplitude
-  // adaptation, so the transitions and their adaptation are computed once (the model
-  // selection's candidates, synthesis/model_selection.h).
+  // SynthesizeOnGrid's tracks under each of `junctions` in place of the junction's shape
+  // (SynthesisOptions::junction_incoming_weight and ::junction_blend, and the reference set's
+  // choices), one per shape, each equal to what a synthesizer with that shape gives: the
+  // junction acts after the amplitude adaptation, so the transitions and their adaptation are
+  // computed once (the model selection's candidates, synthesis/model_selection.h).
   std::vector<ParamTracks> SynthesizeJunctionVariants(
       const PhoneSequence& phones, double grid_start_s, std::size_t num_frames,
-      const std::vector<double>& incoming_weights) const;
+      const std::vector<JunctionShape>& junctions) const;
 
   // The sigmoid of one key: retrieved, completed, or from statistics (step 3 above).
   ResolvedSigmoid Resolve(const ReferenceKey& key) const;
@@ -275,10 +284,10 @@ class Synthesizer {
   // The steps of SynthesizeOnGrid, in order.
   void CheckPhones(const std::vector<Phone>& phones) const;
   Timeline MakeTimeline(const PhoneSequence& input, double grid_start_s, double grid_end_s) const;
-  // Junction weights whose tracks are wanted beside the synthesis (SynthesizeJunctionVariants).
+  // Junction shapes whose tracks are wanted beside the synthesis (SynthesizeJunctionVariants).
   struct Variants {
-    const std::vector<double>& incoming_weights;
-    std::vector<ParamTracks>& tracks;  // one per weight, sized and shaped as the result's
+    const std::vector<JunctionShape>& junctions;
+    std::vector<ParamTracks>& tracks;  // one per shape, sized and shaped as the result's
   };
   SynthesisResult SynthesizeFrames(const PhoneSequence& phones, double grid_start_s,
                                    std::size_t first_frame, std::size_t num_frames,
@@ -294,7 +303,7 @@ class Synthesizer {
                   SynthesisResult* result) const;
   std::vector<double> JunctionBlends(const std::vector<Piece>& pieces,
                                      const std::vector<Phone>& phones,
-                                     const std::vector<std::size_t>& nodes) const;
+                                     const std::vector<std::size_t>& nodes, double blend) const;
   // A value moved away from the parameter's neutral value by the hyperarticulation factor, within
   // the speaker's range.
   double Hyper(LabialParam param, double value_mm) const;

@@ -496,10 +496,8 @@ TEST_F(SynthesizerTest, JunctionWeightGivesTheNodeToTheIncomingSigmoid) {
                     std::abs(At(tr, LabialParam::kLA, node + dt) - v));
   };
   ASSERT_GT(NodeStep(switched.tracks), 2.0);
-  std::vector<double> weights;
   for (const double w : {0.75, 0.9, 1.0}) {
     o.junction_incoming_weight = w;
-    weights.push_back(w);
     const SynthesisResult r = Synthesizer(refset_, inventory_, o).Synthesize(seq);
     EXPECT_NEAR(At(r.tracks, LabialParam::kLA, node), w * incoming + (1.0 - w) * outgoing, 1e-9)
         << "weight " << w;
@@ -518,15 +516,21 @@ TEST_F(SynthesizerTest, JunctionWeightGivesTheNodeToTheIncomingSigmoid) {
       }
     }
   }
+  // The variants of one synthesis, every weight at two widths, are the syntheses bit for bit.
   SynthesisOptions soft = o;
   soft.junction_incoming_weight = 0.5;
   const Synthesizer one(refset_, inventory_, soft);
+  std::vector<JunctionShape> junctions;
+  for (const double b : {1.0, 2.0}) {
+    for (const double w : {0.5, 0.75, 0.9, 1.0}) junctions.push_back({w, b});
+  }
   const std::vector<ParamTracks> variants =
-      one.SynthesizeJunctionVariants(seq, 0.0, centred.tracks.num_frames(), weights);
-  ASSERT_EQ(variants.size(), weights.size());
-  for (std::size_t k = 0; k < weights.size(); ++k) {
+      one.SynthesizeJunctionVariants(seq, 0.0, centred.tracks.num_frames(), junctions);
+  ASSERT_EQ(variants.size(), junctions.size());
+  for (std::size_t k = 0; k < junctions.size(); ++k) {
     SynthesisOptions alone = soft;
-    alone.junction_incoming_weight = weights[k];
+    alone.junction_incoming_weight = junctions[k].incoming_weight;
+    alone.junction_blend = junctions[k].blend;
     const ParamTracks expected = Synthesizer(refset_, inventory_, alone).Synthesize(seq).tracks;
     EXPECT_EQ(variants[k].start_s, expected.start_s);
     EXPECT_EQ(variants[k].rate_hz, expected.rate_hz);
@@ -538,18 +542,35 @@ TEST_F(SynthesizerTest, JunctionWeightGivesTheNodeToTheIncomingSigmoid) {
       for (int p = 0; p < kNumLabialParams; ++p) {
         const double a = variants[k].values(f, p), b = expected.values(f, p);
         EXPECT_TRUE(a == b || (std::isnan(a) && std::isnan(b)))
-            << "weight " << weights[k] << ", frame " << f << ", parameter " << p;
+            << "weight " << junctions[k].incoming_weight << ", width " << junctions[k].blend
+            << ", frame " << f << ", parameter " << p;
       }
     }
   }
-  // The reference set's choice for LA applies over the options' own weight.
+  // The wider cross-fade is another curve (the frames before the node differ at weight 0.5).
+  EXPECT_NE(At(variants[0], LabialParam::kLA, node - 0.02),
+            At(variants[4], LabialParam::kLA, node - 0.02));
+  // The reference set's choices for LA apply over the options' own.
   refset_.synthesis.junction_incoming_weight[0] = 1.0;
   const SynthesisResult chosen = Synthesizer(refset_, inventory_, soft).Synthesize(seq);
   EXPECT_NEAR(At(chosen.tracks, LabialParam::kLA, node), incoming, 1e-9);
+  refset_.synthesis.junction_blend[0] = 2.0;
+  SynthesisOptions wide = soft;
+  wide.junction_incoming_weight = 1.0;
+  wide.junction_blend = 2.0;
+  wide.use_reference_set_settings = false;
+  const ParamTracks by_set = Synthesizer(refset_, inventory_, soft).Synthesize(seq).tracks;
+  const ParamTracks by_options = Synthesizer(refset_, inventory_, wide).Synthesize(seq).tracks;
+  for (Eigen::Index f = 0; f < by_set.values.rows(); ++f) {
+    EXPECT_EQ(by_set.values(f, 0), by_options.values(f, 0)) << f;
+  }
   SynthesisOptions bad;
   bad.junction_incoming_weight = 1.5;
   EXPECT_FALSE(bad.Check());
   bad.junction_incoming_weight = -0.1;
+  EXPECT_FALSE(bad.Check());
+  bad.junction_incoming_weight = 0.5;
+  bad.junction_blend = 2.5;
   EXPECT_FALSE(bad.Check());
 }
 

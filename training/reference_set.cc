@@ -909,6 +909,8 @@ void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& se
       g.SetAttribute("junction_incoming_weight",
                      std::vector<double>(st.junction_incoming_weight.begin(),
                                          st.junction_incoming_weight.end()));
+      g.SetAttribute("junction_blend",
+                     std::vector<double>(st.junction_blend.begin(), st.junction_blend.end()));
       g.SetAttribute("columns", std::string("LA PR ST JA"));
       g.SetAttribute("method", st.method);
     }
@@ -1003,23 +1005,27 @@ ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
       st.stiffness[p] = stiffness[p];
       st.context_vowel_targets[p] = static_cast<int>(context[p]);
     }
-    // Format 6: the junction weights (before: synthesis's own).
+    // Format 6: the junctions' weights and widths (before: synthesis's own).
     if (m.format_version >= 6) {
-      const std::vector<double> incoming = g.ReadDoubleVectorAttribute("junction_incoming_weight");
-      if (incoming.size() != kNumLabialParams) {
-        throw DataError(path, "/synthesis",
-                        fmt::format("junction_incoming_weight has {} values, expected 4 (LA PR ST "
-                                    "JA)",
-                                    incoming.size()));
-      }
-      for (int p = 0; p < kNumLabialParams; ++p) {
-        if (!std::isnan(incoming[p]) && !(incoming[p] >= 0.0 && incoming[p] <= 1.0)) {
-          throw DataError(path, "/synthesis",
-                          fmt::format("junction_incoming_weight[{}] = {} is not NaN or in [0, 1]",
-                                      p, incoming[p]));
+      const auto read = [&](const char* name, double most,
+                            std::array<double, kNumLabialParams>* to) {
+        const std::vector<double> v = g.ReadDoubleVectorAttribute(name);
+        if (v.size() != kNumLabialParams) {
+          throw DataError(
+              path, "/synthesis",
+              fmt::format("{} has {} values, expected 4 (LA PR ST JA)", name, v.size()));
         }
-        st.junction_incoming_weight[p] = incoming[p];
-      }
+        for (int p = 0; p < kNumLabialParams; ++p) {
+          if (!std::isnan(v[p]) && !(v[p] >= 0.0 && v[p] <= most)) {
+            throw DataError(
+                path, "/synthesis",
+                fmt::format("{}[{}] = {} is not NaN or in [0, {}]", name, p, v[p], most));
+          }
+          (*to)[p] = v[p];
+        }
+      };
+      read("junction_incoming_weight", 1.0, &st.junction_incoming_weight);
+      read("junction_blend", 2.0, &st.junction_blend);
     }
     st.method = g.ReadStringAttribute("method");
   }

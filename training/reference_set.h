@@ -213,6 +213,11 @@ struct SynthesisSettings {
   std::array<double, kNumLabialParams> junction_incoming_weight = {
       std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
       std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  // The junction's cross-fade width, in [0, 2]; NaN: synthesis's own
+  // (SynthesisOptions::junction_blend).
+  std::array<double, kNumLabialParams> junction_blend = {
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   std::string method;  // how they were chosen, e.g. "4-fold cross-validation, 70 sentences"
 };
 
@@ -362,8 +367,7 @@ struct ReferenceSet {
   // 2: pause transitions ("_" keys), per-parameter adopt thresholds, /synthesis. 3: /models (the
   // dominance and window models, the per-parameter choice, the closure). 4: auto's weights per
   // parameter and model (/models/weights). 5: the lips' contact timing (/models/contact_*). 6: the
-  // junction weights
-  // (/synthesis junction_incoming_weight). Older
+  // junctions' weights and widths (/synthesis junction_incoming_weight, junction_blend). Older
   // files are read as they are (no /synthesis group in format 1; no /models before 3: auto is the
   // paper's model; in 3, auto's choice has weight 1).
   static constexpr int kFormatVersion = 6;

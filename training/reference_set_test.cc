@@ -316,6 +316,7 @@ TEST(ReferenceSet, SynthesisSettingsRoundTrip) {
   set.synthesis.stiffness = {0.01, std::nan(""), 1.0, 0.3};
   set.synthesis.context_vowel_targets = {-1, 0, 1, 1};
   set.synthesis.junction_incoming_weight = {0.5, std::nan(""), 0.9, 1.0};
+  set.synthesis.junction_blend = {1.0, 2.0, std::nan(""), 0.0};
   set.synthesis.method = "4-fold cross-validation";
   WriteReferenceSet(dir / "s.h5", set);
   const ReferenceSet back = ReadReferenceSet(dir / "s.h5");
@@ -329,6 +330,10 @@ TEST(ReferenceSet, SynthesisSettingsRoundTrip) {
   EXPECT_TRUE(std::isnan(back.synthesis.junction_incoming_weight[1]));
   EXPECT_DOUBLE_EQ(back.synthesis.junction_incoming_weight[2], 0.9);
   EXPECT_DOUBLE_EQ(back.synthesis.junction_incoming_weight[3], 1.0);
+  EXPECT_DOUBLE_EQ(back.synthesis.junction_blend[0], 1.0);
+  EXPECT_DOUBLE_EQ(back.synthesis.junction_blend[1], 2.0);
+  EXPECT_TRUE(std::isnan(back.synthesis.junction_blend[2]));
+  EXPECT_DOUBLE_EQ(back.synthesis.junction_blend[3], 0.0);
   EXPECT_EQ(back.synthesis.method, "4-fold cross-validation");
 }
 

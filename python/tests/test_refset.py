@@ -19,19 +19,23 @@ def test_reference_set_holds_what_train_wrote(trained):
     assert len(refset.statistics["mean_mm"]) == stats
     assert len(refset.vowels) == vowels
     assert refset.models["paper"]["sigmoids"] == sigmoids
-    # The paper's junction weights per parameter, as the file's /synthesis holds them: chosen by
-    # cross-validation among 0.5, 0.75, 0.9 and 1, or NaN (synthesis's default) where the corpus
-    # has too few sentences for a selection.
+    # The paper's junctions per parameter, as the file's /synthesis holds them: chosen by
+    # cross-validation (weights 0.5, 0.75, 0.9, 1; widths 1, 2), or NaN (synthesis's default)
+    # where the corpus has too few sentences for a selection.
     with h5py.File(path, "r") as f:
         junction = f["synthesis"].attrs["junction_incoming_weight"]
+        blend = f["synthesis"].attrs["junction_blend"]
         selected = f["synthesis"].attrs["selected"] == 1
     assert selected == refset.models["paper"]["selected"]
     for i, p in enumerate(["LA", "PR", "ST", "JA"]):
         w = refset.models["paper"]["junction_incoming_weight"][p]
+        b = refset.models["paper"]["junction_blend"][p]
         if selected:
             assert w == junction[i] and w in (0.5, 0.75, 0.9, 1.0), p
+            assert b == blend[i] and b in (1.0, 2.0), p
         else:
             assert np.isnan(w) and np.isnan(junction[i]), p
+            assert np.isnan(b) and np.isnan(blend[i]), p
     # auto's weights per parameter, as the file's /models/weights: on the simplex.
     with h5py.File(path, "r") as f:
         weights = f["models/weights"][...]
