@@ -53,9 +53,12 @@ struct ModelSelectionOptions {
   std::vector<bool> context_vowel_targets = {false, true};
   // Candidate junctions, every combination tried: weights of the incoming sigmoid at the node
   // (SynthesisOptions::junction_incoming_weight; each in [0, 1]) and cross-fade widths
-  // (SynthesisOptions::junction_blend; each in [0, 2]). Empty: synthesis's own.
+  // (SynthesisOptions::junction_blend; each in [0, 2]). Empty: synthesis's own. The width is not
+  // chosen by default: widths 1 and 2 lowered the paper's RMSE on 10 of the 12 runs of three
+  // speaker models (70 training sentences each) by 0.02 to 0.13 points, but raised it on the
+  // demo's 4-sentence folds by 0.05 and 0.34 (training/REFSET.md, "Model selection").
   std::vector<double> junction_incoming_weight = {0.5, 0.75, 0.9, 1.0};
-  std::vector<double> junction_blend = {1.0, 2.0};
+  std::vector<double> junction_blend = {1.0};
   // Threads for the folds' trainings and syntheses (0: one per core); the result is the same for
   // any number.
   int threads = 0;
