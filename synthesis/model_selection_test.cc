@@ -74,7 +74,10 @@ TEST(ModelSelectionOptions, ToMapChangesWithEachOptionButThreads) {
       {"context_vowel_targets", [](ModelSelectionOptions& o) { o.context_vowel_targets = {true}; }},
       {"junction_incoming_weight",
        [](ModelSelectionOptions& o) { o.junction_incoming_weight = {0.5}; }},
-      {"junction_blend", [](ModelSelectionOptions& o) { o.junction_blend = {1.0, 2.0}; }},
+      {"junction_blend",
+       [](ModelSelectionOptions& o) {
+         o.junction_blend = {1.0, 2.0};
+       }},
       {"other_models", [](ModelSelectionOptions& o) { o.other_models = false; }},
       {"window.ridge", [](ModelSelectionOptions& o) { o.window.ridge = {0.5}; }},
       {"window.step_s", [](ModelSelectionOptions& o) { o.window.step_s = 0.03; }},
