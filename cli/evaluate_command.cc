@@ -145,11 +145,12 @@ void SetupEvaluate(CLI::App& app) {
   sub->add_flag("--context-vowel-targets", f->context_vowel_targets,
                 "Eq. 2 vowel targets: the vowel's mean over its training contexts instead of its "
                 "isolated-vowel mean (the paper)");
-  sub->add_flag("--no-refset-settings", f->no_refset_settings,
-                "Eq. 2 as configured here, ignoring the Eq. 2 settings (paradigmatic scale, "
-                "stiffness, vowel targets) and the junction weights that `labial train` chose by "
-                "cross-validation and stored in the reference set (which otherwise take "
-                "precedence over --context-vowel-targets)");
+  sub->add_flag(
+      "--no-refset-settings", f->no_refset_settings,
+      "Eq. 2 as configured here, ignoring the Eq. 2 settings (paradigmatic scale, "
+      "stiffness, vowel targets) and the junction weights and widths that `labial train` chose by "
+      "cross-validation and stored in the reference set (which otherwise take "
+      "precedence over --context-vowel-targets)");
   sub->add_option("--resistance-spread", f->resistance_spread,
                   "Eq. 2 paradigmatic weights scaled by 1 / (1 + (sd / (this % of range))^2), sd "
                   "the phoneme's spread at its centre; 0: unscaled")

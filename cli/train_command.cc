@@ -19,6 +19,7 @@
 #include "core/phonetics/inventory.h"
 #include "pipeline/corpus_jobs.h"
 #include "synthesis/model_selection.h"
+#include "synthesis/synthesizer.h"
 #include "training/reference_set.h"
 #include "training/training.h"
 #include "training/training_items.h"
@@ -67,15 +68,23 @@ void ShowModels(const ReferenceSet& set) {
   }
   std::printf("\n");
   if (set.synthesis.selected) {
-    // The paper's settings training chose per parameter (NaN: synthesis's default).
+    // The paper's settings training chose per parameter; where the set leaves one to synthesis
+    // (NaN: a set of an older format), synthesis's default, said so.
+    const SynthesisOptions defaults;
+    const auto value = [](double chosen, double otherwise) {
+      return std::isnan(chosen) ? fmt::format("{:g} (default)", otherwise)
+                                : fmt::format("{:g}", chosen);
+    };
     std::printf("paper:   ");
     for (LabialParam p : kAllLabialParams) {
       const int pi = static_cast<int>(p);
       const SynthesisSettings& st = set.synthesis;
-      std::printf(" %s scale %g stiffness %g %s vowel targets junction %g blend %g;",
-                  LabialParamName(p), st.paradigmatic_scale[pi], st.stiffness[pi],
+      std::printf(" %s scale %g stiffness %s %s vowel targets junction %s blend %s;",
+                  LabialParamName(p), st.paradigmatic_scale[pi],
+                  value(st.stiffness[pi], defaults.adaptation.ridge).c_str(),
                   st.context_vowel_targets[pi] == 1 ? "in-context" : "isolated",
-                  st.junction_incoming_weight[pi], st.junction_blend[pi]);
+                  value(st.junction_incoming_weight[pi], defaults.junction_incoming_weight).c_str(),
+                  value(st.junction_blend[pi], defaults.junction_blend).c_str());
     }
     std::printf("\n         %s\n", set.synthesis.method.c_str());
   }
@@ -165,8 +174,7 @@ void AddTrainFlags(CLI::App* sub, TrainFlags* f) {
                 "No cross-validation: train with the given adopt threshold and leave Eq. 2's "
                 "weights as synthesis configures them (default: the adopt threshold and the Eq. 2 "
                 "settings of each parameter, paradigmatic scale, stiffness and vowel targets, and "
-                "its junction weight are "
-                "chosen on held-out folds of the training sentences)");
+                "its junction weight are chosen on held-out folds of the training sentences)");
   sub->add_option("--folds", f->folds, "Folds of the training sentences for the selection")
       ->capture_default_str();
   sub->add_flag("--paper-only", f->paper_only,

@@ -921,8 +921,10 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
       tracks->values(static_cast<Eigen::Index>(f - first_frame), pi) = v;
     }
   };
-  sample(junction, &result->tracks);
-  if (variants != nullptr) {
+  // With variants, only theirs are wanted (SynthesizeJunctionVariants returns them alone).
+  if (variants == nullptr) {
+    sample(junction, &result->tracks);
+  } else {
     for (std::size_t k = 0; k < variants->junctions.size(); ++k) {
       sample(variants->junctions[k], &variants->tracks[k]);
     }
