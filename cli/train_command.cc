@@ -36,6 +36,7 @@ struct TrainFlags {
   std::string loss = RobustLossName(SigmoidFitOptions().loss);
   double loss_scale_percent = SigmoidFitOptions().loss_scale_percent;
   bool no_refine = false;
+  bool reject_edge = false;
   bool lip_contact = false;
   bool no_st_on_pr = false;
   double adopt_percent = TrainingOptions().adopt_spread_percent;
@@ -147,6 +148,9 @@ void AddTrainFlags(CLI::App* sub, TrainFlags* f) {
   sub->add_option("--flat", f->flat_percent,
                   "Transitions with an amplitude under this % of range are fitted as flat")
       ->capture_default_str();
+  sub->add_flag("--reject-edge", f->reject_edge,
+                "Reject a fit whose movement's centre falls at its window's edge (default: fit it "
+                "flat, keeping its levels and leaving its timing to the key's other fits)");
   sub->add_option("--loss", f->loss, "Robust loss: none, huber, cauchy, soft_l1")
       ->capture_default_str();
   sub->add_option("--loss-scale", f->loss_scale_percent,
@@ -190,6 +194,7 @@ TrainingOptions TrainingOptionsFromFlags(const TrainFlags& f) {
   options.num_threads = f.threads;
   options.fit.max_rms_percent = f.max_rms_percent;
   options.fit.flat_amplitude_percent = f.flat_percent;
+  options.fit.edge_fits_as_flat = !f.reject_edge;
   if (!ParseRobustLoss(f.loss, &options.fit.loss)) {
     throw UsageError("--loss " + f.loss + ": expected none, huber, cauchy or soft_l1");
   }

@@ -34,6 +34,7 @@ pipeline::TrainJobOptions TrainOptions(const py::kwargs& kwargs) {
       {"threads", [&](py::handle v) { o.training.num_threads = v.cast<int>(); }},
       {"max_rms", [&](py::handle v) { o.training.fit.max_rms_percent = v.cast<double>(); }},
       {"flat", [&](py::handle v) { o.training.fit.flat_amplitude_percent = v.cast<double>(); }},
+      {"edge_as_flat", [&](py::handle v) { o.training.fit.edge_fits_as_flat = v.cast<bool>(); }},
       {"loss", [&](py::handle v) { loss = v.cast<std::string>(); }},
       {"loss_scale", [&](py::handle v) { o.training.fit.loss_scale_percent = v.cast<double>(); }},
       {"refine", [&](py::handle v) { o.training.refine_constraints = v.cast<bool>(); }},

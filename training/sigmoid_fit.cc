@@ -230,12 +230,16 @@ SigmoidFit FitSigmoid(const TransitionSamples& samples, double range_mm,
   const double floor = samples.floor_mm;
   const double lo_level = floor - options.max_virtual_percent / 100.0 * range_mm;
   bool flat = std::abs(vf0 - vi0) < flat_mm;
+  bool at_edge = false;  // the free fit's t0 at the window's edge
   Solved solved;
   if (!flat) {
     const double start[4] = {vi0, vf0, c0, t_mid};
     solved = Solve(t, v, start, false, options.min_c_per_s, options.max_c_per_s, w0, w1, loss_scale,
                    floor, lo_level, options);
     if (solved.usable && std::abs(solved.p[1] - solved.p[0]) < flat_mm) flat = true;
+    const double edge_s = options.t0_edge_fraction * span;
+    at_edge = solved.usable && !flat && (solved.p[3] <= w0 + edge_s || solved.p[3] >= w1 - edge_s);
+    if (at_edge && options.edge_fits_as_flat) flat = true;
   }
   if (flat) {
     // A flat transition at contact stays at the floor: nothing tells a depth beyond it.
@@ -245,6 +249,7 @@ SigmoidFit FitSigmoid(const TransitionSamples& samples, double range_mm,
   }
   fit.iterations = solved.iterations;
   fit.flat = flat;
+  fit.at_edge = at_edge && flat;
   if (!solved.usable) {
     fit.reason = "solver failed: " + solved.message;
     return fit;
@@ -257,14 +262,11 @@ SigmoidFit FitSigmoid(const TransitionSamples& samples, double range_mm,
                              options.max_rms_percent);
     return fit;
   }
-  if (!flat) {
-    const double edge_s = options.t0_edge_fraction * span;
-    if (fit.sigmoid.t0 <= w0 + edge_s || fit.sigmoid.t0 >= w1 - edge_s) {
-      fit.reason =
-          fmt::format("t0 at the edge of the transition window ({:.4f} s in [{:.4f}, {:.4f}])",
-                      fit.sigmoid.t0, w0, w1);
-      return fit;
-    }
+  if (at_edge && !flat) {
+    fit.reason =
+        fmt::format("t0 at the edge of the transition window ({:.4f} s in [{:.4f}, {:.4f}])",
+                    fit.sigmoid.t0, w0, w1);
+    return fit;
   }
   fit.accepted = true;
   return fit;

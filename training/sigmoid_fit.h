@@ -37,9 +37,19 @@ struct SigmoidFitOptions {
   // them.
   double flat_amplitude_percent = 3.0;
   double flat_c_per_s = 50.0;
-  // A non-flat fit whose t0 ends within this fraction of the window's length of either bound is
-  // rejected: the movement is not inside the transition window.
+  // A non-flat fit whose t0 ends within this fraction of the window's length of either bound has
+  // not found its movement inside the transition window: the window holds the tail of a movement
+  // centred outside it (a vowel still being approached at its centre) or a drift, whose data
+  // cannot determine c and t0 either. With edge_fits_as_flat (the default) such a transition is
+  // fitted flat instead (SigmoidFit::at_edge), so that its levels, which the synthesis's junctions
+  // and vowel completions need in its very context, are kept, and its timing is left to the key's
+  // other fits (MergeFits); the RMS bound applies to the flat fit. false: it is rejected, as
+  // labial did before. On the simulator's Öhman look-ahead speaker (seed 1) it rejected 296 of
+  // PR's 2162 transitions, 84 of them among the 256 V C V of the logatoms, whose keys the
+  // four-anchor vowel completions need: 61 of PR's transitions in the test sentences fell back to
+  // phoneme means, 16 now.
   double t0_edge_fraction = 0.01;
+  bool edge_fits_as_flat = true;
   // With a floor (TransitionSamples::floor_mm), how far below it the fitted virtual levels Vi and
   // Vf may lie, % of range (>= 0): the samples at contact say only that the movement aims at or
   // beyond it, so the depth is bounded.
@@ -64,7 +74,10 @@ struct SigmoidFit {
   bool accepted = false;
   std::string reason;  // why rejected, empty when accepted
   bool flat = false;   // fitted as flat (see SigmoidFitOptions::flat_amplitude_percent)
-  Sigmoid sigmoid;     // absolute t0, c in 1/s
+  // Fitted flat because the free fit's t0 fell at the window's edge (flat is true too; see
+  // SigmoidFitOptions::edge_fits_as_flat).
+  bool at_edge = false;
+  Sigmoid sigmoid;  // absolute t0, c in 1/s
   double rms_mm = 0.0;
   double rms_percent = 0.0;
   std::size_t num_samples = 0;  // finite samples used

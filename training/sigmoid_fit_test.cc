@@ -213,13 +213,59 @@ TEST(FitSigmoid, RejectsTooFewSamplesAndGaps) {
   EXPECT_NE(fit.reason.find("gaps"), std::string::npos) << fit.reason;
 }
 
-TEST(FitSigmoid, RejectsMovementOutsideWindow) {
+TEST(FitSigmoid, RejectsMovementOutsideWindowWhenAskedTo) {
   // The movement happens after the window: the data in the window rise only at its very end.
   std::mt19937 rng(5);
   TransitionSamples s = Generate(Sigmoid{0.0, 10.0, 100.0, 0.39}, 0.1, 0.38, 120.0, 0.02, &rng);
-  const SigmoidFit fit = FitSigmoid(s, 10.0, SigmoidFitOptions());
+  SigmoidFitOptions options;
+  options.edge_fits_as_flat = false;
+  const SigmoidFit fit = FitSigmoid(s, 10.0, options);
   EXPECT_FALSE(fit.accepted);
+  EXPECT_FALSE(fit.at_edge);
   EXPECT_NE(fit.reason.find("edge"), std::string::npos) << fit.reason;
+}
+
+TEST(FitSigmoid, AMovementCentredOutsideTheWindowKeepsItsLevelsAsAFlatFit) {
+  // A vowel still being approached at its centre (the window's start): the window holds the
+  // decaying tail of a movement centred before it, as a V C V logatom's PR does on a damped
+  // speaker. The free fit's t0 falls at the window's start; the data say where the transition
+  // starts and ends, not its c or t0.
+  TransitionSamples s;
+  s.window_begin_s = 0.30;
+  s.window_end_s = 0.52;
+  for (int i = 0; i <= 26; ++i) {
+    const double t = 0.30 + i / 120.0;
+    s.t.push_back(t);
+    s.v.push_back(-1.14 + 0.64 * std::exp(-(t - 0.30) / 0.04));
+  }
+  const double range_mm = 12.0;
+  const SigmoidFit fit = FitSigmoid(s, range_mm, SigmoidFitOptions());
+  ASSERT_TRUE(fit.accepted) << fit.reason;
+  EXPECT_TRUE(fit.flat);
+  EXPECT_TRUE(fit.at_edge);
+  EXPECT_DOUBLE_EQ(fit.sigmoid.c, SigmoidFitOptions().flat_c_per_s);
+  EXPECT_DOUBLE_EQ(fit.sigmoid.t0, 0.41);
+  // The levels are those of the window's two halves: the end at the approached value, the
+  // start above it, towards where the movement came from.
+  EXPECT_NEAR(fit.sigmoid.vf, -1.14, 0.05);
+  EXPECT_GT(fit.sigmoid.vi, -1.0);
+  EXPECT_LT(fit.sigmoid.vi, -0.5);
+  EXPECT_LT(fit.rms_percent, SigmoidFitOptions().max_rms_percent);
+
+  // The same data rejected, as before, when asked to.
+  SigmoidFitOptions reject;
+  reject.edge_fits_as_flat = false;
+  const SigmoidFit rejected = FitSigmoid(s, range_mm, reject);
+  EXPECT_FALSE(rejected.accepted);
+  EXPECT_NE(rejected.reason.find("edge"), std::string::npos) << rejected.reason;
+
+  // A flat fit for its small amplitude is not at the edge.
+  std::mt19937 rng(3);
+  const SigmoidFit small =
+      FitSigmoid(Generate(Sigmoid{5.0, 5.1, 50.0, 0.2}, 0.1, 0.3, 120.0, 0.05, &rng), 20.0,
+                 SigmoidFitOptions());
+  EXPECT_TRUE(small.flat);
+  EXPECT_FALSE(small.at_edge);
 }
 
 TEST(MergeFits, MeansAndSpreadOfRelativeT0) {

@@ -179,6 +179,7 @@ std::map<std::string, std::string> TrainingOptions::ToMap() const {
       {"fit.flat_amplitude_percent", d(fit.flat_amplitude_percent)},
       {"fit.flat_c_per_s", d(fit.flat_c_per_s)},
       {"fit.t0_edge_fraction", d(fit.t0_edge_fraction)},
+      {"fit.edge_fits_as_flat", fit.edge_fits_as_flat ? "1" : "0"},
       {"fit.max_virtual_percent", d(fit.max_virtual_percent)},
       {"train_split_only", train_split_only ? "true" : "false"},
       {"refine_constraints", refine_constraints ? "true" : "false"},
@@ -227,11 +228,11 @@ std::string TrainingSummary::BriefReport() const {
       continue;
     }
     out += fmt::format(
-        "  {}: {} transitions, {} fitted ({} flat), {} rejected; {} references; fit error % of "
-        "range: median {:.2f}, p90 {:.2f}, max {:.2f}\n",
+        "  {}: {} transitions, {} fitted ({} flat, {} of them at the window's edge), {} rejected; "
+        "{} references; fit error % of range: median {:.2f}, p90 {:.2f}, max {:.2f}\n",
         LabialParamName(p), s.transitions_found, s.transitions_fitted, s.transitions_flat,
-        s.transitions_rejected, s.references, s.FitErrorPercentile(50), s.FitErrorPercentile(90),
-        s.FitErrorPercentile(100));
+        s.transitions_at_edge, s.transitions_rejected, s.references, s.FitErrorPercentile(50),
+        s.FitErrorPercentile(90), s.FitErrorPercentile(100));
     for (const auto& [reason, n] : RejectionReasons(p)) {
       out += fmt::format("      rejected {:>5}: {}\n", n, reason);
     }
@@ -718,11 +719,13 @@ void MergeByKey(std::vector<FitJob>* jobs, ReferenceSet* set_out, TrainingSummar
     ps.transitions_found++;
     job.record.accepted = job.fit.accepted;
     job.record.flat = job.fit.flat;
+    job.record.at_edge = job.fit.at_edge;
     job.record.rms_percent = job.fit.rms_percent;
     job.record.reason = job.fit.reason;
     if (job.fit.accepted) {
       ps.transitions_fitted++;
       if (job.fit.flat) ps.transitions_flat++;
+      if (job.fit.at_edge) ps.transitions_at_edge++;
       ps.fit_errors_percent.push_back(job.fit.rms_percent);
       KeyedFit kf;
       kf.item_id = job.record.item_id;

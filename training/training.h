@@ -141,6 +141,7 @@ struct TransitionRecord {
   double onset_of_last_s = 0.0;
   bool accepted = false;
   bool flat = false;
+  bool at_edge = false;  // fitted flat because the movement's centre fell at the window's edge
   double rms_percent = 0.0;
   std::string reason;  // why it was kept out (empty when accepted)
 };
@@ -151,6 +152,7 @@ struct ParamTrainingSummary {
   std::size_t transitions_fitted = 0;  // accepted
   std::size_t transitions_rejected = 0;
   std::size_t transitions_flat = 0;        // accepted as flat (among the fitted)
+  std::size_t transitions_at_edge = 0;     // of those, flat because t0 fell at the window's edge
   std::size_t references = 0;              // distinct keys in the set
   std::vector<double> fit_errors_percent;  // RMS % of range of the accepted fits, sorted
   // Percentile of fit_errors_percent (NaN when empty), q in [0, 100].
