@@ -245,15 +245,17 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
   // Fallback dynamics: per parameter and kind of transition (to or from a pause or not; 0, 1 or
   // more neutral phonemes inside), the medians of the recorded references' rate and t0 (its
   // fraction over those with a gap between the constraining phonemes, its offset over the
-  // adjacent ones); the options' rate and a centred t0 where the set has none.
+  // adjacent ones, and the recorded gap, which places a t0 beyond it); the options' rate and a
+  // centred t0 where the set has none.
   for (int pi = 0; pi < kNumLabialParams; ++pi) {
-    std::array<std::vector<double>, kFallbackBuckets> rates, fractions, offsets;
+    std::array<std::vector<double>, kFallbackBuckets> rates, fractions, offsets, gaps;
     for (const auto& [key, ref] : refset_.sigmoids) {
       if (static_cast<int>(key.param) != pi || !Finite(ref.c)) continue;
       const int b = FallbackBucket(key);
       rates[b].push_back(ref.c);
       if (ref.t0.gap_s > 1e-9 && Finite(ref.t0.t0_fraction)) {
         fractions[b].push_back(ref.t0.t0_fraction);
+        gaps[b].push_back(ref.t0.gap_s);
       } else if (Finite(ref.t0.t0_offset_s)) {
         offsets[b].push_back(ref.t0.t0_offset_s);
       }
@@ -266,7 +268,7 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
     for (int b = 0; b < kFallbackBuckets; ++b) {
       FallbackShape& f = fallback_[pi][b];
       f.c_per_s = median(rates[b], options_.fallback_rate_per_s);
-      f.t0 = RelativeT0{median(fractions[b], 0.5), median(offsets[b], 0.0), 1.0};
+      f.t0 = RelativeT0{median(fractions[b], 0.5), median(offsets[b], 0.0), median(gaps[b], 1.0)};
     }
   }
   pause_reach_s_ = TrainingOptions().pause_reach_s;
@@ -721,7 +723,11 @@ Synthesizer::Piece Synthesizer::MakePiece(const Timeline& timeline, std::size_t 
   ref.vi = Hyper(param, ref.vi);
   ref.vf = Hyper(param, ref.vf);
   Piece piece;
-  piece.sig = ref.ToSigmoid(ph[a].end_s, ph[b].start_s);
+  // A pause's length says nothing of where a movement sits in it: unscaled there.
+  const double kNone = std::numeric_limits<double>::quiet_NaN();
+  piece.sig =
+      ref.ToSigmoid(ph[a].end_s, ph[b].start_s, ph[a].pause ? kNone : ph[a].end_s - ph[a].start_s,
+                    ph[b].pause ? kNone : ph[b].end_s - ph[b].start_s);
   piece.t_min = centre(a);
   piece.t_max = centre(b);
   // Eq. 2's initial and final values: at the window's ends; at a pause, the sigmoid's own start or

@@ -66,15 +66,27 @@ struct ReferenceKey {
 //                                     starts inside the first phoneme, or lag into the last);
 //   t0 = A + t0_offset_s             the form used when the gap B - A is 0 (adjacent phonemes, e.g.
 //                                     "a p"), in the recording or in the sentence to synthesise.
-// RelativeT0::Absolute() applies this rule (the paper's temporal adaptation, section 3.2.1).
+// RelativeT0::Absolute() applies this rule (the paper's temporal adaptation, section 3.2.1): a t0
+// between A and B keeps its fraction of the new gap. One beyond B (fraction > 1: the movement
+// centred inside the last phoneme) keeps its recorded distance past B, (fraction - 1) x gap_s,
+// scaled by `last_scale` (the last phoneme's duration in the sentence over its duration in the
+// recordings), and one before A likewise inside the first phoneme: the gap's consonants say
+// nothing of where a movement sits inside a vowel, and a fraction of a longer cluster would push it
+// past the vowel's centre (on the simulator's Öhman speaker, `PR:u t p a` completed from `u t a`
+// and `u p a`, fraction 1.25-1.65: t0 after /a/'s centre, the sigmoid a third of its way there).
 struct RelativeT0 {
   double t0_fraction = 0.5;  // of (B - A); meaningless (0) when gap_s == 0
   double t0_offset_s = 0.0;  // t0 - A, seconds
   double gap_s = 0.0;        // B - A in the training recording(s), seconds (>= 0)
 
-  double Absolute(double end_of_first_s, double onset_of_last_s) const {
+  double Absolute(double end_of_first_s, double onset_of_last_s, double first_scale = 1.0,
+                  double last_scale = 1.0) const {
     const double gap = onset_of_last_s - end_of_first_s;
-    if (gap > 1e-9 && gap_s > 1e-9) return end_of_first_s + t0_fraction * gap;
+    if (gap > 1e-9 && gap_s > 1e-9) {
+      if (t0_fraction > 1.0) return onset_of_last_s + (t0_fraction - 1.0) * gap_s * last_scale;
+      if (t0_fraction < 0.0) return end_of_first_s + t0_fraction * gap_s * first_scale;
+      return end_of_first_s + t0_fraction * gap;
+    }
     return end_of_first_s + t0_offset_s;
   }
 };
@@ -103,9 +115,20 @@ struct ReferenceSigmoid {
   double vi_sd = 0.0, vf_sd = 0.0, c_sd = 0.0, t0_fraction_sd = 0.0, t0_offset_sd = 0.0;
 
   std::size_t num_recordings() const { return source_items.size(); }
-  // The sigmoid placed in a sentence whose first phoneme ends at A and last phoneme starts at B.
-  Sigmoid ToSigmoid(double end_of_first_s, double onset_of_last_s) const {
-    return Sigmoid{vi, vf, c, t0.Absolute(end_of_first_s, onset_of_last_s)};
+  // The sigmoid placed in a sentence whose first phoneme ends at A and last phoneme starts at B,
+  // and lasts first_s and last_s there (NaN, or a duration the recordings lack: the recorded
+  // distance beyond the gap is kept unscaled; RelativeT0::Absolute).
+  Sigmoid ToSigmoid(double end_of_first_s, double onset_of_last_s,
+                    double first_s = std::numeric_limits<double>::quiet_NaN(),
+                    double last_s = std::numeric_limits<double>::quiet_NaN()) const {
+    auto scale = [](double now, double recorded) {
+      return std::isfinite(now) && now > 0.0 && std::isfinite(recorded) && recorded > 0.0
+                 ? now / recorded
+                 : 1.0;
+    };
+    return Sigmoid{vi, vf, c,
+                   t0.Absolute(end_of_first_s, onset_of_last_s, scale(first_s, first_duration_s),
+                               scale(last_s, last_duration_s))};
   }
 };
 

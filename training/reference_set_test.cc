@@ -143,6 +143,30 @@ TEST(RelativeT0, KeepsRelativePositionOrOffset) {
   EXPECT_DOUBLE_EQ(adjacent.Absolute(2.0, 2.3), 2.011);
 }
 
+TEST(RelativeT0, BeyondTheGapKeepsItsPlaceInsideTheVowel) {
+  // Recorded: t0 half a gap (0.05 s) past the last phoneme's onset.
+  const RelativeT0 late{1.5, 0.15, 0.1};
+  // A cluster three times as long: still 0.05 s past the onset (the fraction would say 0.15 s).
+  EXPECT_NEAR(late.Absolute(1.0, 1.3), 1.35, 1e-12);
+  // The last phoneme twice as long as recorded: twice as far into it.
+  EXPECT_NEAR(late.Absolute(1.0, 1.3, 1.0, 2.0), 1.40, 1e-12);
+  // Before the end of the first phoneme, likewise.
+  const RelativeT0 early{-0.5, -0.05, 0.1};
+  EXPECT_NEAR(early.Absolute(1.0, 1.3), 0.95, 1e-12);
+  EXPECT_NEAR(early.Absolute(1.0, 1.3, 0.5, 1.0), 0.975, 1e-12);
+  // Inside the gap the fraction of the new gap, whatever the vowels' durations.
+  const RelativeT0 inside{0.25, 0.02, 0.08};
+  EXPECT_NEAR(inside.Absolute(1.0, 1.2, 3.0, 3.0), 1.05, 1e-12);
+
+  ReferenceSigmoid ref;
+  ref.t0 = late;
+  ref.last_duration_s = 0.1;
+  EXPECT_NEAR(ref.ToSigmoid(1.0, 1.3).t0, 1.35, 1e-12);
+  EXPECT_NEAR(ref.ToSigmoid(1.0, 1.3, 0.08, 0.2).t0, 1.40, 1e-12);
+  ref.last_duration_s = 0.0;  // a set without recorded durations: unscaled
+  EXPECT_NEAR(ref.ToSigmoid(1.0, 1.3, 0.08, 0.2).t0, 1.35, 1e-12);
+}
+
 TEST(ReferenceSet, LookupByKey) {
   const ReferenceSet set = SampleSet();
   ASSERT_NE(set.Find(LabialParam::kPR, "i k y"), nullptr);
