@@ -122,6 +122,7 @@ def train(
     threads: int = 1,
     max_rms: float = ...,
     flat: float = ...,
+    edge_as_flat: bool = True,
     loss: Literal["none", "huber", "cauchy", "soft_l1"] = ...,
     loss_scale: float = ...,
     refine: bool = True,

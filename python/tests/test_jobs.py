@@ -1,5 +1,6 @@
 """train, evaluate and run: the command line's code, with the progress in Python's logging."""
 
+import csv
 import json
 import logging
 
@@ -46,6 +47,27 @@ def test_train_options_and_errors(corpus, tmp_path):
         labial.train(manifest, tmp_path / "s.h5", loss="l3")
     with pytest.raises(labial.DataError, match="missing.yaml"):
         labial.train(tmp_path / "missing.yaml", tmp_path / "s.h5")
+
+
+def test_train_edge_fits_flat_or_rejected(corpus, tmp_path):
+    """A fit whose movement's centre falls at its window's edge is kept flat by default
+    (at_edge = 1), rejected for that reason with edge_as_flat=False: the same transitions."""
+    manifest = corpus / "manifest.yaml"
+
+    def rows(name, **kwargs):
+        csv_path = tmp_path / (name + ".csv")
+        labial.train(manifest, tmp_path / (name + ".h5"), select=False, transitions=csv_path,
+                     **kwargs)
+        return list(csv.DictReader(csv_path.open()))
+
+    where = lambda r: (r["item"], r["param"], r["key"], r["window_begin_s"])
+    flat = rows("flat")
+    rejected = rows("rejected", edge_as_flat=False)
+    at_edge = {where(r) for r in flat if r["at_edge"] == "1"}
+    assert at_edge, "the small corpus has transitions whose movement is centred at an edge"
+    assert all(r["accepted"] == "1" and r["flat"] == "1" for r in flat if r["at_edge"] == "1")
+    assert {where(r) for r in rejected if "edge" in r["reason"]} == at_edge
+    assert all(r["at_edge"] == "0" for r in rejected)
 
 
 def test_train_releases_the_gil(corpus, tmp_path):
