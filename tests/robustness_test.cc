@@ -175,6 +175,40 @@ TEST_F(RunRobustness, MarkersLostForASecondAreReportedAsAGapAndTheJobGoesOn) {
   EXPECT_THAT(again.output, HasSubstr("warning s001: LA: 1.00 s gap"));
 }
 
+// `labial refset show` prints the paper's settings each parameter was given, and names
+// synthesis's default where a set leaves a setting to it (NaN: a set of an older format).
+TEST_F(RunRobustness, RefsetShowPrintsThePapersSettingsOfEachParameter) {
+  const Result trained = RunJob("--no-report --no-evaluate");
+  ASSERT_EQ(trained.code, 0) << trained.output;
+  ReferenceSet set = ReadReferenceSet(run() / "speaker.h5");
+  SynthesisSettings& st = set.synthesis;
+  st.selected = true;
+  st.paradigmatic_scale = {0.5, 1.0, 0.5, 1.0};
+  st.stiffness = {3.0, 0.3, std::nan(""), 1.0};
+  st.context_vowel_targets = {0, 1, 0, 1};
+  st.junction_incoming_weight = {0.9, 1.0, 0.75, std::nan("")};
+  st.junction_blend = {1.0, 2.0, 1.0, std::nan("")};
+  st.method = "4-fold cross-validation over 9 training sentences";
+  const fs::path path = dir_ / "chosen.h5";
+  WriteReferenceSet(path, set);
+  const Result shown = Labial("refset show " + Quote(path));
+  ASSERT_EQ(shown.code, 0) << shown.output;
+  EXPECT_THAT(shown.output,
+              HasSubstr("paper:    LA scale 0.5 stiffness 3 isolated vowel targets junction 0.9 "
+                        "blend 1; PR scale 1 stiffness 0.3 in-context vowel targets junction 1 "
+                        "blend 2; ST scale 0.5 stiffness 0.01 (default) isolated vowel targets "
+                        "junction 0.75 blend 1; JA scale 1 stiffness 1 in-context vowel targets "
+                        "junction 0.5 (default) blend 1 (default);"))
+      << shown.output;
+  EXPECT_THAT(shown.output, HasSubstr("4-fold cross-validation over 9 training sentences"));
+  // Without a selection there is no such line.
+  set.synthesis = SynthesisSettings();
+  WriteReferenceSet(path, set);
+  const Result plain = Labial("refset show " + Quote(path));
+  ASSERT_EQ(plain.code, 0) << plain.output;
+  EXPECT_THAT(plain.output, Not(HasSubstr("paper:")));
+}
+
 // A reference set cut in half, a track file (HDF5 of another layout), a text file:
 // `labial refset show`, `labial synth` and `labial evaluate` name the file and the problem, exit
 // with 1 and write nothing.
