@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <set>
 
@@ -39,12 +40,30 @@ void AddTracks(const ParamTracks& predicted, const ParamTracks& measured, Pool* 
   }
 }
 
-void AddItem(const Synthesizer& synthesizer, const TrainingItem& item, Pool* pool) {
-  const ParamTracks& measured = item.params;
-  if (measured.num_frames() == 0 || item.phones.num_phonemes() == 0) return;
-  AddTracks(
-      synthesizer.SynthesizeOnGrid(item.phones, measured.start_s, measured.num_frames()).tracks,
-      measured, pool);
+// The held-out items synthesised under one setting's options, their squared errors into
+// pools[k] for junctions[k] (Synthesizer::SynthesizeJunctionVariants), or into pools[0] without
+// `junctions`. One synthesizer serves every item of the same rate.
+void ScoreHeldOut(const ReferenceSet& set, const Inventory& inventory, SynthesisOptions so,
+                  const std::vector<const TrainingItem*>& held_out,
+                  const std::vector<JunctionShape>* junctions, Pool* pools) {
+  std::unique_ptr<Synthesizer> synthesizer;
+  for (const TrainingItem* item : held_out) {
+    const ParamTracks& measured = item->params;
+    if (measured.num_frames() == 0 || item->phones.num_phonemes() == 0) continue;
+    if (synthesizer == nullptr || so.rate_hz != measured.rate_hz) {
+      so.rate_hz = measured.rate_hz;
+      synthesizer = std::make_unique<Synthesizer>(set, inventory, so);
+    }
+    if (junctions == nullptr) {
+      AddTracks(synthesizer->SynthesizeOnGrid(item->phones, measured.start_s, measured.num_frames())
+                    .tracks,
+                measured, &pools[0]);
+      continue;
+    }
+    const std::vector<ParamTracks> variants = synthesizer->SynthesizeJunctionVariants(
+        item->phones, measured.start_s, measured.num_frames(), *junctions);
+    for (std::size_t k = 0; k < junctions->size(); ++k) AddTracks(variants[k], measured, &pools[k]);
+  }
 }
 
 }  // namespace
@@ -403,27 +422,11 @@ FoldJobResult RunFoldJob(const SelectionContext& cx, std::size_t job, SigmoidFit
   // each (Synthesizer::SynthesizeJunctionVariants); then the ablation.
   const std::size_t num_junctions = cx.grid.junctions.size();
   for (std::size_t s = 0; s < cx.grid.num_settings(); s += num_junctions) {
-    SynthesisOptions so = SettingOptions(cx.synthesis, cx.grid, s);
-    for (const TrainingItem* item : held_out) {
-      const ParamTracks& measured = item->params;
-      if (measured.num_frames() == 0 || item->phones.num_phonemes() == 0) continue;
-      so.rate_hz = measured.rate_hz;
-      const std::vector<ParamTracks> variants =
-          Synthesizer(set, cx.inventory, so)
-              .SynthesizeJunctionVariants(item->phones, measured.start_s, measured.num_frames(),
-                                          cx.grid.junctions);
-      for (std::size_t w = 0; w < num_junctions; ++w) {
-        AddTracks(variants[w], measured, &result.pools[s + w]);
-      }
-    }
+    ScoreHeldOut(set, cx.inventory, SettingOptions(cx.synthesis, cx.grid, s), held_out,
+                 &cx.grid.junctions, &result.pools[s]);
   }
-  {
-    SynthesisOptions so = SettingOptions(cx.synthesis, cx.grid, cx.grid.num_settings());
-    for (const TrainingItem* item : held_out) {
-      so.rate_hz = item->params.rate_hz;
-      AddItem(Synthesizer(set, cx.inventory, so), *item, &result.pools[cx.grid.num_settings()]);
-    }
-  }
+  ScoreHeldOut(set, cx.inventory, SettingOptions(cx.synthesis, cx.grid, cx.grid.num_settings()),
+               held_out, nullptr, &result.pools[cx.grid.num_settings()]);
   if (cx.options.other_models && a == 0) {
     CohenMassaroOptions co = cx.options.dominance;
     const CohenMassaroModel dominance = CohenMassaroModel::Fit(train, set, cx.inventory, co);

@@ -891,8 +891,9 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
   if (settings && !std::isnan(chosen.junction_incoming_weight[pi])) {
     junction.incoming_weight = chosen.junction_incoming_weight[pi];
   }
-  if (settings && !std::isnan(chosen.junction_blend[pi]))
+  if (settings && !std::isnan(chosen.junction_blend[pi])) {
     junction.blend = chosen.junction_blend[pi];
+  }
   // Knots on absolute multiples of h, two beyond each end of the grid (PCHIP's support); of the
   // frames from first_frame on only (SynthesizeGridFrames), from four knots before the first.
   const double h = options_.knot_spacing_s;

@@ -30,9 +30,8 @@
 // SynthesisOptions::junction_incoming_weight of the incoming sigmoid (chosen per parameter by
 // cross-validation in training). A pause longer than SynthesisOptions::phrase_pause_s is a phrase
 // boundary: it constrains every parameter towards the speaker's rest value (the statistics of the
-// pause symbol
-// "_" when the reference set has them, else the parameter's mean posture), and it decouples the
-// amplitude adaptation of the phrases on either side. Shorter pauses are neutral.
+// pause symbol "_" when the reference set has them, else the parameter's mean posture), and it
+// decouples the amplitude adaptation of the phrases on either side. Shorter pauses are neutral.
 
 #include <array>
 #include <cstddef>
