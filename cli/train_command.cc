@@ -37,6 +37,7 @@ struct TrainFlags {
   double loss_scale_percent = SigmoidFitOptions().loss_scale_percent;
   bool no_refine = false;
   bool reject_edge = false;
+  bool no_lag = false;
   bool lip_contact = false;
   bool no_st_on_pr = false;
   double adopt_percent = TrainingOptions().adopt_spread_percent;
@@ -68,6 +69,10 @@ void ShowModels(const ReferenceSet& set) {
                 1000.0 * set.window.step_s);
   }
   std::printf("\n");
+  std::printf(
+      "lag:      LA %.0f, PR %.0f, ST %.0f, JA %.0f ms (each movement behind the phones, measured "
+      "in training: the paper's model reads and places each parameter so)\n",
+      1e3 * set.lag_s[0], 1e3 * set.lag_s[1], 1e3 * set.lag_s[2], 1e3 * set.lag_s[3]);
   if (set.synthesis.selected) {
     // The paper's settings training chose per parameter; where the set leaves one to synthesis
     // (NaN: a set of an older format), synthesis's default, said so.
@@ -151,6 +156,10 @@ void AddTrainFlags(CLI::App* sub, TrainFlags* f) {
   sub->add_flag("--reject-edge", f->reject_edge,
                 "Reject a fit whose movement's centre falls at its window's edge (default: fit it "
                 "flat, keeping its levels and leaving its timing to the key's other fits)");
+  sub->add_flag("--no-lag", f->no_lag,
+                "Train the paper's model on the phones' own clock (default: each parameter read "
+                "its measured lag after the phones, the lag at which the phonemes explain most of "
+                "its variance)");
   sub->add_option("--loss", f->loss, "Robust loss: none, huber, cauchy, soft_l1")
       ->capture_default_str();
   sub->add_option("--loss-scale", f->loss_scale_percent,
@@ -195,6 +204,7 @@ TrainingOptions TrainingOptionsFromFlags(const TrainFlags& f) {
   options.fit.max_rms_percent = f.max_rms_percent;
   options.fit.flat_amplitude_percent = f.flat_percent;
   options.fit.edge_fits_as_flat = !f.reject_edge;
+  options.measure_lag = !f.no_lag;
   if (!ParseRobustLoss(f.loss, &options.fit.loss)) {
     throw UsageError("--loss " + f.loss + ": expected none, huber, cauchy or soft_l1");
   }

@@ -847,7 +847,16 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
                                   std::size_t first_frame, std::size_t num_frames,
                                   SynthesisResult* result, Variants* variants) const {
   const int pi = static_cast<int>(param);
-  const std::vector<Phone>& ph = timeline.phones;
+  // The parameter's lag behind the phones (ReferenceSet::lag_s, what its references were learnt
+  // on): every phone later by it but the first's start, which stays at the grid's.
+  Timeline lagged;
+  if (refset_.lag_s[pi] > 0.0) {
+    lagged = timeline;
+    for (Phone& p : lagged.phones) p.start_s += refset_.lag_s[pi], p.end_s += refset_.lag_s[pi];
+    lagged.phones.front().start_s = timeline.phones.front().start_s;
+  }
+  const Timeline& clock = refset_.lag_s[pi] > 0.0 ? lagged : timeline;
+  const std::vector<Phone>& ph = clock.phones;
   const std::vector<std::size_t> nodes = TransitionNodes(ph, param);
 
   const SynthesisSettings& chosen = refset_.synthesis;
@@ -864,7 +873,7 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
   }
   std::vector<Piece> pieces;
   for (std::size_t n = 0; n + 1 < nodes.size(); ++n) {
-    pieces.push_back(MakePiece(timeline, nodes[n], nodes[n + 1], param, result));
+    pieces.push_back(MakePiece(clock, nodes[n], nodes[n + 1], param, result));
     problem.sigmoids.push_back({pieces.back().start_value, pieces.back().end_value,
                                 static_cast<int>(n), static_cast<int>(n + 1)});
   }

@@ -264,6 +264,44 @@ TEST_F(SynthesizerTest, BilabialClosesAndOutputCoversTheSequence) {
   EXPECT_EQ(r.units.front().kind, "VCV");
 }
 
+// A set trained with lags (ReferenceSet::lag_s) places each parameter's sigmoids that much
+// later: the trajectory is the unlagged one delayed by the lag, parameter by parameter.
+TEST_F(SynthesizerTest, EachParameterIsDelayedByItsLag) {
+  AddSigmoid(LabialParam::kLA, "a p", 16.0, 0.0, 80.0, 0.0, 0.01, 0.0);
+  AddSigmoid(LabialParam::kLA, "p a", 0.0, 16.0, 80.0, 0.0, 0.01, 0.0);
+  AddSigmoid(LabialParam::kPR, "a p u", -2.0, 4.0, 50.0, 0.6, 0.0, 0.1);
+  // A leading pause longer than pause_reach_s: its anchor moves with its end.
+  const PhoneSequence phones = Phones(
+      {{"_", 0.8}, {"a", 0.15}, {"p", 0.1}, {"a", 0.12}, {"p", 0.08}, {"u", 0.2}, {"_", 0.3}});
+  const SynthesisResult plain = Synthesizer(refset_, inventory_).Synthesize(phones);
+  // Multiples of the knot spacing (10 ms) and of the frame (1/120 s): the same knots and frames.
+  refset_.lag_s = {0.05, 0.1, 0.0, 0.05};
+  const SynthesisResult late = Synthesizer(refset_, inventory_).Synthesize(phones);
+  ASSERT_EQ(late.tracks.num_frames(), plain.tracks.num_frames());
+  const Eigen::Index frames = late.tracks.values.rows();
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    const auto shift = static_cast<Eigen::Index>(std::lround(refset_.lag_s[p] * 120.0));
+    double largest_step = 0.0;
+    for (Eigen::Index f = shift; f < frames; ++f) {
+      ASSERT_NEAR(late.tracks.values(f, p), plain.tracks.values(f - shift, p), 1e-9)
+          << LabialParamName(static_cast<LabialParam>(p)) << " frame " << f;
+      if (f > 0) {
+        largest_step = std::max(
+            largest_step, std::abs(plain.tracks.values(f, p) - plain.tracks.values(f - 1, p)));
+      }
+    }
+    // The comparison is of movements, not of flat lines.
+    if (p < 2) {
+      EXPECT_GT(largest_step, 0.1);
+    }
+  }
+  for (std::size_t k = 0; k < late.transitions.size(); ++k) {
+    const int p = static_cast<int>(late.transitions[k].param);
+    EXPECT_NEAR(late.transitions[k].t_max_s, plain.transitions[k].t_max_s + refset_.lag_s[p],
+                1e-12);
+  }
+}
+
 // A sigmoid into /p/ whose asymptote lies beyond contact (a virtual target) makes LA go below the
 // closure; with the speaker's closure measured in the set, lip contact stops it there.
 TEST_F(SynthesizerTest, LipContactStopsLaAtTheSpeakersClosure) {

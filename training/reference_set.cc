@@ -878,6 +878,7 @@ void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& se
     root.SetAttribute("created_utc", m.created_utc);
     root.SetAttribute("c_unit", "1/s");
     root.SetAttribute("value_unit", "mm");
+    root.SetAttribute("lag_s", std::vector<double>(set.lag_s.begin(), set.lag_s.end()));
     {
       hdf5::Group opts = root.CreateGroup("training_options");
       for (const auto& [name, value] : m.training_options) opts.SetAttribute(name, value);
@@ -961,6 +962,20 @@ ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
       r.available = g.ReadIntAttribute("available") != 0;
       r.min_mm = g.ReadDoubleAttribute("min_mm");
       r.max_mm = g.ReadDoubleAttribute("max_mm");
+    }
+  }
+  if (m.format_version >= 7) {
+    const std::vector<double> lag = file.ReadDoubleVectorAttribute("lag_s");
+    if (lag.size() != kNumLabialParams) {
+      throw DataError(path, "/lag_s",
+                      fmt::format("{} values, expected 4 (LA PR ST JA)", lag.size()));
+    }
+    for (int p = 0; p < kNumLabialParams; ++p) {
+      if (!(lag[p] >= 0.0 && lag[p] <= 1.0)) {
+        throw DataError(path, "/lag_s",
+                        fmt::format("lag_s[{}] = {} is not in [0, 1] s", p, lag[p]));
+      }
+      set.lag_s[p] = lag[p];
     }
   }
   ReadSigmoids(file, &set);

@@ -390,10 +390,11 @@ struct ReferenceSet {
   // 2: pause transitions ("_" keys), per-parameter adopt thresholds, /synthesis. 3: /models (the
   // dominance and window models, the per-parameter choice, the closure). 4: auto's weights per
   // parameter and model (/models/weights). 5: the lips' contact timing (/models/contact_*). 6: the
-  // junctions' weights and widths (/synthesis junction_incoming_weight, junction_blend). Older
+  // junctions' weights and widths (/synthesis junction_incoming_weight, junction_blend). 7: the
+  // parameters' lags (root attribute lag_s; before: no lag). Older
   // files are read as they are (no /synthesis group in format 1; no /models before 3: auto is the
   // paper's model; in 3, auto's choice has weight 1).
-  static constexpr int kFormatVersion = 6;
+  static constexpr int kFormatVersion = 7;
 
   ReferenceSetMetadata metadata;
   std::array<ParamRange, kNumLabialParams> ranges;
@@ -406,6 +407,11 @@ struct ReferenceSet {
   WindowModelData window;
   ModelChoice choice;
   ClosureMeasure closure;
+  // Each parameter's articulatory lag behind the phones, s (MeasureLag, training/training.h):
+  // the paper's statistics, sigmoids and constraints are of the parameter read this much after
+  // each phone's time, and its synthesis places them so (the other models, the ranges and the
+  // lips' contact are on the measured clock). 0: none (sets before format 7).
+  std::array<double, kNumLabialParams> lag_s{};
 
   // Lookup by key; nullptr when absent.
   const ReferenceSigmoid* Find(const ReferenceKey& key) const;

@@ -449,7 +449,7 @@ TEST(ReferenceSet, ModelsRoundTrip) {
   const ReferenceSet set = SetWithModels();
   WriteReferenceSet(dir / "m.h5", set);
   const ReferenceSet back = ReadReferenceSet(dir / "m.h5");
-  EXPECT_EQ(back.metadata.format_version, 6);
+  EXPECT_EQ(back.metadata.format_version, ReferenceSet::kFormatVersion);
   EXPECT_DOUBLE_EQ(back.closure.la_mm, 0.25);
   EXPECT_EQ(back.closure.segments, 41u);
   ASSERT_EQ(back.closure.timing.onset.size(), 3u);
@@ -539,6 +539,34 @@ TEST(ReferenceSet, FormatTwoSetsHaveNoOtherModels) {
   EXPECT_TRUE(std::isnan(back.closure.la_mm));
 }
 
+// The parameters' lags (format 7) round-trip and read with h5py; a format-6 set (no lag_s) reads
+// with no lag; a lag outside [0, 1] s is a DataError that names the attribute.
+TEST(ReferenceSet, LagsRoundTripAndOlderSetsHaveNone) {
+  if (!HaveH5py()) GTEST_SKIP() << "h5py (python3-h5py) is not installed";
+  testing::TempDir dir;
+  ReferenceSet set = SampleSet();
+  set.lag_s = {0.04, 0.085, 0.08, 0.065};
+  WriteReferenceSet(dir / "m.h5", set);
+  EXPECT_EQ(ReadReferenceSet(dir / "m.h5").lag_s, set.lag_s);
+  std::string out;
+  ASSERT_EQ(
+      EditWithH5py(dir / "m.h5", "assert list(f.attrs['lag_s'])==[0.04,0.085,0.08,0.065]", &out), 0)
+      << out;
+  ASSERT_EQ(EditWithH5py(dir / "m.h5", "f.attrs['lag_s']=[0.04,-0.01,0.0,0.0]", &out), 0) << out;
+  try {
+    ReadReferenceSet(dir / "m.h5");
+    ADD_FAILURE() << "a negative lag was read";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("lag_s[1] = -0.01"), std::string::npos) << e.what();
+  }
+  ASSERT_EQ(EditWithH5py(dir / "m.h5", "del f.attrs['lag_s']; f.attrs['format_version']=6", &out),
+            0)
+      << out;
+  const ReferenceSet old = ReadReferenceSet(dir / "m.h5");
+  EXPECT_EQ(old.metadata.format_version, 6);
+  for (double lag : old.lag_s) EXPECT_EQ(lag, 0.0);
+}
+
 TEST(ReferenceSet, ModelsReadableWithH5py) {
   if (!HaveH5py()) GTEST_SKIP() << "h5py (python3-h5py) is not installed";
   testing::TempDir dir;
@@ -547,7 +575,7 @@ TEST(ReferenceSet, ModelsReadableWithH5py) {
   const std::string script =
       "import h5py,sys\n"
       "f=h5py.File(sys.argv[1],'r')\n"
-      "assert f.attrs['format_version']==6\n"
+      "assert f.attrs['format_version']==7\n"
       "m=f['models']\n"
       "assert m.attrs['choice']=='paper window paper dominance', m.attrs['choice']\n"
       "assert m['weights'].shape==(4,3) and list(m['weights'][2])==[0.7,0.3,0.0]\n"

@@ -162,7 +162,7 @@ bool TrainingOptions::Check() const {
          range_high_percentile <= 100.0 && range_low_percentile < range_high_percentile &&
          centre_fraction > 0.0 && centre_fraction <= 1.0 && min_transition_s >= 0.0 &&
          rest_min_pause_s >= 0.0 && pause_reach_s >= 0.0 && std::isfinite(pause_reach_s) &&
-         num_threads >= 0;
+         max_lag_s >= 0.0 && max_lag_s <= 1.0 && lag_step_s > 0.0 && num_threads >= 0;
 }
 
 std::map<std::string, std::string> TrainingOptions::ToMap() const {
@@ -202,6 +202,9 @@ std::map<std::string, std::string> TrainingOptions::ToMap() const {
       {"rest_min_pause_s", d(rest_min_pause_s)},
       {"pause_transitions", pause_transitions ? "true" : "false"},
       {"pause_reach_s", d(pause_reach_s)},
+      {"measure_lag", measure_lag ? "true" : "false"},
+      {"max_lag_s", d(max_lag_s)},
+      {"lag_step_s", d(lag_step_s)},
   };
 }
 
@@ -221,6 +224,8 @@ std::string TrainingSummary::BriefReport() const {
   std::string out =
       fmt::format("Training: {} items given, {} used, {} isolated vowels, {} phonemes, {:.2f} s\n",
                   items_given, items_used, vowel_items, phonemes, time_s);
+  out += fmt::format("  lag behind the phones: LA {:.0f}, PR {:.0f}, ST {:.0f}, JA {:.0f} ms\n",
+                     1e3 * lag_s[0], 1e3 * lag_s[1], 1e3 * lag_s[2], 1e3 * lag_s[3]);
   for (LabialParam p : kAllLabialParams) {
     const ParamTrainingSummary& s = params[Index(p)];
     if (!s.available) {
@@ -693,7 +698,8 @@ void FitTransitions(std::vector<FitJob>* jobs_io, const ReferenceSet& set,
                                      job.record.window_begin_s,
                                      job.record.window_end_s,
                                      span,
-                                     job.samples.floor_mm};
+                                     job.samples.floor_mm,
+                                     set.lag_s[Index(job.record.key.param)]};
       if (std::optional<SigmoidFit> kept = cache->Find(key)) {
         job.fit = *std::move(kept);
       } else {
@@ -848,6 +854,62 @@ ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
   return c;
 }
 
+std::array<double, kNumLabialParams> MeasureLag(const std::vector<const TrainingItem*>& items,
+                                                const TrainingOptions& options) {
+  std::array<double, kNumLabialParams> lag{};
+  const int steps = static_cast<int>(std::floor(options.max_lag_s / options.lag_step_s + 1e-9));
+  for (LabialParam p : kAllLabialParams) {
+    const int c = Index(p);
+    double best_share = -std::numeric_limits<double>::infinity();
+    for (int k = 0; k <= steps; ++k) {
+      const double d = k * options.lag_step_s;
+      // Sum and sum of squares of the centre values per symbol.
+      std::map<std::string, std::array<double, 3>> groups;
+      for (const TrainingItem* item : items) {
+        if (!item->params.available[c]) continue;
+        for (const Phone& ph : item->phones.phones) {
+          if (IsPause(ph)) continue;
+          const double v =
+              CentreValue(item->params, c, ph.start_s + d, ph.end_s + d, options.centre_fraction);
+          if (!std::isfinite(v)) continue;
+          std::array<double, 3>& g = groups[ph.symbol];
+          g[0] += 1.0, g[1] += v, g[2] += v * v;
+        }
+      }
+      double n = 0.0, sum = 0.0, total_ss = 0.0, within_ss = 0.0;
+      for (const auto& [symbol, g] : groups) {
+        n += g[0], sum += g[1], total_ss += g[2];
+        within_ss += g[2] - g[1] * g[1] / g[0];
+      }
+      if (groups.size() < 2 || n < 3.0) break;
+      total_ss -= sum * sum / n;
+      if (!(total_ss > 0.0)) break;
+      const double share = 1.0 - within_ss / total_ss;
+      if (share > best_share + 1e-12) best_share = share, lag[c] = d;
+    }
+  }
+  return lag;
+}
+
+ParamTracks AdvanceTracks(const ParamTracks& tracks,
+                          const std::array<double, kNumLabialParams>& lag_s) {
+  ParamTracks out = tracks;
+  const Eigen::Index n = tracks.values.rows();
+  for (int c = 0; c < kNumLabialParams; ++c) {
+    if (lag_s[c] == 0.0 || n == 0) continue;
+    const double shift = lag_s[c] * tracks.rate_hz;  // frames
+    for (Eigen::Index f = 0; f < n; ++f) {
+      const double pos =
+          std::clamp(static_cast<double>(f) + shift, 0.0, static_cast<double>(n - 1));
+      const auto i = static_cast<Eigen::Index>(std::floor(pos));
+      const double w = pos - static_cast<double>(i);
+      const double a = tracks.values(i, c);
+      out.values(f, c) = w == 0.0 || i + 1 >= n ? a : (1.0 - w) * a + w * tracks.values(i + 1, c);
+    }
+  }
+  return out;
+}
+
 ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
                                const Inventory& inventory, const TrainingOptions& options,
                                const ReferenceSetMetadata& metadata, Progress* progress,
@@ -872,13 +934,28 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& all_items,
   set.metadata.format_version = ReferenceSet::kFormatVersion;
   set.metadata.training_options = options.ToMap();
   set.ranges = MeasureRanges(items, options);
-  MeasurePhonemes(items, inventory, options, &set);
+  // The paper's model reads each parameter its lag after the phones: its statistics and
+  // transitions on the tracks advanced by the lags. The ranges, the ST-on-PR dependency and the
+  // lips' contact (which every model meets alike) stay on the measured clock.
+  if (options.measure_lag) set.lag_s = MeasureLag(items, options);
+  std::vector<TrainingItem> advanced;
+  std::vector<const TrainingItem*> lagged = items;
+  if (std::any_of(set.lag_s.begin(), set.lag_s.end(), [](double d) { return d != 0.0; })) {
+    advanced.reserve(items.size());
+    for (std::size_t k = 0; k < items.size(); ++k) {
+      advanced.push_back(*items[k]);
+      advanced.back().params = AdvanceTracks(items[k]->params, set.lag_s);
+      lagged[k] = &advanced.back();
+    }
+  }
+  MeasurePhonemes(lagged, inventory, options, &set);
   set.constraints = RefineConstraints(set, inventory, options);
   set.constraints.st_on_pr = FitStOnPr(items, set.ranges, options);
   set.closure = MeasureClosure(items, inventory);
-  std::vector<FitJob> jobs = CollectTransitions(items, set, options);
+  std::vector<FitJob> jobs = CollectTransitions(lagged, set, options);
   FitTransitions(&jobs, set, options, cache, progress);
   MergeByKey(&jobs, &set, &summary);
+  summary.lag_s = set.lag_s;
 
   summary.time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -4,7 +4,9 @@
 // The training stage of the paper (section 3): from each training item's parameter tracks and phone
 // sequence to the speaker's reference set.
 //
-//   1. ranges of the four parameters over the training items (the "% of range" denominators);
+//   1. ranges of the four parameters over the training items (the "% of range" denominators),
+//      and each parameter's lag behind the phones (MeasureLag): the paper's model is trained and
+//      synthesised on the phones' clock moved that much later, per parameter;
 //   2. per-phoneme statistics (min, max, mean, spread at the centre, by context) and the
 //      isolated-vowel references (items of category vowel);
 //   3. the constraint table: the inventory's phonetic prior refined by the speaker's data (rule
@@ -123,6 +125,16 @@ struct TrainingOptions {
   bool pause_transitions = true;
   double pause_reach_s = 0.5;
 
+  // The articulatory lag (MeasureLag): per parameter, the delay of the movement behind the
+  // phone segmentation, measured on the training items and applied by the paper's model (its
+  // statistics, transitions and synthesis read the parameter at each phone's time plus the lag).
+  // false: no lag, the phones' own clock (the paper). The lags tried: 0 to max_lag_s by
+  // lag_step_s (a movement that leads the phones is not modelled: a lead would make the live
+  // stream's frames depend on phones not yet pushed).
+  bool measure_lag = true;
+  double max_lag_s = 0.15;
+  double lag_step_s = 0.005;
+
   // Threads for the fits (0: hardware concurrency).
   int num_threads = 1;
 
@@ -165,10 +177,12 @@ struct TrainingSummary {
   std::size_t vowel_items = 0;
   std::size_t phonemes = 0;  // phone segments (not pauses) in the used items
   std::array<ParamTrainingSummary, kNumLabialParams> params;
-  std::vector<TransitionRecord> transitions;  // every relevant transition, in item order
+  std::vector<TransitionRecord> transitions;     // every relevant transition, in item order
+  std::array<double, kNumLabialParams> lag_s{};  // ReferenceSet::lag_s
   double time_s = 0.0;
 
-  // A few lines: per parameter found/fitted/rejected, fit error median/p90/max % of range, time.
+  // A few lines: the lags, per parameter found/fitted/rejected, fit error median/p90/max % of
+  // range, time.
   std::string BriefReport() const;
   // The most frequent rejection reasons (their first words), per parameter.
   std::map<std::string, std::size_t> RejectionReasons(LabialParam param) const;
@@ -187,6 +201,22 @@ ContactTiming MeasureContactTiming(const std::vector<const TrainingItem*>& items
 std::pair<std::string, std::string> ContactNeighbourKeys(const Phone* phone,
                                                          const Inventory& inventory);
 
+// The articulatory lag of each parameter (ReferenceSet::lag_s), s: of the lags 0, lag_step_s, ...
+// up to max_lag_s, the one at which the phonemes' identities explain most of the parameter's
+// variance over the phoneme segments of `items` (eta squared of the value at centre + lag, each
+// value the mean over the middle centre_fraction of the segment moved by the lag, grouped by
+// symbol; pauses aside; the smallest lag on a tie). A speaker whose lips reach each phoneme's
+// target some time after its acoustic centre (a damped articulator) is read where the phoneme
+// rules the lips. 0 for a parameter without tracks or with fewer than two phonemes.
+std::array<double, kNumLabialParams> MeasureLag(const std::vector<const TrainingItem*>& items,
+                                                const TrainingOptions& options);
+
+// `tracks` advanced per parameter by `lag_s` (the value at t is the one measured at t + lag, by
+// linear interpolation; the last frame held beyond the end): the parameter on the phones' clock
+// moved by the lag.
+ParamTracks AdvanceTracks(const ParamTracks& tracks,
+                          const std::array<double, kNumLabialParams>& lag_s);
+
 // Trains the reference set. `inventory` is that of the items' phones (core/phonetics); `metadata`
 // is copied into the set (training options are filled in here). Throws DataError naming the item
 // for an item whose phones use a symbol missing from the inventory, whose tracks have no frames or
@@ -198,7 +228,8 @@ ReferenceSet TrainReferenceSet(const std::vector<TrainingItem>& items, const Inv
 
 // Sigmoid fits kept between trainings of the same items under other options (the adopt
 // candidates of a cross-validation): a fit depends only on the item, the parameter, the
-// transition's window, the parameter's range, its floor (lip contact) and the fit options, so a
+// transition's window, the parameter's range, its floor (lip contact), its lag and the fit
+// options, so a
 // training that meets the same transition takes the kept fit, the very one it would compute.
 // Thread-safe. A cache serves one set of items and one FitOptions: make a new one otherwise.
 class SigmoidFitCache {
@@ -209,6 +240,7 @@ class SigmoidFitCache {
     double window_begin_s = 0.0, window_end_s = 0.0;
     double range_mm = 0.0;
     double floor_mm = 0.0;  // TransitionSamples::floor_mm
+    double lag_s = 0.0;     // the parameter's lag (ReferenceSet::lag_s) the samples are read at
     auto operator<=>(const Key&) const = default;
   };
   // The kept fit, or null (then the caller fits and Put()s).

@@ -408,6 +408,71 @@ TEST(TrainReferenceSet, FitCacheGivesTheSameSetAndServesTheNextTraining) {
   }
 }
 
+// Speakers whose every movement comes 50 and 100 ms after the phones (the same corpus, its tracks
+// delayed): training measures the delay in each parameter's lag, 50 ms more for the later one, and
+// learns the same references from both; without the lag (measure_lag off) the references differ.
+// (The undelayed corpus's best lag is slightly below 0, where no lag is tried: its sigmoids' t0 sit
+// early in the gap.)
+TEST(TrainReferenceSet, ADelayedSpeakerGivesItsDelayAsTheLagAndTheSameReferences) {
+  const std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 17);
+  auto delayed_by = [&](double delay) {
+    std::vector<TrainingItem> out = items;
+    for (TrainingItem& item : out) {
+      item.params = AdvanceTracks(item.params, {-delay, -delay, -delay, -delay});
+    }
+    return out;
+  };
+  constexpr double kDelay = 0.05;  // 6 frames at 120 Hz
+  const ReferenceSet early = TrainReferenceSet(delayed_by(kDelay), TestInventory(),
+                                               TrainingOptions(), Meta(), nullptr, nullptr);
+  const std::vector<TrainingItem> delayed = delayed_by(2.0 * kDelay);
+  const ReferenceSet late =
+      TrainReferenceSet(delayed, TestInventory(), TrainingOptions(), Meta(), nullptr, nullptr);
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    EXPECT_GT(early.lag_s[p], 0.025) << p;
+    EXPECT_LE(early.lag_s[p], kDelay + 1e-9) << p;
+    EXPECT_NEAR(late.lag_s[p], early.lag_s[p] + kDelay, 1e-9) << p;
+  }
+  ASSERT_EQ(early.sigmoids.size(), late.sigmoids.size());
+  for (auto a = early.sigmoids.begin(), b = late.sigmoids.begin(); a != early.sigmoids.end();
+       ++a, ++b) {
+    ASSERT_EQ(a->first, b->first);
+    EXPECT_NEAR(a->second.vi, b->second.vi, 0.02) << a->first.ToString();
+    EXPECT_NEAR(a->second.vf, b->second.vf, 0.02) << a->first.ToString();
+    EXPECT_NEAR(a->second.c, b->second.c, 0.5) << a->first.ToString();
+  }
+  const ReferenceSigmoid* iky = late.Find(PR, "i k y");
+  ASSERT_NE(iky, nullptr);
+  EXPECT_NEAR(iky->vf, 9.0, 0.15);
+  // The phones' own clock reads the delayed /y/ before PR reaches it.
+  TrainingOptions no_lag;
+  no_lag.measure_lag = false;
+  const ReferenceSet unlagged =
+      TrainReferenceSet(delayed, TestInventory(), no_lag, Meta(), nullptr, nullptr);
+  for (double lag : unlagged.lag_s) EXPECT_EQ(lag, 0.0);
+  const PhonemeStats* y_late = late.FindStats("y", PR);
+  const PhonemeStats* y_unlagged = unlagged.FindStats("y", PR);
+  ASSERT_NE(y_late, nullptr);
+  ASSERT_NE(y_unlagged, nullptr);
+  EXPECT_LT(y_late->all.centre_sd_mm, 0.5 * y_unlagged->all.centre_sd_mm);
+  // The lips' closure and the ranges stay on the measured clock.
+  EXPECT_EQ(late.ranges[0].min_mm, unlagged.ranges[0].min_mm);
+}
+
+TEST(AdvanceTracks, ReadsEachParameterItsLagLater) {
+  ParamTracks t;
+  t.rate_hz = 100.0;
+  t.values.resize(5, 4);
+  for (int f = 0; f < 5; ++f) t.values.row(f) << f, 10 * f, 100 * f, 1000 * f;
+  const ParamTracks a = AdvanceTracks(t, {0.0, 0.01, 0.025, -0.01});
+  for (int f = 0; f < 5; ++f) {
+    EXPECT_EQ(a.values(f, 0), f);
+    EXPECT_DOUBLE_EQ(a.values(f, 1), 10.0 * std::min(f + 1, 4));
+    EXPECT_NEAR(a.values(f, 2), 100.0 * std::min(f + 2.5, 4.0), 1e-9);
+    EXPECT_DOUBLE_EQ(a.values(f, 3), 1000.0 * std::max(f - 1, 0));
+  }
+}
+
 TEST(TrainReferenceSet, RefinesThePriorWithTheSpeakersData) {
   const std::vector<TrainingItem> items = MakeCorpus(MakeTruth(), 23);
   const ReferenceSet set =
