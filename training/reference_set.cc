@@ -920,6 +920,24 @@ void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& se
   writer.Commit();
 }
 
+namespace {
+
+// Format 7: each parameter's lag (ReferenceSet::lag_s), in [0, 1] s.
+void ReadLags(const hdf5::File& file, const std::filesystem::path& path, ReferenceSet* set) {
+  const std::vector<double> lag = file.ReadDoubleVectorAttribute("lag_s");
+  if (lag.size() != kNumLabialParams) {
+    throw DataError(path, "/lag_s", fmt::format("{} values, expected 4 (LA PR ST JA)", lag.size()));
+  }
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    if (!(lag[p] >= 0.0 && lag[p] <= 1.0)) {
+      throw DataError(path, "/lag_s", fmt::format("lag_s[{}] = {} is not in [0, 1] s", p, lag[p]));
+    }
+    set->lag_s[p] = lag[p];
+  }
+}
+
+}  // namespace
+
 ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw DataError(path, "", "no such file");
   if (!hdf5::IsHdf5File(path)) {
@@ -964,20 +982,7 @@ ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
       r.max_mm = g.ReadDoubleAttribute("max_mm");
     }
   }
-  if (m.format_version >= 7) {
-    const std::vector<double> lag = file.ReadDoubleVectorAttribute("lag_s");
-    if (lag.size() != kNumLabialParams) {
-      throw DataError(path, "/lag_s",
-                      fmt::format("{} values, expected 4 (LA PR ST JA)", lag.size()));
-    }
-    for (int p = 0; p < kNumLabialParams; ++p) {
-      if (!(lag[p] >= 0.0 && lag[p] <= 1.0)) {
-        throw DataError(path, "/lag_s",
-                        fmt::format("lag_s[{}] = {} is not in [0, 1] s", p, lag[p]));
-      }
-      set.lag_s[p] = lag[p];
-    }
-  }
+  if (m.format_version >= 7) ReadLags(file, path, &set);
   ReadSigmoids(file, &set);
   ReadPhonemeStats(file, &set);
   ReadVowels(file, &set);
