@@ -42,6 +42,12 @@ Trained TrainOne(const testing::TempDir& dir, const std::string& language, const
   Trained t;
   t.set = TrainReferenceSet(items, inventory, TrainingOptions(), MetadataFor(manifest), nullptr,
                             &t.summary);
+  // Each parameter's lag behind the labels (MeasureLag): a real speaker's movements are within
+  // the lags tried, not at the search's end.
+  std::printf("%s lag: LA %.0f, PR %.0f, ST %.0f, JA %.0f ms\n", language.c_str(),
+              1e3 * t.set.lag_s[0], 1e3 * t.set.lag_s[1], 1e3 * t.set.lag_s[2],
+              1e3 * t.set.lag_s[3]);
+  for (double lag : t.set.lag_s) EXPECT_LT(lag, TrainingOptions().max_lag_s);
   return t;
 }
 

@@ -861,6 +861,7 @@ std::array<double, kNumLabialParams> MeasureLag(const std::vector<const Training
   for (LabialParam p : kAllLabialParams) {
     const int c = Index(p);
     double best_share = -std::numeric_limits<double>::infinity();
+    int best_step = 0;
     for (int k = 0; k <= steps; ++k) {
       const double d = k * options.lag_step_s;
       // Sum and sum of squares of the centre values per symbol.
@@ -876,17 +877,24 @@ std::array<double, kNumLabialParams> MeasureLag(const std::vector<const Training
           g[0] += 1.0, g[1] += v, g[2] += v * v;
         }
       }
+      // Over the phonemes seen at least min_occurrences times (a phoneme seen once explains its
+      // own value at any lag).
       double n = 0.0, sum = 0.0, total_ss = 0.0, within_ss = 0.0;
+      std::size_t used = 0;
       for (const auto& [symbol, g] : groups) {
+        if (g[0] < static_cast<double>(options.min_occurrences)) continue;
         n += g[0], sum += g[1], total_ss += g[2];
         within_ss += g[2] - g[1] * g[1] / g[0];
+        ++used;
       }
-      if (groups.size() < 2 || n < 3.0) break;
+      if (used < 2) break;
       total_ss -= sum * sum / n;
       if (!(total_ss > 0.0)) break;
       const double share = 1.0 - within_ss / total_ss;
-      if (share > best_share + 1e-12) best_share = share, lag[c] = d;
+      if (share > best_share + 1e-12) best_share = share, lag[c] = d, best_step = k;
     }
+    // A share still rising at the last lag tried has no maximum to measure: no lag.
+    if (best_step == steps && steps > 0) lag[c] = 0.0;
   }
   return lag;
 }

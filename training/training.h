@@ -205,9 +205,11 @@ std::pair<std::string, std::string> ContactNeighbourKeys(const Phone* phone,
 // up to max_lag_s, the one at which the phonemes' identities explain most of the parameter's
 // variance over the phoneme segments of `items` (eta squared of the value at centre + lag, each
 // value the mean over the middle centre_fraction of the segment moved by the lag, grouped by
-// symbol; pauses aside; the smallest lag on a tie). A speaker whose lips reach each phoneme's
-// target some time after its acoustic centre (a damped articulator) is read where the phoneme
-// rules the lips. 0 for a parameter without tracks or with fewer than two phonemes.
+// symbol; over the phonemes seen at least min_occurrences times, pauses aside; the smallest lag
+// on a tie). A speaker whose lips reach each phoneme's target some time after its acoustic centre
+// (a damped articulator) is read where the phoneme rules the lips. 0 for a parameter without
+// tracks, with fewer than two such phonemes, or whose share is largest at max_lag_s (still rising
+// there: no maximum measured).
 std::array<double, kNumLabialParams> MeasureLag(const std::vector<const TrainingItem*>& items,
                                                 const TrainingOptions& options);
 

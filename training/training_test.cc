@@ -433,6 +433,11 @@ TEST(TrainReferenceSet, ADelayedSpeakerGivesItsDelayAsTheLagAndTheSameReferences
     EXPECT_LE(early.lag_s[p], kDelay + 1e-9) << p;
     EXPECT_NEAR(late.lag_s[p], early.lag_s[p] + kDelay, 1e-9) << p;
   }
+  // A delay beyond the lags tried (150 ms) is not measured at the search's end: no lag.
+  const std::vector<TrainingItem> far = delayed_by(0.2);
+  std::vector<const TrainingItem*> far_items;
+  for (const TrainingItem& item : far) far_items.push_back(&item);
+  for (double lag : MeasureLag(far_items, TrainingOptions())) EXPECT_EQ(lag, 0.0);
   ASSERT_EQ(early.sigmoids.size(), late.sigmoids.size());
   for (auto a = early.sigmoids.begin(), b = late.sigmoids.begin(); a != early.sigmoids.end();
        ++a, ++b) {
