@@ -35,6 +35,7 @@ pipeline::TrainJobOptions TrainOptions(const py::kwargs& kwargs) {
       {"max_rms", [&](py::handle v) { o.training.fit.max_rms_percent = v.cast<double>(); }},
       {"flat", [&](py::handle v) { o.training.fit.flat_amplitude_percent = v.cast<double>(); }},
       {"edge_as_flat", [&](py::handle v) { o.training.fit.edge_fits_as_flat = v.cast<bool>(); }},
+      {"measure_lag", [&](py::handle v) { o.training.measure_lag = v.cast<bool>(); }},
       {"loss", [&](py::handle v) { loss = v.cast<std::string>(); }},
       {"loss_scale", [&](py::handle v) { o.training.fit.loss_scale_percent = v.cast<double>(); }},
       {"refine", [&](py::handle v) { o.training.refine_constraints = v.cast<bool>(); }},

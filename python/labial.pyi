@@ -63,6 +63,8 @@ class ReferenceSet:
     def models(self) -> dict[str, dict[str, Any]]: ...
     @property
     def closure(self) -> dict[str, Any]: ...
+    @property
+    def lag(self) -> dict[str, float]: ...
     def __len__(self) -> int: ...
 
 class Trajectories(TypedDict):
@@ -123,6 +125,7 @@ def train(
     max_rms: float = ...,
     flat: float = ...,
     edge_as_flat: bool = True,
+    measure_lag: bool = True,
     loss: Literal["none", "huber", "cauchy", "soft_l1"] = ...,
     loss_scale: float = ...,
     refine: bool = True,

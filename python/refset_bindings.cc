@@ -392,6 +392,18 @@ void BindReferenceSet(py::module_& m) {
           "contact (None in sets before format 5): onset_s and release_s map a neighbour's "
           "symbol, class (*vowel, *semivowel, *consonant, *pause) or * to (median offset s, "
           "bilabials), closing_mm_per_s and opening_mm_per_s the lips' speeds.")
+      .def_property_readonly(
+          "lag",
+          [](const ReferenceSetHandle& h) {
+            py::dict d;
+            for (LabialParam p : kAllLabialParams) {
+              d[LabialParamName(p)] = h.set->lag_s[static_cast<std::size_t>(p)];
+            }
+            return d;
+          },
+          "Per parameter, its lag behind the phones in seconds, measured in training: the "
+          "paper's model reads and places the parameter that much after each phone (0 in sets "
+          "before format 7 and with measure_lag=False).")
       .def("__len__", [](const ReferenceSetHandle& h) { return h.set->sigmoids.size(); })
       .def("__repr__", [](const ReferenceSetHandle& h) {
         return fmt::format("<labial.ReferenceSet {} speaker={} language={} sigmoids={}>",

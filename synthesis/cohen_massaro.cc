@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <map>
 #include <optional>
 
 #include <ceres/ceres.h>
@@ -323,21 +325,48 @@ std::optional<double> PauseTarget(const std::vector<TrainingItem>& items, int pi
   return pause_sum / static_cast<double>(pause_count);
 }
 
-// Every phoneme seen in training (pauses included), initialised from the statistics: the target
-// from the phoneme's mean at its centre (pauses: PauseTarget), else the range's middle; closure
-// phonemes resistant (with options.resistance).
+// Each phoneme's mean value at its centre over `items` on parameter pi (TrainingOptions::
+// centre_fraction of the set's training), on the measured clock: the statistics the set holds
+// are the paper's, read its lag after the phones (ReferenceSet::lag_s).
+std::map<std::string, double> CentreMeans(const std::vector<TrainingItem>& items,
+                                          const ReferenceSet& refset, int pi) {
+  double fraction = TrainingOptions().centre_fraction;
+  const auto it = refset.metadata.training_options.find("centre_fraction");
+  if (it != refset.metadata.training_options.end()) {
+    const double v = std::strtod(it->second.c_str(), nullptr);
+    if (v > 0.0 && v <= 1.0) fraction = v;
+  }
+  std::map<std::string, std::pair<double, std::size_t>> sums;
+  for (const TrainingItem& item : items) {
+    if (!item.params.available[pi] || item.params.num_frames() == 0) continue;
+    for (const Phone& p : item.phones.phones) {
+      if (p.pause) continue;
+      const double v = CentreValue(item.params, pi, p.start_s, p.end_s, fraction);
+      if (!std::isfinite(v)) continue;
+      auto& [sum, n] = sums[p.symbol];
+      sum += v, ++n;
+    }
+  }
+  std::map<std::string, double> means;
+  for (const auto& [symbol, s] : sums) means[symbol] = s.first / static_cast<double>(s.second);
+  return means;
+}
+
+// Every phoneme seen in training (pauses included), initialised from the data: the target from
+// the phoneme's mean at its centre (CentreMeans; pauses: PauseTarget), else the range's middle;
+// closure phonemes resistant (with options.resistance).
 void InitPhonemes(const std::vector<TrainingItem>& items, const ReferenceSet& refset,
                   const Inventory& inventory, const CohenMassaroOptions& options, LabialParam param,
                   double default_target, PhonemeTable* table, std::set<std::string>* resistant) {
   const std::optional<double> pause_target = PauseTarget(items, static_cast<int>(param));
+  const std::map<std::string, double> centre = CentreMeans(items, refset, static_cast<int>(param));
   for (const TrainingItem& item : items) {
     for (const Phone& p : item.phones.phones) {
       const std::string s = SegmentSymbol(p);
       if (table->count(s)) continue;
       CohenMassaroPhoneme ph;
-      const PhonemeStats* st = p.pause ? nullptr : refset.FindStats(s, param);
-      ph.target = (st != nullptr && st->all.count > 0 && std::isfinite(st->all.centre_mean_mm))
-                      ? st->all.centre_mean_mm
+      const auto mean = p.pause ? centre.end() : centre.find(s);
+      ph.target = mean != centre.end()      ? mean->second
                   : p.pause && pause_target ? *pause_target
                                             : default_target;
       if (options.resistance && !p.pause && ClosureTarget(inventory, s, param)) {

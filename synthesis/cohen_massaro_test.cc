@@ -12,6 +12,7 @@
 #include "synthesis/model_choice.h"
 #include "synthesis/model_selection.h"
 #include "synthesis/testing/synthetic_speaker.h"
+#include "training/training.h"
 
 namespace labial {
 namespace {
@@ -129,6 +130,42 @@ TEST(CohenMassaro, FitIsFastAndPredictsHeldOutSentences) {
   }
   EXPECT_GT(bilabials, 0);
   EXPECT_LT(worst_closure, 4.0);
+}
+
+// The baseline starts from the phonemes' values on the measured clock: a set trained with lags
+// (whose statistics are read each parameter's lag after the phones) and one trained without
+// give the same dominance model, on a speaker whose movements come 40 ms after the phones.
+TEST(CohenMassaro, TheFitDoesNotDependOnThePapersLag) {
+  const Inventory inventory = Inventory::Load("fr");
+  testing::SyntheticSpeaker speaker(inventory);
+  std::mt19937 rng(31);
+  std::vector<TrainingItem> items = speaker.Corpus(8, 2, &rng);
+  for (TrainingItem& it : items) it.params = AdvanceTracks(it.params, {-0.04, -0.04, -0.04, -0.04});
+  std::vector<TrainingItem> train;
+  for (const TrainingItem& it : items) {
+    if (it.split != Split::kTest) train.push_back(it);
+  }
+  TrainingOptions no_lag;
+  no_lag.measure_lag = false;
+  const ReferenceSet lagged =
+      TrainReferenceSet(items, inventory, TrainingOptions(), {}, nullptr, nullptr);
+  const ReferenceSet unlagged = TrainReferenceSet(items, inventory, no_lag, {}, nullptr, nullptr);
+  ASSERT_GT(lagged.lag_s[1], 0.0);
+  const PhonemeStats* a = lagged.FindStats("u", LabialParam::kPR);
+  const PhonemeStats* b = unlagged.FindStats("u", LabialParam::kPR);
+  ASSERT_TRUE(a != nullptr && b != nullptr);
+  ASSERT_NE(a->all.centre_mean_mm, b->all.centre_mean_mm);  // the sets' statistics differ
+  const DominanceModelData x =
+      CohenMassaroModel::Fit(train, lagged, inventory, CohenMassaroOptions()).ToData();
+  const DominanceModelData y =
+      CohenMassaroModel::Fit(train, unlagged, inventory, CohenMassaroOptions()).ToData();
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    ASSERT_EQ(x.phonemes[p].size(), y.phonemes[p].size());
+    for (std::size_t k = 0; k < x.phonemes[p].size(); ++k) {
+      EXPECT_EQ(x.phonemes[p][k].target_mm, y.phonemes[p][k].target_mm)
+          << p << " " << x.phonemes[p][k].phoneme;
+    }
+  }
 }
 
 // Lip contact in the fit, on lips that meet before their aim (the synthetic speaker's LA 5 mm

@@ -55,23 +55,6 @@ std::pair<Eigen::Index, Eigen::Index> FrameRange(const ParamTracks& tracks, doub
   return {f0, f1};
 }
 
-// Mean of the finite samples in the middle `fraction` of [a, b]; the sample nearest the centre
-// when that span holds none; NaN when there is no finite value.
-double CentreValue(const ParamTracks& tracks, int col, double a, double b, double fraction) {
-  const double mid = 0.5 * (a + b), half = 0.5 * fraction * (b - a);
-  auto [f0, f1] = FrameRange(tracks, mid - half, mid + half);
-  double sum = 0.0;
-  int n = 0;
-  for (Eigen::Index f = f0; f <= f1; ++f) {
-    const double v = tracks.values(f, col);
-    if (std::isfinite(v)) sum += v, ++n;
-  }
-  if (n > 0) return sum / n;
-  const double pos = std::round((mid - tracks.start_s) * tracks.rate_hz);
-  if (pos < 0 || pos >= static_cast<double>(tracks.values.rows())) return kNaN;
-  return tracks.values(static_cast<Eigen::Index>(pos), col);
-}
-
 struct Accumulator {
   std::size_t count = 0;
   double min = std::numeric_limits<double>::infinity();
@@ -145,6 +128,21 @@ std::string ReasonCategory(const std::string& reason) {
 }
 
 }  // namespace
+
+double CentreValue(const ParamTracks& tracks, int col, double a, double b, double fraction) {
+  const double mid = 0.5 * (a + b), half = 0.5 * fraction * (b - a);
+  auto [f0, f1] = FrameRange(tracks, mid - half, mid + half);
+  double sum = 0.0;
+  int n = 0;
+  for (Eigen::Index f = f0; f <= f1; ++f) {
+    const double v = tracks.values(f, col);
+    if (std::isfinite(v)) sum += v, ++n;
+  }
+  if (n > 0) return sum / n;
+  const double pos = std::round((mid - tracks.start_s) * tracks.rate_hz);
+  if (pos < 0 || pos >= static_cast<double>(tracks.values.rows())) return kNaN;
+  return tracks.values(static_cast<Eigen::Index>(pos), col);
+}
 
 double TrainingOptions::AdoptSpreadPercent(LabialParam param) const {
   const double v = param_adopt_spread_percent[Index(param)];

@@ -201,6 +201,11 @@ ContactTiming MeasureContactTiming(const std::vector<const TrainingItem*>& items
 std::pair<std::string, std::string> ContactNeighbourKeys(const Phone* phone,
                                                          const Inventory& inventory);
 
+// Mean of the finite samples of column `col` in the middle `fraction` of [a, b] (a phoneme's value
+// at its centre); the sample nearest the centre when that span holds none; NaN when there is no
+// finite value.
+double CentreValue(const ParamTracks& tracks, int col, double a, double b, double fraction);
+
 // The articulatory lag of each parameter (ReferenceSet::lag_s), s: of the lags 0, lag_step_s, ...
 // up to max_lag_s, the one at which the phonemes' identities explain most of the parameter's
 // variance over the phoneme segments of `items` (eta squared of the value at centre + lag, each

@@ -4,6 +4,7 @@ import csv
 import json
 import logging
 
+import h5py
 import numpy as np
 import pytest
 
@@ -68,6 +69,22 @@ def test_train_edge_fits_flat_or_rejected(corpus, tmp_path):
     assert all(r["accepted"] == "1" and r["flat"] == "1" for r in flat if r["at_edge"] == "1")
     assert {where(r) for r in rejected if "edge" in r["reason"]} == at_edge
     assert all(r["at_edge"] == "0" for r in rejected)
+
+
+def test_train_measures_each_parameters_lag_or_none(corpus, tmp_path):
+    """Training measures each parameter's lag behind the phones (the set's `lag`, the root
+    attribute lag_s as h5py reads it); measure_lag=False keeps the phones' own clock."""
+    manifest = corpus / "manifest.yaml"
+    labial.train(manifest, tmp_path / "lag.h5", select=False)
+    labial.train(manifest, tmp_path / "none.h5", select=False, measure_lag=False)
+    lag = labial.ReferenceSet(tmp_path / "lag.h5").lag
+    assert set(lag) == {"LA", "PR", "ST", "JA"}
+    assert all(0.0 <= v < 0.15 for v in lag.values())
+    assert any(v > 0.0 for v in lag.values()), "the small corpus's speaker lags on some parameter"
+    with h5py.File(tmp_path / "lag.h5", "r") as f:
+        assert list(f.attrs["lag_s"]) == [lag[p] for p in ("LA", "PR", "ST", "JA")]
+        assert f.attrs["format_version"] == 7
+    assert set(labial.ReferenceSet(tmp_path / "none.h5").lag.values()) == {0.0}
 
 
 def test_train_releases_the_gil(corpus, tmp_path):
