@@ -24,13 +24,14 @@ std::string CsvField(const std::string& s) {
 std::string TransitionsCsv(const TrainingSummary& summary) {
   std::string out =
       "item,param,key,window_begin_s,window_end_s,end_of_first_s,onset_of_last_s,accepted,flat,"
-      "at_edge,rms_percent,reason\n";
+      "at_edge,rms_percent,lag_s,reason\n";
   for (const TransitionRecord& r : summary.transitions) {
-    out += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{},{},{},{:.4f},{}\n",
+    out += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{},{},{},{:.4f},{:.3f},{}\n",
                        CsvField(r.item_id), LabialParamName(r.key.param),
                        CsvField(r.key.PhonemeString()), r.window_begin_s, r.window_end_s,
                        r.end_of_first_s, r.onset_of_last_s, r.accepted ? 1 : 0, r.flat ? 1 : 0,
-                       r.at_edge ? 1 : 0, r.rms_percent, CsvField(r.reason));
+                       r.at_edge ? 1 : 0, r.rms_percent,
+                       summary.lag_s[static_cast<int>(r.key.param)], CsvField(r.reason));
   }
   return out;
 }

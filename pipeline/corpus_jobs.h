@@ -46,7 +46,8 @@ TrainJobResult TrainOnManifest(const Manifest& manifest, const TrainJobOptions& 
                                const std::filesystem::path& out, Progress* progress);
 
 // The transitions of a training as CSV: item,param,key,window_begin_s,window_end_s,
-// end_of_first_s,onset_of_last_s,accepted,flat,rms_percent,reason.
+// end_of_first_s,onset_of_last_s,accepted,flat,at_edge,rms_percent,lag_s,reason. The times are
+// the phones'; the samples fitted are the parameter's lag_s later (TrainingOptions::measure_lag).
 std::string TransitionsCsv(const TrainingSummary& summary);
 
 struct EvaluateJobOptions {

@@ -175,8 +175,9 @@ TEST_F(RunRobustness, MarkersLostForASecondAreReportedAsAGapAndTheJobGoesOn) {
   EXPECT_THAT(again.output, HasSubstr("warning s001: LA: 1.00 s gap"));
 }
 
-// `labial refset show` prints the paper's settings each parameter was given, and names
-// synthesis's default where a set leaves a setting to it (NaN: a set of an older format).
+// `labial refset show` prints the paper's settings each parameter was given, naming synthesis's
+// default where a set leaves a setting to it (NaN: a set of an older format), and each
+// parameter's lag.
 TEST_F(RunRobustness, RefsetShowPrintsThePapersSettingsOfEachParameter) {
   const Result trained = RunJob("--no-report --no-evaluate");
   ASSERT_EQ(trained.code, 0) << trained.output;
@@ -189,6 +190,7 @@ TEST_F(RunRobustness, RefsetShowPrintsThePapersSettingsOfEachParameter) {
   st.junction_incoming_weight = {0.9, 1.0, 0.75, std::nan("")};
   st.junction_blend = {1.0, 2.0, 1.0, std::nan("")};
   st.method = "4-fold cross-validation over 9 training sentences";
+  set.lag_s = {0.04, 0.085, 0.08, 0.065};
   const fs::path path = dir_ / "chosen.h5";
   WriteReferenceSet(path, set);
   const Result shown = Labial("refset show " + Quote(path));
@@ -201,6 +203,7 @@ TEST_F(RunRobustness, RefsetShowPrintsThePapersSettingsOfEachParameter) {
                         "junction 0.5 (default) blend 1 (default);"))
       << shown.output;
   EXPECT_THAT(shown.output, HasSubstr("4-fold cross-validation over 9 training sentences"));
+  EXPECT_THAT(shown.output, HasSubstr("lag:      LA 40, PR 85, ST 80, JA 65 ms"));
   // Without a selection there is no such line.
   set.synthesis = SynthesisSettings();
   WriteReferenceSet(path, set);

@@ -160,7 +160,7 @@ bool TrainingOptions::Check() const {
          range_high_percentile <= 100.0 && range_low_percentile < range_high_percentile &&
          centre_fraction > 0.0 && centre_fraction <= 1.0 && min_transition_s >= 0.0 &&
          rest_min_pause_s >= 0.0 && pause_reach_s >= 0.0 && std::isfinite(pause_reach_s) &&
-         max_lag_s >= 0.0 && max_lag_s <= 1.0 && lag_step_s > 0.0 && num_threads >= 0;
+         max_lag_s >= 0.0 && max_lag_s <= 1.0 && lag_step_s >= 1e-3 && num_threads >= 0;
 }
 
 std::map<std::string, std::string> TrainingOptions::ToMap() const {
@@ -862,7 +862,7 @@ std::array<double, kNumLabialParams> MeasureLag(const std::vector<const Training
     int best_step = 0;
     for (int k = 0; k <= steps; ++k) {
       const double d = k * options.lag_step_s;
-      // Sum and sum of squares of the centre values per symbol.
+      // Count, sum and sum of squares of the centre values per symbol.
       std::map<std::string, std::array<double, 3>> groups;
       for (const TrainingItem* item : items) {
         if (!item->params.available[c]) continue;

@@ -129,8 +129,8 @@ struct TrainingOptions {
   // phone segmentation, measured on the training items and applied by the paper's model (its
   // statistics, transitions and synthesis read the parameter at each phone's time plus the lag).
   // false: no lag, the phones' own clock (the paper). The lags tried: 0 to max_lag_s by
-  // lag_step_s (a movement that leads the phones is not modelled: a lead would make the live
-  // stream's frames depend on phones not yet pushed).
+  // lag_step_s (max_lag_s in [0, 1], lag_step_s >= 1 ms; a movement that leads the phones is not
+  // modelled: a lead would make the live stream's frames depend on phones not yet pushed).
   bool measure_lag = true;
   double max_lag_s = 0.15;
   double lag_step_s = 0.005;

@@ -149,6 +149,17 @@ TEST(TrainingOptions, RejectsAdoptAboveRelease) {
   EXPECT_FALSE(o.Check());
 }
 
+TEST(TrainingOptions, RejectsLagSearchesOutOfRange) {
+  TrainingOptions o;
+  o.lag_step_s = 0.0;  // an endless search
+  EXPECT_FALSE(o.Check());
+  o = TrainingOptions();
+  o.max_lag_s = 1.5;
+  EXPECT_FALSE(o.Check());
+  o.max_lag_s = 0.0;  // no lag tried: valid
+  EXPECT_TRUE(o.Check());
+}
+
 TEST(RelevantTransitions, IkyHasOneProtrusionTransition) {
   const Inventory inv = TestInventory();
   const ConstraintTable prior = PriorConstraintTable(inv);

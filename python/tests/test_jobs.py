@@ -81,6 +81,11 @@ def test_train_measures_each_parameters_lag_or_none(corpus, tmp_path):
     assert set(lag) == {"LA", "PR", "ST", "JA"}
     assert all(0.0 <= v < 0.15 for v in lag.values())
     assert any(v > 0.0 for v in lag.values()), "the small corpus's speaker lags on some parameter"
+    # The transitions CSV says how much later each transition's samples were read.
+    csv_path = tmp_path / "lag.csv"
+    labial.train(manifest, tmp_path / "lag2.h5", select=False, transitions=csv_path)
+    for row in csv.DictReader(csv_path.open()):
+        assert abs(float(row["lag_s"]) - lag[row["param"]]) < 5e-4
     with h5py.File(tmp_path / "lag.h5", "r") as f:
         assert list(f.attrs["lag_s"]) == [lag[p] for p in ("LA", "PR", "ST", "JA")]
         assert f.attrs["format_version"] == 7
