@@ -849,13 +849,14 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
   const int pi = static_cast<int>(param);
   // The parameter's lag behind the phones (ReferenceSet::lag_s, what its references were learnt
   // on): every phone later by it but the first's start, which stays at the grid's.
+  const double lag = refset_.lag_s[pi];
   Timeline lagged;
-  if (refset_.lag_s[pi] > 0.0) {
+  if (lag > 0.0) {
     lagged = timeline;
-    for (Phone& p : lagged.phones) p.start_s += refset_.lag_s[pi], p.end_s += refset_.lag_s[pi];
+    for (Phone& p : lagged.phones) p.start_s += lag, p.end_s += lag;
     lagged.phones.front().start_s = timeline.phones.front().start_s;
   }
-  const Timeline& clock = refset_.lag_s[pi] > 0.0 ? lagged : timeline;
+  const Timeline& clock = lag > 0.0 ? lagged : timeline;
   const std::vector<Phone>& ph = clock.phones;
   const std::vector<std::size_t> nodes = TransitionNodes(ph, param);
 

@@ -471,8 +471,14 @@ TEST(TrainReferenceSet, ADelayedSpeakerGivesItsDelayAsTheLagAndTheSameReferences
   ASSERT_NE(y_late, nullptr);
   ASSERT_NE(y_unlagged, nullptr);
   EXPECT_LT(y_late->all.centre_sd_mm, 0.5 * y_unlagged->all.centre_sd_mm);
-  // The lips' closure and the ranges stay on the measured clock.
-  EXPECT_EQ(late.ranges[0].min_mm, unlagged.ranges[0].min_mm);
+  // The ranges stay on the measured clock: an extreme in an item's first frame, which the tracks
+  // advanced by the lag no longer hold, is the range's end.
+  std::vector<TrainingItem> first_frame_low = delayed;
+  first_frame_low.front().params.values(0, 0) = -5.0;
+  const ReferenceSet low = TrainReferenceSet(first_frame_low, TestInventory(), TrainingOptions(),
+                                             Meta(), nullptr, nullptr);
+  ASSERT_GT(low.lag_s[0], 0.0);
+  EXPECT_EQ(low.ranges[0].min_mm, -5.0);
 }
 
 TEST(AdvanceTracks, ReadsEachParameterItsLagLater) {
