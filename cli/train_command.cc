@@ -85,12 +85,13 @@ void ShowModels(const ReferenceSet& set) {
     for (LabialParam p : kAllLabialParams) {
       const int pi = static_cast<int>(p);
       const SynthesisSettings& st = set.synthesis;
-      std::printf(" %s scale %g stiffness %s %s vowel targets junction %s blend %s;",
+      std::printf(" %s scale %g stiffness %s %s vowel targets junction %s blend %s relevel %s;",
                   LabialParamName(p), st.paradigmatic_scale[pi],
                   value(st.stiffness[pi], defaults.adaptation.ridge).c_str(),
                   st.context_vowel_targets[pi] == 1 ? "in-context" : "isolated",
                   value(st.junction_incoming_weight[pi], defaults.junction_incoming_weight).c_str(),
-                  value(st.junction_blend[pi], defaults.junction_blend).c_str());
+                  value(st.junction_blend[pi], defaults.junction_blend).c_str(),
+                  value(st.junction_relevel[pi], defaults.junction_relevel).c_str());
     }
     std::printf("\n         %s\n", set.synthesis.method.c_str());
   }

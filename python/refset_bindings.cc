@@ -190,7 +190,7 @@ py::dict PaperModel(const ReferenceSet& set) {
   d["sigmoids"] = set.sigmoids.size();
   d["selected"] = s.selected;
   d["method"] = s.method;
-  py::dict scale, stiffness, context, junction, blend;
+  py::dict scale, stiffness, context, junction, blend, relevel;
   for (LabialParam p : kAllLabialParams) {
     const auto i = static_cast<std::size_t>(p);
     scale[LabialParamName(p)] = s.paradigmatic_scale[i];
@@ -198,12 +198,14 @@ py::dict PaperModel(const ReferenceSet& set) {
     context[LabialParamName(p)] = s.context_vowel_targets[i];
     junction[LabialParamName(p)] = s.junction_incoming_weight[i];
     blend[LabialParamName(p)] = s.junction_blend[i];
+    relevel[LabialParamName(p)] = s.junction_relevel[i];
   }
   d["paradigmatic_scale"] = scale;
   d["stiffness"] = stiffness;
   d["context_vowel_targets"] = context;
   d["junction_incoming_weight"] = junction;
   d["junction_blend"] = blend;
+  d["junction_relevel"] = relevel;
   return d;
 }
 

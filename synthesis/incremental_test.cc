@@ -55,15 +55,17 @@ TEST_F(IncrementalTest, EqualsOfflineOnceLookaheadReachesThePhraseEnd) {
   ASSERT_FALSE(refset_->closure.timing.empty());
   // As synthesis defaults, and with the widest cross-fade given to the incoming sigmoid (whose
   // reach before a pause must not depend on the pause's anchor, which moves once the next phone
-  // is known).
+  // is known), its sigmoids re-levelled to meet (within the phrase).
   SynthesisOptions wide;
   wide.junction_incoming_weight = 1.0;
   wide.junction_blend = 2.0;
+  wide.junction_relevel = 1.0;
   for (const auto& [repeats, options] :
        std::vector<std::pair<int, SynthesisOptions>>{{1, {}}, {4, {}}, {1, wide}, {4, wide}}) {
     SCOPED_TRACE(::testing::Message()
                  << repeats << " x, junction weight " << options.junction_incoming_weight
-                 << ", width " << options.junction_blend);
+                 << ", width " << options.junction_blend << ", re-levelled "
+                 << options.junction_relevel);
     const Synthesizer synth(*refset_, *inventory_, options);
     const PhoneSequence seq = Sentences(repeats);
     const SynthesisResult offline = synth.Synthesize(seq);

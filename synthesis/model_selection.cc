@@ -82,6 +82,9 @@ bool ModelSelectionOptions::Check() const {
   for (double b : junction_blend) {
     if (!(b >= 0.0 && b <= 2.0)) return false;
   }
+  for (double r : junction_relevel) {
+    if (!(r >= 0.0 && r <= 1.0)) return false;
+  }
   return true;
 }
 
@@ -99,6 +102,7 @@ std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
       {"context_vowel_targets", list(context_vowel_targets)},
       {"junction_incoming_weight", list(junction_incoming_weight)},
       {"junction_blend", list(junction_blend)},
+      {"junction_relevel", list(junction_relevel)},
       {"other_models", other_models ? "1" : "0"}};
   if (!other_models) return out;
   out["closure_tolerance_mm"] = fmt::format("{:.17g}", closure_tolerance_mm);
@@ -110,9 +114,10 @@ std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
 std::string SelectionCandidate::Name() const {
   return fmt::format(
       "adopt {:g} %, paradigmatic scale {:g}, stiffness {:g}, {} vowel targets, junction {:g} "
-      "blend {:g}",
+      "blend {:g} relevel {:g}",
       adopt_spread_percent, paradigmatic_scale, stiffness,
-      context_vowel_targets ? "in-context" : "isolated", junction_incoming_weight, junction_blend);
+      context_vowel_targets ? "in-context" : "isolated", junction_incoming_weight, junction_blend,
+      junction_relevel);
 }
 
 std::string ModelSelectionSummary::BriefReport() const {
@@ -130,7 +135,7 @@ std::string ModelSelectionSummary::BriefReport() const {
       if (o.paradigmatic_scale == c.paradigmatic_scale && o.stiffness == c.stiffness &&
           o.context_vowel_targets == c.context_vowel_targets &&
           o.junction_incoming_weight == c.junction_incoming_weight &&
-          o.junction_blend == c.junction_blend) {
+          o.junction_blend == c.junction_blend && o.junction_relevel == c.junction_relevel) {
         by_adopt += fmt::format(" {:g}:{:.2f}", o.adopt_spread_percent, o.rmse_percent[pi]);
       }
     }
@@ -272,8 +277,8 @@ struct CandidateGrid {
   // Every combination of scale, stiffness, vowel targets and junction; index settings.size()
   // stands for the ablation (no amplitude adaptation).
   std::vector<Setting> settings;
-  // Every combination of junction weight and width, innermost in `settings` (each run of
-  // junctions.size() settings differs in its junction only).
+  // Every combination of junction weight, width and re-levelling, innermost in `settings` (each run
+  // of junctions.size() settings differs in its junction only).
   std::vector<JunctionShape> junctions;
   // The release threshold of every training: at least the largest adopt candidate.
   double release = 0.0;
@@ -298,8 +303,12 @@ CandidateGrid MakeCandidateGrid(const ModelSelectionOptions& options,
   if (weights.empty()) weights.push_back(synthesis.junction_incoming_weight);
   std::vector<double> blends = options.junction_blend;
   if (blends.empty()) blends.push_back(synthesis.junction_blend);
-  for (double b : blends) {
-    for (double w : weights) grid.junctions.push_back({w, b});
+  std::vector<double> relevels = options.junction_relevel;
+  if (relevels.empty()) relevels.push_back(synthesis.junction_relevel);
+  for (double r : relevels) {
+    for (double b : blends) {
+      for (double w : weights) grid.junctions.push_back({w, b, r});
+    }
   }
   for (double sc : scales) {
     for (double st : stiffnesses) {
@@ -333,6 +342,7 @@ SynthesisOptions SettingOptions(const SynthesisOptions& synthesis, const Candida
   so.vowel_targets_from_context = st.context;
   so.junction_incoming_weight = st.junction.incoming_weight;
   so.junction_blend = st.junction.blend;
+  so.junction_relevel = st.junction.relevel;
   return so;
 }
 
@@ -544,6 +554,7 @@ ModelSelectionSummary SummariseCandidates(const SelectionContext& cx, const Cros
       c.context_vowel_targets = cx.grid.settings[s].context;
       c.junction_incoming_weight = cx.grid.settings[s].junction.incoming_weight;
       c.junction_blend = cx.grid.settings[s].junction.blend;
+      c.junction_relevel = cx.grid.settings[s].junction.relevel;
       for (int p = 0; p < kNumLabialParams; ++p) {
         c.rmse_percent[p] = RmsePercent(cv.pools[a][s], p, cx.span);
       }
@@ -575,8 +586,8 @@ FinalChoice ChooseCandidates(const SelectionContext& cx, ModelSelectionSummary* 
   out.synthesis.selected = true;
   out.synthesis.method = fmt::format(
       "{}-fold cross-validation over the {} training sentences (adopt threshold, Eq. 2 "
-      "paradigmatic scale, stiffness, vowel targets, junction weight and width per "
-      "parameter)",
+      "paradigmatic scale, stiffness, vowel targets, junction weight, width and re-levelling "
+      "per parameter)",
       cx.options.folds, cx.folds.sentences);
   for (int p = 0; p < kNumLabialParams; ++p) {
     std::size_t best = 0;
@@ -593,6 +604,7 @@ FinalChoice ChooseCandidates(const SelectionContext& cx, ModelSelectionSummary* 
     out.synthesis.context_vowel_targets[p] = c.context_vowel_targets ? 1 : 0;
     out.synthesis.junction_incoming_weight[p] = c.junction_incoming_weight;
     out.synthesis.junction_blend[p] = c.junction_blend;
+    out.synthesis.junction_relevel[p] = c.junction_relevel;
   }
   return out;
 }

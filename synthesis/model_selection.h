@@ -59,6 +59,9 @@ struct ModelSelectionOptions {
   // demo's 4-sentence folds by 0.05 and 0.34 (training/REFSET.md, "Model selection").
   std::vector<double> junction_incoming_weight = {0.5, 0.75, 0.9, 1.0};
   std::vector<double> junction_blend = {1.0};
+  // Candidate re-levellings of the junctions (SynthesisOptions::junction_relevel; each in
+  // [0, 1]), with every weight and width.
+  std::vector<double> junction_relevel = {0.0, 0.5, 1.0};
   // Threads for the folds' trainings and syntheses (0: one per core); the result is the same for
   // any number.
   int threads = 0;
@@ -93,9 +96,10 @@ struct SelectionCandidate {
   bool context_vowel_targets = false;
   double junction_incoming_weight = 0.5;
   double junction_blend = 1.0;
+  double junction_relevel = 0.0;
   std::array<double, kNumLabialParams> rmse_percent{};  // pooled over the held-out sentences
   // "adopt 10 %, paradigmatic scale 1, stiffness 0.3, isolated vowel targets, junction 0.9
-  // blend 2".
+  // blend 2 relevel 1".
   std::string Name() const;
 };
 

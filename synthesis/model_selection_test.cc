@@ -36,10 +36,13 @@ TEST(ModelSelectionOptions, RejectsOneFoldAndNegativeCandidates) {
   o = ModelSelectionOptions();
   o.junction_blend = {2.5};
   EXPECT_FALSE(o.Check());
+  o = ModelSelectionOptions();
+  o.junction_relevel = {0.0, 1.5};
+  EXPECT_FALSE(o.Check());
 }
 
-// 3 folds, 2 adopt thresholds x 2 scales x 2 stiffnesses x 2 junction weights x 2 junction widths:
-// small enough for a unit test.
+// 3 folds, 2 adopt thresholds x 2 scales x 2 stiffnesses x 2 junction weights x 2 re-levellings
+// (the widest junction): small enough for a unit test.
 ModelSelectionOptions SmallGrid() {
   ModelSelectionOptions options;
   options.folds = 3;
@@ -48,7 +51,8 @@ ModelSelectionOptions SmallGrid() {
   options.stiffness = {0.01, 1.0};
   options.context_vowel_targets = {false};
   options.junction_incoming_weight = {0.5, 1.0};
-  options.junction_blend = {1.0, 2.0};
+  options.junction_blend = {2.0};
+  options.junction_relevel = {0.0, 1.0};
   return options;
 }
 
@@ -78,6 +82,7 @@ TEST(ModelSelectionOptions, ToMapChangesWithEachOptionButThreads) {
        [](ModelSelectionOptions& o) {
          o.junction_blend = {1.0, 2.0};
        }},
+      {"junction_relevel", [](ModelSelectionOptions& o) { o.junction_relevel = {1.0}; }},
       {"other_models", [](ModelSelectionOptions& o) { o.other_models = false; }},
       {"window.ridge", [](ModelSelectionOptions& o) { o.window.ridge = {0.5}; }},
       {"window.step_s", [](ModelSelectionOptions& o) { o.window.step_s = 0.03; }},
@@ -120,6 +125,7 @@ TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
     EXPECT_EQ(set.synthesis.stiffness[p], chosen.stiffness);
     EXPECT_EQ(set.synthesis.junction_incoming_weight[p], chosen.junction_incoming_weight);
     EXPECT_EQ(set.synthesis.junction_blend[p], chosen.junction_blend);
+    EXPECT_EQ(set.synthesis.junction_relevel[p], chosen.junction_relevel);
     EXPECT_EQ(set.metadata.training_options.at(std::string("adopt_spread_percent.") +
                                                LabialParamName(static_cast<LabialParam>(p))),
               fmt::format("{}", chosen.adopt_spread_percent));

@@ -87,6 +87,7 @@ bool SynthesisOptions::Check() const {
   if (!positive(fallback_rate_per_s) || !positive(knot_spacing_s)) return false;
   if (!(junction_blend >= 0.0 && junction_blend <= 2.0)) return false;
   if (!(junction_incoming_weight >= 0.0 && junction_incoming_weight <= 1.0)) return false;
+  if (!(junction_relevel >= 0.0 && junction_relevel <= 1.0)) return false;
   if (!(resistance_spread_percent >= 0.0) || !std::isfinite(resistance_spread_percent)) {
     return false;
   }
@@ -128,6 +129,7 @@ std::map<std::string, std::string> SynthesisOptions::ToMap() const {
       {"fallback_rate_per_s", d(fallback_rate_per_s)},
       {"junction_blend", d(junction_blend)},
       {"junction_incoming_weight", d(junction_incoming_weight)},
+      {"junction_relevel", d(junction_relevel)},
       {"knot_spacing_s", d(knot_spacing_s)},
       {"stop_at_lip_contact", b(stop_at_lip_contact)},
   };
@@ -730,6 +732,8 @@ Synthesizer::Piece Synthesizer::MakePiece(const Timeline& timeline, std::size_t 
                     ph[b].pause ? kNone : ph[b].end_s - ph[b].start_s);
   piece.t_min = centre(a);
   piece.t_max = centre(b);
+  piece.progress_from = ph[a].pause ? ph[a].end_s : piece.t_min;
+  piece.progress_to = ph[b].pause ? ph[b].start_s : piece.t_max;
   // Eq. 2's initial and final values: at the window's ends; at a pause, the sigmoid's own start or
   // end value (the rest it moves from or to), which does not depend on how long the pause is or
   // on what follows it (incremental synthesis).
@@ -764,13 +768,19 @@ namespace {
 // amplitude adaptation leaves of a jump becomes a movement within the phoneme instead of a step.
 // The cross-fade gives the node the weight `incoming` on the incoming sigmoid: centred on the
 // node for 0.5, moved later into the outgoing window for more (from node - (1 - skew) blend to
-// node + (1 + skew) blend, skew in [-1, 1]).
+// node + (1 + skew) blend, skew in [-1, 1]). levels[i] re-levels piece i: its start moved by
+// levels[i][0] and its end by levels[i][1], the move spread by the piece's progress
+// (JunctionLevels).
 template <typename PieceT>
 class ConcatenatedCurve {
  public:
   ConcatenatedCurve(const std::vector<PieceT>& pieces, std::vector<double> blend, double incoming,
-                    double single)
-      : pieces_(pieces), blend_(std::move(blend)), skew_(Skew(incoming)), single_(single) {}
+                    std::vector<std::array<double, 2>> levels, double single)
+      : pieces_(pieces),
+        blend_(std::move(blend)),
+        skew_(Skew(incoming)),
+        levels_(std::move(levels)),
+        single_(single) {}
 
   double operator()(double t) const {
     if (pieces_.empty()) return single_;
@@ -797,7 +807,27 @@ class ConcatenatedCurve {
     const double y = 1.0 - std::clamp(incoming, 0.0, 1.0);
     return 2.0 * std::sin(std::asin(1.0 - 2.0 * y) / 3.0);
   }
-  double Value(std::size_t i, double t) const { return pieces_[i].sig.Eval(t) + pieces_[i].shift; }
+  double Value(std::size_t i, double t) const {
+    const PieceT& piece = pieces_[i];
+    const double v = piece.sig.Eval(t) + piece.shift;
+    const auto [at_start, at_end] = levels_[i];
+    if (at_start == 0.0 && at_end == 0.0) return v;
+    const double p = Progress(piece, t);
+    return v + (1.0 - p) * at_start + p * at_end;
+  }
+  // How far piece's sigmoid has come from the window's start to t, in [0, 1]: its logistic
+  // progress over the window (PieceT::progress_from to ::progress_to), or the time's where the
+  // window holds next to none of it.
+  static double Progress(const PieceT& piece, double t) {
+    const Sigmoid& sig = piece.sig;
+    const auto logistic = [&](double x) { return 1.0 / (1.0 + std::exp(-sig.c * (x - sig.t0))); };
+    const double from = piece.progress_from, to = piece.progress_to;
+    const double lo = logistic(from), hi = logistic(to);
+    const double p = hi - lo > 1e-3 ? (logistic(t) - lo) / (hi - lo)
+                     : to > from    ? (t - from) / (to - from)
+                                    : 1.0;
+    return std::clamp(p, 0.0, 1.0);
+  }
   // Between pieces i - 1 and i.
   double Junction(std::size_t i, double t) const {
     const double from = pieces_[i].t_min - (1.0 - skew_) * blend_[i];
@@ -809,8 +839,31 @@ class ConcatenatedCurve {
   const std::vector<PieceT>& pieces_;
   std::vector<double> blend_;
   double skew_;
+  std::vector<std::array<double, 2>> levels_;
   double single_;
 };
+
+// The re-levelling of each piece (ConcatenatedCurve's levels) under `shape`: at each junction
+// node but a pause's, the incoming piece's end E and the outgoing one's start B (as adapted) move
+// shape.relevel of the way to the node value incoming_weight E + (1 - incoming_weight) B.
+template <typename PieceT>
+std::vector<std::array<double, 2>> JunctionLevels(const std::vector<PieceT>& pieces,
+                                                  const std::vector<Phone>& ph,
+                                                  const std::vector<std::size_t>& nodes,
+                                                  const JunctionShape& shape) {
+  std::vector<std::array<double, 2>> levels(pieces.size(), {0.0, 0.0});
+  if (shape.relevel <= 0.0) return levels;
+  for (std::size_t i = 1; i < pieces.size(); ++i) {
+    if (ph[nodes[i]].pause) continue;
+    const double incoming_end = pieces[i - 1].end_value + pieces[i - 1].shift;
+    const double outgoing_start = pieces[i].start_value + pieces[i].shift;
+    const double node =
+        shape.incoming_weight * incoming_end + (1.0 - shape.incoming_weight) * outgoing_start;
+    levels[i - 1][1] = shape.relevel * (node - incoming_end);
+    levels[i][0] = shape.relevel * (node - outgoing_start);
+  }
+  return levels;
+}
 
 }  // namespace
 
@@ -904,6 +957,9 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
   if (settings && !std::isnan(chosen.junction_blend[pi])) {
     junction.blend = chosen.junction_blend[pi];
   }
+  junction.relevel = settings && !std::isnan(chosen.junction_relevel[pi])
+                         ? chosen.junction_relevel[pi]
+                         : options_.junction_relevel;
   // Knots on absolute multiples of h, two beyond each end of the grid (PCHIP's support); of the
   // frames from first_frame on only (SynthesizeGridFrames), from four knots before the first.
   const double h = options_.knot_spacing_s;
@@ -924,7 +980,8 @@ void Synthesizer::SynthesizeParam(LabialParam param, const Timeline& timeline,
   // grid into `tracks`.
   const auto sample = [&](const JunctionShape& shape, ParamTracks* tracks) {
     const ConcatenatedCurve<Piece> curve(pieces, JunctionBlends(pieces, ph, nodes, shape.blend),
-                                         shape.incoming_weight, single);
+                                         shape.incoming_weight,
+                                         JunctionLevels(pieces, ph, nodes, shape), single);
     std::vector<double> knot_values;
     knot_values.reserve(static_cast<std::size_t>(last_knot - window_knot + 1));
     for (long m = window_knot; m <= last_knot; ++m) knot_values.push_back(curve(m * h));

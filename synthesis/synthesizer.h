@@ -118,6 +118,14 @@ struct SynthesisOptions {
   // outgoing sigmoid's window (1: the incoming sigmoid rules up to the node). The reference set's
   // synthesis settings may choose it per parameter (cross-validation).
   double junction_incoming_weight = 0.5;
+  // How far the two sigmoids of a junction are re-levelled to meet on the phoneme node, in
+  // [0, 1]: 0 leaves each as adapted (the cross-fade alone bridges what the amplitude adaptation
+  // leaves of the jump); 1 moves the incoming one's end and the outgoing one's start to one node
+  // value, junction_incoming_weight x the incoming end + the rest x the outgoing start, each
+  // sigmoid keeping its far end and its shape (the move is spread by the sigmoid's own progress
+  // across its window). Never at a pause. The reference set's synthesis settings may choose it
+  // per parameter (cross-validation).
+  double junction_relevel = 0.0;
   // Spline knot spacing, s (> 0): the concatenated sigmoids are sampled at this spacing and a
   // shape-preserving cubic (Fritsch-Carlson PCHIP) interpolates them, so the output never
   // overshoots (LA never goes below a closure) and every frame depends only on nearby knots.
@@ -133,11 +141,12 @@ struct SynthesisOptions {
   std::map<std::string, std::string> ToMap() const;
 };
 
-// The shape of the cross-fade where two sigmoids meet on a phoneme (SynthesisOptions::
-// junction_blend, ::junction_incoming_weight).
+// The shape of the junction where two sigmoids meet on a phoneme (SynthesisOptions::
+// junction_incoming_weight, ::junction_blend, ::junction_relevel).
 struct JunctionShape {
   double incoming_weight = 0.5;
   double blend = 1.0;
+  double relevel = 0.0;
 };
 
 // How a transition's sigmoid was obtained.
@@ -248,8 +257,8 @@ class Synthesizer {
                                        std::size_t first_frame, std::size_t num_frames) const;
 
   // SynthesizeOnGrid's tracks under each of `junctions` in place of the junction's shape
-  // (SynthesisOptions::junction_incoming_weight and ::junction_blend, and the reference set's
-  // choices), one per shape, each equal to what a synthesizer with that shape gives: the
+  // (SynthesisOptions::junction_incoming_weight, ::junction_blend and ::junction_relevel, and the
+  // reference set's choices), one per shape, each equal to what a synthesizer with that shape gives: the
   // junction acts after the amplitude adaptation, so the transitions and their adaptation are
   // computed once (the model selection's candidates, synthesis/model_selection.h).
   std::vector<ParamTracks> SynthesizeJunctionVariants(
@@ -277,6 +286,9 @@ class Synthesizer {
   struct Piece {
     Sigmoid sig;
     double t_min = 0.0, t_max = 0.0;
+    // The window as the re-levelling's progress spans it: [t_min, t_max], but from or to a
+    // pause's edge rather than its anchor (which moves when the next phone arrives).
+    double progress_from = 0.0, progress_to = 0.0;
     double start_value = 0.0, end_value = 0.0;
     double shift = 0.0;
   };

@@ -562,6 +562,8 @@ TEST_F(SynthesizerTest, JunctionWeightGivesTheNodeToTheIncomingSigmoid) {
   for (const double b : {1.0, 2.0}) {
     for (const double w : {0.5, 0.75, 0.9, 1.0}) junctions.push_back({w, b});
   }
+  junctions.push_back({0.9, 1.0, 1.0});
+  junctions.push_back({0.5, 2.0, 0.5});
   const std::vector<ParamTracks> variants =
       one.SynthesizeJunctionVariants(seq, 0.0, centred.tracks.num_frames(), junctions);
   ASSERT_EQ(variants.size(), junctions.size());
@@ -569,6 +571,7 @@ TEST_F(SynthesizerTest, JunctionWeightGivesTheNodeToTheIncomingSigmoid) {
     SynthesisOptions alone = soft;
     alone.junction_incoming_weight = junctions[k].incoming_weight;
     alone.junction_blend = junctions[k].blend;
+    alone.junction_relevel = junctions[k].relevel;
     const ParamTracks expected = Synthesizer(refset_, inventory_, alone).Synthesize(seq).tracks;
     EXPECT_EQ(variants[k].start_s, expected.start_s);
     EXPECT_EQ(variants[k].rate_hz, expected.rate_hz);
@@ -581,7 +584,7 @@ TEST_F(SynthesizerTest, JunctionWeightGivesTheNodeToTheIncomingSigmoid) {
         const double a = variants[k].values(f, p), b = expected.values(f, p);
         EXPECT_TRUE(a == b || (std::isnan(a) && std::isnan(b)))
             << "weight " << junctions[k].incoming_weight << ", width " << junctions[k].blend
-            << ", frame " << f << ", parameter " << p;
+            << ", re-levelled " << junctions[k].relevel << ", frame " << f << ", parameter " << p;
       }
     }
   }
@@ -609,6 +612,55 @@ TEST_F(SynthesizerTest, JunctionWeightGivesTheNodeToTheIncomingSigmoid) {
   EXPECT_FALSE(bad.Check());
   bad.junction_incoming_weight = 0.5;
   bad.junction_blend = 2.5;
+  EXPECT_FALSE(bad.Check());
+}
+
+// Re-levelled, the two sigmoids of a junction meet on the node: the incoming one's end and the
+// outgoing one's start move to the junction's weight of the incoming end and the rest of the
+// outgoing start (no jump left, even where they switch at the node), each keeping its far end;
+// half re-levelled, each moves half the way. The reference set's choice applies.
+TEST_F(SynthesizerTest, ReLevelledSigmoidsMeetOnTheNodeAndKeepTheirFarEnds) {
+  const PhoneSequence seq = JumpAtP();
+  SynthesisOptions o;
+  o.amplitude_adaptation = false;
+  o.stop_at_lip_contact = false;
+  o.junction_blend = 0.0;  // a switch at the node: what meets there is the re-levelling's
+  const SynthesisResult as_adapted = Synthesizer(refset_, inventory_, o).Synthesize(seq);
+  const double node = 0.2, dt = 1.0 / 120.0;
+  double incoming = 0.0, outgoing = 0.0;
+  for (const TransitionProvenance& t : as_adapted.transitions) {
+    if (t.param == LabialParam::kLA && t.first_phone == 0) incoming = t.sigmoid.Eval(node);
+    if (t.param == LabialParam::kLA && t.first_phone == 1) outgoing = t.sigmoid.Eval(node);
+  }
+  ASSERT_GT(incoming - outgoing, 2.5);
+  const auto la = [&](const ParamTracks& tr, double t) { return At(tr, LabialParam::kLA, t); };
+  ASSERT_GT(std::abs(la(as_adapted.tracks, node) - la(as_adapted.tracks, node - dt)), 2.0);
+  for (const double w : {0.5, 1.0}) {
+    o.junction_incoming_weight = w;
+    o.junction_relevel = 1.0;
+    const ParamTracks met = Synthesizer(refset_, inventory_, o).Synthesize(seq).tracks;
+    const double value = w * incoming + (1.0 - w) * outgoing;
+    EXPECT_NEAR(la(met, node), value, 1e-9) << "weight " << w;
+    // Either side of the node, the sigmoids' own slopes (under 0.6 mm a frame here), not a jump.
+    EXPECT_LT(std::abs(la(met, node) - la(met, node - dt)), 0.6) << "weight " << w;
+    EXPECT_LT(std::abs(la(met, node + dt) - la(met, node)), 0.6) << "weight " << w;
+    // The far ends, held from the first /a/'s centre back and from the last one's on, as adapted.
+    EXPECT_NEAR(la(met, 0.05), la(as_adapted.tracks, 0.05), 1e-9);
+    EXPECT_NEAR(la(met, 0.35), la(as_adapted.tracks, 0.35), 1e-9);
+    o.junction_relevel = 0.5;
+    const ParamTracks half = Synthesizer(refset_, inventory_, o).Synthesize(seq).tracks;
+    EXPECT_NEAR(la(half, node), outgoing + 0.5 * (value - outgoing), 1e-9) << "weight " << w;
+  }
+  // The reference set's choice for LA over the options' own (none).
+  o.junction_incoming_weight = 1.0;
+  o.junction_relevel = 0.0;
+  refset_.synthesis.junction_relevel[0] = 1.0;
+  const ParamTracks chosen = Synthesizer(refset_, inventory_, o).Synthesize(seq).tracks;
+  EXPECT_NEAR(la(chosen, node), incoming, 1e-9);
+  SynthesisOptions bad;
+  bad.junction_relevel = 1.5;
+  EXPECT_FALSE(bad.Check());
+  bad.junction_relevel = -0.5;
   EXPECT_FALSE(bad.Check());
 }
 
@@ -693,6 +745,7 @@ TEST(SynthesisOptions, ToMapChangesWithEachOption) {
       {"fallback_rate_per_s", [](SynthesisOptions& o) { o.fallback_rate_per_s = 30; }},
       {"junction_blend", [](SynthesisOptions& o) { o.junction_blend = 0.5; }},
       {"junction_incoming_weight", [](SynthesisOptions& o) { o.junction_incoming_weight = 0.9; }},
+      {"junction_relevel", [](SynthesisOptions& o) { o.junction_relevel = 1.0; }},
       {"knot_spacing_s", [](SynthesisOptions& o) { o.knot_spacing_s = 0.02; }},
       {"stop_at_lip_contact", [](SynthesisOptions& o) { o.stop_at_lip_contact = false; }},
   };

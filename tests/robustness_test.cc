@@ -189,6 +189,7 @@ TEST_F(RunRobustness, RefsetShowPrintsThePapersSettingsOfEachParameter) {
   st.context_vowel_targets = {0, 1, 0, 1};
   st.junction_incoming_weight = {0.9, 1.0, 0.75, std::nan("")};
   st.junction_blend = {1.0, 2.0, 1.0, std::nan("")};
+  st.junction_relevel = {1.0, 0.0, std::nan(""), 1.0};
   st.method = "4-fold cross-validation over 9 training sentences";
   set.lag_s = {0.04, 0.085, 0.08, 0.065};
   const fs::path path = dir_ / "chosen.h5";
@@ -197,10 +198,11 @@ TEST_F(RunRobustness, RefsetShowPrintsThePapersSettingsOfEachParameter) {
   ASSERT_EQ(shown.code, 0) << shown.output;
   EXPECT_THAT(shown.output,
               HasSubstr("paper:    LA scale 0.5 stiffness 3 isolated vowel targets junction 0.9 "
-                        "blend 1; PR scale 1 stiffness 0.3 in-context vowel targets junction 1 "
-                        "blend 2; ST scale 0.5 stiffness 0.01 (default) isolated vowel targets "
-                        "junction 0.75 blend 1; JA scale 1 stiffness 1 in-context vowel targets "
-                        "junction 0.5 (default) blend 1 (default);"))
+                        "blend 1 relevel 1; PR scale 1 stiffness 0.3 in-context vowel targets "
+                        "junction 1 blend 2 relevel 0; ST scale 0.5 stiffness 0.01 (default) "
+                        "isolated vowel targets junction 0.75 blend 1 relevel 0 (default); JA "
+                        "scale 1 stiffness 1 in-context vowel targets junction 0.5 (default) "
+                        "blend 1 (default) relevel 1;"))
       << shown.output;
   EXPECT_THAT(shown.output, HasSubstr("4-fold cross-validation over 9 training sentences"));
   EXPECT_THAT(shown.output, HasSubstr("lag:      LA 40, PR 85, ST 80, JA 65 ms"));

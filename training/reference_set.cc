@@ -912,6 +912,8 @@ void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& se
                                          st.junction_incoming_weight.end()));
       g.SetAttribute("junction_blend",
                      std::vector<double>(st.junction_blend.begin(), st.junction_blend.end()));
+      g.SetAttribute("junction_relevel",
+                     std::vector<double>(st.junction_relevel.begin(), st.junction_relevel.end()));
       g.SetAttribute("columns", std::string("LA PR ST JA"));
       g.SetAttribute("method", st.method);
     }
@@ -921,6 +923,71 @@ void WriteReferenceSet(const std::filesystem::path& path, const ReferenceSet& se
 }
 
 namespace {
+
+// /synthesis (format 2; the junctions' weights and widths from 6, their re-levelling from 8).
+SynthesisSettings ReadSynthesisSettings(const hdf5::Group& g, const std::filesystem::path& path,
+                                        int format_version) {
+  SynthesisSettings st;
+  st.selected = g.ReadIntAttribute("selected") != 0;
+  const std::vector<double> scale = g.ReadDoubleVectorAttribute("paradigmatic_scale");
+  if (scale.size() != kNumLabialParams) {
+    throw DataError(
+        path, "/synthesis",
+        fmt::format("paradigmatic_scale has {} values, expected 4 (LA PR ST JA)", scale.size()));
+  }
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    if (!(scale[p] >= 0.0) || !std::isfinite(scale[p])) {
+      throw DataError(
+          path, "/synthesis",
+          fmt::format("paradigmatic_scale[{}] = {} is not a finite value >= 0", p, scale[p]));
+    }
+    st.paradigmatic_scale[p] = scale[p];
+  }
+  const std::vector<double> stiffness = g.ReadDoubleVectorAttribute("stiffness");
+  const std::vector<std::int64_t> context = g.ReadIntVectorAttribute("context_vowel_targets");
+  if (stiffness.size() != kNumLabialParams || context.size() != kNumLabialParams) {
+    throw DataError(path, "/synthesis",
+                    "stiffness and context_vowel_targets need 4 values each (LA PR ST JA)");
+  }
+  for (int p = 0; p < kNumLabialParams; ++p) {
+    if (!std::isnan(stiffness[p]) && !(stiffness[p] >= 0.0 && std::isfinite(stiffness[p]))) {
+      throw DataError(
+          path, "/synthesis",
+          fmt::format("stiffness[{}] = {} is not NaN or a finite value >= 0", p, stiffness[p]));
+    }
+    if (context[p] < -1 || context[p] > 1) {
+      throw DataError(
+          path, "/synthesis",
+          fmt::format("context_vowel_targets[{}] = {}: expected -1, 0 or 1", p, context[p]));
+    }
+    st.stiffness[p] = stiffness[p];
+    st.context_vowel_targets[p] = static_cast<int>(context[p]);
+  }
+  // Format 6: the junctions' weights and widths (before: synthesis's own).
+  if (format_version >= 6) {
+    const auto read = [&](const char* name, double most, std::array<double, kNumLabialParams>* to) {
+      const std::vector<double> v = g.ReadDoubleVectorAttribute(name);
+      if (v.size() != kNumLabialParams) {
+        throw DataError(path, "/synthesis",
+                        fmt::format("{} has {} values, expected 4 (LA PR ST JA)", name, v.size()));
+      }
+      for (int p = 0; p < kNumLabialParams; ++p) {
+        if (!std::isnan(v[p]) && !(v[p] >= 0.0 && v[p] <= most)) {
+          throw DataError(path, "/synthesis",
+                          fmt::format("{}[{}] = {} is not NaN or in [0, {}]", name, p, v[p], most));
+        }
+        (*to)[p] = v[p];
+      }
+    };
+    read("junction_incoming_weight", 1.0, &st.junction_incoming_weight);
+    read("junction_blend", 2.0, &st.junction_blend);
+    // Format 8: their re-levelling (before: none, synthesis's own).
+    if (format_version >= 8) read("junction_relevel", 1.0, &st.junction_relevel);
+  }
+  st.method = g.ReadStringAttribute("method");
+  st.method = g.ReadStringAttribute("method");
+  return st;
+}
 
 // Format 7: each parameter's lag (ReferenceSet::lag_s), in [0, 1] s.
 void ReadLags(const hdf5::File& file, const std::filesystem::path& path, ReferenceSet* set) {
@@ -988,66 +1055,7 @@ ReferenceSet ReadReferenceSet(const std::filesystem::path& path) {
   ReadVowels(file, &set);
   ReadConstraints(file, &set);
   if (m.format_version >= 2 && file.HasGroup("synthesis")) {
-    hdf5::Group g = file.OpenGroup("synthesis");
-    SynthesisSettings& st = set.synthesis;
-    st.selected = g.ReadIntAttribute("selected") != 0;
-    const std::vector<double> scale = g.ReadDoubleVectorAttribute("paradigmatic_scale");
-    if (scale.size() != kNumLabialParams) {
-      throw DataError(
-          path, "/synthesis",
-          fmt::format("paradigmatic_scale has {} values, expected 4 (LA PR ST JA)", scale.size()));
-    }
-    for (int p = 0; p < kNumLabialParams; ++p) {
-      if (!(scale[p] >= 0.0) || !std::isfinite(scale[p])) {
-        throw DataError(
-            path, "/synthesis",
-            fmt::format("paradigmatic_scale[{}] = {} is not a finite value >= 0", p, scale[p]));
-      }
-      st.paradigmatic_scale[p] = scale[p];
-    }
-    const std::vector<double> stiffness = g.ReadDoubleVectorAttribute("stiffness");
-    const std::vector<std::int64_t> context = g.ReadIntVectorAttribute("context_vowel_targets");
-    if (stiffness.size() != kNumLabialParams || context.size() != kNumLabialParams) {
-      throw DataError(path, "/synthesis",
-                      "stiffness and context_vowel_targets need 4 values each (LA PR ST JA)");
-    }
-    for (int p = 0; p < kNumLabialParams; ++p) {
-      if (!std::isnan(stiffness[p]) && !(stiffness[p] >= 0.0 && std::isfinite(stiffness[p]))) {
-        throw DataError(
-            path, "/synthesis",
-            fmt::format("stiffness[{}] = {} is not NaN or a finite value >= 0", p, stiffness[p]));
-      }
-      if (context[p] < -1 || context[p] > 1) {
-        throw DataError(
-            path, "/synthesis",
-            fmt::format("context_vowel_targets[{}] = {}: expected -1, 0 or 1", p, context[p]));
-      }
-      st.stiffness[p] = stiffness[p];
-      st.context_vowel_targets[p] = static_cast<int>(context[p]);
-    }
-    // Format 6: the junctions' weights and widths (before: synthesis's own).
-    if (m.format_version >= 6) {
-      const auto read = [&](const char* name, double most,
-                            std::array<double, kNumLabialParams>* to) {
-        const std::vector<double> v = g.ReadDoubleVectorAttribute(name);
-        if (v.size() != kNumLabialParams) {
-          throw DataError(
-              path, "/synthesis",
-              fmt::format("{} has {} values, expected 4 (LA PR ST JA)", name, v.size()));
-        }
-        for (int p = 0; p < kNumLabialParams; ++p) {
-          if (!std::isnan(v[p]) && !(v[p] >= 0.0 && v[p] <= most)) {
-            throw DataError(
-                path, "/synthesis",
-                fmt::format("{}[{}] = {} is not NaN or in [0, {}]", name, p, v[p], most));
-          }
-          (*to)[p] = v[p];
-        }
-      };
-      read("junction_incoming_weight", 1.0, &st.junction_incoming_weight);
-      read("junction_blend", 2.0, &st.junction_blend);
-    }
-    st.method = g.ReadStringAttribute("method");
+    set.synthesis = ReadSynthesisSettings(file.OpenGroup("synthesis"), path, m.format_version);
   }
   if (m.format_version >= 3) ReadModels(file, m.format_version, &set);
   std::sort(set.phoneme_stats.begin(), set.phoneme_stats.end(),

@@ -241,6 +241,11 @@ struct SynthesisSettings {
   std::array<double, kNumLabialParams> junction_blend = {
       std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
       std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  // How far a junction's two sigmoids are re-levelled to meet on the node, in [0, 1]; NaN:
+  // synthesis's own (SynthesisOptions::junction_relevel).
+  std::array<double, kNumLabialParams> junction_relevel = {
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+      std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   std::string method;  // how they were chosen, e.g. "4-fold cross-validation, 70 sentences"
 };
 
@@ -391,10 +396,11 @@ struct ReferenceSet {
   // dominance and window models, the per-parameter choice, the closure). 4: auto's weights per
   // parameter and model (/models/weights). 5: the lips' contact timing (/models/contact_*). 6: the
   // junctions' weights and widths (/synthesis junction_incoming_weight, junction_blend). 7: the
-  // parameters' lags (root attribute lag_s; before: no lag). Older
+  // parameters' lags (root attribute lag_s; before: no lag). 8: the junctions' re-levelling
+  // (/synthesis junction_relevel; before: none). Older
   // files are read as they are (no /synthesis group in format 1; no /models before 3: auto is the
   // paper's model; in 3, auto's choice has weight 1).
-  static constexpr int kFormatVersion = 7;
+  static constexpr int kFormatVersion = 8;
 
   ReferenceSetMetadata metadata;
   std::array<ParamRange, kNumLabialParams> ranges;

@@ -341,6 +341,7 @@ TEST(ReferenceSet, SynthesisSettingsRoundTrip) {
   set.synthesis.context_vowel_targets = {-1, 0, 1, 1};
   set.synthesis.junction_incoming_weight = {0.5, std::nan(""), 0.9, 1.0};
   set.synthesis.junction_blend = {1.0, 2.0, std::nan(""), 0.0};
+  set.synthesis.junction_relevel = {0.0, std::nan(""), 1.0, 0.5};
   set.synthesis.method = "4-fold cross-validation";
   WriteReferenceSet(dir / "s.h5", set);
   const ReferenceSet back = ReadReferenceSet(dir / "s.h5");
@@ -358,6 +359,10 @@ TEST(ReferenceSet, SynthesisSettingsRoundTrip) {
   EXPECT_DOUBLE_EQ(back.synthesis.junction_blend[1], 2.0);
   EXPECT_TRUE(std::isnan(back.synthesis.junction_blend[2]));
   EXPECT_DOUBLE_EQ(back.synthesis.junction_blend[3], 0.0);
+  EXPECT_DOUBLE_EQ(back.synthesis.junction_relevel[0], 0.0);
+  EXPECT_TRUE(std::isnan(back.synthesis.junction_relevel[1]));
+  EXPECT_DOUBLE_EQ(back.synthesis.junction_relevel[2], 1.0);
+  EXPECT_DOUBLE_EQ(back.synthesis.junction_relevel[3], 0.5);
   EXPECT_EQ(back.synthesis.method, "4-fold cross-validation");
 }
 
@@ -539,19 +544,32 @@ TEST(ReferenceSet, FormatTwoSetsHaveNoOtherModels) {
   EXPECT_TRUE(std::isnan(back.closure.la_mm));
 }
 
-// The parameters' lags (format 7) round-trip and read with h5py; a format-6 set (no lag_s) reads
-// with no lag; a lag outside [0, 1] s is a DataError that names the attribute.
+// The parameters' lags (format 7) round-trip and read with h5py; a format-7 set has no junction
+// re-levelling (format 8); a format-6 set (no lag_s) reads with no lag; a lag outside [0, 1] s is
+// a DataError that names the attribute.
 TEST(ReferenceSet, LagsRoundTripAndOlderSetsHaveNone) {
   if (!HaveH5py()) GTEST_SKIP() << "h5py (python3-h5py) is not installed";
   testing::TempDir dir;
   ReferenceSet set = SampleSet();
   set.lag_s = {0.04, 0.085, 0.08, 0.065};
+  set.synthesis.junction_relevel = {1.0, 0.0, 1.0, 0.5};
   WriteReferenceSet(dir / "m.h5", set);
   EXPECT_EQ(ReadReferenceSet(dir / "m.h5").lag_s, set.lag_s);
   std::string out;
   ASSERT_EQ(
       EditWithH5py(dir / "m.h5", "assert list(f.attrs['lag_s'])==[0.04,0.085,0.08,0.065]", &out), 0)
       << out;
+  // A format-7 set has no re-levelling: synthesis's own (NaN).
+  ASSERT_EQ(EditWithH5py(dir / "m.h5",
+                         "assert list(f['synthesis'].attrs['junction_relevel'])==[1,0,1,0.5]\n"
+                         "del f['synthesis'].attrs['junction_relevel']; "
+                         "f.attrs['format_version']=7",
+                         &out),
+            0)
+      << out;
+  const ReferenceSet seven = ReadReferenceSet(dir / "m.h5");
+  EXPECT_EQ(seven.lag_s, set.lag_s);
+  for (double r : seven.synthesis.junction_relevel) EXPECT_TRUE(std::isnan(r));
   ASSERT_EQ(EditWithH5py(dir / "m.h5", "f.attrs['lag_s']=[0.04,-0.01,0.0,0.0]", &out), 0) << out;
   try {
     ReadReferenceSet(dir / "m.h5");
@@ -575,7 +593,7 @@ TEST(ReferenceSet, ModelsReadableWithH5py) {
   const std::string script =
       "import h5py,sys\n"
       "f=h5py.File(sys.argv[1],'r')\n"
-      "assert f.attrs['format_version']==7\n"
+      "assert f.attrs['format_version']==8\n"
       "m=f['models']\n"
       "assert m.attrs['choice']=='paper window paper dominance', m.attrs['choice']\n"
       "assert m['weights'].shape==(4,3) and list(m['weights'][2])==[0.7,0.3,0.0]\n"

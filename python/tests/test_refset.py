@@ -20,22 +20,26 @@ def test_reference_set_holds_what_train_wrote(trained):
     assert len(refset.vowels) == vowels
     assert refset.models["paper"]["sigmoids"] == sigmoids
     # The paper's junctions per parameter, as the file's /synthesis holds them: chosen by
-    # cross-validation (weights 0.5, 0.75, 0.9, 1; widths 1, 2), or NaN (synthesis's default)
-    # where the corpus has too few sentences for a selection.
+    # cross-validation (weights 0.5, 0.75, 0.9, 1; width 1; re-levelled or not), or NaN
+    # (synthesis's default) where the corpus has too few sentences for a selection.
     with h5py.File(path, "r") as f:
         junction = f["synthesis"].attrs["junction_incoming_weight"]
         blend = f["synthesis"].attrs["junction_blend"]
+        relevel = f["synthesis"].attrs["junction_relevel"]
         selected = f["synthesis"].attrs["selected"] == 1
     assert selected == refset.models["paper"]["selected"]
     for i, p in enumerate(["LA", "PR", "ST", "JA"]):
         w = refset.models["paper"]["junction_incoming_weight"][p]
         b = refset.models["paper"]["junction_blend"][p]
+        r = refset.models["paper"]["junction_relevel"][p]
         if selected:
             assert w == junction[i] and w in (0.5, 0.75, 0.9, 1.0), p
-            assert b == blend[i] and b in (1.0, 2.0), p
+            assert b == blend[i] and b == 1.0, p
+            assert r == relevel[i] and r in (0.0, 1.0), p
         else:
             assert np.isnan(w) and np.isnan(junction[i]), p
             assert np.isnan(b) and np.isnan(blend[i]), p
+            assert np.isnan(r) and np.isnan(relevel[i]), p
     # auto's weights per parameter, as the file's /models/weights: on the simplex.
     with h5py.File(path, "r") as f:
         weights = f["models/weights"][...]
