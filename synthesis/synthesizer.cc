@@ -244,8 +244,8 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
                 : Finite(options_.rest_mm[pi]) ? options_.rest_mm[pi]
                                                : neutral_[pi];
   }
-  // Fallback dynamics: per parameter and kind of transition (to or from a pause or not; 0, 1 or
-  // more neutral phonemes inside), the medians of the recorded references' rate and t0 (its
+  // Fallback dynamics: per parameter and kind of transition (from a pause, to one or neither; 0, 1
+  // or more neutral phonemes inside), the medians of the recorded references' rate and t0 (its
   // fraction over those with a gap between the constraining phonemes, its offset over the
   // adjacent ones, and the recorded gap, which places a t0 beyond it); the options' rate and a
   // centred t0 where the set has none.
@@ -271,6 +271,7 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
       FallbackShape& f = fallback_[pi][b];
       f.c_per_s = median(rates[b], options_.fallback_rate_per_s);
       f.t0 = RelativeT0{median(fractions[b], 0.5), median(offsets[b], 0.0), median(gaps[b], 1.0)};
+      f.timed = !fractions[b].empty();
     }
   }
   pause_reach_s_ = TrainingOptions().pause_reach_s;
@@ -298,9 +299,11 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
 }
 
 int Synthesizer::FallbackBucket(const ReferenceKey& key) {
-  const bool pause = key.phonemes.front() == kPauseSymbol || key.phonemes.back() == kPauseSymbol;
+  const int pause = key.phonemes.front() == kPauseSymbol  ? 3
+                    : key.phonemes.back() == kPauseSymbol ? 6
+                                                          : 0;
   const std::size_t inner = key.phonemes.size() >= 2 ? key.phonemes.size() - 2 : 0;
-  return (pause ? 3 : 0) + static_cast<int>(std::min<std::size_t>(inner, 2));
+  return pause + static_cast<int>(std::min<std::size_t>(inner, 2));
 }
 
 bool Synthesizer::IsVowel(const std::string& symbol) const {
@@ -460,6 +463,10 @@ ResolvedSigmoid Synthesizer::Resolve(const ReferenceKey& key) const {
       ReferenceKey sub{key.param, {key.phonemes.front(), key.phonemes.back()}};
       if (ResolveVowels(sub, &result.reference, &detail)) {
         result.reference.key = key;
+        // V1 V2 was recorded without the gap this key has: its movement is placed where the
+        // speaker's recorded transitions of this kind place theirs (FallbackShape's t0).
+        const FallbackShape& typical = fallback_[static_cast<int>(key.param)][FallbackBucket(key)];
+        if (typical.timed) result.reference.t0 = typical.t0;
         result.source = SigmoidSource::kVowelToVowel;
         result.detail = detail;
         return result;

@@ -257,10 +257,10 @@ class Synthesizer {
                                        std::size_t first_frame, std::size_t num_frames) const;
 
   // SynthesizeOnGrid's tracks under each of `junctions` in place of the junction's shape
-  // (SynthesisOptions::junction_incoming_weight, ::junction_blend and ::junction_relevel, and the
-  // reference set's choices), one per shape, each equal to what a synthesizer with that shape gives: the
-  // junction acts after the amplitude adaptation, so the transitions and their adaptation are
-  // computed once (the model selection's candidates, synthesis/model_selection.h).
+  // (SynthesisOptions::junction_incoming_weight, ::junction_blend and ::junction_relevel, and
+  // the reference set's choices), one per shape, each equal to what a synthesizer with that
+  // shape gives: the junction acts after the amplitude adaptation, so the transitions and their
+  // adaptation are computed once (the model selection's candidates, synthesis/model_selection.h).
   std::vector<ParamTracks> SynthesizeJunctionVariants(
       const PhoneSequence& phones, double grid_start_s, std::size_t num_frames,
       const std::vector<JunctionShape>& junctions) const;
@@ -344,9 +344,11 @@ class Synthesizer {
   struct FallbackShape {
     double c_per_s = 40.0;
     RelativeT0 t0{0.5, 0.0, 1.0};
+    bool timed = false;  // t0's fraction is the median of recorded references with a gap
   };
-  static constexpr int kFallbackBuckets = 6;
-  // 0..2: 0, 1, >= 2 neutral phonemes inside; +3 when an end is a pause.
+  static constexpr int kFallbackBuckets = 9;
+  // 0..2: 0, 1, >= 2 neutral phonemes inside; +3 from a pause, +6 to a pause (the speaker leaves
+  // rest and returns to it at different points of the gap).
   static int FallbackBucket(const ReferenceKey& key);
   std::array<std::array<FallbackShape, kFallbackBuckets>, kNumLabialParams> fallback_{};
 };

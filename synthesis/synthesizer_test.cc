@@ -230,6 +230,46 @@ TEST_F(SynthesizerTest, FallbackTakesTheSpeakersTypicalDynamics) {
   EXPECT_EQ(with_pause.Resolve({LabialParam::kLA, {"m", "_"}}).source, SigmoidSource::kRecorded);
 }
 
+// A transition completed from its constraining ends' V1 V2 (recorded adjacent, without the gap)
+// takes V1 V2's values and the t0 of the speaker's recorded transitions of its kind: a return to
+// rest after a neutral consonant where the speaker's V C _ references place it (after the pause
+// starts here), not the V _ offset from the vowel's end; the transitions leaving rest, another
+// kind, do not count.
+TEST_F(SynthesizerTest, AVowelToVowelCompletionIsTimedAsTheTransitionsOfItsKind) {
+  AddSigmoid(LabialParam::kLA, "a _", 16.0, 1.5, 30.0, 0.5, 0.02, 0.0);
+  const PhoneSequence seq = Phones({{"a", 0.1}, {"s", 0.1}, {"_", 0.3}});
+  const auto t0 = [&](const Synthesizer& synth) {
+    for (const TransitionProvenance& t : synth.Synthesize(seq).transitions) {
+      if (t.key == "LA:a s _") {
+        EXPECT_EQ(t.source, SigmoidSource::kVowelToVowel);
+        EXPECT_EQ(t.detail, "LA:a _");
+        EXPECT_DOUBLE_EQ(t.sigmoid.vi, 16.0);
+        EXPECT_DOUBLE_EQ(t.sigmoid.vf, 1.5);
+        return t.sigmoid.t0;
+      }
+    }
+    ADD_FAILURE() << "no LA:a s _ transition";
+    return 0.0;
+  };
+  // No recorded transition of the kind: V1 V2's offset after /a/.
+  EXPECT_NEAR(t0(Synthesizer(refset_, inventory_)), 0.12, 1e-12);
+  for (const auto& [key, fraction] : std::vector<std::pair<std::string, double>>{
+           {"_ s a", 0.2}, {"_ k i", 0.3}, {"_ t u", 0.25}, {"_ f a", 0.2}}) {
+    AddSigmoid(LabialParam::kLA, key, 1.5, 10.0, 30.0, fraction, 0.0, 0.1);
+  }
+  EXPECT_NEAR(t0(Synthesizer(refset_, inventory_)), 0.12, 1e-12);
+  AddSigmoid(LabialParam::kLA, "i s _", 6.0, 1.5, 30.0, 1.1, 0.11, 0.12);
+  AddSigmoid(LabialParam::kLA, "u k _", 5.0, 1.5, 30.0, 1.2, 0.12, 0.1);
+  AddSigmoid(LabialParam::kLA, "y t _", 5.0, 1.5, 30.0, 1.3, 0.13, 0.08);
+  // The median fraction 1.2 of the median gap 0.1 s: 0.02 s after the pause starts.
+  EXPECT_NEAR(t0(Synthesizer(refset_, inventory_)), 0.22, 1e-12);
+  // A fallback leaving rest takes the leaving transitions' timing (median fraction 0.25).
+  const ResolvedSigmoid leaving =
+      Synthesizer(refset_, inventory_).Resolve({LabialParam::kLA, {"_", "f", "p"}});
+  ASSERT_EQ(leaving.source, SigmoidSource::kFallback);
+  EXPECT_DOUBLE_EQ(leaving.reference.t0.t0_fraction, 0.25);
+}
+
 TEST_F(SynthesizerTest, TemporalAdaptationKeepsTheRelativeCentre) {
   AddSigmoid(LabialParam::kPR, "i k y", -3.0, 3.0, 50.0, 0.25, 0.01, 0.06);
   const Synthesizer synth(refset_, inventory_);
