@@ -244,22 +244,23 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
                 : Finite(options_.rest_mm[pi]) ? options_.rest_mm[pi]
                                                : neutral_[pi];
   }
-  // Fallback dynamics: per parameter and kind of transition (from a pause, to one or neither; 0, 1
-  // or more neutral phonemes inside), the medians of the recorded references' rate and t0 (its
-  // fraction over those with a gap between the constraining phonemes, its offset over the
-  // adjacent ones, and the recorded gap, which places a t0 beyond it); the options' rate and a
+  // Fallback dynamics: per parameter and kind of transition (FallbackBuckets: the number of
+  // neutral phonemes inside, and what the ends are), the medians of the recorded references' rate
+  // and t0 (its fraction over those with a gap between the constraining phonemes, its offset over
+  // the adjacent ones, and the recorded gap, which places a t0 beyond it); the options' rate and a
   // centred t0 where the set has none.
   for (int pi = 0; pi < kNumLabialParams; ++pi) {
     std::array<std::vector<double>, kFallbackBuckets> rates, fractions, offsets, gaps;
     for (const auto& [key, ref] : refset_.sigmoids) {
       if (static_cast<int>(key.param) != pi || !Finite(ref.c)) continue;
-      const int b = FallbackBucket(key);
-      rates[b].push_back(ref.c);
-      if (ref.t0.gap_s > 1e-9 && Finite(ref.t0.t0_fraction)) {
-        fractions[b].push_back(ref.t0.t0_fraction);
-        gaps[b].push_back(ref.t0.gap_s);
-      } else if (Finite(ref.t0.t0_offset_s)) {
-        offsets[b].push_back(ref.t0.t0_offset_s);
+      for (const int b : FallbackBuckets(key)) {
+        rates[b].push_back(ref.c);
+        if (ref.t0.gap_s > 1e-9 && Finite(ref.t0.t0_fraction)) {
+          fractions[b].push_back(ref.t0.t0_fraction);
+          gaps[b].push_back(ref.t0.gap_s);
+        } else if (Finite(ref.t0.t0_offset_s)) {
+          offsets[b].push_back(ref.t0.t0_offset_s);
+        }
       }
     }
     auto median = [](std::vector<double>& v, double otherwise) {
@@ -271,6 +272,7 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
       FallbackShape& f = fallback_[pi][b];
       f.c_per_s = median(rates[b], options_.fallback_rate_per_s);
       f.t0 = RelativeT0{median(fractions[b], 0.5), median(offsets[b], 0.0), median(gaps[b], 1.0)};
+      f.count = rates[b].size();
       f.timed = !fractions[b].empty();
     }
   }
@@ -298,12 +300,21 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
   }
 }
 
-int Synthesizer::FallbackBucket(const ReferenceKey& key) {
-  const int pause = key.phonemes.front() == kPauseSymbol  ? 3
-                    : key.phonemes.back() == kPauseSymbol ? 6
-                                                          : 0;
-  const std::size_t inner = key.phonemes.size() >= 2 ? key.phonemes.size() - 2 : 0;
-  return pause + static_cast<int>(std::min<std::size_t>(inner, 2));
+std::array<int, 2> Synthesizer::FallbackBuckets(const ReferenceKey& key) const {
+  const std::string& front = key.phonemes.front();
+  const std::string& back = key.phonemes.back();
+  const int inner = static_cast<int>(
+      std::min<std::size_t>(key.phonemes.size() >= 2 ? key.phonemes.size() - 2 : 0, 2));
+  const int pause = front == kPauseSymbol ? 3 : back == kPauseSymbol ? 6 : 0;
+  // 0 a vowel, 1 a consonant, 2 a pause.
+  const auto end = [&](const std::string& s) { return s == kPauseSymbol ? 2 : IsVowel(s) ? 0 : 1; };
+  return {pause + inner, 9 + 9 * end(front) + 3 * end(back) + inner};
+}
+
+const Synthesizer::FallbackShape& Synthesizer::Typical(const ReferenceKey& key) const {
+  const std::array<int, 2> kinds = FallbackBuckets(key);
+  const auto& shapes = fallback_[static_cast<int>(key.param)];
+  return shapes[kinds[1]].count > 0 ? shapes[kinds[1]] : shapes[kinds[0]];
 }
 
 bool Synthesizer::IsVowel(const std::string& symbol) const {
@@ -465,7 +476,7 @@ ResolvedSigmoid Synthesizer::Resolve(const ReferenceKey& key) const {
         result.reference.key = key;
         // V1 V2 was recorded without the gap this key has: its movement is placed where the
         // speaker's recorded transitions of this kind place theirs (FallbackShape's t0).
-        const FallbackShape& typical = fallback_[static_cast<int>(key.param)][FallbackBucket(key)];
+        const FallbackShape& typical = Typical(key);
         if (typical.timed) result.reference.t0 = typical.t0;
         result.source = SigmoidSource::kVowelToVowel;
         result.detail = detail;
@@ -480,7 +491,7 @@ ResolvedSigmoid Synthesizer::Resolve(const ReferenceKey& key) const {
   r.vi = PhonemeValue(key.phonemes.front(), key.param);
   r.vf = PhonemeValue(key.phonemes.back(), key.param);
   // The dynamics: the speaker's typical ones for this kind of transition (FallbackShape).
-  const FallbackShape& shape = fallback_[static_cast<int>(key.param)][FallbackBucket(key)];
+  const FallbackShape& shape = Typical(key);
   r.c = shape.c_per_s;
   r.t0 = shape.t0;
   result.source = SigmoidSource::kFallback;

@@ -344,12 +344,19 @@ class Synthesizer {
   struct FallbackShape {
     double c_per_s = 40.0;
     RelativeT0 t0{0.5, 0.0, 1.0};
-    bool timed = false;  // t0's fraction is the median of recorded references with a gap
+    std::size_t count = 0;  // the recorded references it is the medians of
+    bool timed = false;     // t0's fraction is the median of recorded references with a gap
   };
-  static constexpr int kFallbackBuckets = 9;
-  // 0..2: 0, 1, >= 2 neutral phonemes inside; +3 from a pause, +6 to a pause (the speaker leaves
-  // rest and returns to it at different points of the gap).
-  static int FallbackBucket(const ReferenceKey& key);
+  // Two kinds of every key, {coarse, fine}: coarse 0..8, 0, 1 or >= 2 neutral phonemes inside,
+  // + 3 from a pause, + 6 to a pause (the speaker leaves rest and returns to it at different
+  // points of the gap); fine 9..35, the number inside and each end a vowel, a consonant or a
+  // pause (a movement into a consonant's constraint is done by its onset, one into a vowel's
+  // may run into the vowel).
+  std::array<int, 2> FallbackBuckets(const ReferenceKey& key) const;
+  static constexpr int kFallbackBuckets = 9 + 27;
+  // The shape of key's fine kind, or of its coarse kind where the set has no reference of the
+  // fine one.
+  const FallbackShape& Typical(const ReferenceKey& key) const;
   std::array<std::array<FallbackShape, kFallbackBuckets>, kNumLabialParams> fallback_{};
 };
 

@@ -234,7 +234,7 @@ TEST_F(SynthesizerTest, FallbackTakesTheSpeakersTypicalDynamics) {
 // takes V1 V2's values and the t0 of the speaker's recorded transitions of its kind: a return to
 // rest after a neutral consonant where the speaker's V C _ references place it (after the pause
 // starts here), not the V _ offset from the vowel's end; the transitions leaving rest, another
-// kind, do not count.
+// kind, do not count, nor, into a consonant, those into vowels.
 TEST_F(SynthesizerTest, AVowelToVowelCompletionIsTimedAsTheTransitionsOfItsKind) {
   AddSigmoid(LabialParam::kLA, "a _", 16.0, 1.5, 30.0, 0.5, 0.02, 0.0);
   const PhoneSequence seq = Phones({{"a", 0.1}, {"s", 0.1}, {"_", 0.3}});
@@ -263,6 +263,16 @@ TEST_F(SynthesizerTest, AVowelToVowelCompletionIsTimedAsTheTransitionsOfItsKind)
   AddSigmoid(LabialParam::kLA, "y t _", 5.0, 1.5, 30.0, 1.3, 0.13, 0.08);
   // The median fraction 1.2 of the median gap 0.1 s: 0.02 s after the pause starts.
   EXPECT_NEAR(t0(Synthesizer(refset_, inventory_)), 0.22, 1e-12);
+  // Into a consonant's constraint, the transitions into consonants count, not those into vowels
+  // (the coarse kind, every transition with one phoneme inside, would give 0.8 here).
+  AddSigmoid(LabialParam::kLA, "a p", 16.0, 0.0, 60.0, 0.5, 0.01, 0.0);
+  AddSigmoid(LabialParam::kLA, "i s u", 6.0, 5.0, 30.0, 0.8, 0.08, 0.1);
+  AddSigmoid(LabialParam::kLA, "e t a", 9.0, 16.0, 30.0, 0.9, 0.09, 0.1);
+  AddSigmoid(LabialParam::kLA, "i t p", 6.0, 0.0, 30.0, 0.1, 0.01, 0.1);
+  const ResolvedSigmoid closing =
+      Synthesizer(refset_, inventory_).Resolve({LabialParam::kLA, {"a", "s", "p"}});
+  ASSERT_EQ(closing.source, SigmoidSource::kVowelToVowel);
+  EXPECT_DOUBLE_EQ(closing.reference.t0.t0_fraction, 0.1);
   // A fallback leaving rest takes the leaving transitions' timing (median fraction 0.25).
   const ResolvedSigmoid leaving =
       Synthesizer(refset_, inventory_).Resolve({LabialParam::kLA, {"_", "f", "p"}});
