@@ -9,8 +9,10 @@
 //     reference set's constraint table) to the next, across the neutral ones;
 //  3. each transition's reference sigmoid retrieved by its key, or completed (missing vowels by
 //     barycentric coordinates among the anchor vowels /a i u y/, both vowels in two steps, missing
-//     clusters V1 C1 C2 V2 by overlapping V1 C1 V2 and V1 C2 V2), or, when nothing can be
-//     completed, built from the phoneme statistics; the provenance says which. A completed
+//     clusters V1 C1 C2 V2 by overlapping V1 C1 V2 and V1 C2 V2, a key with neutral phonemes
+//     inside from its ends' V1 V2, recorded adjacent, whose values it takes and whose t0 it takes
+//     from the speaker's recorded transitions of its kind, FallbackBuckets), or, when nothing can
+//     be completed, built from the phoneme statistics; the provenance says which. A completed
 //     vowel end keeps the residual of the barycentric fit on the isolated vowels (the
 //     interpolation reproduces the vowel's own isolated value, which the convex combination of
 //     the anchors alone does not for a vowel outside their simplex, e.g. a nasal vowel);
