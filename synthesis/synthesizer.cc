@@ -314,7 +314,7 @@ std::array<int, 2> Synthesizer::FallbackBuckets(const ReferenceKey& key) const {
 const Synthesizer::FallbackShape& Synthesizer::Typical(const ReferenceKey& key) const {
   const std::array<int, 2> kinds = FallbackBuckets(key);
   const auto& shapes = fallback_[static_cast<int>(key.param)];
-  return shapes[kinds[1]].count > 0 ? shapes[kinds[1]] : shapes[kinds[0]];
+  return shapes[kinds[1]].count >= kMinKindReferences ? shapes[kinds[1]] : shapes[kinds[0]];
 }
 
 bool Synthesizer::IsVowel(const std::string& symbol) const {

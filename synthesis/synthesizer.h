@@ -356,8 +356,10 @@ class Synthesizer {
   // may run into the vowel).
   std::array<int, 2> FallbackBuckets(const ReferenceKey& key) const;
   static constexpr int kFallbackBuckets = 9 + 27;
-  // The shape of key's fine kind, or of its coarse kind where the set has no reference of the
-  // fine one.
+  // The shape of key's fine kind, or of its coarse kind where the set has fewer than
+  // kMinKindReferences references of the fine one (a median of one or two is one recording's
+  // timing).
+  static constexpr std::size_t kMinKindReferences = 3;
   const FallbackShape& Typical(const ReferenceKey& key) const;
   std::array<std::array<FallbackShape, kFallbackBuckets>, kNumLabialParams> fallback_{};
 };

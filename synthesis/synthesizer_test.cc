@@ -263,12 +263,17 @@ TEST_F(SynthesizerTest, AVowelToVowelCompletionIsTimedAsTheTransitionsOfItsKind)
   AddSigmoid(LabialParam::kLA, "y t _", 5.0, 1.5, 30.0, 1.3, 0.13, 0.08);
   // The median fraction 1.2 of the median gap 0.1 s: 0.02 s after the pause starts.
   EXPECT_NEAR(t0(Synthesizer(refset_, inventory_)), 0.22, 1e-12);
-  // Into a consonant's constraint, the transitions into consonants count, not those into vowels
-  // (the coarse kind, every transition with one phoneme inside, would give 0.8 here).
+  // Into a consonant's constraint, the transitions into consonants count, once there are three,
+  // not those into vowels (the coarse kind, every transition with one phoneme inside: 0.8).
   AddSigmoid(LabialParam::kLA, "a p", 16.0, 0.0, 60.0, 0.5, 0.01, 0.0);
   AddSigmoid(LabialParam::kLA, "i s u", 6.0, 5.0, 30.0, 0.8, 0.08, 0.1);
   AddSigmoid(LabialParam::kLA, "e t a", 9.0, 16.0, 30.0, 0.9, 0.09, 0.1);
   AddSigmoid(LabialParam::kLA, "i t p", 6.0, 0.0, 30.0, 0.1, 0.01, 0.1);
+  const ResolvedSigmoid one =
+      Synthesizer(refset_, inventory_).Resolve({LabialParam::kLA, {"a", "s", "p"}});
+  EXPECT_DOUBLE_EQ(one.reference.t0.t0_fraction, 0.8);  // one of its kind: the coarse kind's
+  AddSigmoid(LabialParam::kLA, "u k b", 5.0, 0.0, 30.0, 0.05, 0.01, 0.1);
+  AddSigmoid(LabialParam::kLA, "y t m", 5.0, 0.0, 30.0, 0.15, 0.01, 0.1);
   const ResolvedSigmoid closing =
       Synthesizer(refset_, inventory_).Resolve({LabialParam::kLA, {"a", "s", "p"}});
   ASSERT_EQ(closing.source, SigmoidSource::kVowelToVowel);
