@@ -109,7 +109,8 @@ struct SynthesisOptions {
   // Rate of a sigmoid built from statistics when no reference can be completed, 1/s (> 0), when
   // the reference set holds no recorded reference of the same kind to take the speaker's typical
   // rate and t0 from (medians over the parameter's references with the same number of neutral
-  // phonemes inside, and the same pause ends).
+  // phonemes inside and the same kinds of ends, vowel, consonant or pause, or, with fewer than 3
+  // of those, whether it leaves rest, returns to it or neither).
   double fallback_rate_per_s = 40.0;
   // Cross-fade at the junction of two sigmoids on a phoneme, as a fraction of half the phoneme's
   // duration on either side of its centre (0: the sigmoids switch at the centre; in [0, 2]). The
