@@ -366,6 +366,20 @@ TEST(ReferenceSet, SynthesisSettingsRoundTrip) {
   EXPECT_EQ(back.synthesis.method, "4-fold cross-validation");
 }
 
+// A junction setting out of its range is refused by name and index: a re-levelling above 1 or a
+// weight below 0 would move sigmoids past the node or away from it.
+TEST(ReferenceSet, JunctionSettingsOutOfRangeAreADataError) {
+  ReferenceSet set = SampleSet();
+  set.synthesis.junction_relevel = {0.0, 0.5, 1.5, 1.0};
+  std::string error = ReadBackError(set);
+  EXPECT_NE(error.find("/synthesis"), std::string::npos) << error;
+  EXPECT_NE(error.find("junction_relevel[2] = 1.5"), std::string::npos) << error;
+  set.synthesis.junction_relevel = {0.0, 0.5, 1.0, 1.0};
+  set.synthesis.junction_incoming_weight = {-0.25, 0.5, 0.5, 0.5};
+  error = ReadBackError(set);
+  EXPECT_NE(error.find("junction_incoming_weight[0] = -0.25"), std::string::npos) << error;
+}
+
 TEST(ReferenceSet, FailedWriteLeavesThePreviousFile) {
   testing::TempDir dir;
   const fs::path path = dir / "speaker.h5";
