@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <map>
 #include <optional>
@@ -331,11 +330,8 @@ std::optional<double> PauseTarget(const std::vector<TrainingItem>& items, int pi
 std::map<std::string, double> CentreMeans(const std::vector<TrainingItem>& items,
                                           const ReferenceSet& refset, int pi) {
   double fraction = TrainingOptions().centre_fraction;
-  const auto it = refset.metadata.training_options.find("centre_fraction");
-  if (it != refset.metadata.training_options.end()) {
-    const double v = std::strtod(it->second.c_str(), nullptr);
-    if (v > 0.0 && v <= 1.0) fraction = v;
-  }
+  const std::optional<double> v = refset.metadata.NumericTrainingOption("centre_fraction");
+  if (v && *v > 0.0 && *v <= 1.0) fraction = *v;
   std::map<std::string, std::pair<double, std::size_t>> sums;
   for (const TrainingItem& item : items) {
     if (!item.params.available[pi] || item.params.num_frames() == 0) continue;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -277,12 +278,8 @@ Synthesizer::Synthesizer(const ReferenceSet& reference_set, const Inventory& inv
     }
   }
   pause_reach_s_ = TrainingOptions().pause_reach_s;
-  auto reach = refset_.metadata.training_options.find("pause_reach_s");
-  if (reach != refset_.metadata.training_options.end()) {
-    char* end = nullptr;
-    const double v = std::strtod(reach->second.c_str(), &end);
-    if (end != reach->second.c_str() && std::isfinite(v) && v >= 0.0) pause_reach_s_ = v;
-  }
+  const std::optional<double> reach = refset_.metadata.NumericTrainingOption("pause_reach_s");
+  if (reach && *reach >= 0.0) pause_reach_s_ = *reach;
   auto contact = refset_.metadata.training_options.find("lip_contact");
   virtual_closures_ = contact != refset_.metadata.training_options.end() &&
                       contact->second == "true" && Finite(refset_.closure.la_mm);
@@ -752,6 +749,8 @@ Synthesizer::Piece Synthesizer::MakePiece(const Timeline& timeline, std::size_t 
   piece.t_max = centre(b);
   piece.progress_from = ph[a].pause ? ph[a].end_s : piece.t_min;
   piece.progress_to = ph[b].pause ? ph[b].start_s : piece.t_max;
+  piece.logistic_from = piece.sig.Logistic(piece.progress_from);
+  piece.logistic_to = piece.sig.Logistic(piece.progress_to);
   // Eq. 2's initial and final values: at the window's ends; at a pause, the sigmoid's own start or
   // end value (the rest it moves from or to), which does not depend on how long the pause is or
   // on what follows it (incremental synthesis).
@@ -837,11 +836,9 @@ class ConcatenatedCurve {
   // progress over the window (PieceT::progress_from to ::progress_to), or the time's where the
   // window holds next to none of it.
   static double Progress(const PieceT& piece, double t) {
-    const Sigmoid& sig = piece.sig;
-    const auto logistic = [&](double x) { return 1.0 / (1.0 + std::exp(-sig.c * (x - sig.t0))); };
     const double from = piece.progress_from, to = piece.progress_to;
-    const double lo = logistic(from), hi = logistic(to);
-    const double p = hi - lo > 1e-3 ? (logistic(t) - lo) / (hi - lo)
+    const double lo = piece.logistic_from, hi = piece.logistic_to;
+    const double p = hi - lo > 1e-3 ? (piece.sig.Logistic(t) - lo) / (hi - lo)
                      : to > from    ? (t - from) / (to - from)
                                     : 1.0;
     return std::clamp(p, 0.0, 1.0);

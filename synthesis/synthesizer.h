@@ -290,8 +290,10 @@ class Synthesizer {
     Sigmoid sig;
     double t_min = 0.0, t_max = 0.0;
     // The window as the re-levelling's progress spans it: [t_min, t_max], but from or to a
-    // pause's edge rather than its anchor (which moves when the next phone arrives).
+    // pause's edge rather than its anchor (which moves when the next phone arrives); and the
+    // sigmoid's logistic at either end.
     double progress_from = 0.0, progress_to = 0.0;
+    double logistic_from = 0.0, logistic_to = 1.0;
     double start_value = 0.0, end_value = 0.0;
     double shift = 0.0;
   };

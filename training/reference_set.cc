@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 
@@ -796,6 +797,15 @@ bool ModelMix::Valid() const {
 }
 
 std::string ReferenceKey::PhonemeString() const { return Join(phonemes, " "); }
+
+std::optional<double> ReferenceSetMetadata::NumericTrainingOption(const std::string& name) const {
+  const auto it = training_options.find(name);
+  if (it == training_options.end()) return std::nullopt;
+  char* end = nullptr;
+  const double v = std::strtod(it->second.c_str(), &end);
+  if (end == it->second.c_str() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
 
 std::string ReferenceKey::ToString() const {
   return std::string(LabialParamName(param)) + ":" + PhonemeString();

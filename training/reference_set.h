@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,8 @@ struct Sigmoid {
   double t0 = 0.0;  // centre, s (same clock as the tracks or the synthesised sentence)
 
   double Eval(double t) const { return vi + (vf - vi) / (1.0 + std::exp(-c * (t - t0))); }
+  // How far the movement has come at t, in (0, 1): the logistic alone.
+  double Logistic(double t) const { return 1.0 / (1.0 + std::exp(-c * (t - t0))); }
   // d Sig / d t, mm/s.
   double Derivative(double t) const {
     const double e = std::exp(-c * (t - t0));
@@ -214,6 +217,9 @@ struct ReferenceSetMetadata {
   std::string created_utc;      // ISO 8601
   // TrainingOptions as name -> value text (training/training.h documents each option).
   std::map<std::string, std::string> training_options;
+  // The training option `name` as a number; nullopt when the set does not record it or its text
+  // is not a finite number.
+  std::optional<double> NumericTrainingOption(const std::string& name) const;
 };
 
 // Synthesis settings chosen for the speaker by cross-validation inside the training split
