@@ -27,7 +27,9 @@ std::vector<ContactHold> ContactHolds(const ClosureMeasure& closure, const Phone
     h.symbol = p[k].symbol;
     h.start_s = p[k].start_s + ContactTiming::Lookup(closure.timing.onset, before, before_class);
     h.end_s = p[k].end_s + ContactTiming::Lookup(closure.timing.release, after, after_class);
-    h.end_s = std::max(h.end_s, h.start_s);
+    // A bilabial shorter than the speaker's offsets (onset after release): the lips touch once,
+    // midway between the two, not at the onset (after the phone, when the onset is late).
+    if (h.end_s < h.start_s) h.start_s = h.end_s = 0.5 * (h.start_s + h.end_s);
     h.closing_mm_per_s = closure.timing.closing_mm_per_s;
     h.opening_mm_per_s = closure.timing.opening_mm_per_s;
     holds.push_back(h);

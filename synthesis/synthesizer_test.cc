@@ -6,6 +6,7 @@
 #include <map>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -477,6 +478,37 @@ TEST_F(SynthesizerTest, TheLipsMeetForTheContactTimingTrainingMeasured) {
   EXPECT_GT(unchanged, 20u);
   // No snap: no faster than the sigmoids or the speaker's lips.
   EXPECT_LE(speed_b, std::max(speed_a, 200.0) + 1e-9);
+}
+
+// A bilabial shorter than the speaker's contact offsets (trained on long ones: the lips meet
+// 40 ms after the start and part 40 ms before the end), as a text-to-speech timing gives: the
+// lips touch once, midway between the onset and the release, inside the phone, not 20 ms after
+// it at the onset; a long one keeps its contact as measured.
+TEST(ContactHolds, ABilabialTooShortForItsOffsetsIsTouchedMidway) {
+  const Inventory inventory = Inventory::Load("fr");
+  ClosureMeasure closure;
+  closure.la_mm = 1.0;
+  closure.timing.onset = {{"*", {0.04, 5}}};
+  closure.timing.release = {{"*", {-0.04, 5}}};
+  closure.timing.closing_mm_per_s = closure.timing.opening_mm_per_s = 200.0;
+  PhoneSequence phones;
+  double t = 0.0;
+  for (const auto& [symbol, d] : std::vector<std::pair<const char*, double>>{
+           {"a", 0.15}, {"p", 0.02}, {"a", 0.15}, {"m", 0.12}, {"a", 0.15}}) {
+    Phone p;
+    p.symbol = symbol;
+    p.start_s = t;
+    p.end_s = t += d;
+    phones.phones.push_back(p);
+  }
+  const std::vector<ContactHold> holds = ContactHolds(closure, phones, inventory);
+  ASSERT_EQ(holds.size(), 2u);
+  // /p/ 0.15 .. 0.17: onset 0.19, release 0.13, touched at 0.16.
+  EXPECT_NEAR(holds[0].start_s, 0.16, 1e-12);
+  EXPECT_NEAR(holds[0].end_s, 0.16, 1e-12);
+  // /m/ 0.32 .. 0.44: 0.36 .. 0.40.
+  EXPECT_NEAR(holds[1].start_s, 0.36, 1e-12);
+  EXPECT_NEAR(holds[1].end_s, 0.40, 1e-12);
 }
 
 // ContactBounds answers in O(log n) what the least bound over every contact is, overlapping
