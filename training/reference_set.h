@@ -359,8 +359,10 @@ struct ModelChoice {
 // When the lips are in contact around a bilabial, measured in training: in each training bilabial
 // whose lowest LA is at most ContactTiming::kContactMm above the closure, the contact is the run
 // of frames at most that above it around the lowest one (real lips press on below the median
-// closure while they touch). Its first frame is timed from the bilabial's start, its last from
-// the bilabial's end; the median of each, by the phone before (onset) and after (release) the
+// closure while they touch). Its edges, where LA crosses that tolerance between the run's first
+// (last) frame and the one before (after) it, interpolated (the frames' own times would put the
+// onset late and the release early by half a frame on average), are timed from the bilabial's
+// start and end; the median of each, by the phone before (onset) and after (release) the
 // bilabial. And how fast the speaker's lips close and open: the 99.9th percentile of LA's falling
 // and rising speeds between consecutive training frames.
 struct ContactTiming {

@@ -812,14 +812,28 @@ ContactTiming MeasureContactTiming(const std::vector<const TrainingItem*>& items
       std::size_t first = lowest, last = lowest;
       while (first > 0 && in_contact(first - 1)) --first;
       while (last + 1 < tr.num_frames() && in_contact(last + 1)) ++last;
+      // The contact's edges are where LA crosses the tolerance, interpolated between the edge
+      // frame and its neighbour outside (the frames' own times put the onset late and the
+      // release early by half a frame on average).
+      const auto edge = [&](std::size_t in, std::size_t out) {
+        const double a = tr.values(static_cast<Eigen::Index>(in), 0);
+        const double b = tr.values(static_cast<Eigen::Index>(out), 0);
+        const double w =
+            std::isfinite(b) && b > a
+                ? std::clamp((closure_mm + ContactTiming::kContactMm - a) / (b - a), 0.0, 1.0)
+                : 0.0;
+        return tr.time(in) + w * (tr.time(out) - tr.time(in));
+      };
+      const double onset_s = first > 0 ? edge(first, first - 1) : tr.time(first);
+      const double release_s = last + 1 < tr.num_frames() ? edge(last, last + 1) : tr.time(last);
       const auto [before, before_class] =
           ContactNeighbourKeys(k > 0 ? &phones[k - 1] : nullptr, inventory);
       const auto [after, after_class] =
           ContactNeighbourKeys(k + 1 < phones.size() ? &phones[k + 1] : nullptr, inventory);
       for (const std::string& key : {before, before_class, std::string("*")})
-        onsets[key].push_back(tr.time(first) - p.start_s);
+        onsets[key].push_back(onset_s - p.start_s);
       for (const std::string& key : {after, after_class, std::string("*")})
-        releases[key].push_back(tr.time(last) - p.end_s);
+        releases[key].push_back(release_s - p.end_s);
     }
   }
   ContactTiming timing;

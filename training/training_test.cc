@@ -316,7 +316,9 @@ TEST(TrainReferenceSet, MeasuresTheClosureAndFitsLaAsTheMovementStoppedThere) {
 // The contact's timing: the lips (LA at 2 mm, open at 10) meet from the bilabial's start plus an
 // offset that depends on the phone before it, and part at its end plus one that depends on the
 // phone after it. Each median is found by the neighbour's symbol, by its class and over every
-// bilabial; a bilabial whose lowest LA is not at the closure has no contact.
+// bilabial; a bilabial whose lowest LA is not at the closure has no contact. A contact's edges
+// are where LA crosses the closure + 0.5 mm between its edge frame and the next one out: here
+// 0.5 / 8 of a 10 ms frame outside the frames at the closure.
 TEST(MeasureContactTiming, MediansByTheNeighbourItsClassAndEveryBilabial) {
   const Inventory inventory = Inventory::Load("fr");
   // (before, bilabial, after, onset, release, closed): times in 10 ms frames.
@@ -356,22 +358,35 @@ TEST(MeasureContactTiming, MediansByTheNeighbourItsClassAndEveryBilabial) {
   }
   const ContactTiming t = MeasureContactTiming(items, inventory, 2.0);
   ASSERT_FALSE(t.empty());
+  constexpr double e = 0.01 * 0.5 / 8.0;  // the crossing, outside the edge frames
   EXPECT_EQ(t.onset.at("*").count, 4u);
-  EXPECT_NEAR(t.onset.at("a").s, 0.02, 1e-9);  // 1, 2, 3 frames
+  EXPECT_NEAR(t.onset.at("a").s, 0.02 - e, 1e-9);  // 1, 2, 3 frames
   EXPECT_EQ(t.onset.at("a").count, 3u);
-  EXPECT_NEAR(t.onset.at("*vowel").s, 0.02, 1e-9);
-  EXPECT_NEAR(t.onset.at("R").s, -0.04, 1e-9);
-  EXPECT_NEAR(t.onset.at("*consonant").s, -0.04, 1e-9);
-  EXPECT_NEAR(t.onset.at("*").s, 0.015, 1e-9);  // -4, 1, 2, 3
-  EXPECT_EQ(t.onset.count("u"), 0u);            // not closed
-  EXPECT_NEAR(t.release.at("i").s, 0.035, 1e-9);
-  EXPECT_NEAR(t.release.at("_").s, 0.20, 1e-9);
-  EXPECT_NEAR(t.release.at("*pause").s, 0.20, 1e-9);
-  EXPECT_NEAR(t.release.at("*").s, 0.035, 1e-9);  // 2, 3, 4, 20
+  EXPECT_NEAR(t.onset.at("*vowel").s, 0.02 - e, 1e-9);
+  EXPECT_NEAR(t.onset.at("R").s, -0.04 - e, 1e-9);
+  EXPECT_NEAR(t.onset.at("*consonant").s, -0.04 - e, 1e-9);
+  EXPECT_NEAR(t.onset.at("*").s, 0.015 - e, 1e-9);  // -4, 1, 2, 3
+  EXPECT_EQ(t.onset.count("u"), 0u);                // not closed
+  EXPECT_NEAR(t.release.at("i").s, 0.035 + e, 1e-9);
+  EXPECT_NEAR(t.release.at("_").s, 0.20 + e, 1e-9);
+  EXPECT_NEAR(t.release.at("*pause").s, 0.20 + e, 1e-9);
+  EXPECT_NEAR(t.release.at("*").s, 0.035 + e, 1e-9);  // 2, 3, 4, 20
   // The most specific key measured.
-  EXPECT_NEAR(ContactTiming::Lookup(t.release, "i", "*vowel"), 0.035, 1e-9);
-  EXPECT_NEAR(ContactTiming::Lookup(t.release, "o", "*vowel"), 0.03, 1e-9);  // 2, 3, 4
-  EXPECT_NEAR(ContactTiming::Lookup(t.release, "j", "*semivowel"), 0.035, 1e-9);
+  EXPECT_NEAR(ContactTiming::Lookup(t.release, "i", "*vowel"), 0.035 + e, 1e-9);
+  EXPECT_NEAR(ContactTiming::Lookup(t.release, "o", "*vowel"), 0.03 + e, 1e-9);  // 2, 3, 4
+  EXPECT_NEAR(ContactTiming::Lookup(t.release, "j", "*semivowel"), 0.035 + e, 1e-9);
+
+  // Lips that part slowly: 2.0 mm at the last frame in contact, 3.0 at the next; they cross
+  // 2.5 mm half a frame after the last one (a frame's own time would put the release 5 ms early).
+  // They close as slowly: 3.0 mm, then 2.0 from frame 31.
+  TrainingItem slow = store[0];
+  slow.params.values.col(0).setConstant(10.0);
+  for (int f = 31; f <= 41; ++f) slow.params.values(f, 0) = 2.0;
+  slow.params.values(30, 0) = 3.0;
+  slow.params.values(42, 0) = 3.0;
+  const ContactTiming parted = MeasureContactTiming({&slow}, inventory, 2.0);
+  EXPECT_NEAR(parted.release.at("*").s, 0.01 + 0.005, 1e-9);  // frame 41 is 10 ms after the end
+  EXPECT_NEAR(parted.onset.at("*").s, 0.01 - 0.005, 1e-9);    // frame 31, 10 ms after the start
   // The closure of these items is measured with its timing.
   const ClosureMeasure closure = MeasureClosure(items, inventory);
   EXPECT_NEAR(closure.la_mm, 2.0, 1e-12);
