@@ -56,9 +56,7 @@ void CountClosures(const ParamTracks& predicted, const PhoneSequence& phones,
                    ClosureStats* stats) {
   if (!predicted.available[0]) return;
   for (const Phone& p : phones.phones) {
-    if (p.pause) continue;
-    const Phoneme* ph = inventory.Find(p.symbol);
-    if (ph == nullptr || ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
+    if (!IsBilabial(p, inventory)) continue;
     double lowest = std::numeric_limits<double>::infinity();
     for (std::size_t f = 0; f < predicted.num_frames(); ++f) {
       const double t = predicted.time(f);

@@ -16,8 +16,7 @@ std::vector<ContactHold> ContactHolds(const ClosureMeasure& closure, const Phone
   if (!std::isfinite(closure.la_mm) || closure.timing.empty()) return holds;
   const std::vector<Phone>& p = phones.phones;
   for (std::size_t k = 0; k < p.size(); ++k) {
-    const Phoneme* ph = p[k].pause ? nullptr : inventory.Find(p[k].symbol);
-    if (ph == nullptr || ph->Target(LabialParam::kLA) != TargetHint::kClosed) continue;
+    if (!IsBilabial(p[k], inventory)) continue;
     const auto [before, before_class] =
         ContactNeighbourKeys(k > 0 ? &p[k - 1] : nullptr, inventory);
     const auto [after, after_class] =

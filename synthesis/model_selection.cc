@@ -783,10 +783,7 @@ void StackInputs(const SelectionContext& cx, const CrossValidation& cv,
     }
     if (!std::isfinite(contact)) continue;
     for (const Phone& ph : items[item]->phones.phones) {
-      const Phoneme* phoneme = ph.pause ? nullptr : cx.inventory.Find(ph.symbol);
-      if (phoneme == nullptr || phoneme->Target(LabialParam::kLA) != TargetHint::kClosed) {
-        continue;
-      }
+      if (!IsBilabial(ph, cx.inventory)) continue;
       const auto from = std::lower_bound(times.begin(), times.end(), ph.start_s);
       const auto to = std::upper_bound(times.begin(), times.end(), ph.end_s);
       if (from >= to) continue;

@@ -758,12 +758,6 @@ void MergeByKey(std::vector<FitJob>* jobs, ReferenceSet* set_out, TrainingSummar
 
 double Median(std::vector<double> values) { return Percentile(std::move(values), 50.0); }
 
-// A bilabial: a phoneme whose prior target on LA is a closure.
-bool IsBilabial(const Phone& p, const Inventory& inventory) {
-  const Phoneme* ph = p.pause ? nullptr : inventory.Find(p.symbol);
-  return ph != nullptr && ph->Target(LabialParam::kLA) == TargetHint::kClosed;
-}
-
 // The frame of the lowest finite LA within the phone, tr.num_frames() when none.
 std::size_t LowestLaFrame(const ParamTracks& tr, const Phone& p) {
   std::size_t lowest = tr.num_frames();
@@ -778,6 +772,11 @@ std::size_t LowestLaFrame(const ParamTracks& tr, const Phone& p) {
 }
 
 }  // namespace
+
+bool IsBilabial(const Phone& p, const Inventory& inventory) {
+  const Phoneme* ph = p.pause ? nullptr : inventory.Find(p.symbol);
+  return ph != nullptr && ph->Target(LabialParam::kLA) == TargetHint::kClosed;
+}
 
 std::pair<std::string, std::string> ContactNeighbourKeys(const Phone* phone,
                                                          const Inventory& inventory) {

@@ -196,6 +196,9 @@ ClosureMeasure MeasureClosure(const std::vector<const TrainingItem*>& items,
 // The lips' contact around those segments (ContactTiming), at the closure `closure_mm`.
 ContactTiming MeasureContactTiming(const std::vector<const TrainingItem*>& items,
                                    const Inventory& inventory, double closure_mm);
+// A bilabial: a phone (not a pause) whose phoneme's prior target on LA is a closure (/p b m/ in
+// French), the phones whose lips meet.
+bool IsBilabial(const Phone& p, const Inventory& inventory);
 // A bilabial's neighbour (nullptr: the item's edge) as ContactTiming keys it: its symbol ("_" for
 // a pause or the edge) and its class ("*vowel", "*semivowel", "*consonant", "*pause").
 std::pair<std::string, std::string> ContactNeighbourKeys(const Phone* phone,
