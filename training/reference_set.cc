@@ -995,7 +995,6 @@ SynthesisSettings ReadSynthesisSettings(const hdf5::Group& g, const std::filesys
     if (format_version >= 8) read("junction_relevel", 1.0, &st.junction_relevel);
   }
   st.method = g.ReadStringAttribute("method");
-  st.method = g.ReadStringAttribute("method");
   return st;
 }
 
