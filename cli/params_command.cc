@@ -94,8 +94,12 @@ void PrintItem(const ItemParams& ip) {
     std::string def = ip.definitions[c] ? ip.definitions[c]->ToString() : "track file";
     std::string smooth;
     if (c < static_cast<int>(ip.smoothing.size()) && ip.smoothing[c].num_used > 0) {
-      smooth = fmt::format(", lam {:.4g}{}", ip.smoothing[c].lam,
-                           ip.smoothing[c].lam_from_gcv ? " (GCV)" : "");
+      const SmoothingSplineSummary& sm = ip.smoothing[c];
+      smooth =
+          fmt::format(", lam {:.4g}{}", sm.lam,
+                      sm.gcv_interpolates ? " (GCV: no noise found, interpolated; --lam smooths)"
+                      : sm.lam_from_gcv   ? " (GCV)"
+                                          : "");
     }
     std::printf("  %s: %s: %.2f .. %.2f mm, %zu gap frames%s\n", LabialParamName(p), def.c_str(),
                 lo, hi, gaps, smooth.c_str());

@@ -90,6 +90,12 @@ TEST(HaskinsMat, LipApertureAtBilabialsIsBelowTheNeighbouringVowels) {
   const Eigen::ArrayXd d = (ip.params.values.col(0) - ip.raw.values.col(0)).array();
   EXPECT_LT(std::sqrt(d.square().mean()), 0.5);
   EXPECT_GT(ip.smoothing[0].lam, 0.0);
+  // The sample is smooth already (filtered by its lab): GCV falls to the interpolating end of its
+  // search on every parameter, and says so (the criterion computed with scipy's splines agrees,
+  // python/tests/test_smooth.py; scipy's own search stops at lam 4.5e-6, its resolution).
+  for (LabialParam p : kAllLabialParams) {
+    EXPECT_TRUE(ip.smoothing[static_cast<int>(p)].gcv_interpolates) << LabialParamName(p);
+  }
 }
 
 TEST(EmuBundle, ReadsLipAndJawSensorsWithDropoutsAsGapsAndSegments) {

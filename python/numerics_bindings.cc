@@ -77,6 +77,7 @@ py::dict Summary(const PySpline& s) {
   d["num_used"] = m.num_used;
   d["lam"] = m.lam;
   d["lam_from_gcv"] = m.lam_from_gcv;
+  d["gcv_interpolates"] = m.gcv_interpolates;
   d["gcv"] = m.gcv;
   d["effective_dof"] = m.effective_dof;
   d["residual_rms"] = m.residual_rms;

@@ -392,9 +392,12 @@ std::map<std::string, std::string> ResampleOptions::ToMap() const {
 std::string SmoothingSplineSummary::BriefReport() const {
   return fmt::format(
       "smoothing spline: {} of {} samples used, lam {:.6g}{}, GCV {:.6g}, "
-      "effective dof {:.4g}, residual RMS {:.4g} ({} GCV evaluations)",
+      "effective dof {:.4g}, residual RMS {:.4g} ({} GCV evaluations){}",
       num_used, num_samples, lam, lam_from_gcv ? " (GCV)" : " (given)", gcv, effective_dof,
-      residual_rms, gcv_evaluations);
+      residual_rms, gcv_evaluations,
+      gcv_interpolates ? "; GCV least at the interpolating end of its search: no noise found, "
+                         "the samples are interpolated (a given lam smooths them)"
+                       : "");
 }
 
 namespace {
@@ -466,9 +469,9 @@ NormalisedProblem Normalise(const UsedSamples& used, int m) {
 }
 
 // GCV over a grid of log10(lam) (normalised), then Brent around the best grid point; the
-// normalised lam.
+// normalised lam, and in *interpolates whether it is the search's lower end.
 double LamByGcv(const Problem& p, const SmoothingSplineOptions& options, Workspace* ws,
-                int* evaluations) {
+                int* evaluations, bool* interpolates) {
   const double lo = options.gcv_log10_min;
   const double hi = std::max(options.gcv_log10_max, 2.0 * p.m * std::log10(p.n) + 2.0);
   Solution trial;
@@ -489,6 +492,8 @@ double LamByGcv(const Problem& p, const SmoothingSplineOptions& options, Workspa
   const double a0 = grid[std::max(0, best - 1)], b0 = grid[std::min(steps, best + 1)];
   double l10 = BrentMinimize(gcv, a0, b0, options.gcv_tolerance, evaluations);
   if (!(gcv(l10) <= vals[best])) l10 = grid[best];
+  // Within a hundredth of a decade of the lower end (Brent stops within its tolerance of it).
+  *interpolates = l10 < lo + 0.01;
   return std::pow(10.0, l10);
 }
 
@@ -500,7 +505,7 @@ double SolveForLam(const NormalisedProblem& np, const SmoothingSplineOptions& op
   if (options.lam >= 0.0) {
     lam_n = options.lam * np.lam_to_normalised;
   } else {
-    lam_n = LamByGcv(np.p, options, &ws, &sum->gcv_evaluations);
+    lam_n = LamByGcv(np.p, options, &ws, &sum->gcv_evaluations, &sum->gcv_interpolates);
     sum->lam_from_gcv = true;
   }
   Solve(np.p, lam_n, true, &ws, sol);

@@ -17,7 +17,9 @@
 // n the number of samples used, A the hat matrix (f(x) = A y). The residuals are unweighted, as in
 // scipy. The trace uses the band of the inverse of the banded system (Hutchinson & de Hoog), so
 // every evaluation of GCV costs O(n). The search runs over log10(lam) (a grid, then Brent), so it
-// finds lam at any scale of x and y (scipy searches lam in (0, n) only).
+// finds lam at any scale of x and y (scipy searches lam in (0, n) only, to an absolute 1e-5: on
+// the Haskins EMA sample's lip aperture it stops at 4.5e-6, where GCV is 200 times its value at
+// the interpolating end that this search reaches).
 
 #include <cstddef>
 #include <map>
@@ -54,6 +56,10 @@ struct SmoothingSplineSummary {
   std::size_t num_used = 0;     // samples with a finite value and a positive weight
   double lam = 0.0;             // the smoothing used, in the caller's units
   bool lam_from_gcv = false;
+  // GCV fell all the way to the interpolating end of its search (gcv_log10_min): the samples show
+  // no noise that it can tell from the signal (pre-filtered or noiseless recordings, such as real
+  // EMA), so they are interpolated; a given lam smooths them.
+  bool gcv_interpolates = false;
   double gcv = 0.0;                 // GCV at lam (NaN when not computed)
   double effective_dof = 0.0;       // tr(A)
   double residual_rms = 0.0;        // unweighted RMS of y - f over the used samples

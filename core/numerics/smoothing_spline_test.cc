@@ -195,6 +195,31 @@ TEST(SmoothingSpline, GcvRecoversASmoothSignal) {
   EXPECT_LT(std::sqrt(err / d.x.size()), 0.12);
   EXPECT_GT(summary.effective_dof, 5.0);
   EXPECT_LT(summary.effective_dof, 100.0);
+  EXPECT_FALSE(summary.gcv_interpolates);
+}
+
+TEST(SmoothingSpline, GcvSaysWhenItFindsNoNoise) {
+  // The same signal without noise: GCV falls all the way to the interpolating end of its search,
+  // and the summary says so (pre-filtered recordings such as real EMA look like this).
+  Data d = MakeData(400, 20.0, 5, false);
+  for (int i = 0; i < d.x.size(); ++i) {
+    const double u = d.x[i];
+    d.y[i] = std::sin(u) + 0.5 * std::cos(2.3 * u);
+  }
+  SmoothingSplineSummary summary;
+  const SmoothingSpline s = SmoothingSpline::Fit(d.x, d.y, d.w, SmoothingSplineOptions(), &summary);
+  EXPECT_TRUE(summary.lam_from_gcv);
+  EXPECT_TRUE(summary.gcv_interpolates);
+  EXPECT_GT(summary.effective_dof, 399.0);
+  EXPECT_LT(summary.residual_rms, 1e-6);
+  EXPECT_NE(summary.BriefReport().find("no noise found"), std::string::npos)
+      << summary.BriefReport();
+  // A given lam is never reported as GCV's.
+  SmoothingSplineOptions given;
+  given.lam = 1e-3;
+  SmoothingSpline::Fit(d.x, d.y, d.w, given, &summary);
+  EXPECT_FALSE(summary.gcv_interpolates);
+  EXPECT_EQ(summary.BriefReport().find("no noise found"), std::string::npos);
 }
 
 TEST(SmoothingSpline, RejectsTimesThatDoNotIncrease) {

@@ -1,5 +1,8 @@
 """labial.smooth against scipy.interpolate.make_smoothing_spline, called the same way."""
 
+import os
+import pathlib
+
 import numpy as np
 import pytest
 from scipy.interpolate import _bsplines, make_smoothing_spline
@@ -62,6 +65,29 @@ def gcv(x, y, lam):
     trace = sum(make_smoothing_spline(x, np.eye(n)[j], lam=lam)(x[j]) for j in range(n))
     residual = y - make_smoothing_spline(x, y, lam=lam)(x)
     return n * np.sum(residual**2) / (n - trace) ** 2
+
+
+def test_gcv_on_real_ema_reaches_below_scipys_search():
+    """Real EMA (the Haskins sample's lip aperture, read with scipy.io): scipy's bounded search
+    stops at its resolution (lam about 1e-5), while the criterion itself keeps falling to the
+    interpolating end of labial's search. labial's lam must score no worse on scipy's GCV."""
+    path = pathlib.Path(os.environ.get("LABIAL_SHARED_DATA_DIR", "")) / "ema" / (
+        "haskins_F01_B01_S01_R01_N.mat")
+    if not path.is_file():
+        pytest.skip(f"{path} is absent (the shared real data)")
+    from scipy.io import loadmat
+
+    record = next(v for k, v in loadmat(path, squeeze_me=True).items() if not k.startswith("__"))
+    names = [str(n) for n in record["NAME"]]
+    upper, lower = (record["SIGNAL"][names.index(n)][:, :3] for n in ("UL", "LL"))
+    aperture = np.linalg.norm(upper - lower, axis=1)
+    x = np.arange(len(aperture)) / float(record["SRATE"][names.index("UL")])
+    spline, lam = labial.smooth(x, aperture)
+    _, scipy_lam = scipy_gcv_lam(x, aperture)
+    assert spline.summary["gcv_interpolates"]
+    assert lam < scipy_lam
+    # Measured: 1.86e-4 at labial's lam 1e-12, 3.73e-2 at scipy's 4.5e-6.
+    assert gcv(x, aperture, lam) < 0.1 * gcv(x, aperture, scipy_lam)
 
 
 def test_weights_and_derivatives():
