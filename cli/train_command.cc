@@ -49,6 +49,7 @@ struct TrainFlags {
   bool paper_only = false;
   bool adopt_given = false;
   int folds = ModelSelectionOptions().folds;
+  double closed_frames_target = ModelSelectionOptions().closed_frames_target;
 };
 
 // "LA paper, PR 0.62 paper + 0.38 dominance, ..." (or the paper's model everywhere when no choice
@@ -116,9 +117,10 @@ void ShowModels(const ReferenceSet& set) {
     std::printf(
         "contact:  the lips meet %+.0f ms from a bilabial's start and part %+.0f ms from its end "
         "(medians over %zu bilabials; by neighbour: %zu onset, %zu release keys); they close at "
-        "up to %.0f mm/s and open at up to %.0f mm/s\n",
+        "up to %.0f mm/s and open at up to %.0f mm/s; synthesis holds a contact %.0f ms longer "
+        "on each side (the margin)\n",
         1000.0 * on.s, 1000.0 * off.s, on.count, contact.onset.size(), contact.release.size(),
-        contact.closing_mm_per_s, contact.opening_mm_per_s);
+        contact.closing_mm_per_s, contact.opening_mm_per_s, 1000.0 * contact.margin_s);
   }
   std::printf("auto:     %s\n", AutoDescription(set).c_str());
   if (!set.choice.decided) return;
@@ -191,6 +193,13 @@ void AddTrainFlags(CLI::App* sub, TrainFlags* f) {
                 "its junction weight are chosen on held-out folds of the training sentences)");
   sub->add_option("--folds", f->folds, "Folds of the training sentences for the selection")
       ->capture_default_str();
+  sub->add_option("--closed-frames-target", f->closed_frames_target,
+                  "Hold each lip contact a few ms longer (a margin chosen on the held-out folds, "
+                  "0 to 15 ms) until the paper's model keeps at least this share of the training "
+                  "sentences' closed frames closed, with 95 % confidence over the sentences; 0: "
+                  "no margin")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_flag("--paper-only", f->paper_only,
                 "Fit the paper's model only (default: also Cohen & Massaro's dominance model and "
                 "the sliding-window regression, and fit per parameter the weights of the three "
@@ -242,6 +251,7 @@ pipeline::TrainJobOptions JobOptionsFromFlags(const TrainFlags& f) {
   job.items = ItemOptionsFromFlags(f);
   job.select_model = !f.no_select;
   job.selection.folds = f.folds;
+  job.selection.closed_frames_target = f.closed_frames_target;
   // An adopt threshold given on the command line is kept; the selection still weighs Eq. 2.
   if (f.adopt_given) job.selection.adopt_spread_percent.clear();
   job.selection.other_models = !f.paper_only;

@@ -179,6 +179,7 @@ py::dict Closure(const ReferenceSetHandle& h) {
   contact["release_s"] = table(c.timing.release);
   contact["closing_mm_per_s"] = c.timing.closing_mm_per_s;
   contact["opening_mm_per_s"] = c.timing.opening_mm_per_s;
+  contact["margin_s"] = c.timing.margin_s;
   d["contact"] = contact;
   return d;
 }
@@ -393,7 +394,8 @@ void BindReferenceSet(py::module_& m) {
           "The speaker's closure (la_mm, over `segments` training bilabials) and the lips' "
           "contact (None in sets before format 5): onset_s and release_s map a neighbour's "
           "symbol, class (*vowel, *semivowel, *consonant, *pause) or * to (median offset s, "
-          "bilabials), closing_mm_per_s and opening_mm_per_s the lips' speeds.")
+          "bilabials), closing_mm_per_s and opening_mm_per_s the lips' speeds, margin_s how "
+          "much longer synthesis holds a contact on each side (0 before format 9).")
       .def_property_readonly(
           "lag",
           [](const ReferenceSetHandle& h) {

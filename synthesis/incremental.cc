@@ -66,8 +66,8 @@ IncrementalSynthesizer::IncrementalSynthesizer(const Synthesizer& synthesizer,
     }
     const double span = 2.0 * (set.ranges[0].max_mm - set.ranges[0].min_mm);
     const double ramp = span / std::min(t.closing_mm_per_s, t.opening_mm_per_s);
-    contact_reach_s_ = -earliest + ramp;
-    contact_window_s_ = farthest + ramp;
+    contact_reach_s_ = -earliest + t.margin_s + ramp;
+    contact_window_s_ = farthest + t.margin_s + ramp;
   }
   if (Uses(SynthesisModel::kWindow)) {
     for (int p = 0; p < kNumLabialParams; ++p) {

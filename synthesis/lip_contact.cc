@@ -24,8 +24,10 @@ std::vector<ContactHold> ContactHolds(const ClosureMeasure& closure, const Phone
     ContactHold h;
     h.phone = k;
     h.symbol = p[k].symbol;
-    h.start_s = p[k].start_s + ContactTiming::Lookup(closure.timing.onset, before, before_class);
-    h.end_s = p[k].end_s + ContactTiming::Lookup(closure.timing.release, after, after_class);
+    h.start_s = p[k].start_s + ContactTiming::Lookup(closure.timing.onset, before, before_class) -
+                closure.timing.margin_s;
+    h.end_s = p[k].end_s + ContactTiming::Lookup(closure.timing.release, after, after_class) +
+              closure.timing.margin_s;
     // A bilabial shorter than the speaker's offsets (onset after release): the lips touch once,
     // midway between the two, not at the onset (after the phone, when the onset is late).
     if (h.end_s < h.start_s) h.start_s = h.end_s = 0.5 * (h.start_s + h.end_s);

@@ -6,10 +6,10 @@
 //
 //   1. Contact: around each bilabial (a phoneme whose prior LA target is a closure), the lips are
 //      in contact from its start plus the contact onset that training measured for the phone
-//      before it to its end plus the release measured for the phone after it
-//      (ClosureMeasure::timing, ContactTiming::Lookup); in a bilabial too short for both, the
-//      midpoint of the two. There LA is the speaker's closure. Around
-//      a contact the lips open no faster than the speaker's own lips closed and opened in
+//      before it to its end plus the release measured for the phone after it, widened on each
+//      side by the set's margin (ClosureMeasure::timing, ContactTiming::Lookup, ::margin_s); in
+//      a bilabial too short for both, the midpoint of the two. There LA is the speaker's closure.
+//      Around a contact the lips open no faster than the speaker's own lips closed and opened in
 //      training (ContactTiming's speeds): LA is at most closure + closing speed x the time left
 //      before the contact, and closure + opening speed x the time since it. The models' closures
 //      open too soon or too late where their units end at phoneme centres; the contact's own

@@ -70,6 +70,12 @@ void ScoreHeldOut(const ReferenceSet& set, const Inventory& inventory, Synthesis
 
 bool ModelSelectionOptions::Check() const {
   if (folds < 2 || threads < 0 || !(closure_tolerance_mm > 0.0)) return false;
+  if (!(closed_frames_target >= 0.0 && closed_frames_target <= 1.0)) return false;
+  if (!(closed_frames_z >= 0.0) || !std::isfinite(closed_frames_z)) return false;
+  if (!(max_contact_margin_s >= 0.0 && max_contact_margin_s <= 0.1) ||
+      !(contact_margin_step_s > 0.0 && contact_margin_step_s <= 0.1)) {
+    return false;
+  }
   if (other_models && (!dominance.Check() || !window.Check())) return false;
   for (const std::vector<double>* v : {&adopt_spread_percent, &paradigmatic_scale, &stiffness}) {
     for (double a : *v) {
@@ -103,9 +109,13 @@ std::map<std::string, std::string> ModelSelectionOptions::ToMap() const {
       {"junction_incoming_weight", list(junction_incoming_weight)},
       {"junction_blend", list(junction_blend)},
       {"junction_relevel", list(junction_relevel)},
-      {"other_models", other_models ? "1" : "0"}};
+      {"other_models", other_models ? "1" : "0"},
+      {"closure_tolerance_mm", fmt::format("{:.17g}", closure_tolerance_mm)},
+      {"closed_frames_target", fmt::format("{:.17g}", closed_frames_target)},
+      {"closed_frames_z", fmt::format("{:.17g}", closed_frames_z)},
+      {"max_contact_margin_s", fmt::format("{:.17g}", max_contact_margin_s)},
+      {"contact_margin_step_s", fmt::format("{:.17g}", contact_margin_step_s)}};
   if (!other_models) return out;
-  out["closure_tolerance_mm"] = fmt::format("{:.17g}", closure_tolerance_mm);
   for (const auto& [k, v] : dominance.ToMap()) out["dominance." + k] = v;
   for (const auto& [k, v] : window.ToMap()) out["window." + k] = v;
   return out;
@@ -142,6 +152,17 @@ std::string ModelSelectionSummary::BriefReport() const {
     out += fmt::format(
         "  {}: {}: held-out RMSE {:.2f} % (without amplitude adaptation {:.2f} %; by adopt:{})\n",
         LabialParamName(p), c.Name(), c.rmse_percent[pi], no_adaptation_rmse_percent[pi], by_adopt);
+  }
+  if (!closed_frames_held.empty()) {
+    std::string by_margin;
+    for (std::size_t c = 0; c < closed_frames_held.size(); ++c) {
+      by_margin += fmt::format(" {:g}:{:.1f}/{:.1f}", 1000.0 * contact_margin_candidates_s[c],
+                               100.0 * closed_frames_held[c], 100.0 * closed_frames_lower_bound[c]);
+    }
+    out += fmt::format(
+        "  contact margin {:g} ms (the paper's model's held-out closed frames held, % / its "
+        "lower confidence bound, by margin in ms:{})\n",
+        1000.0 * contact_margin_s, by_margin);
   }
   if (choice.decided) {
     out += "  auto, held-out RMSE % (paper / dominance / window -> auto):";
@@ -746,20 +767,105 @@ Eigen::VectorXd FitStackWeights(const std::vector<StackFrame>& frames,
 
 namespace {
 
+// Closed frames and those held (first, second) in one item at lip contact with a margin of
+// `margin_s`, per model of item.predicted.
+std::vector<std::pair<double, double>> HeldCounts(const MarginItem& item,
+                                                  const Inventory& inventory, double margin_s,
+                                                  const ClosedFrameRule& rule) {
+  constexpr int la = static_cast<int>(LabialParam::kLA);
+  std::vector<std::pair<double, double>> n(item.predicted.size(), {0.0, 0.0});
+  const ParamTracks& m = *item.measured;
+  if (!m.available[la] || !std::isfinite(item.closure->la_mm)) return n;
+  ClosureMeasure closure = *item.closure;
+  closure.timing.margin_s = margin_s;
+  const ContactBounds bounds(ContactHolds(closure, *item.phones, inventory));
+  for (Eigen::Index f = 0; f < m.values.rows(); ++f) {
+    if (!(std::abs(m.values(f, la) - closure.la_mm) <= rule.closed_mm)) continue;
+    const double opening = bounds.Opening(m.time(static_cast<std::size_t>(f)));
+    for (std::size_t i = 0; i < item.predicted.size(); ++i) {
+      const ParamTracks& t = *item.predicted[i];
+      if (!t.available[la] || f >= t.values.rows() || !std::isfinite(t.values(f, la))) continue;
+      const double v = ContactValue(t.values(f, la), closure.la_mm, opening);
+      n[i].first += 1.0;
+      n[i].second += std::abs(v - closure.la_mm) <= rule.tolerance_mm ? 1.0 : 0.0;
+    }
+  }
+  return n;
+}
+
+// The pooled share of held frames over items' (closed, held) counts, and that share less z
+// standard errors as a ratio estimate over the items (sentences differ more between them than
+// frames within one do); NaNs without a closed frame.
+std::pair<double, double> ShareAndLowerBound(const std::vector<std::pair<double, double>>& counts,
+                                             double z) {
+  double closed = 0.0, held = 0.0, items = 0.0;
+  for (const auto& [c, h] : counts) {
+    closed += c;
+    held += h;
+    items += c > 0.0 ? 1.0 : 0.0;
+  }
+  if (closed == 0.0) return {kNaN, kNaN};
+  const double share = held / closed;
+  double spread = 0.0;
+  for (const auto& [c, h] : counts) spread += (h - share * c) * (h - share * c);
+  const double se = items > 1.0 ? std::sqrt(items / (items - 1.0) * spread) / closed : 0.0;
+  return {share, share - z * se};
+}
+
+}  // namespace
+
+MarginChoice ChooseContactMargin(const std::vector<MarginItem>& items, const Inventory& inventory,
+                                 const std::vector<double>& candidates,
+                                 const ClosedFrameRule& rule) {
+  std::size_t models = 0;
+  for (const MarginItem& item : items) models = std::max(models, item.predicted.size());
+  MarginChoice out;
+  out.held.assign(candidates.size(), kNaN);
+  out.lower_bound.assign(candidates.size(), kNaN);
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    std::vector<std::vector<std::pair<double, double>>> counts(models);  // per model, per item
+    for (const MarginItem& item : items) {
+      const std::vector<std::pair<double, double>> n =
+          HeldCounts(item, inventory, candidates[c], rule);
+      for (std::size_t i = 0; i < n.size(); ++i) counts[i].push_back(n[i]);
+    }
+    for (const std::vector<std::pair<double, double>>& per_item : counts) {
+      const auto [share, lower] = ShareAndLowerBound(per_item, rule.z);
+      if (!std::isnan(lower) && !(lower >= out.lower_bound[c])) {
+        out.lower_bound[c] = lower;
+        out.held[c] = share;
+      }
+    }
+  }
+  // A margin is bought only to reach the target: where none does, the frames lost are not a
+  // contact's edges (folds too small to time the contacts, lips closed away from bilabials), and
+  // a longer contact would cost error for little.
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    if (out.lower_bound[c] >= rule.target) {
+      out.margin_s = candidates[c];
+      break;
+    }
+  }
+  return out;
+}
+
+namespace {
+
 // Parameter p's held-out frames for auto's weights (FitStackWeights): every frame of the folds'
 // sentences that the measured track and each of `models`' virtual predictions have, with the
 // fold's lip contact on LA; and, on LA, the sentences' bilabials by those frames (as the
 // evaluation counts them).
 void StackInputs(const SelectionContext& cx, const CrossValidation& cv,
                  const std::array<const HeldOutTracks*, kNumSynthesisModels>& held_out,
-                 const std::vector<int>& models, int p, std::vector<StackFrame>* frames,
-                 std::vector<StackClosure>* closures) {
+                 const std::vector<int>& models, int p, double contact_margin_s,
+                 std::vector<StackFrame>* frames, std::vector<StackClosure>* closures) {
   const std::vector<const TrainingItem*>& items = cx.folds.items;
   for (std::size_t item = 0; item < items.size() && !models.empty(); ++item) {
     const int fold = cx.folds.fold_of[item];
     if (fold < 0) continue;
     const ParamTracks& measured = items[item]->params;
-    const ClosureMeasure& closure = cv.sets[0][static_cast<std::size_t>(fold)].closure;
+    ClosureMeasure closure = cv.sets[0][static_cast<std::size_t>(fold)].closure;
+    closure.timing.margin_s = contact_margin_s;
     const double contact = p == static_cast<int>(LabialParam::kLA) ? closure.la_mm : kNaN;
     const ContactBounds bounds(std::isfinite(contact)
                                    ? ContactHolds(closure, items[item]->phones, cx.inventory)
@@ -804,7 +910,7 @@ void StackInputs(const SelectionContext& cx, const CrossValidation& cv,
 void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
                   const ModelSelectionSummary& summary, const WindowModelData& window,
                   const std::array<const HeldOutTracks*, kNumSynthesisModels>& held_out,
-                  ModelChoice* out) {
+                  double contact_margin_s, ModelChoice* out) {
   ModelChoice& choice = *out;
   choice.decided = true;
   choice.method = fmt::format(
@@ -829,7 +935,7 @@ void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
     }
     std::vector<StackFrame> frames;
     std::vector<StackClosure> closures;
-    StackInputs(cx, cv, held_out, models, p, &frames, &closures);
+    StackInputs(cx, cv, held_out, models, p, contact_margin_s, &frames, &closures);
     choice.mix.weight[p] = {};
     if (frames.empty()) {
       // Nothing to weigh: the paper's model.
@@ -846,6 +952,42 @@ void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
     choice.auto_cv_rmse_percent[p] =
         std::isfinite(cx.span[p]) ? 100.0 * std::sqrt(mse) / cx.span[p] : kNaN;
   }
+}
+
+// The contact's margin (ChooseContactMargin) on every held-out sentence, with the paper's
+// model's virtual held-out predictions and the sentence's fold's closure; the candidates and
+// figures into *summary. The paper's model alone: the dominance and window models lose closed
+// frames far from any bilabial too (lips closed at rest in pauses, rounded vowels), which no
+// contact's margin holds, and auto's weights are fitted after the margin, to the blend at it.
+double ChooseMargin(const SelectionContext& cx, const CrossValidation& cv,
+                    const HeldOutTracks& paper_held_out, ModelSelectionSummary* summary) {
+  const std::vector<const TrainingItem*>& items = cx.folds.items;
+  std::vector<MarginItem> margin_items;
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    const int fold = cx.folds.fold_of[k];
+    if (fold < 0 || paper_held_out[k].values.size() == 0) continue;
+    margin_items.push_back({&items[k]->params,
+                            &items[k]->phones,
+                            &cv.sets[0][static_cast<std::size_t>(fold)].closure,
+                            {&paper_held_out[k]}});
+  }
+  std::vector<double>& candidates = summary->contact_margin_candidates_s;
+  candidates.clear();
+  summary->contact_margin_s = 0.0;
+  if (!(cx.options.closed_frames_target > 0.0)) return 0.0;  // no margin asked for
+  const double step = cx.options.contact_margin_step_s;
+  for (int i = 0; i * step <= cx.options.max_contact_margin_s + 1e-12; ++i) {
+    candidates.push_back(i * step);
+  }
+  ClosedFrameRule rule;
+  rule.target = cx.options.closed_frames_target;
+  rule.z = cx.options.closed_frames_z;
+  rule.tolerance_mm = cx.options.closure_tolerance_mm;
+  MarginChoice choice = ChooseContactMargin(margin_items, cx.inventory, candidates, rule);
+  summary->contact_margin_s = choice.margin_s;
+  summary->closed_frames_held = std::move(choice.held);
+  summary->closed_frames_lower_bound = std::move(choice.lower_bound);
+  return summary->contact_margin_s;
 }
 
 }  // namespace
@@ -881,14 +1023,19 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   ReferenceSet set = TrainReferenceSet(all_items, inventory, final_choice.training, metadata,
                                        progress, training_summary);
   set.synthesis = final_choice.synthesis;
+  HeldOutTracks window_held_out;
+  if (options.other_models) FitFinalOtherModels(cx, cv, progress, &set, &summary, &window_held_out);
+  const HeldOutTracks paper_held_out = PaperHeldOut(cx, cv, summary);
+  const std::array<const HeldOutTracks*, kNumSynthesisModels> held_out = {
+      &paper_held_out, options.other_models ? &cv.dominance_held_out : nullptr,
+      options.other_models && set.window.fitted ? &window_held_out : nullptr};
+  // The contact's margin before auto's weights: they are fitted to the blend as synthesis stops
+  // it at contact.
+  if (!set.closure.timing.empty()) {
+    set.closure.timing.margin_s = ChooseMargin(cx, cv, paper_held_out, &summary);
+  }
   if (options.other_models) {
-    HeldOutTracks window_held_out;
-    FitFinalOtherModels(cx, cv, progress, &set, &summary, &window_held_out);
-    const HeldOutTracks paper_held_out = PaperHeldOut(cx, cv, summary);
-    ChooseModels(
-        cx, cv, summary, set.window,
-        {&paper_held_out, &cv.dominance_held_out, set.window.fitted ? &window_held_out : nullptr},
-        &set.choice);
+    ChooseModels(cx, cv, summary, set.window, held_out, set.closure.timing.margin_s, &set.choice);
     summary.choice = set.choice;
   }
   summary.time_s =

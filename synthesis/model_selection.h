@@ -82,6 +82,18 @@ struct ModelSelectionOptions {
   // closure (mm, > 0; the evaluation's closure tolerance) as the best of the candidates does,
   // before they minimise the error.
   double closure_tolerance_mm = 1.0;
+  // The contact's margin (ContactTiming::margin_s), chosen on the held-out sentences: the least
+  // of 0, step, 2 step, ... max_contact_margin_s at which the paper's model holds at least this
+  // share (in [0, 1]; 0: no margin) of the closed frames, those whose measured LA is within
+  // ContactTiming::kContactMm of the fold's closure, within closure_tolerance_mm of it (the
+  // evaluation's "closed frames held"), with confidence: the share less closed_frames_z standard
+  // errors over the sentences (1.645: one-sided 95 %; sets of sentences of one speaker differ by
+  // points). A closure shown open is the error a viewer sees; a contact held a few ms longer
+  // costs a little squared error (ChooseContactMargin).
+  double closed_frames_target = 0.95;
+  double closed_frames_z = 1.645;
+  double max_contact_margin_s = 0.015;
+  double contact_margin_step_s = 0.001;
   bool Check() const;
   // Every option that can change the choice, one "name" -> "value" each (threads cannot): the
   // selection's part of a training run's fingerprint.
@@ -114,6 +126,10 @@ struct ModelSelectionSummary {
   // The three models' pooled held-out RMSE (% of range) per parameter (ReferenceSet::choice).
   ModelChoice choice;
   WindowModelSummary window;
+  // The contact's margin chosen, s, and at each candidate the paper's model's held-out share of
+  // closed frames held and its lower confidence bound (NaN: no closed frame held out).
+  double contact_margin_s = 0.0;
+  std::vector<double> contact_margin_candidates_s, closed_frames_held, closed_frames_lower_bound;
   double time_s = 0.0;
   std::string BriefReport() const;
 };
@@ -134,6 +150,41 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& items,
                                      const ReferenceSetMetadata& metadata, Progress* progress,
                                      TrainingSummary* training_summary,
                                      ModelSelectionSummary* summary);
+
+// One held-out sentence for the contact's margin: its measured tracks and phones, the models'
+// virtual predictions on its grid (LA not at lip contact), and its fold's closure, with the
+// contact timing measured on the fold's training items.
+struct MarginItem {
+  const ParamTracks* measured = nullptr;
+  const PhoneSequence* phones = nullptr;
+  const ClosureMeasure* closure = nullptr;
+  std::vector<const ParamTracks*> predicted;
+};
+
+// What makes a frame closed and held, and the share to reach.
+struct ClosedFrameRule {
+  double closed_mm = ContactTiming::kContactMm;  // measured LA within this of the closure
+  double tolerance_mm = 1.0;                     // held: predicted within this of it
+  double target = 0.95;                          // the share to reach, in [0, 1]
+  double z = 1.645;  // standard errors below the share that must still reach it (0: the share)
+};
+
+struct MarginChoice {
+  double margin_s = 0.0;
+  // Per candidate: the least over the models of the pooled share of closed frames held, and of
+  // its lower bound, share - z * its standard error as a ratio estimate over the items (the
+  // model of the least bound's share); NaN without a closed frame.
+  std::vector<double> held, lower_bound;
+};
+
+// The contact's margin (ContactTiming::margin_s): the least of `candidates` (ascending, >= 0)
+// at which every model's lower bound reaches the target. A closed frame has measured LA within
+// rule.closed_mm of its item's closure; it is held when the prediction, at lip contact with that
+// margin (ApplyLipContact's rule), is within rule.tolerance_mm of it. Without such a candidate
+// (or a closed frame), 0.
+MarginChoice ChooseContactMargin(const std::vector<MarginItem>& items, const Inventory& inventory,
+                                 const std::vector<double>& candidates,
+                                 const ClosedFrameRule& rule);
 
 // One held-out frame of one parameter, for auto's weights: the models' virtual predictions (LA
 // not at lip contact; the first k entries used), the measured value, and where the blend meets

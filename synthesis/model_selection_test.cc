@@ -6,6 +6,7 @@
 #include <map>
 #include <random>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -38,6 +39,18 @@ TEST(ModelSelectionOptions, RejectsOneFoldAndNegativeCandidates) {
   EXPECT_FALSE(o.Check());
   o = ModelSelectionOptions();
   o.junction_relevel = {0.0, 1.5};
+  EXPECT_FALSE(o.Check());
+  o = ModelSelectionOptions();
+  o.closed_frames_target = 1.5;
+  EXPECT_FALSE(o.Check());
+  o = ModelSelectionOptions();
+  o.closed_frames_z = -1.0;
+  EXPECT_FALSE(o.Check());
+  o = ModelSelectionOptions();
+  o.contact_margin_step_s = 0.0;
+  EXPECT_FALSE(o.Check());
+  o = ModelSelectionOptions();
+  o.max_contact_margin_s = -0.001;
   EXPECT_FALSE(o.Check());
 }
 
@@ -89,6 +102,10 @@ TEST(ModelSelectionOptions, ToMapChangesWithEachOptionButThreads) {
       {"dominance.max_frames", [](ModelSelectionOptions& o) { o.dominance.max_frames = 10; }},
       {"dominance.lip_contact", [](ModelSelectionOptions& o) { o.dominance.lip_contact = false; }},
       {"closure_tolerance_mm", [](ModelSelectionOptions& o) { o.closure_tolerance_mm = 0.5; }},
+      {"closed_frames_target", [](ModelSelectionOptions& o) { o.closed_frames_target = 0.9; }},
+      {"closed_frames_z", [](ModelSelectionOptions& o) { o.closed_frames_z = 0.0; }},
+      {"max_contact_margin_s", [](ModelSelectionOptions& o) { o.max_contact_margin_s = 0.01; }},
+      {"contact_margin_step_s", [](ModelSelectionOptions& o) { o.contact_margin_step_s = 0.002; }},
   };
   for (const auto& [name, change] : changes) {
     ModelSelectionOptions options;
@@ -132,6 +149,11 @@ TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
     EXPECT_TRUE(std::isfinite(summary.no_adaptation_rmse_percent[p]));
   }
   EXPECT_NE(summary.BriefReport().find("held-out RMSE"), std::string::npos);
+  // The contact's margin: one of the candidates, the least reaching the target (or the best).
+  ASSERT_EQ(summary.contact_margin_candidates_s.size(), 16u);  // 0, 1, ..., 15 ms
+  ASSERT_EQ(summary.closed_frames_held.size(), 16u);
+  EXPECT_EQ(set.closure.timing.margin_s, summary.contact_margin_s);
+  EXPECT_NE(summary.BriefReport().find("contact margin"), std::string::npos);
 
   // Test tracks replaced: the same choices.
   for (TrainingItem& item : items) {
@@ -145,6 +167,8 @@ TEST(ModelSelection, ChoosesOnTrainingFoldsOnlyAndRecordsTheChoice) {
     EXPECT_DOUBLE_EQ(again.candidates[again.chosen[p]].rmse_percent[p],
                      summary.candidates[summary.chosen[p]].rmse_percent[p]);
   }
+  EXPECT_EQ(again.contact_margin_s, summary.contact_margin_s);
+  EXPECT_EQ(again.closed_frames_lower_bound, summary.closed_frames_lower_bound);
 
   // Synthesis applies the stored settings unless told not to.
   const PhoneSequence phones = speaker.Phones({"a", "p", "u", "i", "m", "a"});
@@ -291,6 +315,110 @@ TEST(ModelSelection, StackWeightsBlendWhereErrorsDifferAndKeepClosuresHeld) {
   EXPECT_LE(2.5 * v[1] - 3.0 * v[0], 1.0 + 1e-12) << v.transpose();
   // And it still uses model 1 as far as the closures allow (w1 <= 0.727; the grid's 0.70).
   EXPECT_GE(v[1], 0.65) << v.transpose();
+}
+
+// The contact's margin: one bilabial /p/ (0.30 to 0.40 s, 10 ms frames) whose measured lips are
+// closed from 0.28 to 0.43 s, a contact timed at the bilabial's edges (medians 0) that opens at
+// 80 mm/s (1 mm in 12.5 ms), and a model whose virtual LA stays open (10 mm) throughout: its
+// frames are the contact's bound. Frames 28 and 42 are held from a margin of 7.5 ms, frame 43
+// from 17.5 ms. A second model holds every frame: the least share is the first model's.
+PhoneSequence APA() {
+  PhoneSequence phones;
+  for (const auto& [symbol, a, b] :
+       {std::tuple<const char*, double, double>{"a", 0.0, 0.3}, {"p", 0.3, 0.4}, {"a", 0.4, 0.8}}) {
+    Phone p;
+    p.symbol = symbol;
+    p.start_s = a;
+    p.end_s = b;
+    phones.phones.push_back(p);
+  }
+  return phones;
+}
+
+ParamTracks LaClosedFrom(int first, int last) {
+  ParamTracks t;
+  t.rate_hz = 100.0;
+  t.values = Eigen::MatrixXd::Constant(81, kNumLabialParams, 10.0);
+  for (int f = first; f <= last; ++f) t.values(f, 0) = 2.0;
+  return t;
+}
+
+ClosureMeasure ContactAtTheEdges() {
+  ClosureMeasure closure;
+  closure.la_mm = 2.0;
+  closure.timing.onset["*"] = {0.0, 1};
+  closure.timing.release["*"] = {0.0, 1};
+  closure.timing.closing_mm_per_s = closure.timing.opening_mm_per_s = 80.0;
+  return closure;
+}
+
+TEST(ChooseContactMargin, TheLeastMarginWhoseClosedFramesAreHeldByEveryModel) {
+  const Inventory inventory = Inventory::Load("fr");
+  const PhoneSequence phones = APA();
+  const ParamTracks measured = LaClosedFrom(28, 43);
+  ParamTracks wide = measured, closed = measured;
+  wide.values.col(0).setConstant(10.0);
+  closed.values.col(0).setConstant(2.0);
+  const ClosureMeasure closure = ContactAtTheEdges();
+  const std::vector<MarginItem> items = {{&measured, &phones, &closure, {&wide, &closed}}};
+  std::vector<double> candidates;
+  for (int ms = 0; ms <= 20; ++ms) candidates.push_back(ms / 1000.0);
+  ClosedFrameRule rule;
+  rule.target = 0.8;
+  const MarginChoice at_80 = ChooseContactMargin(items, inventory, candidates, rule);
+  EXPECT_EQ(at_80.margin_s, 0.0);
+  ASSERT_EQ(at_80.held.size(), candidates.size());
+  EXPECT_DOUBLE_EQ(at_80.held[0], 13.0 / 16.0);  // frames 28, 42, 43 open
+  EXPECT_DOUBLE_EQ(at_80.held[7], 13.0 / 16.0);
+  EXPECT_DOUBLE_EQ(at_80.held[8], 15.0 / 16.0);
+  EXPECT_DOUBLE_EQ(at_80.held[18], 1.0);
+  EXPECT_EQ(at_80.lower_bound, at_80.held);  // one item: no spread between items
+  rule.target = 0.9;
+  EXPECT_EQ(ChooseContactMargin(items, inventory, candidates, rule).margin_s, 0.008);
+  rule.target = 1.0;
+  EXPECT_EQ(ChooseContactMargin(items, inventory, candidates, rule).margin_s, 0.018);
+  // No candidate reaches the target: no margin (it would cost error and not reach it).
+  const std::vector<double> short_list(candidates.begin(), candidates.begin() + 11);
+  EXPECT_EQ(ChooseContactMargin(items, inventory, short_list, rule).margin_s, 0.0);
+  // The second model alone holds every frame at any margin.
+  const std::vector<MarginItem> held = {{&measured, &phones, &closure, {&closed}}};
+  EXPECT_EQ(ChooseContactMargin(held, inventory, candidates, rule).margin_s, 0.0);
+  // Without a closed frame there is nothing to hold: no margin, and no share.
+  ParamTracks open = measured;
+  open.values.col(0).setConstant(10.0);
+  const std::vector<MarginItem> none = {{&open, &phones, &closure, {&wide}}};
+  const MarginChoice nothing = ChooseContactMargin(none, inventory, candidates, rule);
+  EXPECT_EQ(nothing.margin_s, 0.0);
+  EXPECT_TRUE(std::isnan(nothing.held[0]));
+}
+
+// Two sentences: the first as above (13 of its 16 closed frames held without a margin, 15 from
+// 8 ms), the second closed exactly over its /p/ (11 of 11 held at any margin). Pooled, 24 of 27
+// (0.889) reach a target of 0.85 without a margin; but the two differ, and the share less 1.645
+// standard errors over the sentences (0.889 - 1.645 x 0.091 = 0.74) reaches it only at 8 ms
+// (26 of 27, 0.963 - 1.645 x 0.030 = 0.913).
+TEST(ChooseContactMargin, ASharesSpreadOverTheSentencesAsksForMore) {
+  const Inventory inventory = Inventory::Load("fr");
+  const PhoneSequence phones = APA();
+  const ParamTracks first = LaClosedFrom(28, 43), second = LaClosedFrom(30, 40);
+  ParamTracks wide = first;
+  wide.values.col(0).setConstant(10.0);
+  const ClosureMeasure closure = ContactAtTheEdges();
+  const std::vector<MarginItem> items = {{&first, &phones, &closure, {&wide}},
+                                         {&second, &phones, &closure, {&wide}}};
+  std::vector<double> candidates;
+  for (int ms = 0; ms <= 20; ++ms) candidates.push_back(ms / 1000.0);
+  ClosedFrameRule rule;
+  rule.target = 0.85;
+  rule.z = 0.0;
+  EXPECT_EQ(ChooseContactMargin(items, inventory, candidates, rule).margin_s, 0.0);
+  rule.z = 1.645;
+  const MarginChoice c = ChooseContactMargin(items, inventory, candidates, rule);
+  EXPECT_EQ(c.margin_s, 0.008);
+  EXPECT_DOUBLE_EQ(c.held[0], 24.0 / 27.0);
+  EXPECT_NEAR(c.lower_bound[0], 0.740, 0.001);
+  EXPECT_DOUBLE_EQ(c.held[8], 26.0 / 27.0);
+  EXPECT_NEAR(c.lower_bound[8], 0.913, 0.001);
 }
 
 TEST(ModelSelection, TooFewSentencesForTheFoldsIsADataError) {

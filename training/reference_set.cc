@@ -639,6 +639,7 @@ void WriteModels(const hdf5::Group& root, const ReferenceSet& set) {
   WriteContactTable(g, "contact_release", set.closure.timing.release);
   g.SetAttribute("contact_closing_mm_per_s", set.closure.timing.closing_mm_per_s);
   g.SetAttribute("contact_opening_mm_per_s", set.closure.timing.opening_mm_per_s);
+  g.SetAttribute("contact_margin_s", set.closure.timing.margin_s);
   WriteDominance(g, set.dominance);
   WriteWindow(g, set.window);
 }
@@ -693,6 +694,12 @@ void ReadModels(const hdf5::Group& root, int format_version, ReferenceSet* set) 
     t.opening_mm_per_s = g.ReadDoubleAttribute("contact_opening_mm_per_s");
     if (!(t.closing_mm_per_s > 0.0) || !(t.opening_mm_per_s > 0.0)) {
       g.Fail("contact_closing_mm_per_s and contact_opening_mm_per_s must be > 0");
+    }
+    if (format_version >= 9) {
+      t.margin_s = g.ReadDoubleAttribute("contact_margin_s");
+      if (!(t.margin_s >= 0.0) || !std::isfinite(t.margin_s)) {
+        g.Fail(fmt::format("contact_margin_s is {}, expected a finite value >= 0 (s)", t.margin_s));
+      }
     }
   }
   ReadDominance(g, &set->dominance);

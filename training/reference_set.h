@@ -381,6 +381,10 @@ struct ContactTiming {
   // mm/s; +infinity when not measured (no bound around a contact).
   double closing_mm_per_s = std::numeric_limits<double>::infinity();
   double opening_mm_per_s = std::numeric_limits<double>::infinity();
+  // How much earlier than its median onset and later than its median release synthesis holds a
+  // contact, s (>= 0): chosen by the model selection so that the held-out sentences' closed
+  // frames are held (ModelSelectionOptions::closed_frames_target); 0 in sets before format 9.
+  double margin_s = 0.0;
 
   bool empty() const { return onset.empty() || release.empty(); }
   // The most specific measured key of a neighbour: its symbol, its class, then every bilabial
@@ -405,10 +409,11 @@ struct ReferenceSet {
   // parameter and model (/models/weights). 5: the lips' contact timing (/models/contact_*). 6: the
   // junctions' weights and widths (/synthesis junction_incoming_weight, junction_blend). 7: the
   // parameters' lags (root attribute lag_s; before: no lag). 8: the junctions' re-levelling
-  // (/synthesis junction_relevel; before: none). Older
+  // (/synthesis junction_relevel; before: none). 9: the contact's margin (/models
+  // contact_margin_s; before: 0). Older
   // files are read as they are (no /synthesis group in format 1; no /models before 3: auto is the
   // paper's model; in 3, auto's choice has weight 1).
-  static constexpr int kFormatVersion = 8;
+  static constexpr int kFormatVersion = 9;
 
   ReferenceSetMetadata metadata;
   std::array<ParamRange, kNumLabialParams> ranges;

@@ -433,6 +433,7 @@ ReferenceSet SetWithModels() {
   set.closure.timing.release = {{"*", {0.03, 41}}, {"*pause", {0.2, 3}}};
   set.closure.timing.closing_mm_per_s = 480.0;
   set.closure.timing.opening_mm_per_s = 250.0;
+  set.closure.timing.margin_s = 0.004;
   DominanceModelData& d = set.dominance;
   d.fitted = true;
   d.exponent = 1.0;
@@ -477,6 +478,7 @@ TEST(ReferenceSet, ModelsRoundTrip) {
   EXPECT_DOUBLE_EQ(back.closure.timing.release.at("*pause").s, 0.2);
   EXPECT_DOUBLE_EQ(back.closure.timing.closing_mm_per_s, 480.0);
   EXPECT_DOUBLE_EQ(back.closure.timing.opening_mm_per_s, 250.0);
+  EXPECT_DOUBLE_EQ(back.closure.timing.margin_s, 0.004);
   // The most specific key measured: the symbol, its class, every bilabial.
   EXPECT_DOUBLE_EQ(ContactTiming::Lookup(back.closure.timing.onset, "a", "*vowel"), 0.006);
   EXPECT_DOUBLE_EQ(ContactTiming::Lookup(back.closure.timing.onset, "i", "*vowel"), 0.002);
@@ -599,6 +601,34 @@ TEST(ReferenceSet, LagsRoundTripAndOlderSetsHaveNone) {
   for (double lag : old.lag_s) EXPECT_EQ(lag, 0.0);
 }
 
+// The contact's margin (format 9): a set before it holds contacts at their medians (margin 0);
+// a negative margin is a DataError naming the attribute.
+TEST(ReferenceSet, ContactMarginOfOlderSetsIsZeroAndANegativeOneIsADataError) {
+  if (!HaveH5py()) GTEST_SKIP() << "h5py (python3-h5py) is not installed";
+  testing::TempDir dir;
+  WriteReferenceSet(dir / "m.h5", SetWithModels());
+  std::string out;
+  ASSERT_EQ(EditWithH5py(dir / "m.h5", "f['models'].attrs['contact_margin_s']=-0.002", &out), 0)
+      << out;
+  try {
+    ReadReferenceSet(dir / "m.h5");
+    ADD_FAILURE() << "a negative margin was read";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("contact_margin_s is -0.002"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("/models"), std::string::npos) << e.what();
+  }
+  ASSERT_EQ(
+      EditWithH5py(dir / "m.h5",
+                   "del f['models'].attrs['contact_margin_s']; f.attrs['format_version']=8", &out),
+      0)
+      << out;
+  const ReferenceSet eight = ReadReferenceSet(dir / "m.h5");
+  EXPECT_EQ(eight.metadata.format_version, 8);
+  EXPECT_EQ(eight.closure.timing.margin_s, 0.0);
+  EXPECT_DOUBLE_EQ(eight.closure.timing.opening_mm_per_s, 250.0);
+}
+
 TEST(ReferenceSet, ModelsReadableWithH5py) {
   if (!HaveH5py()) GTEST_SKIP() << "h5py (python3-h5py) is not installed";
   testing::TempDir dir;
@@ -607,7 +637,7 @@ TEST(ReferenceSet, ModelsReadableWithH5py) {
   const std::string script =
       "import h5py,sys\n"
       "f=h5py.File(sys.argv[1],'r')\n"
-      "assert f.attrs['format_version']==8\n"
+      "assert f.attrs['format_version']==9\n"
       "m=f['models']\n"
       "assert m.attrs['choice']=='paper window paper dominance', m.attrs['choice']\n"
       "assert m['weights'].shape==(4,3) and list(m['weights'][2])==[0.7,0.3,0.0]\n"
@@ -621,6 +651,7 @@ TEST(ReferenceSet, ModelsReadableWithH5py) {
       "list(m['contact_onset_count'][...])==[41,30,12]\n"
       "assert list(m['contact_release_s'].attrs['keys'])==['*','*pause']\n"
       "assert m.attrs['contact_closing_mm_per_s']==480.0\n"
+      "assert m.attrs['contact_margin_s']==0.004\n"
       "d=m['dominance/LA']\n"
       "assert list(d['phoneme'].asstr()[...])==['_','p']\n"
       "assert list(d['resistant'][...])==[0,1]\n"

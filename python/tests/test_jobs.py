@@ -88,7 +88,7 @@ def test_train_measures_each_parameters_lag_or_none(corpus, tmp_path):
         assert abs(float(row["lag_s"]) - lag[row["param"]]) < 5e-4
     with h5py.File(tmp_path / "lag.h5", "r") as f:
         assert list(f.attrs["lag_s"]) == [lag[p] for p in ("LA", "PR", "ST", "JA")]
-        assert f.attrs["format_version"] == 8
+        assert f.attrs["format_version"] == 9
     assert set(labial.ReferenceSet(tmp_path / "none.h5").lag.values()) == {0.0}
 
 

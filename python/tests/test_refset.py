@@ -57,6 +57,7 @@ def test_reference_set_holds_what_train_wrote(trained):
         assert closure["la_mm"] == m.attrs["closure_la_mm"]
         contact = closure["contact"]
         assert contact["closing_mm_per_s"] == m.attrs["contact_closing_mm_per_s"] > 0
+        assert contact["margin_s"] == m.attrs["contact_margin_s"] >= 0
         keys = list(m["contact_release_s"].attrs["keys"])
         assert sorted(contact["release_s"]) == sorted(keys)
         for key, median, count in zip(
