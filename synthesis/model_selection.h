@@ -88,8 +88,8 @@ struct ModelSelectionOptions {
   // ContactTiming::kContactMm of the fold's closure, within closure_tolerance_mm of it (the
   // evaluation's "closed frames held"), with confidence: the share less closed_frames_z standard
   // errors over the sentences (1.645: one-sided 95 %; sets of sentences of one speaker differ by
-  // points). A closure shown open is the error a viewer sees; a contact held a few ms longer
-  // costs a little squared error (ChooseContactMargin).
+  // points); no margin where none reaches it. A closure shown open is the error a viewer sees; a
+  // contact held a few ms longer costs a little squared error (ChooseContactMargin).
   double closed_frames_target = 0.95;
   double closed_frames_z = 1.645;
   double max_contact_margin_s = 0.015;
