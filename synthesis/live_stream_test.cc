@@ -380,6 +380,32 @@ TEST_F(LiveModelsTest, FramesFinalBeforeAContinuationHoldForAnyContinuation) {
   }
 }
 
+TEST_F(LiveModelsTest, AContactsMarginKeepsFinalFramesEqualToOfflineSynthesis) {
+  // A set whose contacts are held 40 ms longer on each side (the margin, larger than any the
+  // selection chooses): the frames final before a continuation is known, and every frame at the
+  // end, still equal the offline synthesis of the whole stream under every model.
+  ASSERT_FALSE(refset_->closure.timing.empty());
+  const double kept = refset_->closure.timing.margin_s;
+  refset_->closure.timing.margin_s = 0.04;
+  const Synthesizer synth(*refset_, *inventory_);
+  const PhoneSequence seq = Phrases(2.5);
+  for (const ModelRequest request : kEveryRequest) {
+    const std::string what = fmt::format("--model {}, margin 40 ms", ModelRequestName(request));
+    const ParamTracks offline = Offline(seq, request);
+    LiveStream prefix(synth, *inventory_, request);
+    std::size_t batches = 0;
+    ExpectFinalsEqual(Stream(&prefix, seq, 0, 15, false, 5, 1, &batches), offline, false, what);
+    LiveStream whole(synth, *inventory_, request);
+    ExpectFinalsEqual(Stream(&whole, seq, 0, seq.phones.size(), true, 3, 2, &batches), offline,
+                      true, what);
+  }
+  // The margin moved the output: LA differs from the set without it somewhere.
+  const ParamTracks with = Offline(seq, ModelRequest::kPaper);
+  refset_->closure.timing.margin_s = kept;
+  const ParamTracks without = Offline(seq, ModelRequest::kPaper);
+  EXPECT_GT((with.values.col(0) - without.values.col(0)).cwiseAbs().maxCoeff(), 0.1);
+}
+
 TEST_F(LiveModelsTest, GridFramesEqualTheWholeGridBitForBit) {
   // The pieces the live stream is made of: frames k..k+n of a grid, asked for alone, equal the
   // whole grid's (the grid's origin and the spline's knots indexed from the grid's start).

@@ -509,6 +509,15 @@ TEST(ContactHolds, ABilabialTooShortForItsOffsetsIsTouchedMidway) {
   // /m/ 0.32 .. 0.44: 0.36 .. 0.40.
   EXPECT_NEAR(holds[1].start_s, 0.36, 1e-12);
   EXPECT_NEAR(holds[1].end_s, 0.40, 1e-12);
+  // The set's margin widens each contact on both sides before the midway rule: /m/ 0.35 .. 0.41;
+  // /p/ 0.18 .. 0.14 still inverted, touched at 0.16.
+  closure.timing.margin_s = 0.01;
+  const std::vector<ContactHold> wide = ContactHolds(closure, phones, inventory);
+  ASSERT_EQ(wide.size(), 2u);
+  EXPECT_NEAR(wide[0].start_s, 0.16, 1e-12);
+  EXPECT_NEAR(wide[0].end_s, 0.16, 1e-12);
+  EXPECT_NEAR(wide[1].start_s, 0.35, 1e-12);
+  EXPECT_NEAR(wide[1].end_s, 0.41, 1e-12);
 }
 
 // ContactBounds answers in O(log n) what the least bound over every contact is, overlapping
