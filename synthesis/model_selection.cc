@@ -956,9 +956,10 @@ void ChooseModels(const SelectionContext& cx, const CrossValidation& cv,
 
 // The contact's margin (ChooseContactMargin) on every held-out sentence, with the paper's
 // model's virtual held-out predictions and the sentence's fold's closure; the candidates and
-// figures into *summary. The paper's model alone: the dominance and window models lose closed
-// frames far from any bilabial too (lips closed at rest in pauses, rounded vowels), which no
-// contact's margin holds, and auto's weights are fitted after the margin, to the blend at it.
+// figures into *summary (asked for only with a target above 0). The paper's model alone: the
+// dominance and window models lose closed frames far from any bilabial too (lips closed at rest in
+// pauses, rounded vowels), which no contact's margin holds, and auto's weights are fitted after the
+// margin, to the blend at it.
 double ChooseMargin(const SelectionContext& cx, const CrossValidation& cv,
                     const HeldOutTracks& paper_held_out, ModelSelectionSummary* summary) {
   const std::vector<const TrainingItem*>& items = cx.folds.items;
@@ -973,8 +974,6 @@ double ChooseMargin(const SelectionContext& cx, const CrossValidation& cv,
   }
   std::vector<double>& candidates = summary->contact_margin_candidates_s;
   candidates.clear();
-  summary->contact_margin_s = 0.0;
-  if (!(cx.options.closed_frames_target > 0.0)) return 0.0;  // no margin asked for
   const double step = cx.options.contact_margin_step_s;
   for (int i = 0; i * step <= cx.options.max_contact_margin_s + 1e-12; ++i) {
     candidates.push_back(i * step);
@@ -1023,17 +1022,17 @@ ReferenceSet TrainWithModelSelection(const std::vector<TrainingItem>& all_items,
   ReferenceSet set = TrainReferenceSet(all_items, inventory, final_choice.training, metadata,
                                        progress, training_summary);
   set.synthesis = final_choice.synthesis;
-  HeldOutTracks window_held_out;
+  HeldOutTracks window_held_out, paper_held_out;
   if (options.other_models) FitFinalOtherModels(cx, cv, progress, &set, &summary, &window_held_out);
-  const HeldOutTracks paper_held_out = PaperHeldOut(cx, cv, summary);
+  // The paper's held-out predictions serve auto's weights and the contact's margin.
+  const bool margin = !set.closure.timing.empty() && options.closed_frames_target > 0.0;
+  if (options.other_models || margin) paper_held_out = PaperHeldOut(cx, cv, summary);
   const std::array<const HeldOutTracks*, kNumSynthesisModels> held_out = {
       &paper_held_out, options.other_models ? &cv.dominance_held_out : nullptr,
       options.other_models && set.window.fitted ? &window_held_out : nullptr};
   // The contact's margin before auto's weights: they are fitted to the blend as synthesis stops
   // it at contact.
-  if (!set.closure.timing.empty()) {
-    set.closure.timing.margin_s = ChooseMargin(cx, cv, paper_held_out, &summary);
-  }
+  if (margin) set.closure.timing.margin_s = ChooseMargin(cx, cv, paper_held_out, &summary);
   if (options.other_models) {
     ChooseModels(cx, cv, summary, set.window, held_out, set.closure.timing.margin_s, &set.choice);
     summary.choice = set.choice;

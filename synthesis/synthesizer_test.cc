@@ -501,23 +501,21 @@ TEST(ContactHolds, ABilabialTooShortForItsOffsetsIsTouchedMidway) {
     p.end_s = t += d;
     phones.phones.push_back(p);
   }
-  const std::vector<ContactHold> holds = ContactHolds(closure, phones, inventory);
-  ASSERT_EQ(holds.size(), 2u);
-  // /p/ 0.15 .. 0.17: onset 0.19, release 0.13, touched at 0.16.
-  EXPECT_NEAR(holds[0].start_s, 0.16, 1e-12);
-  EXPECT_NEAR(holds[0].end_s, 0.16, 1e-12);
-  // /m/ 0.32 .. 0.44: 0.36 .. 0.40.
-  EXPECT_NEAR(holds[1].start_s, 0.36, 1e-12);
-  EXPECT_NEAR(holds[1].end_s, 0.40, 1e-12);
+  // Each hold's start and end, s.
+  const auto expect_holds = [&](std::vector<std::pair<double, double>> expected) {
+    const std::vector<ContactHold> holds = ContactHolds(closure, phones, inventory);
+    ASSERT_EQ(holds.size(), expected.size());
+    for (std::size_t i = 0; i < holds.size(); ++i) {
+      EXPECT_NEAR(holds[i].start_s, expected[i].first, 1e-12) << holds[i].symbol;
+      EXPECT_NEAR(holds[i].end_s, expected[i].second, 1e-12) << holds[i].symbol;
+    }
+  };
+  // /p/ 0.15 .. 0.17: onset 0.19, release 0.13, touched at 0.16; /m/ 0.32 .. 0.44: 0.36 .. 0.40.
+  expect_holds({{0.16, 0.16}, {0.36, 0.40}});
   // The set's margin widens each contact on both sides before the midway rule: /m/ 0.35 .. 0.41;
   // /p/ 0.18 .. 0.14 still inverted, touched at 0.16.
   closure.timing.margin_s = 0.01;
-  const std::vector<ContactHold> wide = ContactHolds(closure, phones, inventory);
-  ASSERT_EQ(wide.size(), 2u);
-  EXPECT_NEAR(wide[0].start_s, 0.16, 1e-12);
-  EXPECT_NEAR(wide[0].end_s, 0.16, 1e-12);
-  EXPECT_NEAR(wide[1].start_s, 0.35, 1e-12);
-  EXPECT_NEAR(wide[1].end_s, 0.41, 1e-12);
+  expect_holds({{0.16, 0.16}, {0.35, 0.41}});
 }
 
 // ContactBounds answers in O(log n) what the least bound over every contact is, overlapping
